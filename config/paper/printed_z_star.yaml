@@ -1,0 +1,28 @@
+# The paper's z* EXACTLY AS PRINTED (Sec. 6), z4* = [1, sqrt3]. It is infeasible: the cycles
+# 2-3-4 and 3-4-5 do not close, so no formation has these relative positions.
+# `binform validate` must refuse this file (exit code 2) and name the cycles; the tests check it.
+# The corrected runs use z4* = [1, -sqrt3].
+name: paper_printed_z_star
+description: >
+  Run A with z* as printed in the paper (infeasible; must be refused).
+dimension: 2
+agents: 5
+graph:
+  # [head, tail]: z_k = x_head - x_tail (the +1 entry of column k of the paper's B is the head)
+  edges: [[2, 1], [3, 2], [4, 2], [4, 3], [5, 3], [5, 4]]
+formation:
+  z_star: [[0, 2], [1, "sqrt(3)"], [2, 0], [1, "sqrt(3)"], [1, "-2 - sqrt(3)"], [0, -2]]
+initial:
+  x: [[0.5, -0.5], [0.5, 1], [1, 0.5], [0.8, 0], [1.1, 0]]
+  xi: 0
+plant: {model: linear, a: 1, b: 1}            # f(xi) = -xi, g = I_2, h(xi) = xi
+reference_velocity:
+  known_to: leader
+  leader: 1
+  Phi: {zeros: [2, 2]}
+  Gamma: {eye: 2}
+  G: {eye: 2}
+  w0: [1, 1]
+  eta0: 0                                      # eta_i(0) = 0, i = 2..5
+controller: {variant: plain}
+time: {dt: 0.001, duration: 30}

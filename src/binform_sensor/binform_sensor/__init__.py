@@ -1,0 +1,1 @@
+"""binform_sensor: the simulated coarse relative-position sensor (binary signs per edge)."""

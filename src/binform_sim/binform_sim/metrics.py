@@ -1,0 +1,95 @@
+"""Metrics of a run: how close it came to what the paper proves.
+
+Norms are Euclidean per agent or per edge; "peak" is the maximum over the run, "tail" the
+last ``tail_fraction`` of the samples. The formation error is e(t) = max_k |z~_k(t)|.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from binform_sim.reference import Trajectory
+
+Array = NDArray[np.float64]
+
+
+def _norms(a: Array) -> Array:
+    """|.| over the last axis, NaN where the entry does not exist."""
+    return np.sqrt(np.sum(a**2, axis=-1))
+
+
+def _worst(a: Array) -> Array:
+    """max over agents/edges of per-entity norms, ignoring entities without the signal."""
+    norms = _norms(a)
+    present = ~np.all(np.isnan(norms), axis=0)
+    if not present.any():
+        return np.full(a.shape[0], np.nan)
+    return np.max(norms[:, present], axis=1)
+
+
+def formation_error(z_error: Array) -> Array:
+    """e(t) = max_k |z~_k(t)|, shape (K+1,)."""
+    return np.max(_norms(z_error), axis=1)
+
+
+def time_to_tolerance(t: Array, error: Array, tolerance: float) -> tuple[float | None,
+                                                                        float | None]:
+    """(first time e <= tol, time from which e stays <= tol), None where never."""
+    below = error <= tolerance
+    if not below.any():
+        return None, None
+    first = float(t[np.argmax(below)])
+    above = np.flatnonzero(~below)
+    if above.size == 0:
+        return first, float(t[0])
+    settle = above[-1] + 1
+    return first, float(t[settle]) if settle < t.size else None
+
+
+def _summary(signal: Array, tail: slice) -> dict[str, float] | None:
+    if np.all(np.isnan(signal)):
+        return None
+    return {"peak": float(np.nanmax(signal)), "tail_max": float(np.nanmax(signal[tail])),
+            "final": float(signal[-1])}
+
+
+def compute_metrics(traj: Trajectory, tolerance: float = 0.05,
+                    tail_fraction: float = 0.1) -> dict[str, Any]:
+    """All metrics of one run as a JSON-ready dict."""
+    samples = traj.t.size
+    tail = slice(samples - max(1, int(np.ceil(tail_fraction * samples))), samples)
+    duration = float(traj.t[-1] - traj.t[0])
+    error = formation_error(traj.z_error)
+    edge_norms = _norms(traj.z_error)
+    first, settle = time_to_tolerance(traj.t, error, tolerance)
+    switches = np.any(np.diff(traj.signs, axis=0) != 0, axis=2).sum(axis=0)
+    velocity_error = _worst(traj.xi + traj.v_r - traj.v_star[:, None, :])
+    return {
+        "tolerance": tolerance,
+        "tail_fraction": tail_fraction,
+        "tail_start": float(traj.t[tail.start]),
+        "formation_error": {
+            "initial": float(error[0]),
+            "tail_max": float(error[tail].max()),
+            "tail_rms": float(np.sqrt(np.mean(error[tail] ** 2))),
+            "per_edge_tail_max": [float(v) for v in edge_norms[tail].max(axis=0)],
+            "per_edge_tail_rms": [float(v) for v in np.sqrt(np.mean(edge_norms[tail] ** 2,
+                                                                     axis=0))],
+            "time_to_tolerance": first,
+            "settling_time": settle,
+        },
+        "velocity_tracking_error": _summary(velocity_error, tail),
+        "reference_velocity_error": _summary(_worst(traj.v_r - traj.v_star[:, None, :]), tail),
+        "xi": _summary(_worst(traj.xi), tail),
+        "eta_error": _summary(_worst(traj.eta - traj.w_v[:, None, :]), tail),
+        "theta_error": _summary(_worst(traj.theta - traj.w_d), tail),
+        "disturbance_error": _summary(_worst(traj.d_hat - traj.d), tail),
+        "xi_error": _summary(_worst(traj.xi - traj.xi_hat), tail),
+        "sign_switches": {
+            "per_edge": [int(v) for v in switches],
+            "per_edge_per_second": [float(v / duration) if duration else 0.0 for v in switches],
+        },
+    }

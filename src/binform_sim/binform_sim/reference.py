@@ -1,0 +1,122 @@
+"""The centralized reference run: the whole closed loop in one process, step by step.
+
+It calls exactly the per-agent functions the distributed nodes call (sensor law, agent
+controller, plant integrator) in the order of the lockstep protocol, so a distributed run of
+the same scenario must reproduce it to rounding (see binform_agent.controller for the
+discrete-time semantics).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from binform_agent.controller import AgentController
+from binform_sensor.quantizer import edge_signs
+from binform_sim.plant import AgentPlant
+from binform_sim.scenario import Scenario
+
+Array = NDArray[np.float64]
+
+
+@dataclass
+class Trajectory:
+    """Samples k = 0..K of a run. Shapes: (K+1, N, p) per agent, (K+1, M, p) per edge;
+    internal-model states are NaN where an agent has none."""
+
+    t: Array
+    x: Array
+    xi: Array
+    z_error: Array
+    signs: Array
+    u: Array
+    u_hat: Array
+    v_r: Array
+    v_star: Array
+    d: Array
+    d_hat: Array
+    eta: Array
+    w_v: Array
+    theta: Array
+    w_d: Array
+    xi_hat: Array
+
+    def save(self, path: Path) -> None:
+        np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
+
+    @classmethod
+    def load(cls, path: Path) -> Trajectory:
+        with np.load(path) as data:
+            return cls(**{f.name: data[f.name] for f in fields(cls)})
+
+
+def build_plants(s: Scenario) -> list[AgentPlant]:
+    return [AgentPlant(model=s.plants[i], p=s.p, dt=s.dt,
+                       disturbance=s.disturbances[i].exosystem if s.disturbances[i] else None)
+            for i in range(s.n)]
+
+
+def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = None) -> Trajectory:
+    """Simulate K = duration / dt steps; ``progress(k, K)`` is called now and then."""
+    steps, n, p, m = s.steps, s.n, s.p, s.m
+    heads = [h - 1 for h, _ in s.edges]
+    tails = [t - 1 for _, t in s.edges]
+    controllers = [AgentController(s.agent_config(i)) for i in range(1, n + 1)]
+    plants = build_plants(s)
+    agent_states = [c.initial_state() for c in controllers]
+    plant_states = [pl.initial_state(s.x0[i], s.xi0[i]) for i, pl in enumerate(plants)]
+    edge_index = [[k - 1 for k in c.config.edges] for c in controllers]
+    q = s.velocity.w0.shape[0]
+    r = max((d.exosystem.w0.shape[0] for d in s.disturbances if d), default=0)
+
+    def blank(*shape: int) -> Array:
+        return np.full((steps + 1, *shape), np.nan)
+
+    out = Trajectory(t=np.arange(steps + 1) * s.dt, x=blank(n, p), xi=blank(n, p),
+                     z_error=blank(m, p), signs=blank(m, p), u=blank(n, p), u_hat=blank(n, p),
+                     v_r=blank(n, p), v_star=blank(p), d=blank(n, p), d_hat=blank(n, p),
+                     eta=blank(n, q), w_v=blank(q), theta=blank(n, r), w_d=blank(n, r),
+                     xi_hat=blank(n, p))
+    exo = s.velocity
+    w_v = exo.w0.copy()
+    w_v_step = exo.discretize(s.dt).ad  # ground truth v*(t_k), for analysis only
+    report_every = max(1, steps // 100)
+    for k in range(steps + 1):
+        x = np.array([ps.x for ps in plant_states])
+        signs = edge_signs(x, heads, tails, s.z_star)
+        out.x[k], out.signs[k] = x, signs
+        out.z_error[k] = x[heads] - x[tails] - s.z_star
+        out.w_v[k], out.v_star[k] = w_v, exo.gamma @ w_v
+        commands = []
+        for i, (ctrl, state, ps) in enumerate(zip(controllers, agent_states, plant_states)):
+            cmd = ctrl.command(state, signs[edge_index[i]])
+            commands.append(cmd)
+            out.xi[k, i], out.u[k, i], out.u_hat[k, i], out.v_r[k, i] = ps.xi, cmd.u, \
+                cmd.u_hat, cmd.v_r
+            out.d[k, i] = plants[i].disturbance_value(ps)
+            if cmd.d_hat is not None:
+                out.d_hat[k, i] = cmd.d_hat
+            if state.eta is not None:
+                out.eta[k, i] = state.eta
+            if state.theta is not None:
+                out.theta[k, i, :state.theta.shape[0]] = state.theta
+            if ps.w.shape[0]:
+                out.w_d[k, i, :ps.w.shape[0]] = ps.w
+            if state.xi_hat is not None:
+                out.xi_hat[k, i] = state.xi_hat
+        if k == steps:
+            break
+        for i, ctrl in enumerate(controllers):
+            y = plants[i].model.h(plant_states[i].xi)
+            agent_states[i] = ctrl.advance(agent_states[i], y, commands[i])
+            plant_states[i] = plants[i].step(plant_states[i], commands[i].u, commands[i].v_r)
+        w_v = w_v_step @ w_v
+        if progress is not None and k % report_every == 0:
+            progress(k, steps)
+    if progress is not None:
+        progress(steps, steps)
+    return out

@@ -1,0 +1,151 @@
+"""Numbers, vectors and matrices as scenario files write them.
+
+- a number, or a string with a small arithmetic expression: ``"-2 - sqrt(3)"``, ``"pi/4"``;
+- a vector: a list of numbers; a matrix: a list of rows;
+- a scalar where a square matrix is expected means that scalar times the identity;
+- the constructors ``{eye: n}``, ``{zeros: [rows, cols]}``, ``{diag: [..]}``,
+  ``{kron: [A, B]}``, ``{block_diag: [A, B, ...]}``, ``{scale: [s, A]}``, ``{transpose: A}``.
+
+Errors are :class:`ValueError` with a message fit for the user; the caller adds the field.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import operator
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+           ast.Div: operator.truediv, ast.Pow: operator.pow}
+_UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
+_FUNCTIONS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "exp": math.exp}
+_CONSTANTS = {"pi": math.pi, "e": math.e}
+
+
+def _evaluate(node: ast.AST) -> float:
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
+            and not isinstance(node.value, bool):
+        return float(node.value)
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+        return _BINARY[type(node.op)](_evaluate(node.left), _evaluate(node.right))
+    if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+        return _UNARY[type(node.op)](_evaluate(node.operand))
+    if isinstance(node, ast.Name) and node.id in _CONSTANTS:
+        return _CONSTANTS[node.id]
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+            and node.func.id in _FUNCTIONS and len(node.args) == 1 and not node.keywords:
+        return _FUNCTIONS[node.func.id](_evaluate(node.args[0]))
+    raise ValueError("only numbers, + - * / **, pi, e, sqrt, sin, cos, exp are allowed")
+
+
+def scalar(value: Any) -> float:
+    """A float from a number or an arithmetic string."""
+    if isinstance(value, bool):
+        raise ValueError(f"expected a number, got {value!r}")
+    if isinstance(value, (int, float)):
+        result = float(value)
+    elif isinstance(value, str):
+        try:
+            result = _evaluate(ast.parse(value, mode="eval").body)
+        except SyntaxError as exc:
+            raise ValueError(f"cannot read {value!r} as a number") from exc
+        except (ValueError, ZeroDivisionError, OverflowError) as exc:
+            raise ValueError(f"cannot read {value!r} as a number: {exc}") from exc
+    else:
+        raise ValueError(f"expected a number, got {type(value).__name__} {value!r}")
+    if not math.isfinite(result):
+        raise ValueError(f"{value!r} is not finite")
+    return result
+
+
+def array(value: Any) -> Array:
+    """A vector or matrix from a scenario value (see the module docstring)."""
+    if isinstance(value, dict):
+        return _constructor(value)
+    if isinstance(value, (list, tuple)):
+        if not value:
+            return np.zeros(0)
+        if all(isinstance(row, (list, tuple, dict)) for row in value):
+            rows = [array(row) for row in value]
+            if any(r.ndim != 1 for r in rows) or len({r.shape for r in rows}) != 1:
+                raise ValueError("every row of a matrix must be a list of the same length")
+            return np.vstack(rows)
+        return np.array([scalar(v) for v in value], dtype=float)
+    return np.array(scalar(value), dtype=float)
+
+
+def _constructor(value: dict[str, Any]) -> Array:
+    if len(value) != 1:
+        raise ValueError(f"a matrix constructor has exactly one key, got {sorted(value)}")
+    (name, arg), = value.items()
+    if name == "eye":
+        return np.eye(_count(arg))
+    if name == "zeros":
+        shape = [_count(a) for a in arg] if isinstance(arg, list) else [_count(arg)] * 2
+        return np.zeros(tuple(shape))
+    if name == "diag":
+        return np.diag(array(arg))
+    if name == "transpose":
+        return array(arg).T
+    if name in ("kron", "block_diag", "scale") and not isinstance(arg, list):
+        raise ValueError(f"{name} takes a list")
+    if name == "kron":
+        first, second = (np.atleast_2d(array(a)) for a in _pair(arg, name))
+        return np.kron(first, second)
+    if name == "block_diag":
+        blocks = [np.atleast_2d(array(a)) for a in arg]
+        out = np.zeros((sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)))
+        r = c = 0
+        for block in blocks:
+            out[r:r + block.shape[0], c:c + block.shape[1]] = block
+            r, c = r + block.shape[0], c + block.shape[1]
+        return out
+    if name == "scale":
+        factor, matrix = _pair(arg, name)
+        return scalar(factor) * array(matrix)
+    raise ValueError(f"unknown matrix constructor {name!r}; use one of "
+                     "eye, zeros, diag, kron, block_diag, scale, transpose")
+
+
+def _pair(arg: list[Any], name: str) -> tuple[Any, Any]:
+    if len(arg) != 2:
+        raise ValueError(f"{name} takes exactly two entries")
+    return arg[0], arg[1]
+
+
+def _count(value: Any) -> int:
+    number = scalar(value)
+    if number != int(number) or number < 0:
+        raise ValueError(f"expected a non-negative whole number, got {value!r}")
+    return int(number)
+
+
+def matrix(value: Any, rows: int, cols: int) -> Array:
+    """A (rows, cols) matrix; a scalar stands for scalar * I when the matrix is square."""
+    result = array(value)
+    if result.ndim == 0 and rows == cols:
+        return float(result) * np.eye(rows)
+    result = np.atleast_2d(result) if result.ndim == 1 and rows == 1 else result
+    if result.shape != (rows, cols):
+        raise ValueError(f"expected a {rows}x{cols} matrix, got shape {_shape(result)}")
+    return result
+
+
+def vector(value: Any, size: int) -> Array:
+    """A vector of the given size; a scalar is repeated (0 gives zeros)."""
+    result = array(value)
+    if result.ndim == 0:
+        return np.full(size, float(result))
+    if result.shape != (size,):
+        raise ValueError(f"expected a vector of {size} numbers, got shape {_shape(result)}")
+    return result
+
+
+def _shape(a: Array) -> str:
+    return "x".join(str(s) for s in a.shape) if a.ndim else "scalar"
