@@ -65,7 +65,10 @@ def compute_metrics(traj: Trajectory, tolerance: float = 0.05,
     error = formation_error(traj.z_error)
     edge_norms = _norms(traj.z_error)
     first, settle = time_to_tolerance(traj.t, error, tolerance)
-    switches = np.any(np.diff(traj.signs, axis=0) != 0, axis=2).sum(axis=0)
+    flips = np.any(np.diff(traj.signs, axis=0) != 0, axis=2)
+    switches = flips.sum(axis=0)
+    tail_seconds = float(traj.t[-1] - traj.t[tail.start])
+    tail_switches = flips[tail.start:].sum(axis=0)
     velocity_error = _worst(traj.xi + traj.v_r - traj.v_star[:, None, :])
     return {
         "tolerance": tolerance,
@@ -91,5 +94,7 @@ def compute_metrics(traj: Trajectory, tolerance: float = 0.05,
         "sign_switches": {
             "per_edge": [int(v) for v in switches],
             "per_edge_per_second": [float(v / duration) if duration else 0.0 for v in switches],
+            "tail_per_edge_per_second": [float(v / tail_seconds) if tail_seconds else 0.0
+                                         for v in tail_switches],
         },
     }
