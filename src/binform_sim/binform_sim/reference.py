@@ -17,7 +17,6 @@ from numpy.typing import NDArray
 
 from binform_agent.controller import AgentController
 from binform_sensor.quantizer import edge_signs
-from binform_sim.plant import AgentPlant
 from binform_sim.scenario import Scenario
 
 Array = NDArray[np.float64]
@@ -54,19 +53,13 @@ class Trajectory:
             return cls(**{f.name: data[f.name] for f in fields(cls)})
 
 
-def build_plants(s: Scenario) -> list[AgentPlant]:
-    return [AgentPlant(model=s.plants[i], p=s.p, dt=s.dt,
-                       disturbance=s.disturbances[i].exosystem if s.disturbances[i] else None)
-            for i in range(s.n)]
-
-
 def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = None) -> Trajectory:
     """Simulate K = duration / dt steps; ``progress(k, K)`` is called now and then."""
     steps, n, p, m = s.steps, s.n, s.p, s.m
     heads = [h - 1 for h, _ in s.edges]
     tails = [t - 1 for _, t in s.edges]
     controllers = [AgentController(s.agent_config(i)) for i in range(1, n + 1)]
-    plants = build_plants(s)
+    plants = s.plant_config().plants()
     agent_states = [c.initial_state() for c in controllers]
     plant_states = [pl.initial_state(s.x0[i], s.xi0[i]) for i, pl in enumerate(plants)]
     edge_index = [[k - 1 for k in c.config.edges] for c in controllers]

@@ -22,7 +22,10 @@ from binform_agent.plant_model import PLANT_FAMILIES, PlantModel
 from binform_agent.velocity_model import InternalModelVelocity, KnownVelocity
 from binform_sim import values
 from binform_sim.graph import Edge, edges_from_incidence, formation_from_offsets, incidence_matrix
+from binform_common.stamps import step_ns
+from binform_sensor.parameters import SensorConfig
 from binform_sim.plant import Disturbance
+from binform_sim.plant_parameters import PlantSimConfig
 
 Array = NDArray[np.float64]
 T = TypeVar("T")
@@ -127,6 +130,19 @@ class Scenario:
         return AgentConfig(index=agent, dt=self.dt, edges=tuple(k + 1 for k in own),
                            incidence=tuple(float(b[k]) for k in own), velocity=source,
                            variant=self.variant, disturbance=model, observer=observer)
+
+
+    def sensor_config(self) -> SensorConfig:
+        """What the coarse sensor knows: the edges and z*."""
+        return SensorConfig(n=self.n, dt=self.dt, heads=tuple(h for h, _ in self.edges),
+                            tails=tuple(t for _, t in self.edges), z_star=self.z_star)
+
+    def plant_config(self) -> PlantSimConfig:
+        """What the plant simulator knows: every plant, initial state and disturbance."""
+        return PlantSimConfig(dt=self.dt, steps=self.steps, x0=self.x0, xi0=self.xi0,
+                              models=self.plants,
+                              disturbances=tuple(d.exosystem if d else None
+                                                 for d in self.disturbances))
 
 
 class _Reader:
@@ -272,6 +288,12 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     dt = r.value(timing, "dt", "time", _positive, fix="set time.dt, e.g. 0.001 (seconds)")
     duration = r.value(timing, "duration", "time", _positive,
                        fix="set time.duration in seconds, e.g. 30")
+    if dt is not None:
+        try:
+            step_ns(dt)
+        except ValueError as exc:
+            r.problem("time.dt", f"{exc}; stamps carry whole nanoseconds.",
+                      "use a dt such as 0.001 or 2.5e-4")
     if dt is not None and duration is not None:
         steps = duration / dt
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):

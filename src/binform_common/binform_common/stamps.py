@@ -1,0 +1,23 @@
+"""Simulation time of step k as an exact integer number of nanoseconds."""
+
+from __future__ import annotations
+
+NS_PER_S = 1_000_000_000
+
+
+def step_ns(dt: float) -> int:
+    """dt in whole nanoseconds; ValueError if dt is not a whole number of ns."""
+    ns = round(dt * NS_PER_S)
+    if ns <= 0 or abs(ns - dt * NS_PER_S) > 1e-6 * max(1.0, dt * NS_PER_S):
+        raise ValueError(f"dt = {dt!r} s is not a whole number of nanoseconds")
+    return ns
+
+
+def stamp_of(step: int, dt_ns: int) -> tuple[int, int]:
+    """(sec, nanosec) of t_k = k dt."""
+    return divmod(step * dt_ns, NS_PER_S)
+
+
+def step_of(sec: int, nanosec: int, dt_ns: int) -> int:
+    """k from the stamp of t_k (inverse of :func:`stamp_of`)."""
+    return (sec * NS_PER_S + nanosec) // dt_ns
