@@ -39,7 +39,6 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_reference(args: argparse.Namespace) -> int:
-    from binform_sim.metrics import compute_metrics  # noqa: PLC0415 - keep validate fast
     from binform_sim.progress import Progress  # noqa: PLC0415
     from binform_sim.reference import run_reference  # noqa: PLC0415
 
@@ -52,16 +51,83 @@ def cmd_reference(args: argparse.Namespace) -> int:
         trajectory = run_reference(scenario, progress=bar.update)
     wall = time.perf_counter() - started
     trajectory.save(out / "trajectory.npz")
-    metrics = compute_metrics(trajectory, tolerance=args.tolerance)
-    metrics["run"] = {"kind": "reference", "scenario": scenario.name, "dt": scenario.dt,
-                      "duration": scenario.duration, "steps": scenario.steps,
-                      "wall_time_s": wall, "steps_per_s": scenario.steps / wall}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    metrics = _write_metrics(out, trajectory, args.tolerance, {
+        "kind": "reference", "scenario": scenario.name, "dt": scenario.dt,
+        "duration": scenario.duration, "steps": scenario.steps, "wall_time_s": wall,
+        "steps_per_s": scenario.steps / wall})
     (out / "scenario.yaml").write_text(Path(args.scenario).read_text())
     fe = metrics["formation_error"]
     print(f"wrote {out}/trajectory.npz, {out}/metrics.json: tail max |z~| = "
           f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
           f"{fe['settling_time']} s ({scenario.steps / wall:.0f} steps/s)")
+    return EXIT_OK
+
+
+def _write_metrics(out: Path, trajectory, tolerance: float, run: dict) -> dict:
+    from binform_sim.metrics import compute_metrics  # noqa: PLC0415
+
+    metrics = compute_metrics(trajectory, tolerance=tolerance)
+    metrics["run"] = run
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    import shutil  # noqa: PLC0415
+
+    from binform_sim.bag_reader import read_trajectory  # noqa: PLC0415
+    from binform_sim.launcher import Launcher, RunOptions, claimed_domain  # noqa: PLC0415
+    from binform_sim.progress import Progress  # noqa: PLC0415
+
+    scenario = _load(args.scenario)
+    out = Path(args.out)
+    bag = out / "bag"
+    if bag.exists():
+        if not args.overwrite:
+            print(f"error: {bag} exists; choose another --out or pass --overwrite",
+                  file=sys.stderr)
+            return EXIT_INVALID
+        shutil.rmtree(bag)
+    out.mkdir(parents=True, exist_ok=True)
+    text = Path(args.scenario).read_text()
+    (out / "scenario.yaml").write_text(text)
+    options = RunOptions(out=out, record=not args.no_record, timeout_s=args.timeout,
+                         domain_id=args.domain_id, localhost_only=not args.subnet,
+                         transport=args.transport, quiet=args.quiet)
+    print(_describe(scenario), file=sys.stderr)
+    try:
+        with claimed_domain(args.domain_id) as domain, \
+                Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar:
+            launcher = Launcher(scenario, text, options, on_progress=bar.update)
+            summary = launcher.run(domain)
+    except RuntimeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    steps = scenario.steps + 1
+    plant_wall = summary["plant_wall_s"]
+    summary.update({"kind": "distributed", "scenario": scenario.name, "dt": scenario.dt,
+                    "duration": scenario.duration, "steps": scenario.steps,
+                    "steps_per_s": steps / plant_wall if plant_wall else None})
+    (out / "run.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if summary["failed"]:
+        for name in summary["failed"]:
+            tail = "\n    ".join(launcher.tail(name)[-8:])
+            print(f"error: node {name} failed (exit {summary['exit_codes'][name]}); "
+                  f"last lines of {out}/logs/{name}.log:\n    {tail}", file=sys.stderr)
+        return EXIT_FAILED
+    if summary["interrupted"]:
+        print(f"interrupted after {summary['steps_done']} of {steps} steps; "
+              f"the bag in {bag} is closed and readable", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) on "
+          f"ROS_DOMAIN_ID {summary['domain_id']}", file=sys.stderr)
+    if args.no_record:
+        return EXIT_OK
+    _, trajectory = read_trajectory(bag)
+    metrics = _write_metrics(out, trajectory, args.tolerance, summary)
+    fe = metrics["formation_error"]
+    print(f"bag: {bag}\nmetrics: {out}/metrics.json (tail max |z~| = {fe['tail_max']:.4g}, "
+          f"settles below {args.tolerance:g} at t = {fe['settling_time']} s)")
     return EXIT_OK
 
 
@@ -80,6 +146,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="formation error tolerance for time-to-tolerance (default 0.05)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_reference)
+    p = sub.add_parser("run", help="distributed run: one process per node, recorded to MCAP")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--out", required=True, help="output directory (bag, params, logs, metrics)")
+    p.add_argument("--domain-id", type=int, default=None,
+                   help="ROS_DOMAIN_ID (default: a free one in 1..101, locked for the run)")
+    p.add_argument("--timeout", type=float, default=30.0,
+                   help="seconds a node may wait for a peer before the run fails (default 30)")
+    p.add_argument("--transport", choices=["udp", "shm"], default="udp",
+                   help="Fast DDS transport: udp (default; leaves nothing in /dev/shm) or shm")
+    p.add_argument("--subnet", action="store_true",
+                   help="discover peers on the subnet (default: localhost only)")
+    p.add_argument("--no-record", action="store_true", help="run without the recorder")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing DIR/bag")
+    p.add_argument("--tolerance", type=float, default=0.05,
+                   help="formation error tolerance for time-to-tolerance (default 0.05)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
     return parser
 
 

@@ -1,0 +1,180 @@
+"""The lockstep protocol's node side: QoS, start-up barrier, stop signals, clean exit.
+
+Protocol (one step k, t_k = k dt):
+1. the plant sim publishes /clock = t_k, every /agent_i/odom and /agent_i/velocity_error
+   stamped t_k;
+2. the coarse sensor, once it holds all odometry stamped t_k, publishes every /edge_k/sign;
+3. agent i, once it holds its edges' signs and its velocity error stamped t_k, publishes
+   /agent_i/cmd_vel, /agent_i/force (and /agent_i/controller_state) stamped t_k;
+4. the plant sim, once it holds every agent's commands stamped t_k, integrates to t_{k+1}.
+
+Start-up: every node waits until each of its publishers has its expected subscribers and
+each of its subscriptions has a publisher, then announces itself on /binform/ready
+(transient local); the plant sim starts step 0 only when every expected node has announced.
+A node whose inputs stop arriving for ``timeout_s`` ends the run with an error that names
+what it was waiting for. Each node exits by itself after step K.
+
+Everything here is reliable and volatile with KEEP_ALL history: in lockstep at most one
+sample per topic is in flight between loop nodes, and the recorder (outside the loop) must
+never lose one; the plant sim bounds how far it runs ahead of the recorder.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from collections.abc import Callable
+from types import FrameType
+from typing import Any
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import Executor
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
+from std_msgs.msg import String
+
+from binform_common import topics
+
+STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+EXIT_OK, EXIT_FAILED, EXIT_TIMEOUT = 0, 1, 3
+
+
+class RunError(RuntimeError):
+    """A failure that ends the run; the message names the node or topic at fault."""
+
+
+class PeerTimeout(RunError):
+    """A peer stopped answering (or never appeared) within the configured timeout."""
+
+
+class LockstepNode:
+    """Owns the rclpy context, one node and an EventsExecutor.
+
+    rclpy's own signal handler shuts the context down at once, which would lose the
+    messages in flight; instead SIGINT/SIGTERM set ``stopping`` and the spin loops end
+    within ``POLL`` seconds.
+    """
+
+    POLL = 0.05
+
+    def __init__(self, name: str, argv: list[str] | None = None) -> None:
+        self.stopping = False
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+        signal.signal(signal.SIGINT, self._on_signal)
+        signal.signal(signal.SIGTERM, self._on_signal)
+        # No rosout and no parameter services: fewer endpoints, faster discovery.
+        self.node = Node(name, automatically_declare_parameters_from_overrides=True,
+                         enable_rosout=False, start_parameter_services=False)
+        self.executor: Executor = EventsExecutor()
+        self.executor.add_node(self.node)
+        self._expected: list[tuple[Publisher, int]] = []
+        self._inputs: list[Subscription] = []
+        self.log = self.node.get_logger()
+
+    # -- parameters ---------------------------------------------------------------------
+    def parameters(self) -> dict[str, Any]:
+        """All parameters as a flat {dotted.name: value} dict."""
+        return {name: p.value for name, p in self.node.get_parameters_by_prefix("").items()}
+
+    def parameter(self, name: str, default: Any = None) -> Any:
+        if self.node.has_parameter(name):
+            return self.node.get_parameter(name).value
+        if default is None:
+            raise RunError(f"{self.node.get_name()}: parameter {name!r} is missing; start the "
+                           f"node with the parameters file that `binform run` writes")
+        return default
+
+    # -- endpoints ----------------------------------------------------------------------
+    def publisher(self, msg_type: type, topic: str, subscribers: int,
+                  qos: QoSProfile = STEP_QOS) -> Publisher:
+        """A publisher that start-up waits on until it has ``subscribers`` subscriptions."""
+        pub = self.node.create_publisher(msg_type, topic, qos)
+        self._expected.append((pub, subscribers))
+        return pub
+
+    def subscription(self, msg_type: type, topic: str, callback: Callable[[bytes], None],
+                     qos: QoSProfile = STEP_QOS) -> Subscription:
+        """A raw (serialized bytes) subscription that start-up waits on for a publisher."""
+        sub = self.node.create_subscription(msg_type, topic, callback, qos, raw=True)
+        self._inputs.append(sub)
+        return sub
+
+    def _unmatched(self) -> list[str]:
+        missing = [f"{p.topic_name} has {p.get_subscription_count()} of {n} subscribers"
+                   for p, n in self._expected if p.get_subscription_count() < n]
+        return missing + [f"{s.topic_name} has no publisher" for s in self._inputs
+                          if s.get_publisher_count() < 1]
+
+    # -- spinning -----------------------------------------------------------------------
+    def spin_until(self, done: Callable[[], bool], timeout: float | None,
+                   waiting_for: Callable[[], str]) -> None:
+        """Spin until ``done()``; RunError naming ``waiting_for()`` after ``timeout`` s
+        without progress; returns early (done() false) when stopping."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while not done():
+            if self.stopping:
+                return
+            if deadline is not None and time.monotonic() > deadline:
+                raise PeerTimeout(f"{self.node.get_name()}: nothing for {timeout:g} s while "
+                               f"waiting for {waiting_for()}")
+            self.executor.spin_once(timeout_sec=self.POLL)
+
+    def wait_for_peers(self, timeout: float) -> None:
+        """Start-up barrier part 1: own endpoints matched; then announce on /binform/ready."""
+        started = time.monotonic()
+        self.spin_until(lambda: not self._unmatched(), timeout,
+                        lambda: "discovery: " + "; ".join(self._unmatched()))
+        if self.stopping:
+            return
+        self._ready = self.node.create_publisher(String, topics.READY, LATCHED_QOS)
+        self._ready.publish(String(data=self.node.get_name()))
+        self.log.info(f"matched after {time.monotonic() - started:.2f} s")
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        if self.stopping:  # a second Ctrl-C: stop waiting for anything
+            raise KeyboardInterrupt
+        self.stopping = True
+
+    # -- exit ---------------------------------------------------------------------------
+    def close(self, ack_budget: float = 2.0) -> None:
+        """Let subscribers acknowledge what we sent (within a total budget), then tear down."""
+        deadline = time.monotonic() + ack_budget
+        for pub, _ in self._expected:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def run_node(factory: Callable[[], LockstepNode], body: Callable[[Any], None]) -> int:
+    """main() of every binform node: build, run, always close; exit codes for the launcher."""
+    node = None
+    code = EXIT_OK
+    try:
+        node = factory()
+        body(node)
+        if node.stopping:
+            node.log.info("stopped by signal")
+    except RunError as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = EXIT_TIMEOUT if isinstance(exc, PeerTimeout) else EXIT_FAILED
+    except KeyboardInterrupt:
+        code = 130
+    finally:
+        if node is not None:
+            node.close()
+    return code

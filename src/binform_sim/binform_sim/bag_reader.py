@@ -1,0 +1,167 @@
+"""A recorded run back into a :class:`Trajectory`, from the bag alone.
+
+The latched /binform/scenario says what ran; each topic's messages have one fixed layout,
+so a topic is decoded at once with numpy from its concatenated bytes. Signals the bag does
+not carry (v*, the disturbance exosystems' states) are recomputed from the scenario exactly
+as the reference run computes them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from rosbags.rosbag2 import Reader
+
+from binform_agent.discretize import expm
+from binform_common import topics
+from binform_common.wire import OdometryCodec, vector3_stamped
+from binform_sim.reference import Trajectory
+from binform_sim.scenario import Scenario, parse_scenario
+
+Array = NDArray[np.float64]
+
+
+class BagError(RuntimeError):
+    """The bag is missing, unreadable, or not a binform run."""
+
+
+def read_raw(bag: Path, wanted: set[str] | None = None) -> dict[str, list[bytes]]:
+    """Raw messages per topic, in log order."""
+    if not (bag / "metadata.yaml").is_file():
+        raise BagError(f"{bag} is not a rosbag2 directory (no metadata.yaml); an interrupted "
+                       f"recording that was killed cannot be read")
+    out: dict[str, list[bytes]] = {}
+    with Reader(bag) as reader:
+        connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
+        for connection, _, data in reader.messages(connections=connections):
+            out.setdefault(connection.topic, []).append(data)
+    return out
+
+
+def scenario_of(raw: dict[str, list[bytes]], bag: Path) -> Scenario:
+    if not raw.get(topics.SCENARIO):
+        raise BagError(f"{bag} has no {topics.SCENARIO} message: not a binform run")
+    data = raw[topics.SCENARIO][0]
+    (length,) = np.frombuffer(data[4:8], dtype="<u4")
+    text = data[8:8 + int(length) - 1].decode()
+    return parse_scenario(yaml.safe_load(text), f"{bag} ({topics.SCENARIO})")
+
+
+def _doubles(messages: list[bytes], offset: int, count: int) -> Array:
+    """(len(messages), count) doubles at ``offset`` of equal-sized messages."""
+    if not messages:
+        return np.zeros((0, count))
+    size = len(messages[0])
+    block = np.frombuffer(b"".join(messages), dtype=np.uint8).reshape(len(messages), size)
+    return block[:, offset:offset + 8 * count].copy().view("<f8")
+
+
+def _stamps_ns(messages: list[bytes]) -> Array:
+    block = np.frombuffer(b"".join(messages), dtype=np.uint8).reshape(len(messages), -1)
+    sec = block[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
+    nanosec = block[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
+    return sec * 1_000_000_000 + nanosec
+
+
+def read_trajectory(bag: Path) -> tuple[Scenario, Trajectory]:
+    """Scenario and every sample of every signal of a recorded run."""
+    bag = Path(bag)
+    raw = read_raw(bag)
+    s = scenario_of(raw, bag)
+    samples = min(len(v) for t, v in raw.items() if t != topics.SCENARIO)
+    n, p, m = s.n, s.p, s.m
+    vec_offset = vector3_stamped(topics.WORLD_FRAME).values_offset
+
+    def per(topic_of, count: int, codec_offset: int, entities: int) -> Array:
+        out = np.empty((samples, entities, p))
+        for e in range(entities):
+            msgs = raw.get(topic_of(e + 1), [])[:samples]
+            if len(msgs) < samples:
+                raise BagError(f"{bag}: {topic_of(e + 1)} has {len(msgs)} of {samples} steps")
+            out[:, e] = _doubles(msgs, codec_offset, count)[:, :p]
+        return out
+
+    x = np.empty((samples, n, p))
+    for i in range(1, n + 1):
+        offset = OdometryCodec(topics.WORLD_FRAME, f"agent_{i}").position_offset
+        x[:, i - 1] = _doubles(raw[topics.odom(i)][:samples], offset, 3)[:, :p]
+    xi = per(topics.velocity_error, 3, vec_offset, n)
+    v_r = per(topics.cmd_vel, 6, vec_offset, n)  # same header as Vector3Stamped, 6 doubles
+    u = per(topics.force, 6, vec_offset, n)
+    signs = per(topics.edge_sign, 3, vec_offset, m)
+    t = _stamps_ns(raw[topics.CLOCK][:samples]) * 1e-9
+    heads = [h - 1 for h, _ in s.edges]
+    tails = [tl - 1 for _, tl in s.edges]
+    traj = _recomputed(s, samples)
+    traj.t, traj.x, traj.xi, traj.u, traj.v_r, traj.signs = t, x, xi, u, v_r, signs
+    traj.z_error = x[:, heads] - x[:, tails] - s.z_star
+    for i in range(1, n + 1):
+        msgs = raw.get(topics.controller_state(i))
+        if not msgs:
+            continue
+        _fill_states(traj, s, i, msgs[:samples])
+    traj.d_hat = np.full((samples, n, p), np.nan)
+    for i, dist in enumerate(s.disturbances):
+        if dist is not None and s.variant in ("internal_model", "observer"):
+            r = dist.exosystem.w0.shape[0]
+            traj.d_hat[:, i] = traj.theta[:, i, :r] @ dist.exosystem.gamma.T
+    traj.u_hat = np.where(np.isnan(traj.d_hat), u, u + np.nan_to_num(traj.d_hat))
+    return s, traj
+
+
+def _fill_states(traj: Trajectory, s: Scenario, agent: int, msgs: list[bytes]) -> None:
+    """Unpack [eta | theta | xi_hat | stamp] of /agent_i/controller_state."""
+    cfg = s.agent_config(agent)
+    sizes = []
+    if cfg.is_follower:
+        sizes.append(("eta", s.velocity.w0.shape[0]))
+    model = cfg.observer.disturbance if cfg.observer else cfg.disturbance
+    if model is not None and s.variant != "plain":
+        sizes.append(("theta", model.theta0.shape[0]))
+    if cfg.observer is not None:
+        sizes.append(("xi_hat", s.p))
+    total = sum(size for _, size in sizes) + 1
+    values = _doubles(msgs, len(msgs[0]) - 8 * total, total)
+    column = 0
+    for name, size in sizes:
+        target = getattr(traj, name)
+        target[:values.shape[0], agent - 1, :size] = values[:, column:column + size]
+        column += size
+
+
+def _recomputed(s: Scenario, samples: int) -> Trajectory:
+    """A Trajectory with v*, w^v, the disturbances and NaN states; the rest is overwritten."""
+    n, p, m = s.n, s.p, s.m
+    q = s.velocity.w0.shape[0]
+    r = max((d.exosystem.w0.shape[0] for d in s.disturbances if d), default=0)
+    nan = np.nan
+    w_v = np.empty((samples, q))
+    w_v[0] = s.velocity.w0
+    step = s.velocity.discretize(s.dt).ad
+    for k in range(1, samples):
+        w_v[k] = step @ w_v[k - 1]
+    w_d = np.full((samples, n, r), nan)
+    d = np.zeros((samples, n, p))
+    for i, dist in enumerate(s.disturbances):
+        if dist is None:
+            continue
+        exo = dist.exosystem
+        ad = expm(exo.phi * s.dt)
+        w = exo.w0.copy()
+        size = w.shape[0]
+        for k in range(samples):
+            w_d[k, i, :size] = w
+            w = ad @ w
+        d[:, i] = w_d[:, i, :size] @ exo.gamma.T
+
+    def blank(*shape: int) -> Array:
+        return np.full((samples, *shape), nan)
+
+    return Trajectory(t=blank(), x=blank(n, p), xi=blank(n, p), z_error=blank(m, p),
+                      signs=blank(m, p), u=blank(n, p), u_hat=blank(n, p), v_r=blank(n, p),
+                      v_star=w_v @ s.velocity.gamma.T, d=d, d_hat=blank(n, p),
+                      eta=blank(n, q), w_v=w_v, theta=blank(n, r), w_d=w_d,
+                      xi_hat=blank(n, p))

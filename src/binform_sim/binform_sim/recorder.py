@@ -1,0 +1,132 @@
+"""The recorder node: every topic of a run, as received (raw CDR), into a rosbag2/MCAP bag.
+
+Subscriptions are ``raw=True`` and the bytes go to rosbags' writer untouched. Each message is
+logged at its own simulation stamp (the header stamp; the clock value for /clock; the last
+element, the stamp, of a controller state; 0 for the scenario), so a bag is the same on every
+run and replays on sim time. It reports on /binform/recorded how many steps it holds on every
+step topic, which the plant sim's flow control waits on, and closes the bag (MCAP summary,
+metadata.yaml) when every topic holds every step, or on SIGINT/SIGTERM after draining what
+is still in flight.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+from std_msgs.msg import UInt64
+
+from binform_common import topics
+from binform_common.lockstep import LATCHED_QOS, STEP_QOS, LockstepNode, run_node
+from binform_common.message_types import message_class
+from binform_sim.node import RECORDED_TOPIC
+
+DRAIN_IDLE_S = 0.5
+REPORT_PERIOD_S = 0.01
+_STAMP = struct.Struct("<iI")
+_DOUBLE = struct.Struct("<d")
+
+
+def _header_stamp(data: bytes) -> int:
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def _last_double_stamp(data: bytes) -> int:
+    return round(_DOUBLE.unpack_from(data, len(data) - 8)[0] * 1e9)
+
+
+def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
+    """The simulation time (ns) of a serialized message of a binform topic of this type."""
+    if msgtype == topics.STRING_TYPE:
+        return lambda data: 0
+    if msgtype == topics.ARRAY_TYPE:
+        return _last_double_stamp
+    return _header_stamp  # Clock and every stamped type start with a builtin Time
+
+
+class RecorderNode(LockstepNode):
+    def __init__(self, argv: list[str] | None = None) -> None:
+        super().__init__("recorder", argv)
+        self.steps = int(self.parameter("steps"))
+        self.timeout = float(self.parameter("timeout_s"))
+        names, types = self.parameter("topics"), self.parameter("types")
+        self.path = Path(self.parameter("bag"))
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self.counts: dict[str, int] = {}
+        self._callbacks: dict[str, Callable[[bytes], None]] = {}
+        self._step_topics = [t for t in names if t != topics.SCENARIO]
+        self._last_message = time.monotonic()
+        for topic, msgtype in zip(names, types):
+            connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
+            self.counts[topic] = 0
+            callback = self._writer_for(topic, connection, stamp_reader(msgtype))
+            self._callbacks[topic] = callback
+            qos = LATCHED_QOS if topic == topics.SCENARIO else STEP_QOS
+            self.subscription(message_class(msgtype), topic, callback, qos)
+        self._progress = self.node.create_publisher(UInt64, RECORDED_TOPIC, LATCHED_QOS)
+        self._reported = -1
+        self.node.create_timer(REPORT_PERIOD_S, self._report)
+
+    def _writer_for(self, topic: str, connection: object,
+                    stamp: Callable[[bytes], int]) -> Callable[[bytes], None]:
+        write, counts = self.writer.write, self.counts
+
+        def record(data: bytes) -> None:
+            write(connection, stamp(data), data)
+            counts[topic] += 1
+            self._last_message = time.monotonic()
+        return record
+
+    def recorded_steps(self) -> int:
+        return min(self.counts[t] for t in self._step_topics)
+
+    def _report(self) -> None:
+        done = self.recorded_steps()
+        if done != self._reported:
+            self._reported = done
+            self._progress.publish(UInt64(data=done))
+
+    def complete(self) -> bool:
+        return self.recorded_steps() > self.steps and self.counts.get(topics.SCENARIO, 1) > 0
+
+    def _drain(self) -> None:
+        """After a stop signal: keep taking messages until none came for DRAIN_IDLE_S."""
+        self.stopping = False
+        while not self.complete() and time.monotonic() - self._last_message < DRAIN_IDLE_S:
+            self.executor.spin_once(timeout_sec=self.POLL)
+        for sub in self._inputs:  # whatever the executor has not dispatched yet
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                if taken is None:
+                    break
+                self._callbacks[sub.topic_name](taken[0])
+
+    def run(self) -> None:
+        try:
+            self.wait_for_peers(self.timeout)
+            self.spin_until(self.complete, None, lambda: "")
+            if not self.complete():
+                self._drain()
+        finally:
+            self.writer.close()
+        short = {t: c for t, c in self.counts.items()
+                 if c < (1 if t == topics.SCENARIO else self.steps + 1)}
+        print(f"recorded {sum(self.counts.values())} messages"
+              + (f"; incomplete topics {short}" if short else ""), flush=True)
+
+
+def main(argv: list[str] | None = None) -> None:
+    sys.exit(run_node(lambda: RecorderNode(argv), lambda node: node.run()))
+
+
+if __name__ == "__main__":
+    main()

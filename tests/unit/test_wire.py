@@ -1,0 +1,61 @@
+"""The hand-laid CDR bytes are exactly what rclpy's serializer reads and writes."""
+
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+
+from binform_common import wire
+
+from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # noqa: E402
+
+SEC, NSEC = 1234, 567_000_000
+
+
+def test_clock():
+    codec = wire.ClockCodec()
+    msg = deserialize_message(codec.encode(SEC, NSEC), Clock)
+    assert (msg.clock.sec, msg.clock.nanosec) == (SEC, NSEC)
+    assert codec.decode(serialize_message(msg)) == (SEC, NSEC)
+
+
+@pytest.mark.parametrize("frame", ["", "world", "a_much_longer_frame_name"])
+def test_vector3_stamped(frame):
+    codec = wire.vector3_stamped(frame)
+    msg = deserialize_message(codec.encode(SEC, NSEC, (1.0, -1.0, 0.0)), Vector3Stamped)
+    assert msg.header.frame_id == frame and msg.header.stamp.nanosec == NSEC
+    assert (msg.vector.x, msg.vector.y, msg.vector.z) == (1.0, -1.0, 0.0)
+    assert codec.decode(serialize_message(msg)) == (SEC, NSEC, (1.0, -1.0, 0.0))
+
+
+def test_twist_and_wrench_stamped():
+    codec = wire.twist_stamped("world")
+    msg = deserialize_message(codec.encode(SEC, NSEC, (1.5, 2.5, 0, 0, 0, -3)), TwistStamped)
+    assert (msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z) == (1.5, 2.5, -3.0)
+    w = deserialize_message(wire.wrench_stamped("world").encode(SEC, NSEC, (7, 8, 9, 0, 0, 0)),
+                            WrenchStamped)
+    assert (w.wrench.force.x, w.wrench.force.z, w.header.frame_id) == (7.0, 9.0, "world")
+    assert codec.decode(serialize_message(msg))[2][:2] == (1.5, 2.5)
+
+
+def test_odometry():
+    codec = wire.OdometryCodec("world", "agent_12")
+    data = codec.encode(SEC, NSEC, (0.5, -0.5, 0.0), (1.0, 2.0, 0.0))
+    msg = deserialize_message(data, Odometry)
+    assert (msg.header.frame_id, msg.child_frame_id) == ("world", "agent_12")
+    assert (msg.pose.pose.position.x, msg.pose.pose.position.y) == (0.5, -0.5)
+    assert msg.pose.pose.orientation.w == 1.0 and msg.twist.twist.linear.y == 2.0
+    assert len(serialize_message(msg)) == len(data) == codec.size
+    assert codec.decode_position(serialize_message(msg)) == (SEC, NSEC, (0.5, -0.5, 0.0))
+
+
+def test_float64_multi_array():
+    codec = wire.Float64ArrayCodec(["stamp", "eta", "theta"], [1, 2, 3])
+    msg = deserialize_message(codec.encode([1.5, 1, 2, 3, 4, 5]), Float64MultiArray)
+    assert [d.label for d in msg.layout.dim] == ["stamp", "eta", "theta"]
+    assert [d.size for d in msg.layout.dim] == [1, 2, 3] and list(msg.data) == [1.5, 1, 2, 3, 4, 5]
+    ref = Float64MultiArray(data=[0.25] * 6)
+    ref.layout.dim = [MultiArrayDimension(label=lab, size=s, stride=s)
+                      for lab, s in zip(["stamp", "eta", "theta"], [1, 2, 3])]
+    assert codec.decode(serialize_message(ref)) == (0.25,) * 6
