@@ -57,6 +57,7 @@ class AgentNode(LockstepNode):
             self.subscription(Vector3Stamped, topics.edge_sign(edge),
                               lambda data, e=edge: self._on_sign(e, data))
         self.subscription(Vector3Stamped, topics.velocity_error(i), self._on_velocity_error)
+        self.follow_sim_clock()
 
     def _check_stamp(self, sec: int, nanosec: int, topic: str) -> None:
         k = step_of(sec, nanosec, self.dt_ns)
@@ -103,7 +104,8 @@ class AgentNode(LockstepNode):
 
     def run(self) -> None:
         self.wait_for_peers(self.timeout)
-        self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for)
+        self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for,
+                        progress=lambda: self.k)
 
 
 def main(argv: list[str] | None = None) -> None:

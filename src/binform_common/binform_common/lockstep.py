@@ -22,6 +22,7 @@ never lose one; the plant sim bounds how far it runs ahead of the recorder.
 from __future__ import annotations
 
 import signal
+import struct
 import sys
 import time
 from collections.abc import Callable
@@ -33,10 +34,12 @@ from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.time import Time
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from binform_common import topics
@@ -48,6 +51,8 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 EXIT_OK, EXIT_FAILED, EXIT_TIMEOUT = 0, 1, 3
+_CLOCK = struct.Struct("<iI")
+RESCUE_AFTER_S = 1.0
 
 
 class RunError(RuntimeError):
@@ -80,6 +85,7 @@ class LockstepNode:
         self.executor.add_node(self.node)
         self._expected: list[tuple[Publisher, int]] = []
         self._inputs: list[Subscription] = []
+        self.rescued = 0
         self.log = self.node.get_logger()
 
     # -- parameters ---------------------------------------------------------------------
@@ -110,6 +116,22 @@ class LockstepNode:
         self._inputs.append(sub)
         return sub
 
+    def follow_sim_clock(self) -> None:
+        """Subscribe to /clock and drive this node's ROS clock from it (sim time).
+
+        This is what use_sim_time does, with a raw subscription: rclpy's TimeSource builds a
+        Clock message and a Time object for every step, which cost a quarter of the step
+        rate with six followers. Parameter files therefore set use_sim_time: false."""
+        clock = self.node.get_clock()
+        clock._set_ros_time_is_active(True)  # noqa: SLF001 - rclpy has no public setter
+        override = clock.set_ros_time_override
+        unpack = _CLOCK.unpack_from
+
+        def on_clock(data: bytes) -> None:
+            sec, nanosec = unpack(data, 4)
+            override(Time(seconds=sec, nanoseconds=nanosec))
+        self.subscription(Clock, topics.CLOCK, on_clock)
+
     def _unmatched(self) -> list[str]:
         missing = [f"{p.topic_name} has {p.get_subscription_count()} of {n} subscribers"
                    for p, n in self._expected if p.get_subscription_count() < n]
@@ -118,17 +140,45 @@ class LockstepNode:
 
     # -- spinning -----------------------------------------------------------------------
     def spin_until(self, done: Callable[[], bool], timeout: float | None,
-                   waiting_for: Callable[[], str]) -> None:
-        """Spin until ``done()``; RunError naming ``waiting_for()`` after ``timeout`` s
-        without progress; returns early (done() false) when stopping."""
-        deadline = None if timeout is None else time.monotonic() + timeout
+                   waiting_for: Callable[[], str],
+                   progress: Callable[[], object] = lambda: None) -> None:
+        """Spin until ``done()``. ``progress()`` changes whenever work gets done; after
+        ``timeout`` s without a change, RunError naming ``waiting_for()``. Returns early
+        (done() false) when stopping."""
+        last, last_change = progress(), time.monotonic()
+        rescued_at = last_change
         while not done():
             if self.stopping:
                 return
-            if deadline is not None and time.monotonic() > deadline:
+            now = time.monotonic()
+            current = progress()
+            if current != last:
+                last, last_change = current, now
+            elif timeout is not None and now - last_change > timeout:
                 raise PeerTimeout(f"{self.node.get_name()}: nothing for {timeout:g} s while "
-                               f"waiting for {waiting_for()}")
+                                  f"waiting for {waiting_for()}")
+            elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
+                self.take_pending()
+                rescued_at = now
             self.executor.spin_once(timeout_sec=self.POLL)
+
+    def take_pending(self) -> int:
+        """Take and handle what waits in the input queues without an executor event: a
+        safety net for an executor event that never comes, used only after a node has made
+        no progress for RESCUE_AFTER_S."""
+        rescued = 0
+        for sub in self._inputs:
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                rescued += 1
+                sub.callback(taken[0])
+        if rescued:
+            self.rescued += rescued
+            self.log.warning(f"took {rescued} message(s) the executor had not announced")
+        return rescued
 
     def wait_for_peers(self, timeout: float) -> None:
         """Start-up barrier part 1: own endpoints matched; then announce on /binform/ready."""

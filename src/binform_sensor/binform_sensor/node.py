@@ -40,6 +40,7 @@ class SensorNode(LockstepNode):
                       for k in range(1, len(self.cfg.heads) + 1)]
         for i in range(1, self.cfg.n + 1):
             self.subscription(Odometry, topics.odom(i), lambda data, i=i: self._on_odom(i, data))
+        self.follow_sim_clock()
 
     def _on_odom(self, agent: int, data: bytes) -> None:
         sec, nanosec, position = self._odom[agent - 1].decode_position(data)
@@ -67,7 +68,8 @@ class SensorNode(LockstepNode):
 
     def run(self) -> None:
         self.wait_for_peers(self.timeout)
-        self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for)
+        self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for,
+                        progress=lambda: self.k)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -38,6 +38,7 @@ from binform_sim.scenario import Scenario
 
 DOMAIN_LOCKS = Path(os.environ.get("BINFORM_LOCK_DIR", "/tmp/binform-domains"))
 GRACE_S = 10.0
+RECORDER_NICENESS = 19
 PR_SET_PDEATHSIG = 1
 
 
@@ -83,18 +84,18 @@ def has_controller_state(s: Scenario, agent: int) -> bool:
 def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dict[str, Flat]:
     """The parameters of every node, keyed by node name."""
     runtime: Flat = {"steps": s.steps, "timeout_s": float(options.timeout_s),
-                     "recorded": options.record, "use_sim_time": True}
+                     "recorded": options.record, "use_sim_time": False}
     nodes: dict[str, Flat] = {}
     for i in range(1, s.n + 1):
         nodes[topics.node_name("agent", i)] = {**agent_parameters(s.agent_config(i)), **runtime}
     nodes["coarse_sensor"] = {**sensor_parameters(s.sensor_config()), **runtime}
     peers = [*nodes, *(["recorder"] if options.record else [])]
-    nodes["plant_sim"] = {**plant_parameters(s.plant_config()), **runtime, "use_sim_time": False,
-                          "peers": peers, "max_lead": options.max_lead,
+    nodes["plant_sim"] = {**plant_parameters(s.plant_config()), **runtime,
+                          "peers": peers, "max_lead": options.max_lead, 
                           "scenario_yaml": scenario_text}
     if options.record:
         names, types = zip(*recorded_topics(s))
-        nodes["recorder"] = {**runtime, "use_sim_time": False, "topics": list(names),
+        nodes["recorder"] = {**runtime, "topics": list(names),
                              "types": list(types), "bag": str(options.out / "bag")}
     return nodes
 
@@ -139,6 +140,13 @@ def _die_with_parent() -> None:
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def _background() -> None:
+    """The recorder is outside the lockstep chain: it takes the CPU the loop leaves idle
+    (flow control bounds its lag), instead of delaying every step."""
+    _die_with_parent()
+    os.nice(RECORDER_NICENESS)
+
+
 class Launcher:
     """Starts, follows and stops the nodes of one run."""
 
@@ -167,7 +175,9 @@ class Launcher:
         log: IO[str] = open(node.log, "w")  # noqa: SIM115 - closed by the reader thread
         node.process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
                                         stderr=subprocess.STDOUT, text=True,
-                                        start_new_session=True, preexec_fn=_die_with_parent)
+                                        start_new_session=True,
+                                        preexec_fn=_background if node.name == "recorder"
+                                        else _die_with_parent)
         threading.Thread(target=self._follow, args=(node, log), daemon=True).start()
 
     def _follow(self, node: NodeProcess, log: IO[str]) -> None:

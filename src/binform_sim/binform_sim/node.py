@@ -36,6 +36,7 @@ class PlantSimNode(LockstepNode):
         self.steps = self.cfg.steps
         self.timeout = float(self.parameter("timeout_s"))
         self.max_lead = int(self.parameter("max_lead", 200))
+        self.clock_every = int(self.parameter("clock_every", 1))
         self.peers = set(self.parameter("peers"))
         self.recorded = bool(self.parameter("recorded", False))
         recorder = 1 if self.recorded else 0
@@ -102,7 +103,8 @@ class PlantSimNode(LockstepNode):
                                                             (*velocity, *pad)))
             y = self.plants[i].model.h(state.xi)
             self._y_pubs[i].publish(self._vector.encode(sec, nanosec, (*y, *pad)))
-        self._clock.publish(self._clock_codec.encode(sec, nanosec))
+        if self.k % self.clock_every == 0 or self.k == self.steps:
+            self._clock.publish(self._clock_codec.encode(sec, nanosec))
 
     def _integrate(self) -> None:
         for i in range(self.cfg.n):
@@ -122,9 +124,11 @@ class PlantSimNode(LockstepNode):
             if self.recorded and self.k - self._recorder_done > self.max_lead:
                 self.spin_until(lambda: self.k - self._recorder_done <= self.max_lead,
                                 self.timeout, lambda: f"the recorder (at step "
-                                f"{self._recorder_done}) to catch up with step {self.k}")
+                                f"{self._recorder_done}) to catch up with step {self.k}",
+                                progress=lambda: self._recorder_done)
             self._publish_step()
-            self.spin_until(self._commands_complete, self.timeout, self._missing_commands)
+            self.spin_until(self._commands_complete, self.timeout, self._missing_commands,
+                            progress=lambda: len(self._u) + len(self._v_r))
             if self.stopping:
                 break
             if self.k < self.steps:

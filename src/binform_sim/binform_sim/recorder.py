@@ -61,14 +61,12 @@ class RecorderNode(LockstepNode):
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         self.counts: dict[str, int] = {}
-        self._callbacks: dict[str, Callable[[bytes], None]] = {}
         self._step_topics = [t for t in names if t != topics.SCENARIO]
         self._last_message = time.monotonic()
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
             self.counts[topic] = 0
             callback = self._writer_for(topic, connection, stamp_reader(msgtype))
-            self._callbacks[topic] = callback
             qos = LATCHED_QOS if topic == topics.SCENARIO else STEP_QOS
             self.subscription(message_class(msgtype), topic, callback, qos)
         self._progress = self.node.create_publisher(UInt64, RECORDED_TOPIC, LATCHED_QOS)
@@ -102,18 +100,13 @@ class RecorderNode(LockstepNode):
         self.stopping = False
         while not self.complete() and time.monotonic() - self._last_message < DRAIN_IDLE_S:
             self.executor.spin_once(timeout_sec=self.POLL)
-        for sub in self._inputs:  # whatever the executor has not dispatched yet
-            while True:
-                with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, True)
-                if taken is None:
-                    break
-                self._callbacks[sub.topic_name](taken[0])
+        self.take_pending()  # whatever the executor has not dispatched yet
 
     def run(self) -> None:
         try:
             self.wait_for_peers(self.timeout)
-            self.spin_until(self.complete, None, lambda: "")
+            self.spin_until(self.complete, None, lambda: "",
+                            progress=lambda: sum(self.counts.values()))
             if not self.complete():
                 self._drain()
         finally:
