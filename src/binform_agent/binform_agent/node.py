@@ -103,7 +103,7 @@ class AgentNode(LockstepNode):
         return f"step {self.k}: " + ", ".join(missing)
 
     def run(self) -> None:
-        self.wait_for_peers(self.timeout)
+        self.wait_for_peers()
         self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for,
                         progress=lambda: self.k)
 

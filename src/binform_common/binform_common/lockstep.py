@@ -180,8 +180,9 @@ class LockstepNode:
             self.log.warning(f"took {rescued} message(s) the executor had not announced")
         return rescued
 
-    def wait_for_peers(self, timeout: float) -> None:
+    def wait_for_peers(self) -> None:
         """Start-up barrier part 1: own endpoints matched; then announce on /binform/ready."""
+        timeout = float(self.parameter("startup_timeout_s", 60.0))
         started = time.monotonic()
         self.spin_until(lambda: not self._unmatched(), timeout,
                         lambda: "discovery: " + "; ".join(self._unmatched()))

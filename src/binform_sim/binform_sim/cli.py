@@ -92,6 +92,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     text = Path(args.scenario).read_text()
     (out / "scenario.yaml").write_text(text)
     options = RunOptions(out=out, record=not args.no_record, timeout_s=args.timeout,
+                         startup_timeout_s=args.startup_timeout,
                          domain_id=args.domain_id, localhost_only=not args.subnet,
                          transport=args.transport, quiet=args.quiet)
     print(_describe(scenario), file=sys.stderr)
@@ -153,6 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ROS_DOMAIN_ID (default: a free one in 1..101, locked for the run)")
     p.add_argument("--timeout", type=float, default=30.0,
                    help="seconds a node may wait for a peer before the run fails (default 30)")
+    p.add_argument("--startup-timeout", type=float, default=60.0,
+                   help="seconds the nodes may take to discover each other (default 60)")
     p.add_argument("--transport", choices=["udp", "shm"], default="udp",
                    help="Fast DDS transport: udp (default; leaves nothing in /dev/shm) or shm")
     p.add_argument("--subnet", action="store_true",

@@ -47,6 +47,7 @@ class RunOptions:
     out: Path
     record: bool = True
     timeout_s: float = 30.0
+    startup_timeout_s: float = 60.0
     max_lead: int = 200
     domain_id: int | None = None
     localhost_only: bool = True
@@ -84,6 +85,7 @@ def has_controller_state(s: Scenario, agent: int) -> bool:
 def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dict[str, Flat]:
     """The parameters of every node, keyed by node name."""
     runtime: Flat = {"steps": s.steps, "timeout_s": float(options.timeout_s),
+                     "startup_timeout_s": float(options.startup_timeout_s),
                      "recorded": options.record, "use_sim_time": False}
     nodes: dict[str, Flat] = {}
     for i in range(1, s.n + 1):
@@ -105,11 +107,17 @@ MODULES = {"plant_sim": "binform_sim.node", "coarse_sensor": "binform_sensor.nod
 
 
 @contextmanager
-def claimed_domain(requested: int | None) -> Iterator[int]:
-    """A ROS_DOMAIN_ID no other binform run on this machine holds (flock'ed for the run)."""
+def claimed_domain(requested: int | None = None) -> Iterator[int]:
+    """The ROS_DOMAIN_ID of a run: ``requested`` as given (the caller answers for it), or
+    a free one in 1..101 that no other binform run on this machine holds (flock'ed for the
+    duration of the ``with`` block)."""
+    if requested is not None:
+        if not 0 <= requested <= 232:
+            raise RuntimeError(f"--domain-id {requested} is outside 0..232")
+        yield requested
+        return
     DOMAIN_LOCKS.mkdir(parents=True, exist_ok=True)
-    candidates = [requested] if requested is not None else random.sample(range(1, 102), 101)
-    for domain in candidates:
+    for domain in random.sample(range(1, 102), 101):
         handle = open(DOMAIN_LOCKS / f"{domain}.lock", "w")  # noqa: SIM115 - held for the run
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -121,8 +129,7 @@ def claimed_domain(requested: int | None) -> Iterator[int]:
         finally:
             handle.close()
         return
-    raise RuntimeError(f"ROS_DOMAIN_ID {requested} is in use by another binform run"
-                       if requested is not None else "no free ROS_DOMAIN_ID in 1..101")
+    raise RuntimeError("no free ROS_DOMAIN_ID in 1..101: every one is held by a binform run")
 
 
 def ros_environment(domain: int, options: RunOptions) -> dict[str, str]:

@@ -114,8 +114,9 @@ class PlantSimNode(LockstepNode):
         self._u, self._v_r = {}, {}
 
     def run(self) -> None:
-        self.wait_for_peers(self.timeout)
-        self.spin_until(lambda: self.peers <= self._announced, self.timeout,
+        self.wait_for_peers()
+        self.spin_until(lambda: self.peers <= self._announced,
+                        float(self.parameter("startup_timeout_s", 60.0)),
                         lambda: "nodes to announce themselves on /binform/ready: "
                         + ", ".join(sorted(self.peers - self._announced)))
         started = last_report = time.monotonic()

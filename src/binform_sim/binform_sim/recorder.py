@@ -104,7 +104,7 @@ class RecorderNode(LockstepNode):
 
     def run(self) -> None:
         try:
-            self.wait_for_peers(self.timeout)
+            self.wait_for_peers()
             self.spin_until(self.complete, None, lambda: "",
                             progress=lambda: sum(self.counts.values()))
             if not self.complete():

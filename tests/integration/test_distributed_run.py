@@ -1,0 +1,233 @@
+"""The distributed run: real node processes over Fast DDS, a real MCAP bag.
+
+- It equals the centralized reference run of the same scenario (<= 1e-9 on every pose of
+  every step), and its bag holds every step of every topic.
+- On the live graph each agent subscribes to exactly its own edges' signs, its own velocity
+  error and /clock; a plain rclpy subscriber reads the standard message types.
+- It leaves no process and no Fast DDS shared-memory file behind, on success, on Ctrl-C and
+  when a node dies.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader
+
+from binform_sim.bag_reader import read_trajectory
+from binform_sim.launcher import recorded_topics
+from binform_sim.reference import run_reference
+from binform_sim.scenario import load_scenario
+from support import binform, shortened
+
+pytestmark = pytest.mark.integration
+PAPER_RUNS = ["a_leader_only", "b_case1_constant_disturbance", "c_case2_harmonic_tree",
+              "d_sec5_observer"]
+
+
+def shm_files() -> set[str]:
+    return {f for f in os.listdir("/dev/shm") if "fastrtps" in f or "fastdds" in f}
+
+
+def processes_of(out: Path) -> list[str]:
+    """Command lines of live processes that belong to the run writing into ``out``."""
+    found = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if str(out) in cmdline:
+            found.append(cmdline)
+    return found
+
+
+def bag_counts(bag: Path) -> dict[str, int]:
+    with Reader(bag) as reader:
+        return {c.topic: c.msgcount for c in reader.connections}
+
+
+@pytest.mark.parametrize("name", PAPER_RUNS)
+def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_domain):
+    scenario_file = shortened(name, tmp_path, duration=0.8)
+    out = tmp_path / "run"
+    before = shm_files()
+    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain),
+            "--quiet")
+    scenario = load_scenario(scenario_file)
+    steps = scenario.steps + 1
+
+    counts = bag_counts(out / "bag")
+    expected = {topic: (1 if topic == "/binform/scenario" else steps)
+                for topic, _ in recorded_topics(scenario)}
+    assert counts == expected
+
+    _, distributed = read_trajectory(out / "bag")
+    reference = run_reference(scenario)
+    assert distributed.x.shape == reference.x.shape == (steps, scenario.n, scenario.p)
+    for field in ("x", "xi", "u", "v_r", "signs"):
+        assert np.max(np.abs(getattr(distributed, field) - getattr(reference, field))) <= 1e-9
+    for field in ("eta", "theta", "xi_hat"):
+        a, b = getattr(distributed, field), getattr(reference, field)
+        assert np.array_equal(np.isnan(a), np.isnan(b))
+        assert np.nanmax(np.abs(a - b), initial=0.0) <= 1e-9
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["run"]["steps_per_s"] > 0 and metrics["run"]["failed"] == []
+    assert processes_of(out) == []
+    assert shm_files() <= before
+
+
+def _graph_probe(domain: int, seconds: float) -> dict:
+    """In a separate process: an ordinary rclpy node (not project code) reads the live graph
+    and subscribes with standard message types."""
+    code = r'''
+import json, sys, time
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+from geometry_msgs.msg import Vector3Stamped, TwistStamped
+from nav_msgs.msg import Odometry
+rclpy.init()
+node = Node("graph_probe")
+qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                 history=HistoryPolicy.KEEP_LAST)
+got = {}
+def keep(topic):
+    def cb(msg):
+        got.setdefault(topic, {"type": type(msg).__name__, "frame": msg.header.frame_id,
+                               "n": 0})
+        got[topic]["n"] += 1
+        if topic == "/edge_1/sign":
+            got[topic]["values"] = sorted({msg.vector.x, msg.vector.y, msg.vector.z})
+    return cb
+node.create_subscription(Vector3Stamped, "/edge_1/sign", keep("/edge_1/sign"), qos)
+node.create_subscription(Odometry, "/agent_1/odom", keep("/agent_1/odom"), qos)
+node.create_subscription(TwistStamped, "/agent_2/cmd_vel", keep("/agent_2/cmd_vel"), qos)
+deadline = time.monotonic() + float(sys.argv[1])
+graph = {}
+while time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.1)
+    names = node.get_node_names()
+    if all(f"agent_{i}" in names for i in range(1, 6)) and len(got) == 3 and not graph:
+        for i in range(1, 6):
+            subs = node.get_subscriber_names_and_types_by_node(f"agent_{i}", "/")
+            pubs = node.get_publisher_names_and_types_by_node(f"agent_{i}", "/")
+            graph[f"agent_{i}"] = {"subscribes": sorted(t for t, _ in subs),
+                                   "publishes": sorted(t for t, _ in pubs)}
+        graph["odom_subscribers"] = sorted(
+            i.node_name for i in node.get_subscriptions_info_by_topic("/agent_1/odom")
+            if i.node_name != "graph_probe")
+    if graph and all(v["n"] > 20 for v in got.values()):
+        break
+print(json.dumps({"graph": graph, "got": got}))
+node.destroy_node(); rclpy.shutdown()
+'''
+    result = subprocess.run([sys.executable, "-c", code, str(seconds)], capture_output=True,
+                            text=True, timeout=seconds + 60, env=dict(os.environ))
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def test_information_boundary_on_the_live_graph(tmp_path, ros_domain):
+    scenario_file = shortened("d_sec5_observer", tmp_path, duration=10.0)
+    out = tmp_path / "run"
+    run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario_file),
+                            "--out", str(out), "--domain-id", str(ros_domain), "--quiet"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        probe = _graph_probe(ros_domain, seconds=40.0)
+    finally:
+        run.send_signal(signal.SIGINT)
+        run.communicate(timeout=60)
+    graph, got = probe["graph"], probe["got"]
+    scenario = load_scenario(scenario_file)
+    for i in range(1, 6):
+        own_edges = scenario.agent_config(i).edges
+        expected = sorted([f"/edge_{k}/sign" for k in own_edges]
+                          + [f"/agent_{i}/velocity_error", "/clock"])
+        assert graph[f"agent_{i}"]["subscribes"] == expected
+        assert f"/agent_{i}/cmd_vel" in graph[f"agent_{i}"]["publishes"]
+        assert f"/agent_{i}/force" in graph[f"agent_{i}"]["publishes"]
+        assert not any(t.startswith("/agent_") and not t.startswith(f"/agent_{i}/")
+                       for t in graph[f"agent_{i}"]["subscribes"] + graph[f"agent_{i}"]["publishes"])
+    assert graph["odom_subscribers"] == ["coarse_sensor", "recorder"]
+    assert got["/edge_1/sign"]["type"] == "Vector3Stamped"
+    assert set(got["/edge_1/sign"]["values"]) <= {-1.0, 0.0, 1.0}  # z is 0 in the plane
+    assert got["/agent_1/odom"]["type"] == "Odometry" and got["/agent_1/odom"]["frame"] == "world"
+    assert got["/agent_2/cmd_vel"]["type"] == "TwistStamped"
+    assert processes_of(out) == []
+
+
+def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain):
+    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
+    out = tmp_path / "run"
+    before = shm_files()
+    run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario_file),
+                            "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
+                            "--transport", "shm"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = out / "logs" / "plant_sim.log"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (log.exists() and "progress" in log.read_text()):
+        time.sleep(0.2)
+    time.sleep(1.0)
+    run.send_signal(signal.SIGINT)
+    _, stderr = run.communicate(timeout=60)
+    assert run.returncode == 130, stderr
+    assert "interrupted after" in stderr and "closed and readable" in stderr
+    counts = bag_counts(out / "bag")
+    steps = [c for t, c in counts.items() if t != "/binform/scenario"]
+    assert 0 < min(steps) <= max(steps) <= min(steps) + 1 < 30001  # a clean cut at one step
+    _, traj = read_trajectory(out / "bag")
+    assert traj.x.shape[0] == min(steps)
+    assert processes_of(out) == []
+    assert shm_files() <= before
+
+
+def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
+    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
+    out = tmp_path / "run"
+    run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario_file),
+                            "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
+                            "--timeout", "3"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = out / "logs" / "plant_sim.log"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (log.exists() and "progress" in log.read_text()):
+        time.sleep(0.2)
+    victim = next(line for line in processes_of(out) if "__node:=agent_3" in line)
+    pid = next(int(p) for p in os.listdir("/proc") if p.isdigit() and
+               Path(f"/proc/{p}/cmdline").exists() and
+               Path(f"/proc/{p}/cmdline").read_bytes().replace(b"\0", b" ").decode() == victim)
+    os.kill(pid, signal.SIGKILL)
+    _, stderr = run.communicate(timeout=90)
+    assert run.returncode == 1
+    assert "agent_3" in stderr
+    summary = json.loads((out / "run.json").read_text())
+    assert "agent_3" in summary["failed"] or "plant_sim" in summary["failed"]
+    assert (out / "bag" / "metadata.yaml").is_file()  # the recorder still closed its bag
+    assert processes_of(out) == []
+
+
+def test_invalid_scenario_starts_nothing(tmp_path, ros_domain):
+    doc = yaml.safe_load(Path(shortened("a_leader_only", tmp_path, 1.0)).read_text())
+    doc["graph"]["edges"] = [[2, 1], [3, 2]]  # agents 4 and 5 cut off
+    doc["formation"]["z_star"] = doc["formation"]["z_star"][:2]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(doc))
+    result = binform("run", str(bad), "--out", str(tmp_path / "run"), "--domain-id",
+                     str(ros_domain), check=False)
+    assert result.returncode == 2 and "not connected" in result.stderr
+    assert not (tmp_path / "run").exists()
