@@ -69,7 +69,12 @@ def _stamps_ns(messages: list[bytes]) -> Array:
 def read_trajectory(bag: Path) -> tuple[Scenario, Trajectory]:
     """Scenario and every sample of every signal of a recorded run."""
     bag = Path(bag)
-    raw = read_raw(bag)
+    return trajectory_from_raw(read_raw(bag), bag)
+
+
+def trajectory_from_raw(raw: dict[str, list[bytes]], bag: Path) -> tuple[Scenario, Trajectory]:
+    """:func:`read_trajectory` from messages already read with :func:`read_raw` (``bag`` only
+    names the source in errors)."""
     s = scenario_of(raw, bag)
     samples = min(len(v) for t, v in raw.items() if t != topics.SCENARIO)
     n, p, m = s.n, s.p, s.m

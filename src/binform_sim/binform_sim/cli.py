@@ -12,6 +12,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from binform_sim import bag_tools, inspect_cli
 from binform_sim.scenario import Scenario, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -166,6 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="formation error tolerance for time-to-tolerance (default 0.05)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+    inspect_cli.register(sub)
+    bag_tools.register(sub)
     return parser
 
 

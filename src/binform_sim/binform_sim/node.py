@@ -36,7 +36,6 @@ class PlantSimNode(LockstepNode):
         self.steps = self.cfg.steps
         self.timeout = float(self.parameter("timeout_s"))
         self.max_lead = int(self.parameter("max_lead", 200))
-        self.clock_every = int(self.parameter("clock_every", 1))
         self.peers = set(self.parameter("peers"))
         self.recorded = bool(self.parameter("recorded", False))
         recorder = 1 if self.recorded else 0
@@ -51,7 +50,7 @@ class PlantSimNode(LockstepNode):
                       for i in range(1, n + 1)]
         self._vector = wire.vector3_stamped(topics.WORLD_FRAME)
         self._twist = wire.twist_stamped(topics.WORLD_FRAME)
-        # Every other node follows /clock through use_sim_time: N agents and the sensor.
+        # N agents and the sensor follow /clock (LockstepNode.follow_sim_clock).
         self._clock = self.publisher(Clock, topics.CLOCK, n + 1 + recorder)
         self._odom_pubs = [self.publisher(Odometry, topics.odom(i), 1 + recorder)
                            for i in range(1, n + 1)]
@@ -90,8 +89,12 @@ class PlantSimNode(LockstepNode):
         return len(self._u) == self.cfg.n and len(self._v_r) == self.cfg.n
 
     def _missing_commands(self) -> str:
-        missing = [f"agent_{i} ({', '.join(t for t, s in (('cmd_vel', self._v_r), ('force', self._u)) if i not in s)})"
-                   for i in range(1, self.cfg.n + 1) if i not in self._u or i not in self._v_r]
+        missing = []
+        for i in range(1, self.cfg.n + 1):
+            absent = [name for name, got in (("cmd_vel", self._v_r), ("force", self._u))
+                      if i not in got]
+            if absent:
+                missing.append(f"agent_{i} ({', '.join(absent)})")
         return f"commands of step {self.k} from " + ", ".join(missing)
 
     def _publish_step(self) -> None:
@@ -103,8 +106,7 @@ class PlantSimNode(LockstepNode):
                                                             (*velocity, *pad)))
             y = self.plants[i].model.h(state.xi)
             self._y_pubs[i].publish(self._vector.encode(sec, nanosec, (*y, *pad)))
-        if self.k % self.clock_every == 0 or self.k == self.steps:
-            self._clock.publish(self._clock_codec.encode(sec, nanosec))
+        self._clock.publish(self._clock_codec.encode(sec, nanosec))
 
     def _integrate(self) -> None:
         for i in range(self.cfg.n):

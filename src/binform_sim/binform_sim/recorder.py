@@ -62,7 +62,9 @@ class RecorderNode(LockstepNode):
         self.writer.open()
         self.counts: dict[str, int] = {}
         self._step_topics = [t for t in names if t != topics.SCENARIO]
-        self._last_message = time.monotonic()
+        self.total = 0
+        self._expected_total = len(self._step_topics) * (self.steps + 1) + (
+            1 if topics.SCENARIO in names else 0)
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
             self.counts[topic] = 0
@@ -80,7 +82,7 @@ class RecorderNode(LockstepNode):
         def record(data: bytes) -> None:
             write(connection, stamp(data), data)
             counts[topic] += 1
-            self._last_message = time.monotonic()
+            self.total += 1
         return record
 
     def recorded_steps(self) -> int:
@@ -93,20 +95,23 @@ class RecorderNode(LockstepNode):
             self._progress.publish(UInt64(data=done))
 
     def complete(self) -> bool:
-        return self.recorded_steps() > self.steps and self.counts.get(topics.SCENARIO, 1) > 0
+        return self.total >= self._expected_total
 
     def _drain(self) -> None:
         """After a stop signal: keep taking messages until none came for DRAIN_IDLE_S."""
         self.stopping = False
-        while not self.complete() and time.monotonic() - self._last_message < DRAIN_IDLE_S:
+        last_total, last_change = self.total, time.monotonic()
+        while not self.complete() and time.monotonic() - last_change < DRAIN_IDLE_S:
             self.executor.spin_once(timeout_sec=self.POLL)
+            if self.total != last_total:
+                last_total, last_change = self.total, time.monotonic()
         self.take_pending()  # whatever the executor has not dispatched yet
 
     def run(self) -> None:
         try:
             self.wait_for_peers()
             self.spin_until(self.complete, None, lambda: "",
-                            progress=lambda: sum(self.counts.values()))
+                            progress=lambda: self.total)
             if not self.complete():
                 self._drain()
         finally:

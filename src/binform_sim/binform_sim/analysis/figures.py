@@ -1,0 +1,465 @@
+"""The paper's Sec. 6 figures from a :class:`Trajectory`, as PNG files (matplotlib, Agg).
+
+Figure numbers are those of the compiled paper, with the LaTeX label in brackets (the
+source's labels skip numbers: Fig. 1 is ``fig:f2``, Fig. 2 ``fig:f3``, ...):
+
+======================  =================================================================
+run                     figures
+======================  =================================================================
+A leader-only (Prop. 2) Fig. 1 [f2] trajectories, Fig. 2 [f3] z~_1/sign/u~_1, Fig. 3 [f5] v^r
+B Case I (Cor. 1)       Fig. 4 [f7] w^d, theta~, xi, eta~, z~;  Fig. 5 [f8] z~_1/sign/u~_1
+C Case II (Cor. 2)      Fig. 6 [f10] w^d, theta~, xi, z~;       Fig. 7 [f11] z~_1/sign/u~_1
+D Sec. 5 observer       Fig. 8 [f12] ... + xi~;                 Fig. 9 [f13] z~_1/sign/u~_1
+======================  =================================================================
+
+Every ``figure_*(traj, scenario, path) -> Path`` is pure: it reads the arrays, writes one PNG
+and returns its path. Long runs are decimated for plotting: positions by stride, everything
+that chatters by min/max envelope (:func:`envelope`), so a switching band stays a band.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # before anything imports pyplot: no display here
+
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+from binform_sim.metrics import formation_error, time_to_tolerance  # noqa: E402
+from binform_sim.reference import Trajectory  # noqa: E402
+from binform_sim.scenario import Scenario  # noqa: E402
+
+Array = NDArray[np.float64]
+
+BUCKETS = 2000          # envelope buckets per curve: ~2 per pixel column of a 10 in figure
+MAX_PATH_POINTS = 5000  # stride-decimated points per position trace
+DPI = 110
+ZOOM_SECONDS = 1.0      # the zoom column of the switching figure: the last second
+AXES = "xyz"
+STYLES = ("-", "--", ":", "-.")
+
+
+# ----------------------------------------------------------------------------- run kinds
+
+@dataclass(frozen=True)
+class RunKind:
+    """Which result of the paper a scenario falls under, and which paper figures it makes."""
+
+    key: str                       # leader_only | known_velocity | case_i | case_ii | observer | other
+    result: str                    # the paper's result that covers it
+    paper_run: str | None          # A..D where the scenario is one of Sec. 6's set-ups
+    paper_figures: dict[str, str] = field(default_factory=dict)  # figure name -> "Fig. 2 [f3]"
+
+
+def run_kind(s: Scenario) -> RunKind:
+    """Classify a scenario as the paper does (Props. 1-3, Cor. 1-2, Sec. 5)."""
+    disturbed = any(d is not None for d in s.disturbances)
+    if not disturbed:
+        if s.known_to == "all":
+            return RunKind("known_velocity", "Prop. 1 (v* known to every agent)", None)
+        return RunKind("leader_only", "Prop. 2 (v* known to the leader only)", "A",
+                       {"trajectories": "Fig. 1 [fig:f2]", "switching": "Fig. 2 [fig:f3]",
+                        "velocities": "Fig. 3 [fig:f5]"})
+    if s.variant == "observer":
+        return RunKind("observer", "Sec. 5 (observer-based disturbance rejection)", "D",
+                       {"disturbance": "Fig. 8 [fig:f12]", "switching": "Fig. 9 [fig:f13]"})
+    if s.variant == "internal_model":
+        constant = not np.any(s.velocity.phi) and all(
+            not np.any(d.exosystem.phi) for d in s.disturbances if d is not None)
+        if constant:
+            return RunKind("case_i", "Prop. 3, Case I (Cor. 1: constant v* and d)", "B",
+                           {"disturbance": "Fig. 4 [fig:f7]", "switching": "Fig. 5 [fig:f8]"})
+        if s.known_to == "all" and s.m == s.n - 1:
+            return RunKind("case_ii", "Prop. 3, Case II (Cor. 2: known v*, harmonic d, tree)",
+                           "C", {"disturbance": "Fig. 6 [fig:f10]",
+                                 "switching": "Fig. 7 [fig:f11]"})
+    return RunKind("other", "none (outside the paper's results)", None)
+
+
+def applicable_figures(s: Scenario) -> list[str]:
+    """Names of the figures that make sense for this run, in report order."""
+    names = ["trajectories", "switching"]
+    if s.known_to == "leader":
+        names.append("velocities")  # with v* known to all, v^r_i = v* trivially
+    if any(d is not None for d in s.disturbances):
+        names.append("disturbance")
+    names.append("formation_error")
+    return names
+
+
+def _title(s: Scenario, name: str, what: str, like: str) -> str:
+    """'Paper Fig. N [label]: what' where the run is the paper's, else 'As paper Fig. ...'."""
+    fig = run_kind(s).paper_figures.get(name)
+    head = f"Paper {fig}" if fig else f"As paper {like} (not in the paper for this run)"
+    return f"{head}: {what}\n{s.name} (dt = {s.dt:g} s, T = {s.duration:g} s)"
+
+
+# ----------------------------------------------------------------------------- decimation
+
+def envelope(t: Array, y: Array, buckets: int = BUCKETS) -> tuple[Array, Array]:
+    """Min/max decimation of one signal: per bucket of consecutive samples, its minimum and
+    maximum in time order. Plotted as a line, a chattering signal stays a filled band."""
+    n = t.shape[0]
+    if n <= 2 * buckets:
+        return t, y
+    size = -(-n // buckets)
+    count = -(-n // size)
+    pad = count * size - n
+    if pad:
+        t = np.concatenate([t, np.full(pad, t[-1])])
+        y = np.concatenate([y, np.full(pad, y[-1])])
+    tb, yb = t.reshape(count, size), y.reshape(count, size)
+    finite = np.isfinite(yb)
+    lo = np.where(finite, yb, np.inf).argmin(axis=1)
+    hi = np.where(finite, yb, -np.inf).argmax(axis=1)
+    order = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
+    rows = np.arange(count)[:, None]
+    return tb[rows, order].ravel(), yb[rows, order].ravel()
+
+
+def upper_envelope(t: Array, y: Array, buckets: int = BUCKETS) -> tuple[Array, Array]:
+    """Per-bucket maximum only (for overlays of several chattering curves)."""
+    n = t.shape[0]
+    if n <= buckets:
+        return t, y
+    size = -(-n // buckets)
+    count = n // size
+    yb = y[:count * size].reshape(count, size)
+    tb = t[:count * size].reshape(count, size)
+    peak = np.where(np.isfinite(yb), yb, -np.inf).argmax(axis=1)
+    rows = np.arange(count)
+    return tb[rows, peak], yb[rows, peak]
+
+
+def stride(n: int, max_points: int = MAX_PATH_POINTS) -> NDArray[np.intp]:
+    """Indices of at most ~max_points evenly spaced samples, the last one included."""
+    step = max(1, -(-n // max_points))
+    idx = np.arange(0, n, step)
+    return idx if idx[-1] == n - 1 else np.append(idx, n - 1)
+
+
+def _band(ax: Axes, t: Array, y: Array, **style) -> None:
+    te, ye = envelope(t, y)
+    ax.plot(te, ye, lw=0.8, **style)
+
+
+def _tail_window(t: Array, seconds: float = ZOOM_SECONDS) -> slice:
+    return slice(int(np.searchsorted(t, t[-1] - seconds)), t.size)
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def _agent_color(i: int) -> str:
+    return f"C{i % 10}"
+
+
+def _edge_color(k: int) -> tuple[float, ...]:
+    return matplotlib.colormaps["Dark2"](k % 8)
+
+
+def _edge_label(s: Scenario, k: int) -> str:
+    head, tail = s.edges[k]
+    return rf"$\tilde z_{{{k + 1}}}$ (x{head} - x{tail})"
+
+
+# ----------------------------------------------------------------------------- Fig. 1
+
+def desired_positions(s: Scenario) -> Array:
+    """One x* with (B^T (x) I) x* = z*, centroid 0 (least squares; exact for a feasible z*)."""
+    bt = s.incidence.T
+    x_star, *_ = np.linalg.lstsq(bt, s.z_star, rcond=None)
+    return x_star - x_star.mean(axis=0)
+
+
+def _draw_formation(ax: Axes, s: Scenario, pos: Array, **style) -> None:
+    for head, tail in s.edges:
+        a, b = pos[head - 1], pos[tail - 1]
+        ax.plot([a[0], b[0]], [a[1], b[1]], **style)
+
+
+def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
+    """Paper Fig. 1: the agents in the plane, start markers, and the final formation (edges
+    between the final positions, with the desired shape overlaid in a zoom inset). For p = 1
+    positions are plotted against time; for p = 3 the first two axes are shown."""
+    s, x = scenario, traj.x
+    idx = stride(traj.t.size)
+    if s.p == 1:
+        fig = Figure(figsize=(10, 6))
+        ax = fig.add_subplot()
+        for i in range(s.n):
+            ax.plot(traj.t[idx], x[idx, i, 0], color=_agent_color(i), label=f"agent {i + 1}")
+            ax.plot(traj.t[0], x[0, i, 0], "o", mfc="none", color=_agent_color(i))
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("position x (m)")
+        ax.legend(loc="upper left")
+        ax.grid(alpha=0.3)
+        ax.set_title(_title(s, "trajectories", "positions x_i(t) (p = 1)", "Fig. 1"))
+        fig.subplots_adjust(left=0.08, right=0.97, bottom=0.09, top=0.89)
+        return _save(fig, path)
+    fig = Figure(figsize=(9, 8.5))
+    ax = fig.add_subplot()
+    final = x[-1, :, :2]
+    for i in range(s.n):
+        c = _agent_color(i)
+        ax.plot(x[idx, i, 0], x[idx, i, 1], color=c, lw=1.2, label=f"agent {i + 1}"
+                + (" (leader)" if s.leader == i + 1 else ""))
+        ax.plot(*x[0, i, :2], "o", mfc="white", color=c, ms=7)
+        ax.plot(*final[i], "s", color=c, ms=6)
+    _draw_formation(ax, s, x[0, :, :2], color="0.6", lw=0.8, ls=":")
+    _draw_formation(ax, s, final, color="k", lw=1.2)
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [Line2D([], [], marker="o", mfc="white", color="0.3", ls="", label="start"),
+                Line2D([], [], marker="s", color="0.3", ls="", label=f"t = {traj.t[-1]:g} s"),
+                Line2D([], [], color="k", lw=1.2, label="final formation (edges)")]
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.set_xlabel(r"$x_{i,1}$ (m)")
+    ax.set_ylabel(r"$x_{i,2}$ (m)")
+    what = "agents in the plane" + (" (projection on axes 1, 2)" if s.p == 3 else "")
+    ax.set_title(_title(s, "trajectories", what, "Fig. 1"), fontsize=10)
+    inset = ax.inset_axes([0.56, 0.04, 0.42, 0.42])
+    desired = desired_positions(s)[:, :2] + final.mean(axis=0)
+    _draw_formation(inset, s, desired, color="tab:red", lw=2.5, alpha=0.35)
+    _draw_formation(inset, s, final, color="k", lw=1.0)
+    for i in range(s.n):
+        inset.plot(*final[i], "s", color=_agent_color(i), ms=5)
+        inset.annotate(str(i + 1), final[i], textcoords="offset points", xytext=(4, 4),
+                       fontsize=8)
+    inset.set_aspect("equal", adjustable="datalim")
+    inset.margins(0.25)
+    inset.tick_params(labelsize=7)
+    inset.set_title(f"final formation at t = {traj.t[-1]:g} s (m)", fontsize=8)
+    handles.append(Line2D([], [], color="tab:red", lw=2.5, alpha=0.35,
+                          label="desired shape z* (inset)"))
+    ax.legend(handles=handles, loc="upper left", fontsize=8)
+    fig.subplots_adjust(left=0.09, right=0.97, bottom=0.07, top=0.92)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------- Figs. 2/5/7/9
+
+def figure_switching(traj: Trajectory, scenario: Scenario, path: Path, edge: int = 1,
+                     agent: int = 1, axis: int = 0) -> Path:
+    """Paper Figs. 2, 5, 7, 9 (labels f3, f8, f11, f13): the x-component of z~_1, sign(z~_1)
+    and agent 1's formation input u~_1 = u^_1 over the run, with the last second zoomed in to
+    show the switching between +1 and -1."""
+    s, t = scenario, traj.t
+    c = AXES[axis]
+    rows = [(traj.z_error[:, edge - 1, axis], rf"$\tilde z_{{{edge},{c}}}$ (m)", "C0"),
+            (traj.signs[:, edge - 1, axis], rf"sign $\tilde z_{{{edge},{c}}}$ (-)", "C3"),
+            (traj.u_hat[:, agent - 1, axis], rf"$\tilde u_{{{agent},{c}}}$ (-)", "C2")]
+    fig = Figure(figsize=(12, 8))
+    grid = fig.add_gridspec(3, 2, width_ratios=[3, 1.2])
+    zoom = _tail_window(t)
+    first = None
+    for r, (y, label, color) in enumerate(rows):
+        ax = fig.add_subplot(grid[r, 0], sharex=first)
+        first = first or ax
+        _band(ax, t, y, color=color, label=label.split(" (")[0])
+        ax.axvspan(t[zoom.start], t[-1], color="0.85", zorder=0)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+        zax = fig.add_subplot(grid[r, 1])
+        tz, yz = t[zoom], y[zoom]
+        if tz.size > 2 * BUCKETS:
+            _band(zax, tz, yz, color=color)
+        else:
+            zax.plot(tz, yz, color=color, lw=0.8, drawstyle="steps-post")
+        zax.grid(alpha=0.3)
+        zax.tick_params(labelsize=8)
+        if r == 0:
+            zax.set_title(f"zoom: last {ZOOM_SECONDS:g} s", fontsize=9)
+            ax.set_title(_title(s, "switching", rf"x-component of $\tilde z_{{{edge}}}$, "
+                                rf"sign $\tilde z_{{{edge}}}$ and $\tilde u_{{{agent}}}$",
+                                "Fig. 2"), fontsize=10)
+        if r == 2:
+            ax.set_xlabel("t (s)")
+            zax.set_xlabel("t (s)")
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.91, wspace=0.15,
+                        hspace=0.22)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------- Fig. 3
+
+def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
+    """Paper Fig. 3 (label f5): every agent's reference velocity v^r_i (the leader's is v*,
+    the followers' their internal-model estimate Gamma^v eta_i) against v*, per component."""
+    s, t = scenario, traj.t
+    fig = Figure(figsize=(11, 3.2 * s.p + 0.8))
+    first = None
+    for a in range(s.p):
+        ax = fig.add_subplot(s.p, 1, a + 1, sharex=first)
+        first = first or ax
+        for i in range(s.n):
+            tag = " (leader)" if s.leader == i + 1 else ""
+            _band(ax, t, traj.v_r[:, i, a], color=_agent_color(i),
+                  label=rf"$v^r_{{{i + 1}}}${tag}")
+        ax.plot(t[stride(t.size)], traj.v_star[stride(t.size), a], "k--", lw=1.5,
+                label=r"$v^*$")
+        ax.set_ylabel(rf"$v^r_{{i,{AXES[a]}}}$ (m/s)")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+        if a == 0:
+            ax.set_title(_title(s, "velocities", r"estimated reference velocities $v^r_i$ "
+                                r"and $v^*$ (x: top, y: bottom)", "Fig. 3"), fontsize=10)
+    first.figure.axes[-1].set_xlabel("t (s)")
+    fig.subplots_adjust(left=0.08, right=0.86, bottom=0.08, top=0.9, hspace=0.15)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------- Figs. 4/6/8
+
+def _x_components(gamma: Array, axis: int = 0) -> list[int]:
+    """Exosystem components that drive the given output axis (nonzero entries of Gamma)."""
+    return [int(j) for j in np.flatnonzero(gamma[axis])]
+
+
+def _agent_lines(ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbol: str) -> None:
+    """Plot (agent, component, y) curves: colour = agent, line style = component (colour =
+    component when there is one agent)."""
+    comps = sorted({j for _, j, _ in series})
+    agents = sorted({i for i, _, _ in series})
+    if len(agents) == 1 and len(comps) > 1:
+        for i, j, y in series:
+            _band(ax, t, y, color=f"C{comps.index(j) % 10}")
+        ax.legend(handles=[Line2D([], [], color=f"C{n % 10}", label=f"{symbol} comp. {j + 1}")
+                           for n, j in enumerate(comps)],
+                  loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
+        return
+    for i, j, y in series:
+        style = STYLES[comps.index(j) % len(STYLES)]
+        _band(ax, t, y, color=_agent_color(i), ls=style)
+    handles = [Line2D([], [], color=_agent_color(i), label=f"agent {i + 1}") for i in agents]
+    if len(comps) > 1:
+        handles += [Line2D([], [], color="0.3", ls=STYLES[n % len(STYLES)],
+                           label=f"{symbol} comp. {j + 1}") for n, j in enumerate(comps)]
+    ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
+
+
+def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callable[[Axes],
+                                                                                    None]]]:
+    """(y-label, draw) per panel, in the order of the paper's captions."""
+    t = traj.t
+    agents = [i for i, d in enumerate(s.disturbances) if d is not None]
+    comps = {i: _x_components(s.disturbances[i].exosystem.gamma) for i in agents}
+    identical = all(np.array_equal(traj.w_d[:, i], traj.w_d[:, agents[0]], equal_nan=True)
+                    for i in agents)
+    panels: list[tuple[str, Callable[[Axes], None]]] = []
+    if identical:
+        r = s.disturbances[agents[0]].exosystem.w0.shape[0]
+        w_series = [(agents[0], j, traj.w_d[:, agents[0], j]) for j in range(r)]
+        w_label = r"$w^d_i$ (-), same for all $i$"
+    else:
+        w_series = [(i, j, traj.w_d[:, i, j]) for i in agents for j in comps[i]]
+        w_label = r"$w^d_i$ (-), x comp."
+    panels.append((w_label, lambda ax: _agent_lines(ax, t, w_series, "w")))
+    with_theta = [i for i in agents if not np.all(np.isnan(traj.theta[:, i]))]
+    if with_theta:
+        err = traj.theta - traj.w_d
+        th = [(i, j, err[:, i, j]) for i in with_theta for j in comps[i]]
+        panels.append((r"$\tilde\theta_i$ (-), x comp.",
+                       lambda ax: _agent_lines(ax, t, th, "θ")))
+    if s.variant == "observer":
+        xe = traj.xi - traj.xi_hat
+        panels.append((r"$\tilde\xi_{i,x}$ (m/s)", lambda ax: _agent_lines(
+            ax, t, [(i, 0, xe[:, i, 0]) for i in range(s.n)
+                    if not np.all(np.isnan(xe[:, i, 0]))], "ξ")))
+    panels.append((r"$\xi_{i,x}$ (m/s)", lambda ax: _agent_lines(
+        ax, t, [(i, 0, traj.xi[:, i, 0]) for i in range(s.n)], "ξ")))
+    followers = [i for i in range(s.n) if not np.all(np.isnan(traj.eta[:, i]))]
+    if followers:
+        ee = traj.eta - traj.w_v[:, None, :]
+        vc = _x_components(s.velocity.gamma)
+        panels.append((r"$\tilde\eta_i$ (m/s), x comp.", lambda ax: _agent_lines(
+            ax, t, [(i, j, ee[:, i, j]) for i in followers for j in vc], "η")))
+
+    def edges(ax: Axes) -> None:
+        for k in range(s.m):
+            _band(ax, t, traj.z_error[:, k, 0], color=_edge_color(k), label=_edge_label(s, k))
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
+    panels.append((r"$\tilde z_{k,x}$ (m)", edges))
+    return panels
+
+
+def figure_disturbance(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
+    """Paper Figs. 4, 6, 8 (labels f7, f10, f12): the disturbance exosystem states w^d, the
+    estimation error theta~ = theta - w^d, the observer error xi~ = xi - xi^ (Sec. 5), the
+    velocity error xi, the followers' eta~ = eta - w^v and z~, x components, over time."""
+    s = scenario
+    panels = _disturbance_panels(traj, s)
+    fig = Figure(figsize=(12, 2.1 * len(panels) + 1.0))
+    first = None
+    for r, (label, draw) in enumerate(panels):
+        ax = fig.add_subplot(len(panels), 1, r + 1, sharex=first)
+        first = first or ax
+        draw(ax)
+        ax.axhline(0, color="0.5", lw=0.5)
+        ax.set_ylabel(label, fontsize=9)
+        ax.grid(alpha=0.3)
+        if r == 0:
+            names = [lbl.split(" (")[0] for lbl, _ in panels]
+            ax.set_title(_title(s, "disturbance", ", ".join(names), "Fig. 4"), fontsize=10)
+    fig.axes[-1].set_xlabel("t (s)")
+    fig.subplots_adjust(left=0.08, right=0.85, bottom=0.6 / fig.get_figheight(),
+                        top=1 - 0.75 / fig.get_figheight(), hspace=0.22)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------------- error norm
+
+def figure_formation_error(traj: Trajectory, scenario: Scenario, path: Path,
+                           tolerance: float = 0.05) -> Path:
+    """The formation error e(t) = max_k |z~_k(t)| on a log scale with the tolerance line and
+    the settling time (not a paper figure: Props. 1-3 claim e -> 0)."""
+    s, t = scenario, traj.t
+    e = formation_error(traj.z_error)
+    _, settle = time_to_tolerance(t, e, tolerance)
+    fig = Figure(figsize=(11, 4.5))
+    ax = fig.add_subplot()
+    te, ye = envelope(t, np.where(e > 0, e, np.nan))
+    ax.semilogy(te, ye, color="C0", lw=0.8, label=r"$\max_k |\tilde z_k(t)|$")
+    ax.axhline(tolerance, color="C3", ls="--", label=f"tolerance {tolerance:g} m")
+    if settle is not None:
+        ax.axvline(settle, color="C2", ls=":", label=f"stays below from t = {settle:.2f} s")
+    positive = e[e > 0]
+    if positive.size:
+        ax.set_ylim(bottom=max(np.percentile(positive, 0.5) / 2, positive.max() * 1e-6))
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(r"$\max_k |\tilde z_k|$ (m)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(f"Formation error norm (log scale); the paper proves it tends to 0\n{s.name} "
+                 f"(dt = {s.dt:g} s, T = {s.duration:g} s)", fontsize=10)
+    fig.subplots_adjust(left=0.08, right=0.97, bottom=0.12, top=0.87)
+    return _save(fig, path)
+
+
+FIGURES: dict[str, Callable[..., Path]] = {
+    "trajectories": figure_trajectories, "switching": figure_switching,
+    "velocities": figure_velocities, "disturbance": figure_disturbance,
+    "formation_error": figure_formation_error}
+
+
+def write_figures(traj: Trajectory, scenario: Scenario, out_dir: Path,
+                  tolerance: float = 0.05) -> dict[str, Path]:
+    """Every applicable figure as ``out_dir/<name>.png``; returns name -> path."""
+    out: dict[str, Path] = {}
+    for name in applicable_figures(scenario):
+        kwargs = {"tolerance": tolerance} if name == "formation_error" else {}
+        out[name] = FIGURES[name](traj, scenario, Path(out_dir) / f"{name}.png", **kwargs)
+    return out

@@ -1,0 +1,324 @@
+"""``binform bag info`` and ``binform bag play``: ros2 bag's two everyday verbs on rosbags + rclpy.
+
+``bag info`` reads a bag's metadata with rosbags (no ROS needed). ``bag play`` republishes the
+recorded CDR bytes untouched (``publisher.publish(bytes)``) on the recorded topics and types,
+paced by the recorded timestamps (which are simulation time in a binform bag) scaled by
+``--rate`` (0: as fast as possible), and keeps /clock advancing with the replay: the recorded
+/clock if the bag has one, else a synthesized one at every new timestamp.
+
+Exit codes: 0 success, 1 playback failed (no subscriber in time, a publisher error), 2 invalid
+input (not a bag, bad arguments), 130 interrupted (Ctrl-C, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from binform_sim.inspect_cli import EXIT_OK, InspectError, UsageError, guarded, ros_session
+
+CLOCK_TOPIC = "/clock"
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+LATCHED_TOPICS = ("/binform/scenario", "/binform/ready", "/binform/recorded")
+PROGRESS_PERIOD_S = 1.0
+ACK_BUDGET_S = 5.0
+
+
+def resolve_bag(path: str | Path) -> Path:
+    """The rosbag2 directory of PATH: PATH itself (it holds metadata.yaml) or PATH/bag (a run
+    directory); UsageError otherwise."""
+    path = Path(path)
+    for candidate in (path, path / "bag"):
+        if (candidate / "metadata.yaml").is_file():
+            return candidate
+    if not path.exists():
+        raise UsageError(f"{path} does not exist; pass a run directory (binform run --out DIR) "
+                         f"or its bag directory DIR/bag")
+    raise UsageError(f"{path} is neither a rosbag2 directory (no metadata.yaml) nor a run "
+                     f"directory (no bag/metadata.yaml); a recording that was killed before "
+                     f"closing its bag has no metadata and cannot be read")
+
+
+def open_reader(bag: Path) -> Any:
+    """An opened rosbags Reader, or UsageError naming why the bag cannot be read."""
+    from rosbags.rosbag2 import Reader  # noqa: PLC0415
+    from rosbags.rosbag2.errors import ReaderError  # noqa: PLC0415
+
+    try:
+        reader = Reader(bag)
+        reader.open()
+    except (ReaderError, OSError) as exc:
+        raise UsageError(f"cannot read the bag {bag}: {exc}") from None
+    return reader
+
+
+# -- bag info ----------------------------------------------------------------------------
+def _stamp(ns: int) -> str:
+    """'Jan  1 1970 00:00:01.000000000 (1.000000000)' in local time, as ros2 bag info."""
+    sec, frac = divmod(ns, 1_000_000_000)
+    text = time.strftime("%b %e %Y %H:%M:%S", time.localtime(sec))
+    return f"{text}.{frac:09d} ({sec}.{frac:09d})"
+
+
+def _size(nbytes: int) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if nbytes < 1024 or unit == "GiB":
+            return f"{nbytes:.1f} {unit}" if unit != "B" else f"{nbytes} B"
+        nbytes /= 1024
+    return ""
+
+
+def info_text(bag: Path) -> str:
+    """``ros2 bag info``'s summary of a bag, from its metadata."""
+    reader = open_reader(bag)
+    try:
+        files = [f["path"] for f in getattr(reader.storage, "files", [])] or \
+            sorted(p.name for p in bag.iterdir() if p.name != "metadata.yaml")
+        size = sum(p.stat().st_size for p in bag.iterdir() if p.is_file())
+        count = reader.message_count
+        # rosbags reports end = last + 1 ns and duration = last - first + 1 ns
+        start = reader.start_time if count else 0
+        end = reader.end_time - 1 if count else 0
+        storage_id = _storage_id(bag)
+        rows = [f"Topic: {c.topic} | Type: {c.msgtype} | Count: {c.msgcount} | "
+                f"Serialization Format: {c.ext.serialization_format}"
+                for c in reader.connections]
+        distro = reader.ros_distro or "unknown"
+    finally:
+        reader.close()
+    pad = " " * len("Topic information: ")
+    lines = [f"Files:             {', '.join(files)}", f"Bag size:          {_size(size)}",
+             f"Storage id:        {storage_id}", f"ROS Distro:        {distro}",
+             f"Duration:          {(end - start) / 1e9:.9f}s",
+             f"Start:             {_stamp(start)}", f"End:               {_stamp(end)}",
+             f"Messages:          {count}",
+             "Topic information: " + f"\n{pad}".join(rows) if rows else "Topic information:"]
+    return "\n".join([f"Path:              {bag}", *lines])
+
+
+def _storage_id(bag: Path) -> str:
+    import yaml  # noqa: PLC0415
+
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+    return str(meta.get("rosbag2_bagfile_information", {}).get("storage_identifier", "?"))
+
+
+def cmd_bag_info(args: argparse.Namespace) -> int:
+    print(info_text(resolve_bag(args.bag)))
+    return EXIT_OK
+
+
+# -- bag play ----------------------------------------------------------------------------
+def replay_qos(connection: Any) -> Any:
+    """The QoS to offer for a recorded topic: the recorded offer if the bag has one; latched
+    binform topics transient local; everything else reliable, volatile, KEEP_ALL (nothing a
+    matched subscriber can lose, as in a run)."""
+    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: PLC0415
+                           ReliabilityPolicy)
+
+    offered = list(getattr(connection.ext, "offered_qos_profiles", []) or [])
+    reliable, latched = True, connection.topic in LATCHED_TOPICS
+    if offered:
+        reliable = all(q.reliability.name != "BEST_EFFORT" for q in offered)
+        latched = all(q.durability.name == "TRANSIENT_LOCAL" for q in offered)
+    reliability = ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT
+    if latched:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, connection.msgcount),
+                          reliability=reliability, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=reliability,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+@dataclass
+class PlayPlan:
+    """What to replay: the connections, and whether to synthesize /clock."""
+
+    connections: list[Any]
+    synthesize_clock: bool
+    start: int
+    end: int
+
+
+def plan(reader: Any, topics: Sequence[str] | None, clock: bool) -> PlayPlan:
+    """The connections to replay. /clock: replayed if the bag has it and --clock (even if
+    --topics leaves it out), synthesized if it has none, dropped with --no-clock."""
+    connections = list(reader.connections)
+    available = sorted({c.topic for c in connections})
+    if topics:
+        wanted = {t if t.startswith("/") else "/" + t for t in topics}
+        missing = sorted(wanted - set(available))
+        if missing:
+            raise UsageError(f"the bag has no topic {', '.join(missing)}; it has "
+                             f"{', '.join(available)}")
+        if clock:
+            wanted.add(CLOCK_TOPIC)
+        connections = [c for c in connections if c.topic in wanted]
+    if not clock:
+        connections = [c for c in connections if c.topic != CLOCK_TOPIC]
+    has_clock = any(c.topic == CLOCK_TOPIC for c in connections)
+    count = reader.message_count
+    return PlayPlan(connections, clock and not has_clock,
+                    reader.start_time if count else 0, reader.end_time - 1 if count else 0)
+
+
+class Player:
+    """Publishes a bag's messages with their recorded timing on one rclpy node."""
+
+    def __init__(self, node: Any, reader: Any, play: PlayPlan, rate: float, quiet: bool) -> None:
+        from binform_common.message_types import message_class  # noqa: PLC0415
+        from binform_common.wire import ClockCodec  # noqa: PLC0415
+
+        self.reader, self.play, self.rate, self.quiet = reader, play, rate, quiet
+        self.node = node
+        self.publishers: dict[int, Any] = {}
+        for c in play.connections:
+            try:
+                msg_class = message_class(c.msgtype)
+            except ValueError:
+                raise InspectError(f"message type {c.msgtype} of {c.topic} is not installed "
+                                   f"in this Python environment; install its package or "
+                                   f"leave the topic out with --topics") from None
+            self.publishers[c.id] = node.create_publisher(msg_class, c.topic, replay_qos(c))
+        self.clock = None
+        if play.synthesize_clock:
+            from rclpy.qos import (DurabilityPolicy, HistoryPolicy,  # noqa: PLC0415
+                                   QoSProfile, ReliabilityPolicy)
+            self.clock = node.create_publisher(
+                message_class(CLOCK_TYPE), CLOCK_TOPIC,
+                QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.VOLATILE))
+        self._clock_codec = ClockCodec()
+        self.sent = 0
+
+    def all_publishers(self) -> list[Any]:
+        return [*self.publishers.values(), *([self.clock] if self.clock else [])]
+
+    def wait_for_subscribers(self, timeout: float) -> None:
+        """Until every replayed topic has a subscription; InspectError after ``timeout``."""
+        deadline = time.monotonic() + timeout
+        while True:
+            lonely = sorted(p.topic_name for p in self.all_publishers()
+                            if p.get_subscription_count() < 1)
+            if not lonely:
+                return
+            if time.monotonic() > deadline:
+                raise InspectError(f"no subscriber within {timeout:g} s on "
+                                   f"{', '.join(lonely[:5])}{' ...' if len(lonely) > 5 else ''}; "
+                                   f"start the subscribers first, narrow --topics, or drop "
+                                   f"--wait-for-subscribers")
+            time.sleep(0.05)
+
+    def play_once(self) -> int:
+        """One pass over the bag; the number of messages published."""
+        publishers, publish_clock, rate = self.publishers, self.clock, self.rate
+        encode = self._clock_codec.encode
+        t0, wall0 = self.play.start, time.monotonic()
+        last_stamp, next_report, sent = None, wall0 + PROGRESS_PERIOD_S, 0
+        total = sum(c.msgcount for c in self.play.connections)
+        for connection, stamp, data in self.reader.messages(connections=self.play.connections):
+            if stamp != last_stamp:
+                if rate > 0:
+                    delay = wall0 + (stamp - t0) * 1e-9 / rate - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                if publish_clock is not None:
+                    publish_clock.publish(encode(*divmod(stamp, 1_000_000_000)))
+                last_stamp = stamp
+            publishers[connection.id].publish(data)
+            sent += 1
+            if not self.quiet and sent % 256 == 0 and time.monotonic() >= next_report:
+                next_report = time.monotonic() + PROGRESS_PERIOD_S
+                print(f"played {sent}/{total} messages, bag time "
+                      f"{(stamp - t0) * 1e-9:.3f}/{(self.play.end - t0) * 1e-9:.3f} s",
+                      file=sys.stderr, flush=True)
+        self.sent += sent
+        return sent
+
+    def wait_for_acks(self, budget: float = ACK_BUDGET_S) -> None:
+        """Give subscribers the time to acknowledge the tail of the replay."""
+        from rclpy.duration import Duration  # noqa: PLC0415
+        from rclpy.qos import ReliabilityPolicy  # noqa: PLC0415
+
+        deadline = time.monotonic() + budget
+        for pub in self.all_publishers():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return
+            if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
+                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+
+
+def cmd_bag_play(args: argparse.Namespace) -> int:
+    if args.rate < 0:
+        raise UsageError(f"--rate {args.rate:g}: give a positive factor, or 0 for as fast as "
+                         f"possible")
+    if args.delay < 0:
+        raise UsageError(f"--delay {args.delay:g}: give 0 or more seconds")
+    bag = resolve_bag(args.bag)
+    reader = open_reader(bag)
+    try:
+        play = plan(reader, args.topics, args.clock)
+        with ros_session(args.domain_id, "bag_play") as node:
+            player = Player(node, reader, play, args.rate, args.quiet)
+            if args.wait_for_subscribers:
+                player.wait_for_subscribers(args.timeout)
+            time.sleep(args.delay)
+            started, passes = time.monotonic(), 0
+            try:
+                while True:
+                    player.play_once()
+                    passes += 1
+                    if not args.loop:
+                        break
+                player.wait_for_acks()
+            except KeyboardInterrupt:
+                print(f"stopped after {player.sent} messages", file=sys.stderr, flush=True)
+                raise
+            wall = time.monotonic() - started
+    finally:
+        reader.close()
+    topics = len(play.connections) + (1 if play.synthesize_clock else 0)
+    print(f"played {player.sent} messages on {topics} topics of {bag} in {wall:.2f} s "
+          f"({player.sent / wall if wall > 0 else 0:.0f} msg/s"
+          f"{', /clock synthesized' if play.synthesize_clock else ''})", file=sys.stderr)
+    return EXIT_OK
+
+
+# -- argparse ----------------------------------------------------------------------------
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``bag`` (info, play) to the binform CLI."""
+    bag = subparsers.add_parser("bag", help="inspect and replay recorded runs (ros2 bag)")
+    bsub = bag.add_subparsers(dest="bag_command", required=True, metavar="SUBCOMMAND")
+
+    p = bsub.add_parser("info", help="files, duration, message counts per topic")
+    p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
+    p.set_defaults(func=guarded(cmd_bag_info))
+
+    p = bsub.add_parser("play", help="republish a bag's messages with their recorded timing")
+    p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
+    p.add_argument("--rate", "-r", type=float, default=1.0,
+                   help="playback speed factor (default 1: real time of the recorded "
+                        "stamps; 0: as fast as possible)")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", default=None,
+                   help="replay only these topics (and /clock unless --no-clock)")
+    p.add_argument("--loop", "-l", action="store_true", help="replay until Ctrl-C")
+    p.add_argument("--clock", action=argparse.BooleanOptionalAction, default=True,
+                   help="publish /clock with the replay: the recorded one, or synthesized if "
+                        "the bag has none (default); --no-clock publishes no /clock at all")
+    p.add_argument("--wait-for-subscribers", action="store_true",
+                   help="start only when every replayed topic has a subscriber")
+    p.add_argument("--delay", type=float, default=1.0,
+                   help="seconds between creating the publishers and the first message, for "
+                        "discovery (default 1)")
+    p.add_argument("--timeout", type=float, default=10.0,
+                   help="seconds --wait-for-subscribers waits (default 10)")
+    p.add_argument("--domain-id", type=int, default=None,
+                   help="ROS domain (default: ROS_DOMAIN_ID from the environment, else 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=guarded(cmd_bag_play))
+

@@ -1,0 +1,583 @@
+"""``binform topic ...`` and ``binform node ...``: the ros2 CLI's graph tools on rclpy alone.
+
+The PyPI rclpy ships no ros2 command line, so these rebuild ``ros2 topic list/echo/hz/info``
+and ``ros2 node list/info`` on rclpy's graph API. There is no daemon: each command starts a
+node, waits until discovery has settled (the answer stopped changing for ``--settle`` s)
+or ``--timeout`` s have passed, answers and exits. Unless the environment says otherwise the
+commands discover the way ``binform run`` does (localhost only, UDPv4); ROS_DOMAIN_ID
+comes from the environment or ``--domain-id``.
+
+Exit codes: 0 success, 1 nothing to inspect (nothing discovered in time), 2 invalid
+arguments, 130 interrupted (Ctrl-C, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from typing import TYPE_CHECKING, Any, TypeVar
+
+if TYPE_CHECKING:  # rclpy costs ~0.5 s to import: only inside the commands
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+
+EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
+DEFAULT_TIMEOUT_S = 10.0
+DEFAULT_SETTLE_S = 1.0
+POLL_S = 0.1
+ECHO_DEPTH = 100
+T = TypeVar("T")
+
+
+class InspectError(RuntimeError):
+    """Nothing to inspect: exit 1 with a message that says what is missing and what to try."""
+
+
+class UsageError(ValueError):
+    """Invalid arguments found after parsing: exit 2."""
+
+
+# -- ROS session -------------------------------------------------------------------------
+def discovery_defaults() -> None:
+    """Discover like ``binform run`` (localhost, UDPv4) unless the environment says otherwise."""
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
+    os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+
+
+def domain_of(domain_id: int | None) -> int:
+    """The ROS_DOMAIN_ID a command uses: ``--domain-id`` or the environment (default 0)."""
+    if domain_id is not None:
+        return domain_id
+    try:
+        return int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
+    except ValueError:
+        raise UsageError(f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']!r} is not a number; "
+                         f"set it to 0..232 or pass --domain-id") from None
+
+
+@contextmanager
+def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
+    """A private rclpy context and one hidden node (no rosout, no parameter or type
+    description services); torn down however the block ends."""
+    discovery_defaults()
+    domain = domain_of(domain_id)
+    if not 0 <= domain <= 232:
+        raise UsageError(f"ROS domain {domain} is outside 0..232")
+    import rclpy  # noqa: PLC0415
+    from rclpy.context import Context  # noqa: PLC0415
+    from rclpy.node import Node  # noqa: PLC0415
+    from rclpy.parameter import Parameter  # noqa: PLC0415
+    from rclpy.signals import SignalHandlerOptions  # noqa: PLC0415
+
+    context = Context()
+    rclpy.init(context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    try:
+        node = Node(f"_binform_{role}_{os.getpid()}", context=context, enable_rosout=False,
+                    start_parameter_services=False,
+                    parameter_overrides=[Parameter("start_type_description_service",
+                                                   value=False)])
+        yield node
+    finally:
+        if node is not None:
+            node.destroy_node()
+        context.try_shutdown()
+
+
+def settled(fetch: Callable[[], T], timeout: float, settle: float,
+            ready: Callable[[T], bool] = bool) -> T | None:
+    """Poll ``fetch()`` until it is ``ready`` and unchanged for ``settle`` s. At ``timeout``:
+    the last ready answer (discovery may still be trickling in), or None if none was."""
+    deadline = time.monotonic() + timeout
+    last: T | None = None
+    since = time.monotonic()
+    while True:
+        now = time.monotonic()
+        value = fetch()
+        if not ready(value):
+            last = None
+        elif value != last:
+            last, since = value, now
+        elif now - since >= settle:
+            return value
+        if now >= deadline:
+            return last
+        time.sleep(POLL_S)
+
+
+def nothing_found(what: str, timeout: float) -> InspectError:
+    domain = os.environ.get("ROS_DOMAIN_ID", "0")
+    return InspectError(f"{what} on ROS_DOMAIN_ID {domain} within {timeout:g} s. Is a run "
+                        f"active there (binform run SCENARIO --out DIR --domain-id {domain})? "
+                        f"Check ROS_DOMAIN_ID (or --domain-id) and ROS_AUTOMATIC_DISCOVERY_RANGE, "
+                        f"or wait longer with --timeout")
+
+
+def full_topic(name: str) -> str:
+    """'/x/y' for 'x/y' or '/x/y' (the root namespace); UsageError if it is not a valid name."""
+    from rclpy.exceptions import InvalidTopicNameException  # noqa: PLC0415
+    from rclpy.validate_full_topic_name import validate_full_topic_name  # noqa: PLC0415
+
+    topic = name if name.startswith("/") else "/" + name
+    try:
+        validate_full_topic_name(topic)
+    except InvalidTopicNameException as exc:
+        raise UsageError(f"{name!r} is not a valid topic name: {exc}") from None
+    return topic
+
+
+def hidden(name: str) -> bool:
+    return any(token.startswith("_") for token in name.split("/"))
+
+
+# -- topic list / info -------------------------------------------------------------------
+def topics_and_types(node: Node, include_hidden: bool) -> list[tuple[str, list[str]]]:
+    return sorted((name, sorted(types)) for name, types in node.get_topic_names_and_types()
+                  if include_hidden or not hidden(name))
+
+
+def cmd_topic_list(args: argparse.Namespace) -> int:
+    with ros_session(args.domain_id, "topic_list") as node:
+        found = settled(lambda: topics_and_types(node, args.include_hidden_topics),
+                        args.timeout, args.settle)
+    if not found:
+        raise nothing_found("no topics discovered", args.timeout)
+    for name, types in found:
+        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return EXIT_OK
+
+
+def _qos_lines(qos: Any) -> list[str]:
+    from rclpy.qos import HistoryPolicy  # noqa: PLC0415
+
+    history = (f"{qos.history.name} ({qos.depth})" if qos.history == HistoryPolicy.KEEP_LAST
+               else qos.history.name)
+    return ["QoS profile:", f"  Reliability: {qos.reliability.name}",
+            f"  History (Depth): {history}", f"  Durability: {qos.durability.name}",
+            f"  Lifespan: {qos.lifespan}", f"  Deadline: {qos.deadline}",
+            f"  Liveliness: {qos.liveliness.name}",
+            f"  Liveliness lease duration: {qos.liveliness_lease_duration}"]
+
+
+def endpoint_text(info: Any) -> str:
+    """One endpoint as ``ros2 topic info -v`` prints it."""
+    gid = ".".join(f"{b:02x}" for b in info.endpoint_gid)
+    return "\n".join([f"Node name: {info.node_name}", f"Node namespace: {info.node_namespace}",
+                      f"Topic type: {info.topic_type}",
+                      f"Topic type hash: {info.topic_type_hash}",
+                      f"Endpoint type: {info.endpoint_type.name}", f"GID: {gid}",
+                      *_qos_lines(info.qos_profile)])
+
+
+def _endpoint_key(info: Any) -> tuple:
+    return (info.endpoint_type.name, info.node_namespace, info.node_name, info.topic_type,
+            tuple(info.endpoint_gid))
+
+
+def cmd_topic_info(args: argparse.Namespace) -> int:
+    topic = full_topic(args.topic)
+    with ros_session(args.domain_id, "topic_info") as node:
+        found = settled(lambda: (sorted(node.get_publishers_info_by_topic(topic),
+                                        key=_endpoint_key),
+                                 sorted(node.get_subscriptions_info_by_topic(topic),
+                                        key=_endpoint_key)),
+                        args.timeout, args.settle, ready=lambda v: bool(v[0] or v[1]))
+    if found is None:
+        raise nothing_found(f"no publisher or subscription of {topic} discovered", args.timeout)
+    pubs, subs = found
+    types = sorted({i.topic_type for i in [*pubs, *subs]})
+    if not args.verbose:
+        print(f"Type: {', '.join(types)}\nPublisher count: {len(pubs)}\n"
+              f"Subscription count: {len(subs)}")
+        return EXIT_OK
+    print(f"Type: {', '.join(types)}\n\nPublisher count: {len(pubs)}\n")
+    for info in pubs:
+        print(endpoint_text(info) + "\n")
+    print(f"Subscription count: {len(subs)}\n")
+    for info in subs:
+        print(endpoint_text(info) + "\n")
+    return EXIT_OK
+
+
+# -- echo / hz: subscriptions that adapt to the publishers -------------------------------
+def adapted_qos(publishers: Sequence[Any], depth: int) -> QoSProfile:
+    """What ``ros2 topic echo`` asks for: reliable (transient local) only if every publisher
+    offers it, else best effort (volatile); a warning when the publishers disagree."""
+    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: PLC0415
+                           ReliabilityPolicy)
+
+    reliable = sum(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
+    latched = sum(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                  for p in publishers)
+    n = len(publishers)
+    if 0 < reliable < n:
+        print("warning: some, but not all, publishers offer RELIABLE reliability; falling "
+              "back to BEST_EFFORT: messages may be lost", file=sys.stderr)
+    if 0 < latched < n:
+        print("warning: some, but not all, publishers offer TRANSIENT_LOCAL durability; "
+              "falling back to VOLATILE: latched messages may be missed", file=sys.stderr)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=(ReliabilityPolicy.RELIABLE if n and reliable == n
+                                   else ReliabilityPolicy.BEST_EFFORT),
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if n and latched == n
+                                  else DurabilityPolicy.VOLATILE))
+
+
+def wait_for_publishers(node: Node, topic: str, timeout: float,
+                        settle: float) -> list[Any]:
+    """The publishers of ``topic`` once at least one is discovered (and the set settled a
+    little); InspectError after ``timeout``."""
+    found = settled(lambda: sorted(node.get_publishers_info_by_topic(topic), key=_endpoint_key),
+                    timeout, min(settle, 0.3))
+    if not found:
+        raise nothing_found(f"no publisher of {topic} discovered", timeout)
+    return found
+
+
+def resolve_type(topic: str, publishers: Sequence[Any], given: str | None) -> type:
+    """The message class: the given type, else the one type the publishers agree on."""
+    from binform_common.message_types import message_class  # noqa: PLC0415
+
+    types = sorted({p.topic_type for p in publishers})
+    if given is None and len(types) != 1:
+        raise InspectError(f"{topic} is published with {len(types)} types ({', '.join(types)}); "
+                           f"name the one to use: binform topic echo {topic} TYPE")
+    msgtype = given or types[0]
+    try:
+        return message_class(msgtype)
+    except ValueError:
+        raise InspectError(f"message type {msgtype!r} of {topic} is not installed in this "
+                           f"Python environment; install its message package") from None
+
+
+def to_plain(value: Any) -> Any:
+    """A message as nested dicts/lists of Python scalars, fields in definition order."""
+    if hasattr(value, "get_fields_and_field_types"):
+        return {name: to_plain(getattr(value, name))
+                for name in value.get_fields_and_field_types()}
+    if hasattr(value, "tolist"):  # numpy arrays and scalars, array.array
+        return value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [to_plain(v) for v in value]
+    if isinstance(value, bytes):
+        return list(value)
+    return value
+
+
+def message_yaml(msg: Any) -> str:
+    """``ros2 topic echo``'s block YAML of one message (without the ``---``)."""
+    import yaml  # noqa: PLC0415
+
+    return yaml.safe_dump(to_plain(msg), sort_keys=False, default_flow_style=False,
+                          allow_unicode=True, width=math.inf)
+
+
+def flatten(value: Any, prefix: str = "") -> list[tuple[str, Any]]:
+    """(dotted.name[index], scalar) pairs of a plain message, in field order."""
+    if isinstance(value, dict):
+        return [pair for key, v in value.items()
+                for pair in flatten(v, f"{prefix}.{key}" if prefix else key)]
+    if isinstance(value, list):
+        return [pair for i, v in enumerate(value) for pair in flatten(v, f"{prefix}[{i}]")]
+    return [(prefix, value)]
+
+
+def _csv_cell(value: Any) -> Any:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else value
+
+
+class EchoPrinter:
+    """Prints each message as YAML + ``---``, or as a CSV row after a header line."""
+
+    def __init__(self, as_csv: bool) -> None:
+        self.as_csv = as_csv
+        self.count = 0
+        self._csv = csv.writer(sys.stdout, lineterminator="\n")
+
+    def __call__(self, msg: Any) -> None:
+        if self.as_csv:
+            pairs = flatten(to_plain(msg))
+            if self.count == 0:
+                self._csv.writerow(name for name, _ in pairs)
+            self._csv.writerow(_csv_cell(v) for _, v in pairs)
+        else:
+            sys.stdout.write(message_yaml(msg) + "---\n")
+        sys.stdout.flush()
+        self.count += 1
+
+
+def cmd_topic_echo(args: argparse.Namespace) -> int:
+    topic = full_topic(args.topic)
+    count = 1 if args.once else args.count
+    if count is not None and count < 1:
+        raise UsageError(f"--count {count}: give at least 1")
+    with ros_session(args.domain_id, "topic_echo") as node:
+        publishers = wait_for_publishers(node, topic, args.timeout, args.settle)
+        msg_class = resolve_type(topic, publishers, args.type)
+        printer = EchoPrinter(args.csv)
+        node.create_subscription(msg_class, topic, printer, adapted_qos(publishers, ECHO_DEPTH))
+        spin_until(node, lambda: count is not None and printer.count >= count)
+    return EXIT_OK
+
+
+def spin_until(node: Node, done: Callable[[], bool], duration: float | None = None,
+               tick: Callable[[], None] = lambda: None) -> None:
+    """Spin ``node`` on its own executor until ``done()`` or ``duration`` s have passed,
+    calling ``tick()`` after every wake-up."""
+    from rclpy.executors import SingleThreadedExecutor  # noqa: PLC0415
+
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    started = time.monotonic()
+    try:
+        while not done() and (duration is None or time.monotonic() - started < duration):
+            executor.spin_once(timeout_sec=POLL_S)
+            tick()
+    finally:
+        executor.shutdown(timeout_sec=0)
+
+
+class RateMeter:
+    """Receive times (monotonic) of the last ``window`` + 1 messages; ros2 topic hz's stats."""
+
+    def __init__(self, window: int) -> None:
+        self.times: deque[int] = deque(maxlen=window + 1)
+        self.total = 0
+
+    def __call__(self, _msg: object) -> None:
+        self.times.append(time.monotonic_ns())
+        self.total += 1
+
+    def stats(self) -> tuple[float, float, float, float, int] | None:
+        """(rate, min, max, std dev of the period, window) or None below 2 messages."""
+        if len(self.times) < 2:
+            return None
+        stamps = list(self.times)
+        periods = [(b - a) * 1e-9 for a, b in zip(stamps, stamps[1:])]
+        mean = sum(periods) / len(periods)
+        std = math.sqrt(sum((p - mean) ** 2 for p in periods) / len(periods))
+        return (1.0 / mean if mean > 0 else math.inf, min(periods), max(periods), std,
+                len(periods))
+
+
+def format_rate(stats: tuple[float, float, float, float, int]) -> str:
+    rate, low, high, std, window = stats
+    return (f"average rate: {rate:.3f}\n\tmin: {low:.3f}s max: {high:.3f}s "
+            f"std dev: {std:.5f}s window: {window}")
+
+
+def cmd_topic_hz(args: argparse.Namespace) -> int:
+    topic = full_topic(args.topic)
+    if args.window < 1:
+        raise UsageError(f"--window {args.window}: give at least 1 period")
+    if args.duration is not None and args.duration <= 0:
+        raise UsageError(f"--duration {args.duration:g}: give a positive number of seconds")
+    with ros_session(args.domain_id, "topic_hz") as node:
+        publishers = wait_for_publishers(node, topic, args.timeout, args.settle)
+        msg_class = resolve_type(topic, publishers, args.type)
+        meter = RateMeter(args.window)
+        node.create_subscription(msg_class, topic, meter, adapted_qos(publishers, ECHO_DEPTH),
+                                 raw=True)
+        progress = {"at": time.monotonic(), "printed": 0}
+
+        def report() -> None:
+            if time.monotonic() - progress["at"] < args.period:
+                return
+            progress["at"] = time.monotonic()
+            stats = meter.stats()
+            if meter.total == progress["printed"]:
+                print("no new messages", flush=True)
+            elif stats is not None:
+                print(format_rate(stats), flush=True)
+            progress["printed"] = meter.total
+        spin_until(node, lambda: False, args.duration, report)
+    stats = meter.stats()
+    if stats is None:
+        raise InspectError(f"{meter.total} message(s) on {topic} in {args.duration:g} s: "
+                           f"no rate (is the run stepping?)")
+    print(format_rate(stats), flush=True)
+    return EXIT_OK
+
+
+# -- node list / info --------------------------------------------------------------------
+def full_node_name(namespace: str, name: str) -> str:
+    return f"{namespace.rstrip('/')}/{name}"
+
+
+def visible_nodes(node: Node, include_hidden: bool) -> list[str]:
+    own = full_node_name(node.get_namespace(), node.get_name())
+    return sorted({full_node_name(ns, name) for name, ns in node.get_node_names_and_namespaces()
+                   if full_node_name(ns, name) != own and (include_hidden or not hidden(name))})
+
+
+def cmd_node_list(args: argparse.Namespace) -> int:
+    with ros_session(args.domain_id, "node_list") as node:
+        found = settled(lambda: visible_nodes(node, args.all), args.timeout, args.settle)
+    if not found:
+        raise nothing_found("no nodes discovered", args.timeout)
+    print("\n".join(found))
+    return EXIT_OK
+
+
+def split_node_name(text: str) -> tuple[str, str]:
+    """('/ns', 'name') of '/ns/name', 'ns/name' or 'name'."""
+    from rclpy.exceptions import InvalidNamespaceException, InvalidNodeNameException  # noqa
+    from rclpy.validate_namespace import validate_namespace  # noqa: PLC0415
+    from rclpy.validate_node_name import validate_node_name  # noqa: PLC0415
+
+    full = text if text.startswith("/") else "/" + text
+    namespace, _, name = full.rpartition("/")
+    namespace = namespace or "/"
+    try:
+        validate_namespace(namespace)
+        validate_node_name(name)
+    except (InvalidNamespaceException, InvalidNodeNameException) as exc:
+        raise UsageError(f"{text!r} is not a valid node name: {exc}") from None
+    return namespace, name
+
+
+def node_interfaces(node: Node, name: str, namespace: str,
+                    include_hidden: bool) -> dict[str, list[tuple[str, list[str]]]] | None:
+    """Subscribers, publishers, service servers and clients of a node; None if unknown."""
+    from rclpy.node import NodeNameNonExistentError  # noqa: PLC0415
+
+    queries = {"Subscribers": node.get_subscriber_names_and_types_by_node,
+               "Publishers": node.get_publisher_names_and_types_by_node,
+               "Service Servers": node.get_service_names_and_types_by_node,
+               "Service Clients": node.get_client_names_and_types_by_node}
+    try:
+        return {title: sorted((topic, sorted(types)) for topic, types in query(name, namespace)
+                              if include_hidden or not hidden(topic))
+                for title, query in queries.items()}
+    except NodeNameNonExistentError:
+        return None
+
+
+def cmd_node_info(args: argparse.Namespace) -> int:
+    namespace, name = split_node_name(args.node)
+    full = full_node_name(namespace, name)
+    with ros_session(args.domain_id, "node_info") as node:
+        found = settled(lambda: node_interfaces(node, name, namespace, args.include_hidden),
+                        args.timeout, args.settle, ready=lambda v: v is not None)
+        if found is None:
+            others = visible_nodes(node, False)
+            raise InspectError(f"node {full} not found within {args.timeout:g} s on "
+                               f"ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')}; "
+                               f"nodes seen: {', '.join(others) or 'none'} (binform node list)")
+        twins = sum(full_node_name(ns, n) == full
+                    for n, ns in node.get_node_names_and_namespaces())
+    if twins > 1:
+        print(f"warning: {twins} nodes are named {full}; this is the union of their "
+              f"interfaces", file=sys.stderr)
+    print(full)
+    for title, entries in found.items():
+        print(f"  {title}:")
+        for topic, types in entries:
+            print(f"    {topic}: {', '.join(types)}")
+    return EXIT_OK
+
+
+# -- argparse ----------------------------------------------------------------------------
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a positive number")
+    return value
+
+
+def _common(p: argparse.ArgumentParser, settle: bool = True) -> None:
+    p.add_argument("--timeout", type=_positive, default=DEFAULT_TIMEOUT_S,
+                   help=f"seconds to wait for discovery (default {DEFAULT_TIMEOUT_S:g})")
+    if settle:
+        p.add_argument("--settle", type=_positive, default=DEFAULT_SETTLE_S,
+                       help="discovery is done when the answer stays the same this many "
+                            f"seconds (default {DEFAULT_SETTLE_S:g})")
+    p.add_argument("--domain-id", type=int, default=None,
+                   help="ROS domain (default: ROS_DOMAIN_ID from the environment, else 0)")
+
+
+def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    """Errors to stderr with the exit code of their kind (1 nothing found, 2 bad arguments)."""
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return func(args)
+        except UsageError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_INVALID
+        except InspectError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_FAILED
+        except BrokenPipeError:  # `binform topic echo ... | head`: stop quietly
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return EXIT_OK
+    return run
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``topic`` (list, echo, hz, info) and ``node`` (list, info) to the binform CLI."""
+    topic = subparsers.add_parser("topic", help="inspect the live topics of a run (ros2 topic)")
+    tsub = topic.add_subparsers(dest="topic_command", required=True, metavar="SUBCOMMAND")
+
+    p = tsub.add_parser("list", help="names (and types) of the discovered topics")
+    p.add_argument("-t", "--show-types", action="store_true", help="also show each type")
+    p.add_argument("--include-hidden-topics", action="store_true",
+                   help="also topics with a token starting with '_'")
+    _common(p)
+    p.set_defaults(func=guarded(cmd_topic_list))
+
+    p = tsub.add_parser("echo", help="print the messages of a topic (YAML or CSV)")
+    p.add_argument("topic", help="topic name, e.g. /agent_1/odom")
+    p.add_argument("type", nargs="?", default=None,
+                   help="message type, e.g. nav_msgs/msg/Odometry (default: from the graph)")
+    p.add_argument("--once", action="store_true", help="print one message and exit")
+    p.add_argument("--count", type=int, default=None, help="exit after N messages")
+    p.add_argument("--csv", action="store_true",
+                   help="one CSV row per message, after a header of flattened field names")
+    _common(p)
+    p.set_defaults(func=guarded(cmd_topic_echo))
+
+    p = tsub.add_parser("hz", help="receive rate of a topic")
+    p.add_argument("topic", help="topic name, e.g. /clock")
+    p.add_argument("type", nargs="?", default=None, help="message type (default: from the graph)")
+    p.add_argument("--window", "-w", type=int, default=10000,
+                   help="periods the statistics cover (default 10000)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="stop after S seconds of measuring and print the final statistics")
+    p.add_argument("--period", type=_positive, default=1.0,
+                   help="seconds between printed statistics (default 1)")
+    _common(p)
+    p.set_defaults(func=guarded(cmd_topic_hz))
+
+    p = tsub.add_parser("info", help="type, publishers and subscriptions of a topic")
+    p.add_argument("topic", help="topic name")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="every endpoint's node, type, GID and QoS")
+    _common(p)
+    p.set_defaults(func=guarded(cmd_topic_info))
+
+    node = subparsers.add_parser("node", help="inspect the live nodes of a run (ros2 node)")
+    nsub = node.add_subparsers(dest="node_command", required=True, metavar="SUBCOMMAND")
+    p = nsub.add_parser("list", help="fully qualified names of the discovered nodes")
+    p.add_argument("-a", "--all", action="store_true", help="also hidden nodes ('_...')")
+    _common(p)
+    p.set_defaults(func=guarded(cmd_node_list))
+    p = nsub.add_parser("info", help="what a node publishes, subscribes to and serves")
+    p.add_argument("node", help="node name, e.g. /agent_2")
+    p.add_argument("--include-hidden", action="store_true",
+                   help="also hidden topics and services")
+    _common(p)
+    p.set_defaults(func=guarded(cmd_node_info))
