@@ -23,6 +23,7 @@ setup(
         'console_scripts': [
             'plant_sim = binform_sim.node:main',
             'binform = binform_sim.cli:main',
+            'recorder = binform_sim.recorder:main',
         ],
     },
 )
