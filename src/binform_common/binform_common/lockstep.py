@@ -39,6 +39,7 @@ from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
@@ -86,6 +87,8 @@ class LockstepNode:
         self._expected: list[tuple[Publisher, int]] = []
         self._inputs: list[Subscription] = []
         self.rescued = 0
+        self._until: Future | None = None
+        self._done: Callable[[], bool] = lambda: False
         self.log = self.node.get_logger()
 
     # -- parameters ---------------------------------------------------------------------
@@ -112,7 +115,8 @@ class LockstepNode:
     def subscription(self, msg_type: type, topic: str, callback: Callable[[bytes], None],
                      qos: QoSProfile = STEP_QOS) -> Subscription:
         """A raw (serialized bytes) subscription that start-up waits on for a publisher."""
-        sub = self.node.create_subscription(msg_type, topic, callback, qos, raw=True)
+        sub = self.node.create_subscription(msg_type, topic, self.notifying(callback), qos,
+                                            raw=True)
         self._inputs.append(sub)
         return sub
 
@@ -132,6 +136,15 @@ class LockstepNode:
             override(Time(seconds=sec, nanoseconds=nanosec))
         self.subscription(Clock, topics.CLOCK, on_clock)
 
+    def notifying(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
+        """``callback``, then end the current :meth:`spin_until` if its condition now holds."""
+        def handle(message: Any) -> None:
+            callback(message)
+            until = self._until
+            if until is not None and not until.done() and self._done():
+                until.set_result(True)
+        return handle
+
     def _unmatched(self) -> list[str]:
         missing = [f"{p.topic_name} has {p.get_subscription_count()} of {n} subscribers"
                    for p, n in self._expected if p.get_subscription_count() < n]
@@ -147,6 +160,7 @@ class LockstepNode:
         (done() false) when stopping."""
         last, last_change = progress(), time.monotonic()
         rescued_at = last_change
+        self._done = done
         while not done():
             if self.stopping:
                 return
@@ -160,7 +174,12 @@ class LockstepNode:
             elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
                 self.take_pending()
                 rescued_at = now
-            self.executor.spin_once(timeout_sec=self.POLL)
+            # Callbacks run inside the executor's C++ loop until a callback finds done()
+            # true (see subscription()), instead of one Python iteration per message.
+            self._until = Future()
+            if not done():
+                self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
+            self._until = None
 
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event: a
@@ -228,4 +247,5 @@ def run_node(factory: Callable[[], LockstepNode], body: Callable[[Any], None]) -
     finally:
         if node is not None:
             node.close()
+        print(f"cpu_s {time.process_time():.3f}", flush=True)
     return code

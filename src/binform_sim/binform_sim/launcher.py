@@ -175,6 +175,7 @@ class Launcher:
         self.started = self.finished = 0.0
         self.plant_wall_s: float | None = None
         self.steps_done = 0
+        self.cpu_s: dict[str, float] = {}
 
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
         command = [sys.executable, "-m", node.module, "--ros-args", "-r", f"__node:={node.name}",
@@ -194,7 +195,9 @@ class Launcher:
                 log.write(line)
                 log.flush()
                 node.lines = (node.lines + [line.rstrip()])[-30:]
-                if node.name == "plant_sim":
+                if line.startswith("cpu_s "):
+                    self.cpu_s[node.name] = float(line.split()[1])
+                elif node.name == "plant_sim":
                     self._parse_plant(line)
 
     def _parse_plant(self, line: str) -> None:
@@ -258,7 +261,7 @@ class Launcher:
         return {"domain_id": domain, "exit_codes": codes, "interrupted": self.interrupted,
                 "failed": sorted(failed) or sorted(k for k, v in codes.items() if v not in (0,)),
                 "wall_time_s": self.finished - self.started, "plant_wall_s": self.plant_wall_s,
-                "steps_done": self.steps_done}
+                "steps_done": self.steps_done, "cpu_s": dict(sorted(self.cpu_s.items()))}
 
     def _on_interrupt(self, signum: int, frame: object) -> None:
         self.interrupted = True

@@ -64,11 +64,12 @@ class PlantSimNode(LockstepNode):
             self.subscription(WrenchStamped, topics.force(i),
                               lambda data, i=i: self._on_command(self._u, i, data))
         self._announced: set[str] = set()
-        self.node.create_subscription(String, topics.READY,
-                                      lambda msg: self._announced.add(msg.data), LATCHED_QOS)
+        self.node.create_subscription(String, topics.READY, self.notifying(
+            lambda msg: self._announced.add(msg.data)), LATCHED_QOS)
         self._recorder_done = -1
         if self.recorded:
-            self.node.create_subscription(UInt64, RECORDED_TOPIC, self._on_recorded, LATCHED_QOS)
+            self.node.create_subscription(UInt64, RECORDED_TOPIC,
+                                          self.notifying(self._on_recorded), LATCHED_QOS)
         scenario = self.parameter("scenario_yaml", "")
         self._scenario_pub = self.node.create_publisher(String, topics.SCENARIO, LATCHED_QOS)
         self._scenario_pub.publish(String(data=scenario))
