@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from binform_sim import bag_tools, inspect_cli
+from binform_sim.analysis import cli as analysis_cli
 from binform_sim.scenario import Scenario, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -52,31 +53,23 @@ def cmd_reference(args: argparse.Namespace) -> int:
         trajectory = run_reference(scenario, progress=bar.update)
     wall = time.perf_counter() - started
     trajectory.save(out / "trajectory.npz")
-    metrics = _write_metrics(out, trajectory, args.tolerance, {
+    (out / "scenario.yaml").write_text(Path(args.scenario).read_text())
+    from binform_sim.analysis.report import analyze_run  # noqa: PLC0415 - matplotlib
+
+    metrics = analyze_run(out, args.tolerance, run_info={
         "kind": "reference", "scenario": scenario.name, "dt": scenario.dt,
         "duration": scenario.duration, "steps": scenario.steps, "wall_time_s": wall,
         "steps_per_s": scenario.steps / wall})
-    (out / "scenario.yaml").write_text(Path(args.scenario).read_text())
     fe = metrics["formation_error"]
-    print(f"wrote {out}/trajectory.npz, {out}/metrics.json: tail max |z~| = "
+    print(f"wrote {out}/trajectory.npz, {out}/metrics.json, {out}/report.md: tail max |z~| = "
           f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
           f"{fe['settling_time']} s ({scenario.steps / wall:.0f} steps/s)")
     return EXIT_OK
 
 
-def _write_metrics(out: Path, trajectory, tolerance: float, run: dict) -> dict:
-    from binform_sim.metrics import compute_metrics  # noqa: PLC0415
-
-    metrics = compute_metrics(trajectory, tolerance=tolerance)
-    metrics["run"] = run
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    return metrics
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     import shutil  # noqa: PLC0415
 
-    from binform_sim.bag_reader import read_trajectory  # noqa: PLC0415
     from binform_sim.launcher import Launcher, RunOptions, claimed_domain  # noqa: PLC0415
     from binform_sim.progress import Progress  # noqa: PLC0415
 
@@ -125,10 +118,12 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"ROS_DOMAIN_ID {summary['domain_id']}", file=sys.stderr)
     if args.no_record:
         return EXIT_OK
-    _, trajectory = read_trajectory(bag)
-    metrics = _write_metrics(out, trajectory, args.tolerance, summary)
+    from binform_sim.analysis.report import analyze_run  # noqa: PLC0415 - matplotlib
+
+    metrics = analyze_run(out, args.tolerance, run_info=summary)
     fe = metrics["formation_error"]
-    print(f"bag: {bag}\nmetrics: {out}/metrics.json (tail max |z~| = {fe['tail_max']:.4g}, "
+    print(f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
+          f"(tail max |z~| = {fe['tail_max']:.4g}, "
           f"settles below {args.tolerance:g} at t = {fe['settling_time']} s)")
     return EXIT_OK
 
@@ -169,6 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_run)
     inspect_cli.register(sub)
     bag_tools.register(sub)
+    analysis_cli.register(sub)
     return parser
 
 

@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # rclpy costs ~0.5 s to import: only inside the commands
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 DEFAULT_TIMEOUT_S = 10.0
-DEFAULT_SETTLE_S = 1.0
+DEFAULT_SETTLE_S = 1.5
 POLL_S = 0.1
 ECHO_DEPTH = 100
 T = TypeVar("T")
@@ -71,6 +71,7 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
     domain = domain_of(domain_id)
     if not 0 <= domain <= 232:
         raise UsageError(f"ROS domain {domain} is outside 0..232")
+    os.environ["ROS_DOMAIN_ID"] = str(domain)  # what rcl reads, and what errors name
     import rclpy  # noqa: PLC0415
     from rclpy.context import Context  # noqa: PLC0415
     from rclpy.node import Node  # noqa: PLC0415
@@ -139,18 +140,43 @@ def hidden(name: str) -> bool:
 
 
 # -- topic list / info -------------------------------------------------------------------
+def own(node: Node) -> tuple[str, str]:
+    return node.get_name(), node.get_namespace()
+
+
+def foreign(node: Node, endpoints: Sequence[Any]) -> list[Any]:
+    """The endpoints that are not this command's own node's (its /parameter_events)."""
+    me = own(node)
+    return [e for e in endpoints if (e.node_name, e.node_namespace) != me]
+
+
 def topics_and_types(node: Node, include_hidden: bool) -> list[tuple[str, list[str]]]:
+    """Discovered topics and their types, without those only this command's node uses."""
+    from rclpy.node import NodeNameNonExistentError  # noqa: PLC0415
+
+    try:
+        mine = {t for t, _ in node.get_publisher_names_and_types_by_node(*own(node))}
+    except NodeNameNonExistentError:
+        mine = {"/parameter_events"}
     return sorted((name, sorted(types)) for name, types in node.get_topic_names_and_types()
-                  if include_hidden or not hidden(name))
+                  if (include_hidden or not hidden(name))
+                  and (name not in mine or foreign(node, node.get_publishers_info_by_topic(name))
+                       or foreign(node, node.get_subscriptions_info_by_topic(name))))
+
+
+def graph_nodes(node: Node) -> list[tuple[str, str]]:
+    """Every discovered (name, namespace): part of what must settle before answering."""
+    return sorted(node.get_node_names_and_namespaces())
 
 
 def cmd_topic_list(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "topic_list") as node:
-        found = settled(lambda: topics_and_types(node, args.include_hidden_topics),
-                        args.timeout, args.settle)
+        found = settled(lambda: (topics_and_types(node, args.include_hidden_topics),
+                                 graph_nodes(node)),
+                        args.timeout, args.settle, ready=lambda v: bool(v[0]))
     if not found:
         raise nothing_found("no topics discovered", args.timeout)
-    for name, types in found:
+    for name, types in found[0]:
         print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return EXIT_OK
 
@@ -185,14 +211,14 @@ def _endpoint_key(info: Any) -> tuple:
 def cmd_topic_info(args: argparse.Namespace) -> int:
     topic = full_topic(args.topic)
     with ros_session(args.domain_id, "topic_info") as node:
-        found = settled(lambda: (sorted(node.get_publishers_info_by_topic(topic),
+        found = settled(lambda: (sorted(foreign(node, node.get_publishers_info_by_topic(topic)),
                                         key=_endpoint_key),
-                                 sorted(node.get_subscriptions_info_by_topic(topic),
-                                        key=_endpoint_key)),
+                                 sorted(foreign(node, node.get_subscriptions_info_by_topic(topic)),
+                                        key=_endpoint_key), graph_nodes(node)),
                         args.timeout, args.settle, ready=lambda v: bool(v[0] or v[1]))
     if found is None:
         raise nothing_found(f"no publisher or subscription of {topic} discovered", args.timeout)
-    pubs, subs = found
+    pubs, subs, _ = found
     types = sorted({i.topic_type for i in [*pubs, *subs]})
     if not args.verbose:
         print(f"Type: {', '.join(types)}\nPublisher count: {len(pubs)}\n"

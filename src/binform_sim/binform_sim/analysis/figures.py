@@ -42,7 +42,8 @@ Array = NDArray[np.float64]
 BUCKETS = 2000          # envelope buckets per curve: ~2 per pixel column of a 10 in figure
 MAX_PATH_POINTS = 5000  # stride-decimated points per position trace
 DPI = 110
-ZOOM_SECONDS = 1.0      # the zoom column of the switching figure: the last second
+ZOOM_SECONDS = 1.0
+TAIL_FRACTION = 0.1     # shaded in the error plot: the tail metrics.compute_metrics uses      # the zoom column of the switching figure: the last second
 AXES = "xyz"
 STYLES = ("-", "--", ":", "-.")
 
@@ -98,7 +99,7 @@ def applicable_figures(s: Scenario) -> list[str]:
 def _title(s: Scenario, name: str, what: str, like: str) -> str:
     """'Paper Fig. N [label]: what' where the run is the paper's, else 'As paper Fig. ...'."""
     fig = run_kind(s).paper_figures.get(name)
-    head = f"Paper {fig}" if fig else f"As paper {like} (not in the paper for this run)"
+    head = f"Paper {fig}" if fig else f"Like paper {like} (shown there for another run)"
     return f"{head}: {what}\n{s.name} (dt = {s.dt:g} s, T = {s.duration:g} s)"
 
 
@@ -289,6 +290,8 @@ def figure_switching(traj: Trajectory, scenario: Scenario, path: Path, edge: int
         if r == 2:
             ax.set_xlabel("t (s)")
             zax.set_xlabel("t (s)")
+        else:
+            ax.tick_params(labelbottom=False)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.91, wspace=0.15,
                         hspace=0.22)
     return _save(fig, path)
@@ -313,6 +316,8 @@ def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
                 label=r"$v^*$")
         ax.set_ylabel(rf"$v^r_{{i,{AXES[a]}}}$ (m/s)")
         ax.grid(alpha=0.3)
+        if a < s.p - 1:
+            ax.tick_params(labelbottom=False)
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
         if a == 0:
             ax.set_title(_title(s, "velocities", r"estimated reference velocities $v^r_i$ "
@@ -411,6 +416,8 @@ def figure_disturbance(traj: Trajectory, scenario: Scenario, path: Path) -> Path
         ax.axhline(0, color="0.5", lw=0.5)
         ax.set_ylabel(label, fontsize=9)
         ax.grid(alpha=0.3)
+        if r < len(panels) - 1:
+            ax.tick_params(labelbottom=False)
         if r == 0:
             names = [lbl.split(" (")[0] for lbl, _ in panels]
             ax.set_title(_title(s, "disturbance", ", ".join(names), "Fig. 4"), fontsize=10)
@@ -434,6 +441,9 @@ def figure_formation_error(traj: Trajectory, scenario: Scenario, path: Path,
     te, ye = envelope(t, np.where(e > 0, e, np.nan))
     ax.semilogy(te, ye, color="C0", lw=0.8, label=r"$\max_k |\tilde z_k(t)|$")
     ax.axhline(tolerance, color="C3", ls="--", label=f"tolerance {tolerance:g} m")
+    tail_start = t[t.size - max(1, int(np.ceil(TAIL_FRACTION * t.size)))]
+    ax.axvspan(tail_start, t[-1], color="0.88", zorder=0,
+               label=f"tail (last {TAIL_FRACTION:.0%}) of the metrics")
     if settle is not None:
         ax.axvline(settle, color="C2", ls=":", label=f"stays below from t = {settle:.2f} s")
     positive = e[e > 0]
