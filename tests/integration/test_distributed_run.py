@@ -53,6 +53,14 @@ def processes_of(out: Path) -> list[str]:
     return found
 
 
+def wait_until_stepping(out: Path, seconds: float = 60) -> None:
+    """Until the plant sim of the run in ``out`` reports progress."""
+    log = out / "logs" / "plant_sim.log"
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and not (log.exists() and "progress" in log.read_text()):
+        time.sleep(0.2)
+
+
 def bag_counts(bag: Path) -> dict[str, int]:
     with Reader(bag) as reader:
         return {c.topic: c.msgcount for c in reader.connections}
@@ -178,10 +186,7 @@ def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain):
                             "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
                             "--transport", "shm"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    log = out / "logs" / "plant_sim.log"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (log.exists() and "progress" in log.read_text()):
-        time.sleep(0.2)
+    wait_until_stepping(out)
     time.sleep(1.0)
     run.send_signal(signal.SIGINT)
     _, stderr = run.communicate(timeout=60)
@@ -203,10 +208,7 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
                             "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
                             "--timeout", "3"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    log = out / "logs" / "plant_sim.log"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (log.exists() and "progress" in log.read_text()):
-        time.sleep(0.2)
+    wait_until_stepping(out)
     victim = next(line for line in processes_of(out) if "__node:=agent_3" in line)
     pid = next(int(p) for p in os.listdir("/proc") if p.isdigit() and
                Path(f"/proc/{p}/cmdline").exists() and

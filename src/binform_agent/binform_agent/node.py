@@ -36,11 +36,8 @@ class AgentNode(LockstepNode):
         self.controller = AgentController(cfg)
         self.state = self.controller.initial_state()
         self.p = cfg.p
-        self.steps = int(self.parameter("steps"))
-        self.timeout = float(self.parameter("timeout_s"))
         recorder = 1 if self.parameter("recorded", False) else 0
         self.dt_ns = step_ns(cfg.dt)
-        self.k = 0
         i = cfg.index
         self._vector = wire.vector3_stamped(topics.WORLD_FRAME)
         self._twist = wire.twist_stamped(topics.WORLD_FRAME)
@@ -102,14 +99,9 @@ class AgentNode(LockstepNode):
             missing.append(f"/agent_{self.controller.config.index}/velocity_error")
         return f"step {self.k}: " + ", ".join(missing)
 
-    def run(self) -> None:
-        self.wait_for_peers()
-        self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for,
-                        progress=lambda: self.k)
-
 
 def main(argv: list[str] | None = None) -> None:
-    sys.exit(run_node(lambda: AgentNode(argv), lambda node: node.run()))
+    sys.exit(run_node(lambda: AgentNode(argv), lambda node: node.run_steps(node.waiting_for)))
 
 
 if __name__ == "__main__":

@@ -90,6 +90,9 @@ class LockstepNode:
         self._until: Future | None = None
         self._done: Callable[[], bool] = lambda: False
         self.log = self.node.get_logger()
+        self.k = 0
+        self.steps = int(self.parameter("steps"))
+        self.timeout = float(self.parameter("timeout_s"))
 
     # -- parameters ---------------------------------------------------------------------
     def parameters(self) -> dict[str, Any]:
@@ -180,6 +183,13 @@ class LockstepNode:
             if not done():
                 self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
             self._until = None
+
+    def run_steps(self, waiting_for: Callable[[], str]) -> None:
+        """Start-up barrier, then spin while callbacks handle steps 0..K (they advance
+        ``self.k``); ``timeout_s`` without a step fails naming ``waiting_for()``."""
+        self.wait_for_peers()
+        self.spin_until(lambda: self.k > self.steps, self.timeout, waiting_for,
+                        progress=lambda: self.k)
 
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event: a

@@ -25,11 +25,8 @@ class SensorNode(LockstepNode):
     def __init__(self, argv: list[str] | None = None) -> None:
         super().__init__("coarse_sensor", argv)
         self.cfg = from_parameters(self.parameters())
-        self.steps = int(self.parameter("steps"))
-        self.timeout = float(self.parameter("timeout_s"))
         recorder = 1 if self.parameter("recorded", False) else 0
         self.dt_ns = step_ns(self.cfg.dt)
-        self.k = 0
         self._heads = [h - 1 for h in self.cfg.heads]
         self._tails = [t - 1 for t in self.cfg.tails]
         self._sign = wire.vector3_stamped(topics.WORLD_FRAME)
@@ -66,14 +63,9 @@ class SensorNode(LockstepNode):
         missing = [topics.odom(i) for i in range(1, self.cfg.n + 1) if i not in self._positions]
         return f"step {self.k}: " + ", ".join(missing)
 
-    def run(self) -> None:
-        self.wait_for_peers()
-        self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for,
-                        progress=lambda: self.k)
-
 
 def main(argv: list[str] | None = None) -> None:
-    sys.exit(run_node(lambda: SensorNode(argv), lambda node: node.run()))
+    sys.exit(run_node(lambda: SensorNode(argv), lambda node: node.run_steps(node.waiting_for)))
 
 
 if __name__ == "__main__":

@@ -33,8 +33,6 @@ class PlantSimNode(LockstepNode):
     def __init__(self, argv: list[str] | None = None) -> None:
         super().__init__("plant_sim", argv)
         self.cfg = from_parameters(self.parameters())
-        self.steps = self.cfg.steps
-        self.timeout = float(self.parameter("timeout_s"))
         self.max_lead = int(self.parameter("max_lead", 200))
         self.peers = set(self.parameter("peers"))
         self.recorded = bool(self.parameter("recorded", False))
@@ -73,7 +71,6 @@ class PlantSimNode(LockstepNode):
         scenario = self.parameter("scenario_yaml", "")
         self._scenario_pub = self.node.create_publisher(String, topics.SCENARIO, LATCHED_QOS)
         self._scenario_pub.publish(String(data=scenario))
-        self.k = 0
 
     def _on_recorded(self, msg: UInt64) -> None:
         self._recorder_done = int(msg.data) - 1  # last step fully recorded

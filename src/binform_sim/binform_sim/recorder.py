@@ -53,8 +53,6 @@ def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
 class RecorderNode(LockstepNode):
     def __init__(self, argv: list[str] | None = None) -> None:
         super().__init__("recorder", argv)
-        self.steps = int(self.parameter("steps"))
-        self.timeout = float(self.parameter("timeout_s"))
         names, types = self.parameter("topics"), self.parameter("types")
         self.path = Path(self.parameter("bag"))
         typestore = get_typestore(Stores.ROS2_JAZZY)

@@ -402,22 +402,35 @@ def _read_velocity(r: _Reader, doc: Any, n: int, p: int) -> dict | None:
     if known_to == "leader":
         leader = r.value(v, "leader", where, _whole(1, n),
                          fix="name the agent that knows v*, e.g. leader: 1")
-    w0 = r.value(v, "w0", where, values.array, fix="give the exosystem's initial state w^v(0)")
+    exo = _read_exosystem(r, v, where, p, "w^v(0)")
+    if exo is None:
+        return None
+    w0, phi, gamma, g = exo
+    eta0 = _per_agent_vector(r, v, "eta0", where, n, w0.shape[0])
+    if eta0 is None:
+        return None
+    return {"known_to": known_to, "leader": leader, "g": g, "eta0": eta0,
+            "exo": KnownVelocity(phi=phi, gamma=gamma, w0=w0)}
+
+
+def _read_exosystem(r: _Reader, doc: dict, where: str, p: int,
+                    state: str) -> tuple[Array, Array, Array, Array] | None:
+    """(w0, Phi, Gamma, G) of an exosystem w' = Phi w, output Gamma w, with its internal
+    model's gain G (default Gamma^T); None (problems recorded) if any is unusable."""
+    w0 = r.value(doc, "w0", where, values.array, fix=f"give the exosystem's initial state {state}")
     if w0 is None or w0.ndim != 1:
         if w0 is not None:
             r.problem(f"{where}.w0", "must be a vector.")
         return None
     q = w0.shape[0]
-    phi = r.value(v, "Phi", where, lambda x: values.matrix(x, q, q), default=0.0)
-    gamma = r.value(v, "Gamma", where, lambda x: values.matrix(x, p, q),
+    phi = r.value(doc, "Phi", where, lambda x: values.matrix(x, q, q), default=0.0)
+    gamma = r.value(doc, "Gamma", where, lambda x: values.matrix(x, p, q),
                     default=np.eye(p).tolist() if q == p else ...)
-    g = r.value(v, "G", where, lambda x: values.matrix(x, q, p),
+    g = r.value(doc, "G", where, lambda x: values.matrix(x, q, p),
                 default=gamma.T.tolist() if gamma is not None else 0.0)
-    eta0 = _per_agent_vector(r, v, "eta0", where, n, q)
-    if phi is None or gamma is None or g is None or eta0 is None:
+    if phi is None or gamma is None or g is None:
         return None
-    return {"known_to": known_to, "leader": leader, "g": g, "eta0": eta0,
-            "exo": KnownVelocity(phi=phi, gamma=gamma, w0=w0)}
+    return w0, phi, gamma, g
 
 
 def _per_agent_vector(r: _Reader, doc: dict, key: str, where: str, n: int,
@@ -460,23 +473,14 @@ def _read_disturbances(r: _Reader, doc: Any, n: int, p: int) -> tuple[AgentDistu
     for i in range(1, n + 1):
         merged = {**{k: v for k, v in base.items() if k != "per_agent"}, **overrides.get(i, {})}
         where = f"disturbance.per_agent.{i}" if i in overrides else "disturbance"
-        w0 = r.value(merged, "w0", where, values.array,
-                     fix="give the disturbance exosystem's initial state w^d_i(0)")
-        if w0 is None or w0.ndim != 1:
-            if w0 is not None:
-                r.problem(f"{where}.w0", "must be a vector.")
+        exo = _read_exosystem(r, merged, where, p, "w^d_i(0)")
+        theta0 = r.value(merged, "theta0", where,
+                         lambda x: values.vector(x, exo[0].shape[0]) if exo else None,
+                         default=0.0)
+        if exo is None or theta0 is None:
             result.append(None)
             continue
-        q = w0.shape[0]
-        phi = r.value(merged, "Phi", where, lambda x: values.matrix(x, q, q), default=0.0)
-        gamma = r.value(merged, "Gamma", where, lambda x: values.matrix(x, p, q),
-                        default=np.eye(p).tolist() if q == p else ...)
-        g = r.value(merged, "G", where, lambda x: values.matrix(x, q, p),
-                    default=gamma.T.tolist() if gamma is not None else 0.0)
-        theta0 = r.value(merged, "theta0", where, lambda x: values.vector(x, q), default=0.0)
-        if phi is None or gamma is None or g is None or theta0 is None:
-            result.append(None)
-            continue
+        w0, phi, gamma, g = exo
         result.append(AgentDisturbance(Disturbance(phi=phi, gamma=gamma, w0=w0), g, theta0))
     return tuple(result)
 
