@@ -1,5 +1,6 @@
 """The hand-laid CDR bytes are exactly what rclpy's serializer reads and writes."""
 
+import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
@@ -46,7 +47,9 @@ def test_odometry():
     assert (msg.header.frame_id, msg.child_frame_id) == ("world", "agent_12")
     assert (msg.pose.pose.position.x, msg.pose.pose.position.y) == (0.5, -0.5)
     assert msg.pose.pose.orientation.w == 1.0 and msg.twist.twist.linear.y == 2.0
-    assert len(serialize_message(msg)) == len(data) == codec.size
+    assert len(serialize_message(msg)) == len(data)
+    position = data[codec.position_offset:codec.position_offset + 24]
+    assert np.frombuffer(position, "<f8").tolist() == [0.5, -0.5, 0.0]
     assert codec.decode_position(serialize_message(msg)) == (SEC, NSEC, (0.5, -0.5, 0.0))
 
 
