@@ -114,7 +114,7 @@ def compare_runs(dirs: list[Path], out: Path | None = None,
             "tail_rms_z": m["formation_error"]["tail_rms"],
             "settling_time": m["formation_error"]["settling_time"],
             "tail_max_xi": _tail(m["xi"]), "tail_max_vr": _tail(m["reference_velocity_error"]),
-            "tail_max_theta": _tail(m["theta_error"]),
+            "tail_max_theta": _tail(m["theta_error"]) if any(s.disturbances) else None,
             "switches_per_s": float(np.mean(sw)) if sw else None,
             "wall_time_s": info.get("wall_time_s"), "steps_per_s": info.get("steps_per_s")})
         curves.append((f"{label} (dt = {s.dt:g} s)", traj.t, formation_error(traj.z_error)))

@@ -61,7 +61,15 @@ class RunKind:
 
 
 def run_kind(s: Scenario) -> RunKind:
-    """Classify a scenario as the paper does (Props. 1-3, Cor. 1-2, Sec. 5)."""
+    """Classify a scenario as the paper does (Props. 1-3, Cor. 1-2, Sec. 5); the paper's
+    figure numbers are attached only to Sec. 6's set-up (five agents in the plane)."""
+    kind = _classify(s)
+    if s.n == 5 and s.p == 2:
+        return kind
+    return RunKind(kind.key, kind.result, None)
+
+
+def _classify(s: Scenario) -> RunKind:
     disturbed = any(d is not None for d in s.disturbances)
     if not disturbed:
         if s.known_to == "all":

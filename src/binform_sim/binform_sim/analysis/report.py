@@ -152,7 +152,7 @@ def paper_claims(scenario: Scenario, metrics: dict[str, Any]) -> list[dict[str, 
         "claim": "formation reached (z~ -> 0)", "paper": where,
         "criterion": f"tail max |z~| < tolerance {tol:g} m",
         "measured": f"tail max {fe['tail_max']:.4g} m (from {fe['initial']:.4g} m); stays "
-                    f"below {tol:g} m from t = {_fmt(fe['settling_time'])} s",
+                    f"below {tol:g} m from t = {_secs(fe['settling_time'])}",
         "verdict": "met" if fe["tail_max"] < tol else "not met",
         "met": bool(fe["tail_max"] < tol)}]
     if scenario.known_to == "all":
@@ -202,6 +202,10 @@ def _fmt(value: Any, digits: int = 4) -> str:
     if isinstance(value, float):
         return f"{value:.{digits}g}"
     return str(value)
+
+
+def _secs(value: float | None) -> str:
+    return "never" if value is None else f"{value:.4g} s"
 
 
 def _scenario_block(s: Scenario) -> dict[str, Any]:
@@ -260,12 +264,14 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
               f"| initial | {_fmt(fe['initial'])} m |",
               f"| tail max | {_fmt(fe['tail_max'])} m |",
               f"| tail rms | {_fmt(fe['tail_rms'])} m |",
-              f"| first below {metrics['tolerance']:g} m | {_fmt(fe['time_to_tolerance'])} s |",
-              f"| stays below {metrics['tolerance']:g} m from | {_fmt(fe['settling_time'])} s |",
+              f"| first below {metrics['tolerance']:g} m | {_secs(fe['time_to_tolerance'])} |",
+              f"| stays below {metrics['tolerance']:g} m from | {_secs(fe['settling_time'])} |",
               f"| per-edge tail max (m) | {', '.join(_fmt(v, 3) for v in fe['per_edge_tail_max'])} |",
               "", "| signal | peak | tail max | final |", "| --- | --- | --- | --- |"]
     for key, label in SIGNALS:
         v = metrics.get(key)
+        if key == "theta_error" and not s["disturbed_agents"]:
+            v = None  # compute_metrics reports 0 for an empty theta (no disturbance model)
         if v is not None:
             lines.append(f"| {label.replace('|', chr(92) + '|')} | {_fmt(v['peak'])} | "
                          f"{_fmt(v['tail_max'])} | {_fmt(v['final'])} |")
