@@ -28,6 +28,10 @@ def _load(path: str) -> Scenario:
         raise SystemExit(EXIT_INVALID) from None
 
 
+def _seconds(value: float | None) -> str:
+    return "never" if value is None else f"{value:.3f} s"
+
+
 def _describe(s: Scenario) -> str:
     leader = f"leader {s.leader}" if s.known_to == "leader" else "all agents"
     return (f"{s.name}: N={s.n} agents in R^{s.p}, M={s.m} edges, v* known to {leader}, "
@@ -63,7 +67,7 @@ def cmd_reference(args: argparse.Namespace) -> int:
     fe = metrics["formation_error"]
     print(f"wrote {out}/trajectory.npz, {out}/metrics.json, {out}/report.md: tail max |z~| = "
           f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
-          f"{fe['settling_time']} s ({scenario.steps / wall:.0f} steps/s)")
+          f"{_seconds(fe['settling_time'])} ({scenario.steps / wall:.0f} steps/s)")
     return EXIT_OK
 
 
@@ -124,7 +128,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     fe = metrics["formation_error"]
     print(f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
           f"(tail max |z~| = {fe['tail_max']:.4g}, "
-          f"settles below {args.tolerance:g} at t = {fe['settling_time']} s)")
+          f"settles below {args.tolerance:g} at t = {_seconds(fe['settling_time'])})")
     return EXIT_OK
 
 
