@@ -54,6 +54,7 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64,
 EXIT_OK, EXIT_FAILED, EXIT_TIMEOUT = 0, 1, 3
 _CLOCK = struct.Struct("<iI")
 RESCUE_AFTER_S = 1.0
+ACK_AFTER_STOP_S = 2.0
 
 
 class RunError(RuntimeError):
@@ -227,14 +228,22 @@ class LockstepNode:
         self.stopping = True
 
     # -- exit ---------------------------------------------------------------------------
-    def close(self, ack_budget: float = 2.0) -> None:
-        """Let subscribers acknowledge what we sent (within a total budget), then tear down."""
-        deadline = time.monotonic() + ack_budget
-        for pub, _ in self._expected:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                break
-            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+    def close(self) -> None:
+        """Let every subscriber (the recorder may lag by up to the plant's lead) acknowledge
+        what we sent, then tear down. The wait is bounded by ``timeout_s`` after a normal
+        end and by ACK_AFTER_STOP_S after a stop signal, and checked in short slices so
+        that a signal still ends it."""
+        budget = ACK_AFTER_STOP_S if self.stopping else self.timeout
+        deadline = time.monotonic() + budget
+        slice_ = Duration(nanoseconds=int(0.1 * 1e9))
+        pending = [pub for pub, _ in self._expected]
+        while pending and time.monotonic() < deadline:
+            pending = [pub for pub in pending if not pub.wait_for_all_acked(slice_)]
+            if self.stopping and budget > ACK_AFTER_STOP_S:  # a signal arrived meanwhile
+                deadline = min(deadline, time.monotonic() + ACK_AFTER_STOP_S)
+        if pending:
+            self.log.warning("unacknowledged messages on " + ", ".join(p.topic_name
+                                                                      for p in pending))
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown()

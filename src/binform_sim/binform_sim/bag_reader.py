@@ -1,14 +1,20 @@
 """A recorded run back into a :class:`Trajectory`, from the bag alone.
 
 The latched /binform/scenario says what ran; each topic's messages have one fixed layout,
-so a topic is decoded at once with numpy from its concatenated bytes. Signals the bag does
-not carry (v*, the disturbance exosystems' states) are recomputed from the scenario exactly
-as the reference run computes them.
+so a topic is decoded at once with numpy from its (messages x size) bytes. Signals the bag
+does not carry (v*, the disturbance exosystems' states) are recomputed from the scenario
+exactly as the reference run computes them.
+
+A bag is read from its MCAP indexes without a per-message Python loop
+(:mod:`binform_sim.mcap_index`); a bag that cannot be read exactly that way (compressed,
+split, a topic of variable message size, ...) is read message by message with rosbags,
+with the same result.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from pathlib import Path, PurePath
+from typing import Any
 
 import numpy as np
 import yaml
@@ -18,49 +24,112 @@ from rosbags.rosbag2 import Reader
 from binform_agent.discretize import expm
 from binform_common import topics
 from binform_common.wire import OdometryCodec, vector3_stamped
+from binform_sim import mcap_index
 from binform_sim.reference import Trajectory
 from binform_sim.scenario import Scenario, parse_scenario
 
 Array = NDArray[np.float64]
+# A topic's messages: (messages x size) bytes when all have one size, else a list of bytes.
+# Both support len(), indexing and slicing; .nbytes / sum(map(len, ...)) give the bytes.
+Messages = NDArray[np.uint8] | list[bytes]
 
 
 class BagError(RuntimeError):
     """The bag is missing, unreadable, or not a binform run."""
 
 
-def read_raw(bag: Path, wanted: set[str] | None = None) -> dict[str, list[bytes]]:
-    """Raw messages per topic, in log order."""
+def read_raw(bag: Path, wanted: set[str] | None = None) -> dict[str, Messages]:
+    """Raw messages per topic, in log order (ties in write order), topics in the order of
+    their first message; every fixed-size topic as a (messages x size) uint8 array."""
+    bag = Path(bag)
     if not (bag / "metadata.yaml").is_file():
         raise BagError(f"{bag} is not a rosbag2 directory (no metadata.yaml); an interrupted "
                        f"recording that was killed cannot be read")
+    try:
+        return read_raw_indexed(bag, wanted)
+    except mcap_index.Unsupported:
+        return read_raw_rosbags(bag, wanted)
+
+
+def read_raw_rosbags(bag: Path, wanted: set[str] | None = None) -> dict[str, Messages]:
+    """:func:`read_raw` message by message with rosbags' reader (any bag rosbags reads)."""
     out: dict[str, list[bytes]] = {}
     with Reader(bag) as reader:
         connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
         for connection, _, data in reader.messages(connections=connections):
             out.setdefault(connection.topic, []).append(data)
-    return out
+    return {topic: _block(msgs) if len({len(m) for m in msgs}) == 1 else msgs
+            for topic, msgs in out.items()}
 
 
-def scenario_of(raw: dict[str, list[bytes]], bag: Path) -> Scenario:
-    if not raw.get(topics.SCENARIO):
+def _block(messages: Messages) -> NDArray[np.uint8]:
+    """Equal-sized messages as one (messages x size) array."""
+    if isinstance(messages, np.ndarray):
+        return messages
+    if not messages:
+        return np.zeros((0, 0), dtype=np.uint8)
+    return np.frombuffer(b"".join(messages), dtype=np.uint8).reshape(len(messages), -1)
+
+
+def read_raw_indexed(bag: Path, wanted: set[str] | None = None) -> dict[str, Messages]:
+    """:func:`read_raw` from the MCAP indexes (:mod:`binform_sim.mcap_index`); raises
+    :class:`mcap_index.Unsupported` for a bag it cannot read exactly as rosbags reads it."""
+    from rosbags.rosbag2.metadata import parse_qos  # noqa: PLC0415
+
+    try:
+        info: Any = yaml.load((bag / "metadata.yaml").read_text(),
+                              Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        info = info["rosbag2_bagfile_information"]
+        files = list(info["relative_file_paths"])
+        mode = str(info.get("compression_mode", "") or "").lower()
+        storage, version = info["storage_identifier"], int(info["version"])
+        entries = [x["topic_metadata"] for x in info["topics_with_message_count"]]
+        connections = [(x["name"], x["type"], x["serialization_format"],
+                        parse_qos(x.get("offered_qos_profiles", []))) for x in entries]
+    except Exception as exc:  # rosbags' reader reports what is wrong with it
+        raise mcap_index.Unsupported(f"metadata.yaml: {exc}") from exc
+    if storage != "mcap" or len(files) != 1 or mode not in ("", "none") or version > 9:
+        raise mcap_index.Unsupported(f"{storage} bag of {len(files)} files, compression "
+                                     f"{mode!r}, version {version}")
+    if any(fmt != "cdr" for _, _, fmt, _ in connections):
+        raise mcap_index.Unsupported("a serialization format other than cdr")
+    path = bag / PurePath(files[0]).name
+    if not path.is_file():
+        raise mcap_index.Unsupported(f"{path} is missing")
+    chosen = [c for c in connections if wanted is None or c[0] in wanted]
+    chosen = chosen or connections  # as rosbags: an empty selection selects every connection
+
+    def select(channel: mcap_index.Channel) -> bool:
+        """The channels rosbags' directory reader yields for the chosen connections."""
+        schema = channel.schema or "__schemaless__"
+        qos = channel.metadata.get("offered_qos_profiles")
+        return any(channel.topic == topic and schema == msgtype
+                   and channel.message_encoding == fmt
+                   and (parse_qos(qos) if qos is not None else []) == offered
+                   for topic, msgtype, fmt, offered in chosen)
+
+    return {topic: m.data for topic, m in mcap_index.read_topics(path, select).items()}
+
+
+def scenario_of(raw: dict[str, Messages], bag: Path) -> Scenario:
+    if len(raw.get(topics.SCENARIO, [])) == 0:
         raise BagError(f"{bag} has no {topics.SCENARIO} message: not a binform run")
-    data = raw[topics.SCENARIO][0]
+    data = bytes(raw[topics.SCENARIO][0])
     (length,) = np.frombuffer(data[4:8], dtype="<u4")
     text = data[8:8 + int(length) - 1].decode()
     return parse_scenario(yaml.safe_load(text), f"{bag} ({topics.SCENARIO})")
 
 
-def _doubles(messages: list[bytes], offset: int, count: int) -> Array:
+def _doubles(messages: Messages, offset: int, count: int) -> Array:
     """(len(messages), count) doubles at ``offset`` of equal-sized messages."""
-    if not messages:
+    if len(messages) == 0:
         return np.zeros((0, count))
-    size = len(messages[0])
-    block = np.frombuffer(b"".join(messages), dtype=np.uint8).reshape(len(messages), size)
+    block = _block(messages)
     return block[:, offset:offset + 8 * count].copy().view("<f8")
 
 
-def _stamps_ns(messages: list[bytes]) -> Array:
-    block = np.frombuffer(b"".join(messages), dtype=np.uint8).reshape(len(messages), -1)
+def _stamps_ns(messages: Messages) -> Array:
+    block = _block(messages)
     sec = block[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
     nanosec = block[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
     return sec * 1_000_000_000 + nanosec
@@ -72,7 +141,7 @@ def read_trajectory(bag: Path) -> tuple[Scenario, Trajectory]:
     return trajectory_from_raw(read_raw(bag), bag)
 
 
-def trajectory_from_raw(raw: dict[str, list[bytes]], bag: Path) -> tuple[Scenario, Trajectory]:
+def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, Trajectory]:
     """:func:`read_trajectory` from messages already read with :func:`read_raw` (``bag`` only
     names the source in errors)."""
     s = scenario_of(raw, bag)
@@ -105,7 +174,7 @@ def trajectory_from_raw(raw: dict[str, list[bytes]], bag: Path) -> tuple[Scenari
     traj.z_error = x[:, heads] - x[:, tails] - s.z_star
     for i in range(1, n + 1):
         msgs = raw.get(topics.controller_state(i))
-        if not msgs:
+        if msgs is None or len(msgs) == 0:
             continue
         _fill_states(traj, s, i, msgs[:samples])
     traj.d_hat = np.full((samples, n, p), np.nan)
@@ -117,7 +186,7 @@ def trajectory_from_raw(raw: dict[str, list[bytes]], bag: Path) -> tuple[Scenari
     return s, traj
 
 
-def _fill_states(traj: Trajectory, s: Scenario, agent: int, msgs: list[bytes]) -> None:
+def _fill_states(traj: Trajectory, s: Scenario, agent: int, msgs: Messages) -> None:
     """Unpack [eta | theta | xi_hat | stamp] of /agent_i/controller_state."""
     cfg = s.agent_config(agent)
     sizes = []

@@ -27,6 +27,7 @@ CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 LATCHED_TOPICS = ("/binform/scenario", "/binform/ready", "/binform/recorded")
 PROGRESS_PERIOD_S = 1.0
 ACK_BUDGET_S = 5.0
+MATCH_GRACE_S = 0.5  # our side sees a match before the subscriber's side does
 
 
 def resolve_bag(path: str | Path) -> Path:
@@ -205,6 +206,9 @@ class Player:
             lonely = sorted(p.topic_name for p in self.all_publishers()
                             if p.get_subscription_count() < 1)
             if not lonely:
+                # Data sent before the subscriber has matched us too would only arrive with
+                # the writer's next heartbeat (Fast DDS: 3 s), so give it a moment.
+                time.sleep(MATCH_GRACE_S)
                 return
             if time.monotonic() > deadline:
                 raise InspectError(f"no subscriber within {timeout:g} s on "
@@ -268,24 +272,26 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
             if args.wait_for_subscribers:
                 player.wait_for_subscribers(args.timeout)
             time.sleep(args.delay)
-            started, passes = time.monotonic(), 0
+            started = time.monotonic()
             try:
                 while True:
                     player.play_once()
-                    passes += 1
                     if not args.loop:
                         break
+                wall = time.monotonic() - started
                 player.wait_for_acks()
+                acks = time.monotonic() - started - wall
             except KeyboardInterrupt:
                 print(f"stopped after {player.sent} messages", file=sys.stderr, flush=True)
                 raise
-            wall = time.monotonic() - started
     finally:
         reader.close()
     topics = len(play.connections) + (1 if play.synthesize_clock else 0)
     print(f"played {player.sent} messages on {topics} topics of {bag} in {wall:.2f} s "
           f"({player.sent / wall if wall > 0 else 0:.0f} msg/s"
-          f"{', /clock synthesized' if play.synthesize_clock else ''})", file=sys.stderr)
+          f"{', /clock synthesized' if play.synthesize_clock else ''}"
+          f"{f'; {acks:.1f} s more until subscribers acknowledged' if acks > 0.1 else ''})",
+          file=sys.stderr)
     return EXIT_OK
 
 

@@ -71,6 +71,15 @@ def cmd_reference(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _incomplete_topics(bag: Path, steps: int) -> dict[str, int]:
+    """Topics of a finished run's bag that hold fewer than ``steps`` messages."""
+    from rosbags.rosbag2 import Reader  # noqa: PLC0415
+
+    with Reader(bag) as reader:
+        return {c.topic: c.msgcount for c in reader.connections
+                if c.msgcount < (1 if c.topic == "/binform/scenario" else steps)}
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     import shutil  # noqa: PLC0415
 
@@ -122,6 +131,11 @@ def cmd_run(args: argparse.Namespace) -> int:
           f"ROS_DOMAIN_ID {summary['domain_id']}", file=sys.stderr)
     if args.no_record:
         return EXIT_OK
+    short = _incomplete_topics(bag, scenario.steps + 1)
+    if short:
+        print(f"error: the bag lacks steps: {short}; see {out}/logs/recorder.log",
+              file=sys.stderr)
+        return EXIT_FAILED
     from binform_sim.analysis.report import analyze_run  # noqa: PLC0415 - matplotlib
 
     metrics = analyze_run(out, args.tolerance, run_info=summary)

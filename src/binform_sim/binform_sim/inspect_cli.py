@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # rclpy costs ~0.5 s to import: only inside the commands
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 DEFAULT_TIMEOUT_S = 10.0
-DEFAULT_SETTLE_S = 1.5
+DEFAULT_SETTLE_S = 2.0
 POLL_S = 0.1
 ECHO_DEPTH = 100
 T = TypeVar("T")
@@ -150,18 +150,31 @@ def foreign(node: Node, endpoints: Sequence[Any]) -> list[Any]:
     return [e for e in endpoints if (e.node_name, e.node_namespace) != me]
 
 
-def topics_and_types(node: Node, include_hidden: bool) -> list[tuple[str, list[str]]]:
-    """Discovered topics and their types, without those only this command's node uses."""
+def tool_only_topics(node: Node) -> set[str]:
+    """Topics that only hidden nodes (this command, other binform/ros2 tools: '_...') use,
+    e.g. the /parameter_events every rclpy node publishes."""
     from rclpy.node import NodeNameNonExistentError  # noqa: PLC0415
 
-    try:
-        mine = {t for t, _ in node.get_publisher_names_and_types_by_node(*own(node))}
-    except NodeNameNonExistentError:
-        mine = {"/parameter_events"}
+    tools = {(name, ns) for name, ns in node.get_node_names_and_namespaces()
+             if name.startswith("_")} | {own(node)}
+    candidates: set[str] = set()
+    for name, ns in tools:
+        try:
+            candidates |= {t for t, _ in node.get_publisher_names_and_types_by_node(name, ns)}
+            candidates |= {t for t, _ in node.get_subscriber_names_and_types_by_node(name, ns)}
+        except NodeNameNonExistentError:
+            continue
+    return {t for t in candidates
+            if all((e.node_name, e.node_namespace) in tools
+                   for e in [*node.get_publishers_info_by_topic(t),
+                             *node.get_subscriptions_info_by_topic(t)])}
+
+
+def topics_and_types(node: Node, include_hidden: bool) -> list[tuple[str, list[str]]]:
+    """Discovered topics and their types, without those only tools use."""
+    tools_only = tool_only_topics(node)
     return sorted((name, sorted(types)) for name, types in node.get_topic_names_and_types()
-                  if (include_hidden or not hidden(name))
-                  and (name not in mine or foreign(node, node.get_publishers_info_by_topic(name))
-                       or foreign(node, node.get_subscriptions_info_by_topic(name))))
+                  if (include_hidden or not hidden(name)) and name not in tools_only)
 
 
 def graph_nodes(node: Node) -> list[tuple[str, str]]:
@@ -524,13 +537,12 @@ def _positive(text: str) -> float:
     return value
 
 
-def _common(p: argparse.ArgumentParser, settle: bool = True) -> None:
+def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", type=_positive, default=DEFAULT_TIMEOUT_S,
                    help=f"seconds to wait for discovery (default {DEFAULT_TIMEOUT_S:g})")
-    if settle:
-        p.add_argument("--settle", type=_positive, default=DEFAULT_SETTLE_S,
-                       help="discovery is done when the answer stays the same this many "
-                            f"seconds (default {DEFAULT_SETTLE_S:g})")
+    p.add_argument("--settle", type=_positive, default=DEFAULT_SETTLE_S,
+                   help="discovery is done when the answer stays the same this many "
+                        f"seconds (default {DEFAULT_SETTLE_S:g})")
     p.add_argument("--domain-id", type=int, default=None,
                    help="ROS domain (default: ROS_DOMAIN_ID from the environment, else 0)")
 

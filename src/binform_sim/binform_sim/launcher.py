@@ -242,6 +242,8 @@ class Launcher:
         previous_term = signal.signal(signal.SIGTERM, self._on_interrupt)
         self.started = time.monotonic()
         failed: list[str] = []
+        plant = next(n for n in self.nodes if n.name == "plant_sim")
+        plant_done_at: float | None = None
         try:
             order = sorted(self.nodes, key=lambda n: n.name == "plant_sim")  # plant last
             for node in order:
@@ -251,6 +253,13 @@ class Launcher:
                           if n.process is not None and n.process.poll() not in (None, 0)]
                 if failed or not self._alive():
                     break
+                if plant_done_at is None and plant.process.poll() == 0:
+                    plant_done_at = time.monotonic()
+                # After the last step every node has timeout_s to deliver and exit.
+                if plant_done_at is not None and \
+                        time.monotonic() - plant_done_at > self.options.timeout_s + GRACE_S:
+                    failed = [n.name for n in self._alive()]
+                    break
                 time.sleep(0.05)
         finally:
             self.stop()
@@ -259,7 +268,7 @@ class Launcher:
         self.finished = time.monotonic()
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
         return {"domain_id": domain, "exit_codes": codes, "interrupted": self.interrupted,
-                "failed": sorted(failed) or sorted(k for k, v in codes.items() if v not in (0,)),
+                "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
                 "wall_time_s": self.finished - self.started, "plant_wall_s": self.plant_wall_s,
                 "steps_done": self.steps_done, "cpu_s": dict(sorted(self.cpu_s.items()))}
 

@@ -83,6 +83,12 @@ class RecorderNode(LockstepNode):
             self.total += 1
         return record
 
+    def _missing(self) -> str:
+        short = [t for t, c in self.counts.items()
+                 if c < (1 if t == topics.SCENARIO else self.steps + 1)]
+        return (f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
+                f"{self.counts[short[0]]})" if short else "nothing")
+
     def recorded_steps(self) -> int:
         return min(self.counts[t] for t in self._step_topics)
 
@@ -108,7 +114,7 @@ class RecorderNode(LockstepNode):
     def run(self) -> None:
         try:
             self.wait_for_peers()
-            self.spin_until(self.complete, None, lambda: "",
+            self.spin_until(self.complete, self.timeout, self._missing,
                             progress=lambda: self.total)
             if not self.complete():
                 self._drain()

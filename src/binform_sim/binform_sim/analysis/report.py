@@ -66,7 +66,8 @@ def _topic_stats(raw: dict[str, list[bytes]], bag: Path) -> dict[str, dict[str, 
     with Reader(bag) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
     return {topic: {"type": types.get(topic, "?"), "messages": len(msgs),
-                    "bytes": int(sum(map(len, msgs)))} for topic, msgs in sorted(raw.items())}
+                    "bytes": int(getattr(msgs, "nbytes", None) or sum(map(len, msgs)))}
+            for topic, msgs in sorted(raw.items())}
 
 
 def _run_info(run_dir: Path) -> dict[str, Any] | None:

@@ -1,0 +1,331 @@
+"""Every message of an indexed MCAP file, per topic, without a per-message Python loop.
+
+A bag written by rosbags' MCAP writer has uncompressed chunks, a MessageIndex record per
+channel after each chunk (the record offset of each of the channel's messages inside the
+chunk's records) and a summary section whose ChunkIndex records say where each chunk and
+its MessageIndex records are (https://mcap.dev/spec). With that the file position of every
+Message record is known from the indexes alone (one small Python step per chunk and channel),
+the records' headers are checked and their payloads gathered with numpy from a memory map.
+
+Only what can be read *exactly* as rosbags' reader reads it is read here: anything else
+(no summary, compressed chunks, a topic whose messages differ in size, an index that does not
+account for every message, ...) raises :class:`Unsupported`, and the caller reads the file
+with rosbags instead. Order within a topic is rosbags' order: by log time, ties in file order.
+"""
+
+from __future__ import annotations
+
+import mmap
+import struct
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+MAGIC = b"\x89MCAP0\r\n"
+FOOTER_SIZE = 1 + 8 + 20 + len(MAGIC)  # opcode, record length, summary_start/offset/crc
+OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 0x02, 0x03, 0x04, 0x05, 0x06
+OP_MESSAGE_INDEX, OP_CHUNK_INDEX, OP_STATISTICS = 0x07, 0x08, 0x0B
+# Message record: opcode (1) + record length (8) + channel_id (2) + sequence (4) + log_time (8)
+# + publish_time (8), then the payload.
+MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8
+MESSAGE_FIELDS = MESSAGE_HEADER - 9  # record length = MESSAGE_FIELDS + payload length
+
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+_HEADER = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel", "<u2"),
+                    ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])
+assert _HEADER.itemsize == MESSAGE_HEADER
+
+
+class Unsupported(Exception):
+    """The file is not one this module reads exactly; read it another way."""
+
+
+@dataclass(frozen=True)
+class Channel:
+    id: int
+    topic: str
+    schema: str  # the schema's name (the message type), "" if schemaless
+    message_encoding: str
+    metadata: dict[str, str]
+
+
+@dataclass
+class TopicMessages:
+    """A topic's messages: ``data[k]`` is the payload of the k-th, logged at ``log_time[k]``."""
+
+    data: NDArray[np.uint8]  # (messages, size)
+    log_time: NDArray[np.int64]  # (messages,) ns
+
+
+class _Cursor:
+    """Little-endian MCAP primitives over a bytes object."""
+
+    def __init__(self, data: bytes, pos: int = 0, end: int | None = None) -> None:
+        self.data, self.pos = data, pos
+        self.end = len(data) if end is None else end
+
+    def take(self, size: int) -> bytes:
+        if self.pos + size > self.end:
+            raise Unsupported(f"truncated record at {self.pos}")
+        out = self.data[self.pos:self.pos + size]
+        self.pos += size
+        return out
+
+    def u16(self) -> int:
+        return _U16.unpack(self.take(2))[0]
+
+    def u32(self) -> int:
+        return _U32.unpack(self.take(4))[0]
+
+    def u64(self) -> int:
+        return _U64.unpack(self.take(8))[0]
+
+    def string(self) -> str:
+        return self.take(self.u32()).decode()
+
+    def string_map(self) -> dict[str, str]:
+        sub = _Cursor(self.take(self.u32()))
+        out = {}
+        while sub.pos < sub.end:
+            key = sub.string()
+            out[key] = sub.string()
+        return out
+
+
+@dataclass(frozen=True)
+class _ChunkIndex:
+    start_time: int
+    end_time: int
+    offset: int
+    length: int
+    message_index_offsets: dict[int, int]
+    message_index_length: int
+    compression: str
+    compressed_size: int
+    uncompressed_size: int
+
+
+@dataclass
+class Summary:
+    channels: dict[int, Channel]
+    chunks: list[_ChunkIndex]
+    message_counts: dict[int, int] | None  # per channel, from the Statistics record
+
+
+def _memmap(path: Path) -> NDArray[np.uint8]:
+    """The file as a read-only uint8 array over a memory map (no copy)."""
+    with path.open("rb") as f:
+        if path.stat().st_size < len(MAGIC) + FOOTER_SIZE:
+            raise Unsupported(f"{path} is too short for an MCAP file")
+        return np.frombuffer(mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ), dtype=np.uint8)
+
+
+def read_summary(mm: NDArray[np.uint8]) -> Summary:
+    """Channels, chunk indexes and statistics from the summary section."""
+    size = mm.shape[0]
+    if bytes(mm[:8]) != MAGIC or bytes(mm[-8:]) != MAGIC:
+        raise Unsupported("not an MCAP file (magic)")
+    footer_start = size - FOOTER_SIZE
+    footer = _Cursor(bytes(mm[footer_start:size - 8]))
+    if footer.take(1)[0] != OP_FOOTER or footer.u64() != 20:
+        raise Unsupported("no MCAP footer")
+    summary_start = footer.u64()
+    if summary_start == 0 or not len(MAGIC) < summary_start <= footer_start:
+        raise Unsupported("no summary section (an unfinished recording?)")
+    data = bytes(mm[summary_start:footer_start])
+    cur = _Cursor(data)
+    schemas: dict[int, str] = {}
+    channel_records: list[tuple[int, int, str, str, dict[str, str]]] = []
+    chunks: list[_ChunkIndex] = []
+    counts: dict[int, int] | None = None
+    while cur.pos < cur.end:
+        op = cur.take(1)[0]
+        length = cur.u64()
+        rec = _Cursor(data, cur.pos, cur.pos + length)
+        cur.take(length)
+        if op == OP_SCHEMA:
+            key = rec.u16()
+            schemas[key] = rec.string()
+        elif op == OP_CHANNEL:
+            key, schema_id = rec.u16(), rec.u16()
+            topic, encoding = rec.string(), rec.string()
+            channel_records.append((key, schema_id, topic, encoding, rec.string_map()))
+        elif op == OP_CHUNK_INDEX:
+            start, end, offset, chunk_length = (rec.u64() for _ in range(4))
+            offsets_raw = rec.take(rec.u32())
+            offsets = dict(struct.iter_unpack("<HQ", offsets_raw))
+            index_length = rec.u64()
+            compression = rec.string()
+            compressed, uncompressed = rec.u64(), rec.u64()
+            chunks.append(_ChunkIndex(start, end, offset, chunk_length, offsets, index_length,
+                                      compression, compressed, uncompressed))
+        elif op == OP_STATISTICS:
+            rec.take(8 + 2 + 4 * 4 + 8 + 8)
+            raw = rec.take(rec.u32())
+            counts = dict(struct.iter_unpack("<HQ", raw))
+    channels = {key: Channel(key, topic, schemas.get(schema_id, ""), encoding, meta)
+                for key, schema_id, topic, encoding, meta in channel_records}
+    chunks.sort(key=lambda c: c.offset)
+    return Summary(channels, chunks, counts)
+
+
+def _records(mm: NDArray[np.uint8], dtype: np.dtype) -> NDArray:
+    """One ``dtype`` item starting at every byte of the file (a view: item k starts at byte
+    k), so that fancy indexing with file offsets gathers whole records with one copy each."""
+    return np.ndarray(shape=(mm.shape[0] - dtype.itemsize + 1,), dtype=dtype, buffer=mm,
+                      strides=(1,))
+
+
+@dataclass
+class _Located:
+    """Every indexed message of the wanted channels, chunk by chunk (the file's order of
+    chunks, each chunk's channels in turn): its Message record's file offset, channel and
+    chunk; per chunk the end of its records and its log-time range."""
+
+    position: NDArray[np.int64]
+    channel: NDArray[np.int64]
+    chunk: NDArray[np.intp]
+    records_end: NDArray[np.int64]
+    start_time: NDArray[np.int64]
+    end_time: NDArray[np.int64]
+
+
+def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Located:
+    """File offsets of the wanted channels' Message records, from the MessageIndex records
+    (one numpy read per chunk and channel)."""
+    size = mm.shape[0]
+    offsets, channels, chunk_of = [], [], []
+    records_end, start_times, end_times = [], [], []
+    for chunk in summary.chunks:
+        if chunk.compression != "" or chunk.compressed_size != chunk.uncompressed_size:
+            raise Unsupported(f"compressed chunk ({chunk.compression!r}) at {chunk.offset}")
+        present = sorted(wanted & chunk.message_index_offsets.keys())
+        if not present:
+            continue
+        if chunk.offset + chunk.length > size:
+            raise Unsupported(f"chunk at {chunk.offset} runs past the end of the file")
+        head = _Cursor(bytes(mm[chunk.offset:chunk.offset + min(chunk.length, 1024)]))
+        if head.take(1)[0] != OP_CHUNK or head.u64() != chunk.length - 9:
+            raise Unsupported(f"no chunk record at {chunk.offset}")
+        start, end, uncompressed, crc = head.u64(), head.u64(), head.u64(), head.u32()
+        compression, compressed = head.string(), head.u64()
+        records = chunk.offset + head.pos
+        if ((start, end, uncompressed, compression, compressed) != (
+                chunk.start_time, chunk.end_time, chunk.uncompressed_size, chunk.compression,
+                chunk.compressed_size) or records + compressed > chunk.offset + chunk.length
+                or end >= 2**63):
+            raise Unsupported(f"chunk at {chunk.offset} disagrees with its index")
+        if crc and zlib.crc32(mm[records:records + uncompressed]) != crc:
+            raise Unsupported(f"chunk at {chunk.offset} fails its CRC")
+        number = len(records_end)
+        records_end.append(records + uncompressed)
+        start_times.append(start)
+        end_times.append(end)
+        for cid in present:
+            at = chunk.message_index_offsets[cid]
+            rec = _Cursor(bytes(mm[at:at + 15]))
+            if rec.take(1)[0] != OP_MESSAGE_INDEX:
+                raise Unsupported(f"no message index at {at}")
+            length, channel, count = rec.u64(), rec.u16(), rec.u32()
+            if channel != cid or length != 6 + count or count % 16 or at + 9 + length > size:
+                raise Unsupported(f"bad message index at {at}")
+            within = mm[at + 15:at + 15 + count].view("<u8")[1::2]
+            if within.size and int(within.max()) + MESSAGE_HEADER > uncompressed:
+                raise Unsupported(f"message index at {at} points past its chunk")
+            offsets.append(within.astype(np.int64) + records)
+            channels.append((cid, within.size))
+            chunk_of.append((number, within.size))
+    counts = [n for _, n in channels]
+    return _Located(
+        np.concatenate(offsets) if offsets else np.zeros(0, dtype=np.int64),
+        np.repeat(np.array([c for c, _ in channels], dtype=np.int64), counts),
+        np.repeat(np.array([c for c, _ in chunk_of], dtype=np.intp), counts),
+        np.array(records_end, dtype=np.int64), np.array(start_times, dtype=np.int64),
+        np.array(end_times, dtype=np.int64))
+
+
+def read_topics(path: Path, select: Callable[[Channel], bool] | None = None
+                ) -> dict[str, TopicMessages]:
+    """Per topic with messages (on the channels ``select`` accepts, default all) its
+    payloads in log-time order, ties in file order (channels of one topic merged), from the
+    indexes; topics in the order of their first message.
+
+    Raises :class:`Unsupported` when the file cannot be read exactly this way."""
+    try:
+        return _read_topics(Path(path), select)
+    except (ValueError, IndexError, OverflowError, struct.error) as exc:  # a malformed file
+        raise Unsupported(f"{path}: {exc}") from exc
+
+
+def _read_topics(path: Path, select: Callable[[Channel], bool] | None
+                 ) -> dict[str, TopicMessages]:
+    mm = _memmap(path)
+    summary = read_summary(mm)
+    if not summary.chunks:
+        raise Unsupported("no chunk index")
+    if summary.message_counts is None:
+        raise Unsupported("no statistics record")
+    topic_names: list[str] = []
+    topic_of: dict[int, int] = {}
+    for cid, channel in sorted(summary.channels.items()):
+        if select is None or select(channel):
+            if channel.topic not in topic_names:
+                topic_names.append(channel.topic)
+            topic_of[cid] = topic_names.index(channel.topic)
+    located = _locate(mm, summary, set(topic_of))
+    # Every wanted channel's messages are all indexed (rosbags reads the chunks' records).
+    indexed = np.bincount(located.channel, minlength=max(topic_of, default=0) + 1)
+    for cid in topic_of:
+        if indexed[cid] != summary.message_counts.get(cid, 0):
+            raise Unsupported(f"channel {cid}: the indexes hold {indexed[cid]} of "
+                              f"{summary.message_counts.get(cid, 0)} messages")
+    # The Message records' headers, gathered chunk by chunk (cache-friendly), and checked.
+    pos = located.position
+    head = _records(mm, _HEADER)[pos]
+    if np.any(head["length"] >= np.uint64(2**62)) or np.any(head["log_time"] >= np.uint64(2**63)):
+        raise Unsupported("a message record length or log time out of range")
+    length = head["length"].astype(np.int64)
+    log_time = head["log_time"].astype(np.int64)
+    chunk = located.chunk
+    if (np.any(head["opcode"] != OP_MESSAGE) or np.any(head["channel"] != located.channel)
+            or np.any(pos + 9 + length > located.records_end[chunk])):
+        raise Unsupported("the message indexes do not point at their messages")
+    # rosbags reads a chunk's messages logged within the chunk's range only
+    if (np.any(log_time < located.start_time[chunk])
+            or np.any(log_time > located.end_time[chunk])):
+        raise Unsupported("a message's log time lies outside its chunk's range")
+    del head, chunk
+    lookup = np.full(max(topic_of, default=0) + 1, -1, dtype=np.int64)
+    for cid, number in topic_of.items():
+        lookup[cid] = number
+    topic_key = lookup[located.channel]
+    by_topic = np.argsort(topic_key, kind="stable")
+    bounds = np.searchsorted(topic_key[by_topic], np.arange(len(topic_names) + 1))
+    out: dict[str, TopicMessages] = {}
+    first: dict[str, tuple[int, int]] = {}
+    for number, topic in enumerate(topic_names):
+        members = by_topic[bounds[number]:bounds[number + 1]]
+        if members.size == 0:
+            continue
+        sizes = length[members]
+        if sizes.min() != sizes.max():
+            raise Unsupported(f"{topic}: messages of different sizes")
+        size = int(sizes[0]) - MESSAGE_FIELDS
+        if size < 0:
+            raise Unsupported(f"{topic}: message record shorter than its header")
+        topic_pos, topic_time = pos[members], log_time[members]
+        if np.any(np.diff(topic_time) < 0) or np.any(np.diff(topic_pos) <= 0):
+            order = np.lexsort((topic_pos, topic_time))
+            topic_pos, topic_time = topic_pos[order], topic_time[order]
+            if np.any((np.diff(topic_pos) == 0) & (np.diff(topic_time) == 0)):
+                raise Unsupported(f"{topic}: the index lists a message twice")
+        data = (_records(mm, np.dtype((np.void, size)))[topic_pos + MESSAGE_HEADER]
+                .view(np.uint8).reshape(topic_pos.size, size) if size
+                else np.zeros((topic_pos.size, 0), dtype=np.uint8))
+        out[topic] = TopicMessages(data, topic_time)
+        first[topic] = (int(topic_time[0]), int(topic_pos[0]))
+    return {topic: out[topic] for topic in sorted(out, key=first.__getitem__)}

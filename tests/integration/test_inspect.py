@@ -1,0 +1,265 @@
+"""``binform topic/node``: the ros2 graph tools, checked against a live distributed run.
+
+One run of paper run A (20 s of sim, alive for every check) on the test's private domain;
+each command runs as its own process, as a user would run it:
+- ``topic list -t`` shows every topic of the run with its type;
+- ``topic echo --once`` prints a plausible Odometry; ``--csv`` a header and consecutive steps;
+- ``topic hz /clock`` agrees (20 %) with the step rate this test measures itself with a plain
+  rclpy subscription over the same seconds;
+- ``topic info -v`` names the endpoints of /agent_1/odom; ``node info /agent_2`` lists exactly
+  agent 2's subscriptions (its three edges' signs, its velocity error, /clock) and publications;
+- on an empty domain every command fails with exit 1 and a message, bad arguments give 2;
+- the run stops on SIGINT and leaves no process.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from binform_sim.launcher import recorded_topics
+from binform_sim.scenario import load_scenario
+from support import binform, shortened
+
+pytestmark = pytest.mark.integration
+STARTUP_S = 90.0
+SETTLE = ("--settle", "3")  # discovery on a loaded 2-core machine can pause for 2 s
+
+
+def processes_of(out: Path) -> list[str]:
+    """Command lines of live processes that mention ``out`` (the run's nodes and launcher)."""
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if str(out) in cmdline:
+            found.append(cmdline)
+    return found
+
+
+def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float) -> None:
+    """Until the plant sim logs its first progress line (the lockstep loop is running)."""
+    log = out / "logs" / "plant_sim.log"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert run.poll() is None, f"the run exited early ({run.returncode})"
+        if log.is_file() and "progress" in log.read_text():
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"the run did not start stepping within {timeout:g} s")
+
+
+class ClockWatch:
+    """A plain rclpy subscription to /clock in the test process: receive times."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+        self.node = Node("clock_watch", context=self.context, enable_rosout=False,
+                         start_parameter_services=False)
+        self.times: list[float] = []
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                         reliability=ReliabilityPolicy.RELIABLE)
+        self.node.create_subscription(Clock, "/clock", lambda _: self.times.append(
+            time.monotonic()), qos, raw=True)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = False
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def rate(self, start: float, end: float) -> float:
+        stamps = [t for t in self.times if start <= t <= end]
+        assert len(stamps) > 10, f"only {len(stamps)} /clock messages in the window"
+        return (len(stamps) - 1) / (stamps[-1] - stamps[0])
+
+    def close(self) -> None:
+        self._stop = True
+        self.thread.join(timeout=5)
+        self.executor.shutdown(timeout_sec=0)
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+def sections(text: str) -> dict[str, dict[str, str]]:
+    """``node info`` output as {section: {topic: type}}."""
+    out: dict[str, dict[str, str]] = {}
+    current = None
+    for line in text.splitlines()[1:]:
+        if line.startswith("  ") and not line.startswith("    "):
+            current = line.strip().rstrip(":")
+            out[current] = {}
+        elif line.startswith("    ") and current is not None:
+            topic, _, msgtype = line.strip().partition(": ")
+            out[current][topic] = msgtype
+    return out
+
+
+def binform_all(*commands: list[str]) -> list[subprocess.CompletedProcess]:
+    """Several binform commands at once (each its own process); their results in order."""
+    procs = [subprocess.Popen([sys.executable, "-m", "binform_sim.cli", *args], text=True,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              env=dict(os.environ)) for args in commands]
+    results = []
+    for args, proc in zip(commands, procs):
+        out, err = proc.communicate(timeout=120)
+        results.append(subprocess.CompletedProcess(args, proc.returncode, out, err))
+    return results
+
+
+def check_topic_list(scenario: Path) -> None:
+    listed = {}
+    for line in binform("topic", "list", "-t", *SETTLE).stdout.splitlines():
+        name, _, types = line.partition(" [")
+        listed[name] = types.rstrip("]")
+    documented = dict(recorded_topics(load_scenario(scenario)))
+    documented.update({"/binform/ready": "std_msgs/msg/String",
+                       "/binform/recorded": "std_msgs/msg/UInt64"})
+    wrong = {t: (ty, listed.get(t)) for t, ty in documented.items() if listed.get(t) != ty}
+    assert not wrong, f"topic list -t misses or mistypes {wrong}"
+    assert len(documented) == 34  # 5 agents x 4 + 4 controller states + 6 edges + 4
+    extra = set(listed) - set(documented)
+    assert extra == {"/parameter_events"}, f"unexpected topics {extra}"  # rclpy's own
+
+
+def check_echo() -> None:
+    once, csv = binform_all(["topic", "echo", "/agent_1/odom", "--once"],
+                            ["topic", "echo", "/agent_2/velocity_error", "--csv", "--count", "3"])
+    assert once.returncode == 0 and csv.returncode == 0, (once.stderr, csv.stderr)
+    text = once.stdout
+    assert text.rstrip().endswith("---") and text.count("---") == 1, text
+    msg = yaml.safe_load(text.rstrip().removesuffix("---"))
+    assert msg["header"]["frame_id"] == "world" and msg["child_frame_id"] == "agent_1"
+    stamp = msg["header"]["stamp"]["sec"] + msg["header"]["stamp"]["nanosec"] * 1e-9
+    assert 0 <= stamp <= 20 and msg["header"]["stamp"]["nanosec"] % 1_000_000 == 0, stamp
+    position = msg["pose"]["pose"]["position"]
+    assert all(math.isfinite(position[a]) and abs(position[a]) < 100 for a in "xyz")
+    assert position["z"] == 0.0 and msg["pose"]["pose"]["orientation"]["w"] == 1.0
+    assert len(msg["pose"]["covariance"]) == 36
+
+    rows = csv.stdout.splitlines()
+    assert rows[0] == ("header.stamp.sec,header.stamp.nanosec,header.frame_id,"
+                       "vector.x,vector.y,vector.z"), rows[0]
+    assert len(rows) == 4, rows
+    stamps = [int(r.split(",")[0]) * 10**9 + int(r.split(",")[1]) for r in rows[1:]]
+    assert [b - a for a, b in zip(stamps, stamps[1:])] == [1_000_000, 1_000_000], stamps
+
+
+def check_hz() -> None:
+    watch = ClockWatch()
+    try:
+        time.sleep(2.0)  # the watch's own discovery
+        # The run slows down for a moment whenever a participant joins, so both measure
+        # the last ~2 s before hz exits: hz through --window, the watch by receive time.
+        result = binform("topic", "hz", "/clock", "--duration", "6", "--window", "300")
+        ended = time.monotonic()
+        window_s = 300 / watch.rate(ended - 3.0, ended)
+        measured = watch.rate(ended - 0.1 - window_s, ended - 0.1)
+    finally:
+        watch.close()
+    rates = [float(line.split()[-1]) for line in result.stdout.splitlines()
+             if line.startswith("average rate:")]
+    assert len(rates) >= 3, result.stdout  # periodic output, then the final statistics
+    assert "min:" in result.stdout and "std dev:" in result.stdout and "window:" in result.stdout
+    assert abs(rates[-1] - measured) <= 0.2 * measured, (rates[-1], measured)
+
+
+def check_topic_info() -> None:
+    plain, verbose = (r.stdout for r in binform_all(
+        ["topic", "info", "/agent_1/odom", *SETTLE],
+        ["topic", "info", "/agent_1/odom", "-v", *SETTLE]))
+    assert plain.splitlines() == ["Type: nav_msgs/msg/Odometry", "Publisher count: 1",
+                                  "Subscription count: 2"], plain
+    blocks = [b for b in verbose.split("\n\n") if b.startswith("Node name:")]
+    kinds = sorted((b.splitlines()[0].split(": ")[1], b.split("Endpoint type: ")[1].split()[0])
+                   for b in blocks)
+    assert kinds == [("coarse_sensor", "SUBSCRIPTION"), ("plant_sim", "PUBLISHER"),
+                     ("recorder", "SUBSCRIPTION")], verbose
+    assert all("Reliability: RELIABLE" in b and "Durability: VOLATILE" in b for b in blocks)
+
+
+def check_node_info() -> None:
+    listed, info_text = (r.stdout for r in binform_all(["node", "list", *SETTLE],
+                                                       ["node", "info", "/agent_2", *SETTLE]))
+    assert listed.split() == ["/agent_1", "/agent_2", "/agent_3", "/agent_4", "/agent_5",
+                              "/coarse_sensor", "/plant_sim", "/recorder"], listed
+    info = sections(info_text)
+    vector = "geometry_msgs/msg/Vector3Stamped"
+    assert info["Subscribers"] == {"/edge_1/sign": vector, "/edge_2/sign": vector,
+                                   "/edge_3/sign": vector, "/agent_2/velocity_error": vector,
+                                   "/clock": "rosgraph_msgs/msg/Clock"}, info
+    assert info["Publishers"] == {
+        "/agent_2/cmd_vel": "geometry_msgs/msg/TwistStamped",
+        "/agent_2/force": "geometry_msgs/msg/WrenchStamped",
+        "/agent_2/controller_state": "std_msgs/msg/Float64MultiArray",
+        "/binform/ready": "std_msgs/msg/String",
+        "/parameter_events": "rcl_interfaces/msg/ParameterEvent"}, info
+
+
+def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
+    scenario = shortened("a_leader_only", tmp_path, 20.0)
+    out = tmp_path / "run"
+    log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
+    run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario),
+                            "--out", str(out), "--domain-id", str(ros_domain), "--quiet"],
+                           stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
+    try:
+        wait_until_stepping(out, run, STARTUP_S)
+        check_topic_list(scenario)
+        check_echo()
+        check_hz()
+        check_topic_info()
+        check_node_info()
+        assert run.poll() is None, "the run ended before the checks did: lengthen it"
+        run.send_signal(signal.SIGINT)
+        assert run.wait(timeout=60) == 130, (tmp_path / "run.out").read_text()
+    finally:
+        if run.poll() is None:
+            run.send_signal(signal.SIGINT)
+            try:
+                run.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                run.kill()
+                run.wait()
+        log.close()
+    deadline = time.monotonic() + 10
+    while processes_of(out) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not processes_of(out), processes_of(out)
+
+
+def test_nothing_to_inspect_and_bad_arguments(ros_domain: int) -> None:
+    empty = [["topic", "list"], ["node", "list"], ["topic", "echo", "/clock", "--once"],
+             ["topic", "hz", "/clock"], ["topic", "info", "/clock"], ["node", "info", "/agent_2"]]
+    for result in binform_all(*([*args, "--timeout", "1.5"] for args in empty)):
+        assert result.returncode == 1, (result.args, result.returncode, result.stderr)
+        assert f"ROS_DOMAIN_ID {ros_domain}" in result.stderr and "Traceback" not in \
+            result.stderr, result.stderr
+    bad = [["topic", "echo", "not a topic"], ["topic", "echo", "/clock", "--count", "0"],
+           ["topic", "hz", "/clock", "--window", "0"], ["topic", "list", "--timeout", "-1"],
+           ["node", "info", "/bad-name"], ["topic"], ["topic", "list", "--bogus"]]
+    for result in binform_all(*bad):
+        assert result.returncode == 2, (result.args, result.returncode, result.stderr)
+        assert "error" in result.stderr and "Traceback" not in result.stderr, result.stderr
