@@ -123,9 +123,15 @@ def binform_all(*commands: list[str]) -> list[subprocess.CompletedProcess]:
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                               env=dict(os.environ)) for args in commands]
     results = []
-    for args, proc in zip(commands, procs):
-        out, err = proc.communicate(timeout=120)
-        results.append(subprocess.CompletedProcess(args, proc.returncode, out, err))
+    try:
+        for args, proc in zip(commands, procs):
+            out, err = proc.communicate(timeout=120)
+            results.append(subprocess.CompletedProcess(args, proc.returncode, out, err))
+    finally:
+        for proc in procs:  # never leave one behind, whatever failed
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
     return results
 
 

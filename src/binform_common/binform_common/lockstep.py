@@ -21,6 +21,7 @@ never lose one; the plant sim bounds how far it runs ahead of the recorder.
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import struct
 import sys
@@ -55,6 +56,7 @@ EXIT_OK, EXIT_FAILED, EXIT_TIMEOUT = 0, 1, 3
 _CLOCK = struct.Struct("<iI")
 RESCUE_AFTER_S = 1.0
 ACK_AFTER_STOP_S = 2.0
+TEARDOWN_S = 10.0
 
 
 class RunError(RuntimeError):
@@ -244,9 +246,13 @@ class LockstepNode:
         if pending:
             self.log.warning("unacknowledged messages on " + ", ".join(p.topic_name
                                                                       for p in pending))
+        # rclpy's teardown has been seen to spin forever in destroy_when_not_in_use (holding
+        # the GIL); faulthandler's C watchdog ends the process then.
+        faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
 
 
 def run_node(factory: Callable[[], LockstepNode], body: Callable[[Any], None]) -> int:

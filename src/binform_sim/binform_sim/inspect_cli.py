@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import faulthandler
 import os
 import sys
 import time
@@ -63,6 +64,9 @@ def domain_of(domain_id: int | None) -> int:
                          f"set it to 0..232 or pass --domain-id") from None
 
 
+TEARDOWN_S = 10.0
+
+
 @contextmanager
 def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
     """A private rclpy context and one hidden node (no rosout, no parameter or type
@@ -88,9 +92,13 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
                                                    value=False)])
         yield node
     finally:
+        # rclpy's teardown has been seen to spin forever (holding the GIL) in
+        # destroy_when_not_in_use; faulthandler's C watchdog ends the process then.
+        faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
         if node is not None:
             node.destroy_node()
         context.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
 
 
 def settled(fetch: Callable[[], T], timeout: float, settle: float,
