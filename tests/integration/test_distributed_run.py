@@ -233,3 +233,36 @@ def test_invalid_scenario_starts_nothing(tmp_path, ros_domain):
                      str(ros_domain), check=False)
     assert result.returncode == 2 and "not connected" in result.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_bag_reads_with_independent_readers(tmp_path, ros_domain):
+    """The mcap package with mcap-ros2-support decodes every topic; rosbags' AnyReader
+    deserializes every message; the schemas are ros2msg."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+
+    scenario_file = shortened("d_sec5_observer", tmp_path, duration=0.2)
+    out = tmp_path / "run"
+    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain),
+            "--quiet")
+    expected = bag_counts(out / "bag")
+    (mcap_file,) = (out / "bag").glob("*.mcap")
+    decoded: dict[str, int] = {}
+    with open(mcap_file, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        encodings = {s.encoding for s in reader.get_summary().schemas.values()}
+        for _, channel, _, message in reader.iter_decoded_messages():
+            decoded[channel.topic] = decoded.get(channel.topic, 0) + 1
+            if channel.topic == "/agent_1/odom":
+                assert message.header.frame_id == "world"
+    assert encodings == {"ros2msg"}
+    assert decoded == expected
+    read: dict[str, int] = {}
+    with AnyReader([out / "bag"]) as reader:
+        for connection, _, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            read[connection.topic] = read.get(connection.topic, 0) + 1
+            if connection.topic == "/edge_1/sign":
+                assert {msg.vector.x, msg.vector.y} <= {-1.0, 1.0}
+    assert read == expected

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from binform_agent.controller import AgentController, AgentState
 from binform_agent.discretize import ZeroOrderHold, expm

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import faulthandler
+import math
 import os
 import sys
 import time

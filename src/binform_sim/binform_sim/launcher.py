@@ -38,7 +38,7 @@ from binform_sim.scenario import Scenario
 
 DOMAIN_LOCKS = Path(os.environ.get("BINFORM_LOCK_DIR", "/tmp/binform-domains"))
 GRACE_S = 10.0
-RECORDER_NICENESS = 19
+RECORDER_NICENESS = 10
 PR_SET_PDEATHSIG = 1
 
 

@@ -23,6 +23,8 @@ def _norms(a: Array) -> Array:
 
 def _worst(a: Array) -> Array:
     """max over agents/edges of per-entity norms, ignoring entities without the signal."""
+    if a.shape[-1] == 0:  # nobody has the signal (e.g. theta without a disturbance)
+        return np.full(a.shape[0], np.nan)
     norms = _norms(a)
     present = ~np.all(np.isnan(norms), axis=0)
     if not present.any():
