@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 from conftest import PAPER
@@ -31,3 +32,51 @@ def shortened(name: str, tmp_path: Path, duration: float) -> Path:
     path = tmp_path / f"{name}_{duration:g}s.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
+
+
+def processes_of(out: Path) -> list[str]:
+    """Command lines of live processes that mention ``out`` (a run's launcher and nodes)."""
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if str(out) in cmdline:
+            found.append(cmdline)
+    return found
+
+
+class SpinningNode:
+    """An ordinary rclpy node of the test (not project code) on the test's ROS domain, in a
+    context of its own, spun in a background thread once :meth:`start` is called."""
+
+    def __init__(self, name: str) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.node import Node
+
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+        self.node = Node(name, context=self.context, enable_rosout=False,
+                         start_parameter_services=False)
+
+    def start(self) -> None:
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = False
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop = True
+        self.thread.join(timeout=5)
+        self.executor.shutdown(timeout_sec=0)
+        self.node.destroy_node()
+        self.context.try_shutdown()

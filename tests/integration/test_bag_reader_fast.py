@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from binform_sim import mcap_index
 from binform_sim.bag_reader import (
     read_raw,
     read_raw_indexed,
@@ -15,6 +13,8 @@ from binform_sim.bag_reader import (
     trajectory_from_raw,
 )
 from support import binform, shortened
+
+from binform_sim import mcap_index
 
 pytestmark = pytest.mark.integration
 

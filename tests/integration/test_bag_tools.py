@@ -16,15 +16,13 @@ import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import pytest
-from rosbags.rosbag2 import Reader
-
 from binform_sim.launcher import claimed_domain
-from support import binform, shortened
+from rosbags.rosbag2 import Reader
+from support import SpinningNode, binform, shortened
 
 pytestmark = pytest.mark.integration
 STEPS = 1001
@@ -64,22 +62,14 @@ def bag_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
     return out
 
 
-class Listener:
+class Listener(SpinningNode):
     """Plain rclpy raw subscriptions in the test process, spun in a thread."""
 
     def __init__(self, topics: dict[str, str], latched: dict[str, str] | None = None) -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
+        from binform_common.message_types import message_class
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-        from binform_common.message_types import message_class
-
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
-        self.node = Node("listener", context=self.context, enable_rosout=False,
-                         start_parameter_services=False)
+        super().__init__("listener")
         self.received: dict[str, list[tuple[float, bytes]]] = {}
         step = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
@@ -93,15 +83,7 @@ class Listener:
                     message_class(msgtype), topic,
                     lambda data, t=topic: self.received[t].append((time.monotonic(), data)),
                     qos, raw=True)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = False
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop:
-            self.executor.spin_once(timeout_sec=0.05)
+        self.start()
 
     def wait_for(self, counts: dict[str, int], timeout: float) -> None:
         deadline = time.monotonic() + timeout
@@ -112,13 +94,6 @@ class Listener:
 
     def data(self, topic: str) -> list[bytes]:
         return [bytes(d) for _, d in self.received[topic]]
-
-    def close(self) -> None:
-        self._stop = True
-        self.thread.join(timeout=5)
-        self.executor.shutdown(timeout_sec=0)
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 def clock_ns(data: bytes) -> int:
@@ -214,10 +189,9 @@ def test_bag_play_loops_until_ctrl_c(run_dir: Path, ros_domain: int) -> None:
 
 
 def test_bag_without_clock_gets_a_synthesized_one(tmp_path: Path, ros_domain: int) -> None:
+    from binform_common.wire import vector3_stamped
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
-
-    from binform_common.wire import vector3_stamped
 
     bag = tmp_path / "probe"
     codec = vector3_stamped("world")

@@ -21,13 +21,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from rosbags.rosbag2 import Reader
-
 from binform_sim.bag_reader import read_trajectory
 from binform_sim.launcher import recorded_topics
 from binform_sim.reference import run_reference
 from binform_sim.scenario import load_scenario
-from support import binform, shortened
+from rosbags.rosbag2 import Reader
+from support import binform, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 PAPER_RUNS = ["a_leader_only", "b_case1_constant_disturbance", "c_case2_harmonic_tree",
@@ -36,21 +35,6 @@ PAPER_RUNS = ["a_leader_only", "b_case1_constant_disturbance", "c_case2_harmonic
 
 def shm_files() -> set[str]:
     return {f for f in os.listdir("/dev/shm") if "fastrtps" in f or "fastdds" in f}
-
-
-def processes_of(out: Path) -> list[str]:
-    """Command lines of live processes that belong to the run writing into ``out``."""
-    found = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
-        try:
-            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        if str(out) in cmdline:
-            found.append(cmdline)
-    return found
 
 
 def wait_until_stepping(out: Path, seconds: float = 60) -> None:
@@ -128,7 +112,9 @@ graph = {}
 while time.monotonic() < deadline:
     rclpy.spin_once(node, timeout_sec=0.1)
     names = node.get_node_names()
-    if all(f"agent_{i}" in names for i in range(1, 6)) and len(got) == 3 and not graph:
+    unknown = "_NODE_NAME_UNKNOWN_" in str(graph)  # discovery has not named a node yet
+    if all(f"agent_{i}" in names for i in range(1, 6)) and len(got) == 3 and (
+            not graph or unknown):
         for i in range(1, 6):
             subs = node.get_subscriber_names_and_types_by_node(f"agent_{i}", "/")
             pubs = node.get_publisher_names_and_types_by_node(f"agent_{i}", "/")
@@ -137,7 +123,8 @@ while time.monotonic() < deadline:
         graph["odom_subscribers"] = sorted(
             i.node_name for i in node.get_subscriptions_info_by_topic("/agent_1/odom")
             if i.node_name != "graph_probe")
-    if graph and all(v["n"] > 20 for v in got.values()):
+    if graph and "_NODE_NAME_UNKNOWN_" not in str(graph) and all(
+            v["n"] > 20 for v in got.values()):
         break
 print(json.dumps({"graph": graph, "got": got}))
 node.destroy_node(); rclpy.shutdown()
@@ -168,8 +155,9 @@ def test_information_boundary_on_the_live_graph(tmp_path, ros_domain):
         assert graph[f"agent_{i}"]["subscribes"] == expected
         assert f"/agent_{i}/cmd_vel" in graph[f"agent_{i}"]["publishes"]
         assert f"/agent_{i}/force" in graph[f"agent_{i}"]["publishes"]
+        endpoints = graph[f"agent_{i}"]["subscribes"] + graph[f"agent_{i}"]["publishes"]
         assert not any(t.startswith("/agent_") and not t.startswith(f"/agent_{i}/")
-                       for t in graph[f"agent_{i}"]["subscribes"] + graph[f"agent_{i}"]["publishes"])
+                       for t in endpoints)
     assert graph["odom_subscribers"] == ["coarse_sensor", "recorder"]
     assert got["/edge_1/sign"]["type"] == "Vector3Stamped"
     assert set(got["/edge_1/sign"]["values"]) <= {-1.0, 0.0, 1.0}  # z is 0 in the plane

@@ -19,33 +19,18 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import pytest
 import yaml
-
 from binform_sim.launcher import recorded_topics
 from binform_sim.scenario import load_scenario
-from support import binform, shortened
+from support import SpinningNode, binform, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 STARTUP_S = 90.0
 SETTLE = ("--settle", "3")  # discovery on a loaded 2-core machine can pause for 2 s
-
-
-def processes_of(out: Path) -> list[str]:
-    """Command lines of live processes that mention ``out`` (the run's nodes and launcher)."""
-    found = []
-    for pid in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        if str(out) in cmdline:
-            found.append(cmdline)
-    return found
 
 
 def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float) -> None:
@@ -60,47 +45,25 @@ def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float) -> Non
     raise AssertionError(f"the run did not start stepping within {timeout:g} s")
 
 
-class ClockWatch:
+class ClockWatch(SpinningNode):
     """A plain rclpy subscription to /clock in the test process: receive times."""
 
     def __init__(self) -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
-        self.node = Node("clock_watch", context=self.context, enable_rosout=False,
-                         start_parameter_services=False)
+        super().__init__("clock_watch")
         self.times: list[float] = []
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                          reliability=ReliabilityPolicy.RELIABLE)
         self.node.create_subscription(Clock, "/clock", lambda _: self.times.append(
             time.monotonic()), qos, raw=True)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = False
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop:
-            self.executor.spin_once(timeout_sec=0.05)
+        self.start()
 
     def rate(self, start: float, end: float) -> float:
         stamps = [t for t in self.times if start <= t <= end]
         assert len(stamps) > 10, f"only {len(stamps)} /clock messages in the window"
         return (len(stamps) - 1) / (stamps[-1] - stamps[0])
-
-    def close(self) -> None:
-        self._stop = True
-        self.thread.join(timeout=5)
-        self.executor.shutdown(timeout_sec=0)
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 def sections(text: str) -> dict[str, dict[str, str]]:

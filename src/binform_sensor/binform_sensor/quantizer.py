@@ -24,6 +24,7 @@ def relative_positions(positions: Array, heads: Sequence[int], tails: Sequence[i
     return positions[list(heads)] - positions[list(tails)]
 
 
-def edge_signs(positions: Array, heads: Sequence[int], tails: Sequence[int], z_star: Array) -> Array:
+def edge_signs(positions: Array, heads: Sequence[int], tails: Sequence[int],
+               z_star: Array) -> Array:
     """The binary measurement of every edge, (M, p) entries in {-1, +1}."""
     return binary_sign(relative_positions(positions, heads, tails) - z_star)

@@ -26,7 +26,7 @@ def incidence_matrix(n_agents: int, edges: list[Edge]) -> Array:
 
 
 def edges_from_incidence(b: Array) -> list[Edge]:
-    """The inverse of :func:`incidence_matrix`; raises ValueError on a column that is not an edge."""
+    """The inverse of :func:`incidence_matrix`; ValueError on a column that is not an edge."""
     edges = []
     for k in range(b.shape[1]):
         column = b[:, k]
