@@ -184,3 +184,19 @@ def test_a_selection_without_any_recorded_topic_reads_as_rosbags_does(bag: Path)
     # rosbags' reader reads every connection for an empty selection; read_raw keeps that
     fast, slow = read_raw_indexed(bag, {"/nothing"}), read_raw_rosbags(bag, {"/nothing"})
     assert list(fast) == list(slow)
+
+
+def test_orbit_matches_the_step_by_step_exosystem():
+    from binform_agent.discretize import expm
+    from binform_sim.bag_reader import orbit
+
+    ad = expm(np.kron(np.eye(2), np.array([[0.0, 1.0], [-1.0, 0.0]])) * 1e-3)
+    w0 = np.array([0.1, 0.2, -0.3, 0.4])
+    fast = orbit(ad, w0, 5001)
+    slow = np.empty_like(fast)
+    slow[0] = w0
+    for k in range(1, fast.shape[0]):
+        slow[k] = ad @ slow[k - 1]
+    assert fast.shape == (5001, 4) and np.max(np.abs(fast - slow)) < 1e-12
+    # a rotation keeps the norm of each (cos, sin) pair: 5 s of the exosystem
+    assert np.allclose(np.linalg.norm(fast[:, :2], axis=1), np.linalg.norm(w0[:2]))

@@ -206,29 +206,35 @@ def _fill_states(traj: Trajectory, s: Scenario, agent: int, msgs: Messages) -> N
         column += size
 
 
+def orbit(ad: Array, w0: Array, samples: int) -> Array:
+    """w_k = Ad^k w0 for k < samples, by doubling: log2(samples) matrix products instead of
+    one Python step per sample (agrees with the step-by-step recurrence to rounding)."""
+    out = np.empty((samples, w0.shape[0]))
+    out[0] = w0
+    filled, power = 1, ad
+    while filled < samples:
+        count = min(filled, samples - filled)
+        out[filled:filled + count] = out[:count] @ power.T
+        filled += count
+        power = power @ power
+    return out
+
+
 def _recomputed(s: Scenario, samples: int) -> Trajectory:
     """A Trajectory with v*, w^v, the disturbances and NaN states; the rest is overwritten."""
     n, p, m = s.n, s.p, s.m
     q = s.velocity.w0.shape[0]
     r = max((d.exosystem.w0.shape[0] for d in s.disturbances if d), default=0)
     nan = np.nan
-    w_v = np.empty((samples, q))
-    w_v[0] = s.velocity.w0
-    step = s.velocity.discretize(s.dt).ad
-    for k in range(1, samples):
-        w_v[k] = step @ w_v[k - 1]
+    w_v = orbit(s.velocity.discretize(s.dt).ad, s.velocity.w0, samples)
     w_d = np.full((samples, n, r), nan)
     d = np.zeros((samples, n, p))
     for i, dist in enumerate(s.disturbances):
         if dist is None:
             continue
         exo = dist.exosystem
-        ad = expm(exo.phi * s.dt)
-        w = exo.w0.copy()
-        size = w.shape[0]
-        for k in range(samples):
-            w_d[k, i, :size] = w
-            w = ad @ w
+        size = exo.w0.shape[0]
+        w_d[:, i, :size] = orbit(expm(exo.phi * s.dt), exo.w0, samples)
         d[:, i] = w_d[:, i, :size] @ exo.gamma.T
 
     def blank(*shape: int) -> Array:
