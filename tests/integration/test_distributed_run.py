@@ -34,7 +34,10 @@ PAPER_RUNS = ["a_leader_only", "b_case1_constant_disturbance", "c_case2_harmonic
 
 
 def shm_files() -> set[str]:
-    return {f for f in os.listdir("/dev/shm") if "fastrtps" in f or "fastdds" in f}
+    """Fast DDS's per-participant shared-memory segments. The ``port`` mailboxes are left
+    out: participants of every process share them and Fast DDS reclaims them itself."""
+    return {f for f in os.listdir("/dev/shm")
+            if ("fastrtps" in f or "fastdds" in f) and "port" not in f}
 
 
 def wait_until_stepping(out: Path, seconds: float = 60) -> None:
@@ -192,6 +195,7 @@ def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain):
 def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
+    before = shm_files()
     run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario_file),
                             "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
                             "--timeout", "3"],
@@ -209,6 +213,7 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     assert "agent_3" in summary["failed"] or "plant_sim" in summary["failed"]
     assert (out / "bag" / "metadata.yaml").is_file()  # the recorder still closed its bag
     assert processes_of(out) == []
+    assert shm_files() <= before  # the killed agent's segment was removed by the launcher
 
 
 def test_invalid_scenario_starts_nothing(tmp_path, ros_domain):

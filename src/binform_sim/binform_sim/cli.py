@@ -171,7 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--startup-timeout", type=float, default=60.0,
                    help="seconds the nodes may take to discover each other (default 60)")
     p.add_argument("--transport", choices=["udp", "shm"], default="udp",
-                   help="Fast DDS transport: udp (default; leaves nothing in /dev/shm) or shm")
+                   help="Fast DDS builtin transports: udp (default; with localhost-only "
+                        "discovery rmw_fastrtps still adds shared memory) or shm")
     p.add_argument("--subnet", action="store_true",
                    help="discover peers on the subnet (default: localhost only)")
     p.add_argument("--no-record", action="store_true", help="run without the recorder")

@@ -51,7 +51,8 @@ class RunOptions:
     max_lead: int = 200
     domain_id: int | None = None
     localhost_only: bool = True
-    transport: str = "udp"  # udp: no shared-memory files at all; shm: Fast DDS default
+    transport: str = "udp"  # FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (see README: rmw still adds
+    # shared memory under localhost-only discovery); shm: Fast DDS's default
     quiet: bool = False
 
 
@@ -140,6 +141,42 @@ def ros_environment(domain: int, options: RunOptions) -> dict[str, str]:
     if options.transport == "udp":
         env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
     return env
+
+
+SHM = Path("/dev/shm")
+
+
+def _fastdds_segments() -> set[str]:
+    try:
+        return {f for f in os.listdir(SHM) if f.startswith(("fastrtps_", "sem.fastrtps_"))}
+    except OSError:
+        return set()
+
+
+def _mapped_shm() -> set[str]:
+    """Names of /dev/shm files some live process has mapped or open."""
+    used: set[str] = set()
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/maps") as maps:
+                used.update(line.rsplit("/", 1)[-1].strip() for line in maps if "/dev/shm/" in line)
+            used.update(os.path.basename(os.readlink(f"/proc/{pid}/fd/{fd}"))
+                        for fd in os.listdir(f"/proc/{pid}/fd"))
+        except OSError:
+            continue
+    return used
+
+
+def remove_stale_segments(before: set[str]) -> list[str]:
+    """Fast DDS shared-memory files the run created and no live process still uses: what a
+    killed node leaves behind (normal exits remove their own)."""
+    stale = sorted(_fastdds_segments() - before - _mapped_shm())
+    for name in stale:
+        try:
+            (SHM / name).unlink()
+        except OSError:
+            pass
+    return stale
 
 
 def _die_with_parent() -> None:
@@ -243,6 +280,7 @@ class Launcher:
         self.started = time.monotonic()
         failed: list[str] = []
         plant = next(n for n in self.nodes if n.name == "plant_sim")
+        segments_before = _fastdds_segments()
         plant_done_at: float | None = None
         try:
             order = sorted(self.nodes, key=lambda n: n.name == "plant_sim")  # plant last
@@ -263,6 +301,7 @@ class Launcher:
                 time.sleep(0.05)
         finally:
             self.stop()
+            self.removed_segments = remove_stale_segments(segments_before)
             signal.signal(signal.SIGINT, previous)
             signal.signal(signal.SIGTERM, previous_term)
         self.finished = time.monotonic()
@@ -270,7 +309,8 @@ class Launcher:
         return {"domain_id": domain, "exit_codes": codes, "interrupted": self.interrupted,
                 "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
                 "wall_time_s": self.finished - self.started, "plant_wall_s": self.plant_wall_s,
-                "steps_done": self.steps_done, "cpu_s": dict(sorted(self.cpu_s.items()))}
+                "steps_done": self.steps_done, "cpu_s": dict(sorted(self.cpu_s.items())),
+                "removed_shm_segments": len(self.removed_segments)}
 
     def _on_interrupt(self, signum: int, frame: object) -> None:
         self.interrupted = True
