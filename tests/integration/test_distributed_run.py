@@ -40,6 +40,13 @@ def shm_files() -> set[str]:
             if ("fastrtps" in f or "fastdds" in f) and "port" not in f}
 
 
+def background_run(scenario: Path, out: Path, domain: int, *options: str) -> subprocess.Popen:
+    """``binform run`` of ``scenario`` into ``out`` on ``domain``, not waited for."""
+    return subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario),
+                             "--out", str(out), "--domain-id", str(domain), "--quiet", *options],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
 def wait_until_stepping(out: Path, seconds: float = 60) -> None:
     """Until the plant sim of the run in ``out`` reports progress."""
     log = out / "logs" / "plant_sim.log"
@@ -141,9 +148,7 @@ node.destroy_node(); rclpy.shutdown()
 def test_information_boundary_on_the_live_graph(tmp_path, ros_domain):
     scenario_file = shortened("d_sec5_observer", tmp_path, duration=10.0)
     out = tmp_path / "run"
-    run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario_file),
-                            "--out", str(out), "--domain-id", str(ros_domain), "--quiet"],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = background_run(scenario_file, out, ros_domain)
     try:
         probe = _graph_probe(ros_domain, seconds=40.0)
     finally:
@@ -173,10 +178,7 @@ def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
     before = shm_files()
-    run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario_file),
-                            "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
-                            "--transport", "shm"],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = background_run(scenario_file, out, ros_domain, "--transport", "shm")
     wait_until_stepping(out)
     time.sleep(1.0)
     run.send_signal(signal.SIGINT)
@@ -196,10 +198,7 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
     before = shm_files()
-    run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario_file),
-                            "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
-                            "--timeout", "3"],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
     wait_until_stepping(out)
     victim = next(line for line in processes_of(out) if "__node:=agent_3" in line)
     pid = next(int(p) for p in os.listdir("/proc") if p.isdigit() and

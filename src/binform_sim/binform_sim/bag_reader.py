@@ -221,27 +221,17 @@ def orbit(ad: Array, w0: Array, samples: int) -> Array:
 
 
 def _recomputed(s: Scenario, samples: int) -> Trajectory:
-    """A Trajectory with v*, w^v, the disturbances and NaN states; the rest is overwritten."""
-    n, p, m = s.n, s.p, s.m
-    q = s.velocity.w0.shape[0]
-    r = max((d.exosystem.w0.shape[0] for d in s.disturbances if d), default=0)
-    nan = np.nan
-    w_v = orbit(s.velocity.discretize(s.dt).ad, s.velocity.w0, samples)
-    w_d = np.full((samples, n, r), nan)
-    d = np.zeros((samples, n, p))
+    """A blank Trajectory with v*, w^v and the disturbances, which bags do not carry,
+    recomputed from the scenario; the rest is overwritten from the bag."""
+    traj = Trajectory.blank(s, samples)
+    traj.w_v = orbit(s.velocity.discretize(s.dt).ad, s.velocity.w0, samples)
+    traj.v_star = traj.w_v @ s.velocity.gamma.T
+    traj.d = np.zeros((samples, s.n, s.p))
     for i, dist in enumerate(s.disturbances):
         if dist is None:
             continue
         exo = dist.exosystem
         size = exo.w0.shape[0]
-        w_d[:, i, :size] = orbit(expm(exo.phi * s.dt), exo.w0, samples)
-        d[:, i] = w_d[:, i, :size] @ exo.gamma.T
-
-    def blank(*shape: int) -> Array:
-        return np.full((samples, *shape), nan)
-
-    return Trajectory(t=blank(), x=blank(n, p), xi=blank(n, p), z_error=blank(m, p),
-                      signs=blank(m, p), u=blank(n, p), u_hat=blank(n, p), v_r=blank(n, p),
-                      v_star=w_v @ s.velocity.gamma.T, d=d, d_hat=blank(n, p),
-                      eta=blank(n, q), w_v=w_v, theta=blank(n, r), w_d=w_d,
-                      xi_hat=blank(n, p))
+        traj.w_d[:, i, :size] = orbit(expm(exo.phi * s.dt), exo.w0, samples)
+        traj.d[:, i] = traj.w_d[:, i, :size] @ exo.gamma.T
+    return traj

@@ -48,6 +48,20 @@ class Trajectory:
         np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
 
     @classmethod
+    def blank(cls, s: Scenario, samples: int) -> Trajectory:
+        """All signals of ``samples`` samples of scenario ``s``, every value NaN."""
+        n, p, m = s.n, s.p, s.m
+        q = s.velocity.w0.shape[0]
+        r = max((d.exosystem.w0.shape[0] for d in s.disturbances if d), default=0)
+
+        def nan(*shape: int) -> Array:
+            return np.full((samples, *shape), np.nan)
+        return cls(t=nan(), x=nan(n, p), xi=nan(n, p), z_error=nan(m, p), signs=nan(m, p),
+                   u=nan(n, p), u_hat=nan(n, p), v_r=nan(n, p), v_star=nan(p), d=nan(n, p),
+                   d_hat=nan(n, p), eta=nan(n, q), w_v=nan(q), theta=nan(n, r), w_d=nan(n, r),
+                   xi_hat=nan(n, p))
+
+    @classmethod
     def load(cls, path: Path) -> Trajectory:
         with np.load(path) as data:
             return cls(**{f.name: data[f.name] for f in fields(cls)})
@@ -55,7 +69,7 @@ class Trajectory:
 
 def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = None) -> Trajectory:
     """Simulate K = duration / dt steps; ``progress(k, K)`` is called now and then."""
-    steps, n, p, m = s.steps, s.n, s.p, s.m
+    steps, n = s.steps, s.n
     heads = [h - 1 for h, _ in s.edges]
     tails = [t - 1 for _, t in s.edges]
     controllers = [AgentController(s.agent_config(i)) for i in range(1, n + 1)]
@@ -63,17 +77,8 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     agent_states = [c.initial_state() for c in controllers]
     plant_states = [pl.initial_state(s.x0[i], s.xi0[i]) for i, pl in enumerate(plants)]
     edge_index = [[k - 1 for k in c.config.edges] for c in controllers]
-    q = s.velocity.w0.shape[0]
-    r = max((d.exosystem.w0.shape[0] for d in s.disturbances if d), default=0)
-
-    def blank(*shape: int) -> Array:
-        return np.full((steps + 1, *shape), np.nan)
-
-    out = Trajectory(t=np.arange(steps + 1) * s.dt, x=blank(n, p), xi=blank(n, p),
-                     z_error=blank(m, p), signs=blank(m, p), u=blank(n, p), u_hat=blank(n, p),
-                     v_r=blank(n, p), v_star=blank(p), d=blank(n, p), d_hat=blank(n, p),
-                     eta=blank(n, q), w_v=blank(q), theta=blank(n, r), w_d=blank(n, r),
-                     xi_hat=blank(n, p))
+    out = Trajectory.blank(s, steps + 1)
+    out.t = np.arange(steps + 1) * s.dt
     exo = s.velocity
     w_v = exo.w0.copy()
     w_v_step = exo.discretize(s.dt).ad  # ground truth v*(t_k), for analysis only
