@@ -60,6 +60,10 @@ class ClockWatch(SpinningNode):
             time.monotonic()), qos, raw=True)
         self.start()
 
+    def longest_gap(self, start: float, end: float) -> float:
+        stamps = [t for t in self.times if start <= t <= end]
+        return max(b - a for a, b in zip(stamps, stamps[1:]))
+
     def rate(self, start: float, end: float) -> float:
         stamps = [t for t in self.times if start <= t <= end]
         assert len(stamps) > 10, f"only {len(stamps)} /clock messages in the window"
@@ -142,14 +146,20 @@ def check_hz() -> None:
         time.sleep(2.0)  # the watch's own discovery
         # The run slows down for a moment whenever a participant joins, so both measure
         # the last ~2 s before hz exits: hz through --window, the watch by receive time.
+        began = time.monotonic()
         result = binform("topic", "hz", "/clock", "--duration", "6", "--window", "300")
         ended = time.monotonic()
         window_s = 300 / watch.rate(ended - 3.0, ended)
         measured = watch.rate(ended - 0.1 - window_s, ended - 0.1)
+        # A participant joining and leaving may slow the run, never stop it: a sample lost
+        # meanwhile is repaired at the next heartbeat (50 ms with binform's Fast DDS profile;
+        # with Fast DDS's default 3 s this stalled the run for 3-8 s).
+        gap = watch.longest_gap(began, ended)
     finally:
         watch.close()
     rates = [float(line.split()[-1]) for line in result.stdout.splitlines()
              if line.startswith("average rate:")]
+    assert gap < 2.0, f"/clock stopped for {gap:.2f} s while topic hz ran"
     assert len(rates) >= 3, result.stdout  # periodic output, then the final statistics
     assert "min:" in result.stdout and "std dev:" in result.stdout and "window:" in result.stdout
     assert abs(rates[-1] - measured) <= 0.2 * measured, (rates[-1], measured)

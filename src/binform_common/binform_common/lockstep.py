@@ -87,6 +87,8 @@ class LockstepNode:
                          enable_rosout=False, start_parameter_services=False)
         self.executor: Executor = EventsExecutor()
         self.executor.add_node(self.node)
+        # Created now so that it is discovered with everything else; published once matched.
+        self._ready = self.node.create_publisher(String, topics.READY, LATCHED_QOS)
         self._expected: list[tuple[Publisher, int]] = []
         self._inputs: list[Subscription] = []
         self.rescued = 0
@@ -160,12 +162,15 @@ class LockstepNode:
     # -- spinning -----------------------------------------------------------------------
     def spin_until(self, done: Callable[[], bool], timeout: float | None,
                    waiting_for: Callable[[], str],
-                   progress: Callable[[], object] = lambda: None) -> None:
+                   progress: Callable[[], object] = lambda: None,
+                   track_stalls: bool = False) -> None:
         """Spin until ``done()``. ``progress()`` changes whenever work gets done; after
         ``timeout`` s without a change, RunError naming ``waiting_for()``. Returns early
-        (done() false) when stopping."""
+        (done() false) when stopping. With ``track_stalls`` a wait longer than
+        RESCUE_AFTER_S is logged (what it waited for, how long it lasted)."""
         last, last_change = progress(), time.monotonic()
         rescued_at = last_change
+        stalled = False
         self._done = done
         while not done():
             if self.stopping:
@@ -173,11 +178,18 @@ class LockstepNode:
             now = time.monotonic()
             current = progress()
             if current != last:
+                if stalled:
+                    self.log.warning(f"stall: resumed after {now - last_change:.2f} s")
+                stalled = False
                 last, last_change = current, now
             elif timeout is not None and now - last_change > timeout:
                 raise PeerTimeout(f"{self.node.get_name()}: nothing for {timeout:g} s while "
                                   f"waiting for {waiting_for()}")
             elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
+                if not stalled and track_stalls:
+                    self.log.warning(f"stall: no progress for {RESCUE_AFTER_S:g} s, waiting "
+                                     f"for {waiting_for()}")
+                    stalled = True
                 self.take_pending()
                 rescued_at = now
             # Callbacks run inside the executor's C++ loop until a callback finds done()
@@ -192,7 +204,7 @@ class LockstepNode:
         ``self.k``); ``timeout_s`` without a step fails naming ``waiting_for()``."""
         self.wait_for_peers()
         self.spin_until(lambda: self.k > self.steps, self.timeout, waiting_for,
-                        progress=lambda: self.k)
+                        progress=lambda: self.k, track_stalls=True)
 
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event: a
@@ -220,7 +232,6 @@ class LockstepNode:
                         lambda: "discovery: " + "; ".join(self._unmatched()))
         if self.stopping:
             return
-        self._ready = self.node.create_publisher(String, topics.READY, LATCHED_QOS)
         self._ready.publish(String(data=self.node.get_name()))
         self.log.info(f"matched after {time.monotonic() - started:.2f} s")
 

@@ -33,6 +33,7 @@ from binform_agent.controller import AgentController
 from binform_common import topics
 from binform_common.parameters import Flat, parameters_file
 from binform_sensor.parameters import to_parameters as sensor_parameters
+from binform_sim.dds_profile import PROFILES_ENV, write_profiles
 from binform_sim.plant_parameters import to_parameters as plant_parameters
 from binform_sim.scenario import Scenario
 
@@ -133,8 +134,11 @@ def claimed_domain(requested: int | None = None) -> Iterator[int]:
     raise RuntimeError("no free ROS_DOMAIN_ID in 1..101: every one is held by a binform run")
 
 
-def ros_environment(domain: int, options: RunOptions) -> dict[str, str]:
+def ros_environment(domain: int, options: RunOptions, profiles: Path) -> dict[str, str]:
+    """The nodes' environment: the run's domain, discovery range, transports and the
+    lockstep Fast DDS profile (unless the user set a profiles file of their own)."""
     env = dict(os.environ)
+    env.setdefault(PROFILES_ENV, str(profiles))
     env.update({"ROS_DOMAIN_ID": str(domain), "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
                 "PYTHONUNBUFFERED": "1"})
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST" if options.localhost_only else "SUBNET"
@@ -204,6 +208,7 @@ class Launcher:
         out = options.out
         (out / "params").mkdir(parents=True, exist_ok=True)
         (out / "logs").mkdir(parents=True, exist_ok=True)
+        self.profiles = write_profiles(out / "params" / "fastdds_profiles.xml")
         for name, params in node_parameters(scenario, options, scenario_text).items():
             path = out / "params" / f"{name}.yaml"
             path.write_text(yaml.safe_dump(parameters_file(name, params), sort_keys=False))
@@ -274,7 +279,7 @@ class Launcher:
 
     def run(self, domain: int) -> dict[str, object]:
         """Run to the end (or to the first failure or Ctrl-C); a summary of what happened."""
-        env = ros_environment(domain, self.options)
+        env = ros_environment(domain, self.options, self.profiles)
         previous = signal.signal(signal.SIGINT, self._on_interrupt)
         previous_term = signal.signal(signal.SIGTERM, self._on_interrupt)
         self.started = time.monotonic()

@@ -115,7 +115,7 @@ class RecorderNode(LockstepNode):
         try:
             self.wait_for_peers()
             self.spin_until(self.complete, self.timeout, self._missing,
-                            progress=lambda: self.total)
+                            progress=lambda: self.total, track_stalls=True)
             if not self.complete():
                 self._drain()
         finally:

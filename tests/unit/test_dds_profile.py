@@ -1,0 +1,40 @@
+"""The Fast DDS profile `binform run` gives its nodes, and the environment that loads it."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+from binform_sim.dds_profile import HEARTBEAT_PERIOD_NS, PROFILES_ENV, write_profiles
+from binform_sim.launcher import RunOptions, ros_environment
+
+NS = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+
+
+def nanoseconds(element: ET.Element) -> int:
+    return int(element.findtext("p:sec", namespaces=NS)) * 10**9 + int(
+        element.findtext("p:nanosec", namespaces=NS))
+
+
+def test_profile_sets_a_short_heartbeat_on_every_writer(tmp_path: Path) -> None:
+    root = ET.parse(write_profiles(tmp_path / "profiles.xml")).getroot()
+    writer = root.find("p:data_writer", NS)
+    reader = root.find("p:data_reader", NS)
+    assert writer is not None and reader is not None
+    assert writer.get("is_default_profile") == "true" == reader.get("is_default_profile")
+    period = nanoseconds(writer.find("p:times/p:heartbeatPeriod", NS))
+    assert period == HEARTBEAT_PERIOD_NS and 0 < period <= 100_000_000  # << Fast DDS's 3 s
+    assert nanoseconds(reader.find("p:times/p:heartbeatResponseDelay", NS)) == 0
+
+
+def test_nodes_load_the_profile_unless_the_user_has_one(tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    profiles = tmp_path / "profiles.xml"
+    monkeypatch.delenv(PROFILES_ENV, raising=False)
+    env = ros_environment(7, RunOptions(out=tmp_path), profiles)
+    assert env[PROFILES_ENV] == str(profiles) and env["ROS_DOMAIN_ID"] == "7"
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    monkeypatch.setenv(PROFILES_ENV, "/home/me/my_profiles.xml")
+    assert ros_environment(7, RunOptions(out=tmp_path), profiles)[PROFILES_ENV] == \
+        "/home/me/my_profiles.xml"
