@@ -153,7 +153,7 @@ def check_hz() -> None:
         measured = watch.rate(ended - 0.1 - window_s, ended - 0.1)
         # A participant joining and leaving may slow the run, never stop it: a sample lost
         # meanwhile is repaired at the next heartbeat (50 ms with binform's Fast DDS profile;
-        # with Fast DDS's default 3 s this stalled the run for 3-8 s).
+        # with Fast DDS's default 3 s this stalled the run for 1-8 s).
         gap = watch.longest_gap(began, ended)
     finally:
         watch.close()

@@ -1,12 +1,13 @@
 """The Fast DDS XML profile a run's nodes load: reliable-protocol timing for lockstep.
 
-Fast DDS repairs a lost sample only after the writer's next heartbeat, which comes every 3 s
-by default. A stream hides that (the next sample reveals the gap), but in lockstep the
-sample that was lost is often the last one a node waits for, so each loss stalled the whole
-run for up to 3 s. A loss happens when a receiver falls behind and its shared-memory port
-or socket buffer overflows, e.g. when a tool process starts on a busy 2-core machine, or
-before a reader has finished matching a writer at step 0. A 50 ms heartbeat bounds such a
-stall at about 50 ms; a heartbeat is sent only while samples are unacknowledged.
+Fast DDS repairs a lost sample only after the writer's next heartbeat, every 3 s by default.
+A stream hides that (the next sample reveals the gap), but in lockstep the lost sample is
+often the last one a node waits for, and nothing follows it until the heartbeat. Samples get
+lost when a receiver falls behind on a busy machine (its shared-memory port or socket buffer
+overflows); the recorder, which may lag by up to 200 steps, is the usual victim. Measured on
+the 2-core machine, 20 s of paper run A while `binform topic hz` started six times: the run
+stood still for 1.2-7.8 s at a time with Fast DDS's defaults; with this profile the longest
+gap between two /clock messages was 0.34 s.
 
 rmw_fastrtps applies the default profiles below to every publisher and subscription and then
 sets the ROS QoS (history, reliability, durability) on top; nothing else changes.
