@@ -75,3 +75,37 @@ def test_formation_band_is_first_order_in_dt():
              ["formation_error"]["tail_max"] for dt in steps]
     slope = np.polyfit(np.log(steps), np.log(bands), 1)[0]
     assert 0.7 <= slope <= 1.3, (bands, slope)
+
+
+def triangle_case_i(known_to: str) -> dict:
+    """3 agents in R^3, constant v* and constant disturbances (Case I's data)."""
+    velocity = {"known_to": known_to, "Phi": {"zeros": [3, 3]}, "Gamma": {"eye": 3},
+                "G": {"eye": 3}, "w0": [1, 1, 0.5], "eta0": 0}
+    if known_to == "leader":
+        velocity["leader"] = 1
+    return {"name": f"triangle_{known_to}", "dimension": 3, "agents": 3,
+            "graph": {"edges": [[2, 1], [3, 2], [1, 3]]},
+            "formation": {"positions": [[0, 0, 0], [2, 0, 0], [1, "sqrt(3)", 0.5]]},
+            "initial": {"x": [[0.5, -0.5, 0.2], [0.5, 1, -0.3], [1, 0.5, 0.7]], "xi": 0},
+            "plant": {"model": "linear", "a": 1, "b": 1}, "reference_velocity": velocity,
+            "disturbance": {"Phi": {"zeros": [3, 3]}, "Gamma": {"eye": 3}, "G": {"eye": 3},
+                            "theta0": 0, "per_agent": {1: {"w0": [0.5, -0.8, 0.3]},
+                                                       2: {"w0": [0.9, 0.2, -0.6]},
+                                                       3: {"w0": [-0.4, 0.7, 1.0]}}},
+            "controller": {"variant": "internal_model"},
+            "validation": {"require_guarantee": False},
+            "time": {"dt": 0.002, "duration": 40}}
+
+
+def test_case_i_needs_the_followers_velocity_model():
+    """Cor. 1's theta~ -> 0 comes from the followers' internal model (eta~' = 0 forces
+    (B (x) I) w = 0). With v* known to all there is none: the zero-sum part of theta~ is
+    unobservable on the sliding surface and stays put, which is why validation refuses
+    that combination (test_validation)."""
+    from binform_sim.scenario import parse_scenario
+
+    leader = compute_metrics(run_reference(parse_scenario(triangle_case_i("leader"))))
+    known = compute_metrics(run_reference(parse_scenario(triangle_case_i("all"))))
+    assert leader["theta_error"]["tail_max"] < 0.05 * leader["theta_error"]["peak"]
+    assert known["theta_error"]["tail_max"] > 0.9 * known["theta_error"]["peak"]
+    assert known["formation_error"]["tail_max"] < 0.05  # z~ converges all the same here

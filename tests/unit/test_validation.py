@@ -110,6 +110,16 @@ def test_edge_naming_a_missing_agent_is_refused():
     assert any("graph.edges[6]: names agent 6" in p for p in problems_of(doc))
 
 
+def test_case_i_with_v_star_known_to_all_is_refused():
+    doc = paper("b_case1_constant_disturbance")
+    doc["reference_velocity"]["known_to"] = "all"
+    doc["reference_velocity"].pop("leader", None)
+    text = " ".join(problems_of(doc))
+    assert "controller.variant" in text and "Case I needs v* known to the leader only" in text
+    doc["validation"] = {"require_guarantee": False}
+    assert parse_scenario(doc).known_to == "all"
+
+
 def test_plain_controller_with_disturbance_needs_opt_in():
     doc = paper("b_case1_constant_disturbance")
     doc["controller"]["variant"] = "plain"

@@ -171,13 +171,22 @@ def _guarantee_problems(s: Scenario) -> list[Problem]:
     if s.variant != "internal_model":
         return []
     disturbed = [d for d in s.disturbances if d is not None]
-    case_i = (not s.velocity.phi.any() and all(not d.exosystem.phi.any() for d in disturbed)
-              and all(_nonsingular(d.exosystem.gamma) for d in disturbed)
-              and (s.known_to == "all" or _nonsingular(s.velocity.gamma)))
+    constant = (not s.velocity.phi.any() and all(not d.exosystem.phi.any() for d in disturbed)
+                and all(_nonsingular(d.exosystem.gamma) for d in disturbed))
+    # Cor. 1 is Prop. 3 in Prop. 2's setting: its proof needs the followers' velocity
+    # internal model (eta~' = 0 on the limit set forces (B (x) I) w = 0, hence theta~ = 0).
+    # With v* known to all there is no eta, and the limit set holds constant, zero-sum
+    # theta~ != 0, even z~ != 0 with saturated signs (measured on a 3-agent triangle).
+    case_i = constant and s.known_to == "leader" and _nonsingular(s.velocity.gamma)
     if case_i:
         return []
     harmonic = all(is_harmonic_case_ii(d.exosystem.phi, d.exosystem.gamma) for d in disturbed)
     reasons = []
+    if constant and s.known_to == "all":
+        reasons.append("Case I needs v* known to the leader only (reference_velocity."
+                       "known_to: leader): Cor. 1 relies on the followers' velocity internal "
+                       "model, and with v* known to all a constant disturbance can leave z~ "
+                       "and theta~ at nonzero constants")
     if s.known_to != "all":
         reasons.append("v* is not known to all agents (reference_velocity.known_to: all)")
     if not is_tree(s.n, s.edges):
