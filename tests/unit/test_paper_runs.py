@@ -20,7 +20,7 @@ import pytest
 
 from binform_sim.metrics import compute_metrics
 from binform_sim.reference import run_reference
-from binform_sim.scenario import load_scenario
+from binform_sim.scenario import load_scenario, parse_scenario
 from conftest import PAPER, PAPER_RUNS
 
 CONVERGENT = {  # what each run's result proves converges (besides z~)
@@ -102,8 +102,6 @@ def test_case_i_needs_the_followers_velocity_model():
     (B (x) I) w = 0). With v* known to all there is none: the zero-sum part of theta~ is
     unobservable on the sliding surface and stays put, which is why validation refuses
     that combination (test_validation)."""
-    from binform_sim.scenario import parse_scenario
-
     leader = compute_metrics(run_reference(parse_scenario(triangle_case_i("leader"))))
     known = compute_metrics(run_reference(parse_scenario(triangle_case_i("all"))))
     assert leader["theta_error"]["tail_max"] < 0.05 * leader["theta_error"]["peak"]
