@@ -146,6 +146,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_shm_clean(args: argparse.Namespace) -> int:
+    from binform_sim.launcher import remove_stale_segments, stale_segments  # noqa: PLC0415
+
+    stale = stale_segments() if args.dry_run else remove_stale_segments()
+    verb = "would remove" if args.dry_run else "removed"
+    if stale:
+        print(f"{verb} {len(stale)} stale Fast DDS file(s) from /dev/shm: " + ", ".join(stale))
+    else:
+        print("no stale Fast DDS files in /dev/shm")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="binform", description="Formation control with "
                                      "binary information (Jafarian & De Persis): validate, "
@@ -181,6 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="formation error tolerance for time-to-tolerance (default 0.05)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("shm", help="Fast DDS shared-memory files (like fastdds shm)")
+    ssub = p.add_subparsers(dest="shm_command", required=True, metavar="SUBCOMMAND")
+    p = ssub.add_parser("clean", help="remove the /dev/shm files of Fast DDS participants that "
+                        "no longer exist (no live process maps or holds them)")
+    p.add_argument("--dry-run", action="store_true", help="only list what would be removed")
+    p.set_defaults(func=cmd_shm_clean)
     inspect_cli.register(sub)
     bag_tools.register(sub)
     analysis_cli.register(sub)

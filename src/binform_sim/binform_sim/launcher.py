@@ -171,16 +171,22 @@ def _mapped_shm() -> set[str]:
     return used
 
 
-def remove_stale_segments(before: set[str]) -> list[str]:
-    """Fast DDS shared-memory files the run created and no live process still uses: what a
-    killed node leaves behind (normal exits remove their own)."""
-    stale = sorted(_fastdds_segments() - before - _mapped_shm())
-    for name in stale:
+def stale_segments(before: set[str] = frozenset()) -> list[str]:
+    """Fast DDS shared-memory files in /dev/shm, other than ``before``, that no live process
+    maps or holds open: what a killed participant leaves behind."""
+    return sorted(_fastdds_segments() - before - _mapped_shm())
+
+
+def remove_stale_segments(before: set[str] = frozenset()) -> list[str]:
+    """Remove :func:`stale_segments` (normal exits remove their own); the names removed."""
+    removed = []
+    for name in stale_segments(before):
         try:
             (SHM / name).unlink()
         except OSError:
-            pass
-    return stale
+            continue
+        removed.append(name)
+    return removed
 
 
 def _die_with_parent() -> None:
