@@ -6,7 +6,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from binform_sim.dds_profile import HEARTBEAT_PERIOD_NS, PROFILES_ENV, write_profiles
+from binform_sim.dds_profile import (ANNOUNCEMENT_PERIOD_NS, HEARTBEAT_PERIOD_NS, PROFILES_ENV,
+                                     write_profiles)
 from binform_sim.launcher import RunOptions, ros_environment
 
 NS = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
@@ -26,6 +27,15 @@ def test_profile_sets_a_short_heartbeat_on_every_writer(tmp_path: Path) -> None:
     period = nanoseconds(writer.find("p:times/p:heartbeatPeriod", NS))
     assert period == HEARTBEAT_PERIOD_NS and 0 < period <= 100_000_000  # << Fast DDS's 3 s
     assert nanoseconds(reader.find("p:times/p:heartbeatResponseDelay", NS)) == 0
+
+
+def test_profile_announces_participants_often(tmp_path: Path) -> None:
+    root = ET.parse(write_profiles(tmp_path / "profiles.xml")).getroot()
+    participant = root.find("p:participant", NS)
+    assert participant is not None and participant.get("is_default_profile") == "true"
+    period = nanoseconds(participant.find(
+        "p:rtps/p:builtin/p:discovery_config/p:leaseAnnouncement", NS))
+    assert period == ANNOUNCEMENT_PERIOD_NS and period <= 1_000_000_000  # << Fast DDS's 3 s
 
 
 def test_nodes_load_the_profile_unless_the_user_has_one(tmp_path: Path,

@@ -9,8 +9,14 @@ the 2-core machine, 20 s of paper run A while `binform topic hz` started six tim
 stood still for 1.2-7.8 s at a time with Fast DDS's defaults; with this profile the longest
 gap between two /clock messages was 0.34 s.
 
-rmw_fastrtps applies the default profiles below to every publisher and subscription and then
-sets the ROS QoS (history, reliability, durability) on top; nothing else changes.
+Discovery: a participant that misses another's initial announcements (sent before its own
+ports were open) learns of it only at the next periodic announcement, every 3 s by default;
+in 4 of 5 recorded runs some node matched its peers only after 3.4 s. Announcing every 0.5 s
+brought the slowest node's matching to 0.6-1.1 s (7 runs). The lease duration (20 s) stays.
+
+rmw_fastrtps applies these default profiles to its participant and to every publisher and
+subscription, and then sets the ROS QoS (history, reliability, durability) and discovery
+range on top; nothing else changes.
 """
 
 from __future__ import annotations
@@ -19,18 +25,29 @@ from pathlib import Path
 
 PROFILES_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"  # the name Fast DDS 2.x (Jazzy) reads
 HEARTBEAT_PERIOD_NS = 50_000_000
+ANNOUNCEMENT_PERIOD_NS = 500_000_000
 
 
 def _duration(ns: int) -> str:
     return f"<sec>{ns // 1_000_000_000}</sec><nanosec>{ns % 1_000_000_000}</nanosec>"
 
 
-def lockstep_profiles(heartbeat_ns: int = HEARTBEAT_PERIOD_NS) -> str:
-    """The XML text: default data writer and data reader profiles."""
+def lockstep_profiles(heartbeat_ns: int = HEARTBEAT_PERIOD_NS,
+                      announcement_ns: int = ANNOUNCEMENT_PERIOD_NS) -> str:
+    """The XML text: default participant, data writer and data reader profiles."""
     return f"""<?xml version="1.0" encoding="UTF-8" ?>
 <!-- Written by binform run: reliable-protocol timing for the lockstep loop
      (see binform_sim/dds_profile.py). -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="binform_participant" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseAnnouncement>{_duration(announcement_ns)}</leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
   <data_writer profile_name="binform_writer" is_default_profile="true">
     <times>
       <initialHeartbeatDelay>{_duration(5_000_000)}</initialHeartbeatDelay>
