@@ -55,6 +55,18 @@ def wait_until_stepping(out: Path, seconds: float = 60) -> None:
         time.sleep(0.2)
 
 
+def pid_of(out: Path, node: str) -> int:
+    """The process id of ``node`` of the run in ``out``."""
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if str(out).encode() in b" ".join(argv) and f"__node:={node}".encode() in argv:
+            return int(pid)
+    raise AssertionError(f"no process of {node} for {out}")
+
+
 def bag_counts(bag: Path) -> dict[str, int]:
     with Reader(bag) as reader:
         return {c.topic: c.msgcount for c in reader.connections}
@@ -200,11 +212,7 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     before = shm_files()
     run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
     wait_until_stepping(out)
-    victim = next(line for line in processes_of(out) if "__node:=agent_3" in line)
-    pid = next(int(p) for p in os.listdir("/proc") if p.isdigit() and
-               Path(f"/proc/{p}/cmdline").exists() and
-               Path(f"/proc/{p}/cmdline").read_bytes().replace(b"\0", b" ").decode() == victim)
-    os.kill(pid, signal.SIGKILL)
+    os.kill(pid_of(out, "agent_3"), signal.SIGKILL)
     _, stderr = run.communicate(timeout=90)
     assert run.returncode == 1
     assert "agent_3" in stderr
@@ -213,6 +221,25 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     assert (out / "bag" / "metadata.yaml").is_file()  # the recorder still closed its bag
     assert processes_of(out) == []
     assert shm_files() <= before  # the killed agent's segment was removed by the launcher
+
+
+def test_a_paused_agent_is_reported_as_a_stall(tmp_path, ros_domain):
+    """A node that stops answering for a while (here SIGSTOP, 2 s) holds up the lockstep
+    loop; the run still completes, and run.json and the final message say where it waited."""
+    scenario_file = shortened("a_leader_only", tmp_path, duration=6.0)
+    out = tmp_path / "run"
+    run = background_run(scenario_file, out, ros_domain, "--no-record")
+    wait_until_stepping(out)
+    pid = pid_of(out, "agent_3")
+    os.kill(pid, signal.SIGSTOP)
+    time.sleep(2.0)
+    os.kill(pid, signal.SIGCONT)
+    _, stderr = run.communicate(timeout=120)
+    assert run.returncode == 0, stderr
+    stalls = json.loads((out / "run.json").read_text())["stalls_s"]
+    assert max(stalls["plant_sim"]) >= 1.5, stalls  # it waited for agent_3's commands
+    assert "wait(s) over 1 s" in stderr and "stall:" in stderr, stderr
+    assert "waiting for commands of step" in (out / "logs" / "plant_sim.log").read_text()
 
 
 def test_invalid_scenario_starts_nothing(tmp_path, ros_domain):

@@ -163,11 +163,11 @@ class LockstepNode:
     def spin_until(self, done: Callable[[], bool], timeout: float | None,
                    waiting_for: Callable[[], str],
                    progress: Callable[[], object] = lambda: None,
-                   track_stalls: bool = False) -> None:
+                   stalls_count: Callable[[], bool] = lambda: False) -> None:
         """Spin until ``done()``. ``progress()`` changes whenever work gets done; after
         ``timeout`` s without a change, RunError naming ``waiting_for()``. Returns early
-        (done() false) when stopping. With ``track_stalls`` a wait longer than
-        RESCUE_AFTER_S is logged (what it waited for, how long it lasted)."""
+        (done() false) when stopping. A wait longer than RESCUE_AFTER_S is logged (what it
+        waited for, how long it lasted) if ``stalls_count()`` says it is one (not start-up)."""
         last, last_change = progress(), time.monotonic()
         rescued_at = last_change
         stalled = False
@@ -179,14 +179,14 @@ class LockstepNode:
             current = progress()
             if current != last:
                 if stalled:
-                    self.log.warning(f"stall: resumed after {now - last_change:.2f} s")
+                    self._log_resumed(now - last_change)
                 stalled = False
                 last, last_change = current, now
             elif timeout is not None and now - last_change > timeout:
                 raise PeerTimeout(f"{self.node.get_name()}: nothing for {timeout:g} s while "
                                   f"waiting for {waiting_for()}")
             elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
-                if not stalled and track_stalls:
+                if not stalled and stalls_count():
                     self.log.warning(f"stall: no progress for {RESCUE_AFTER_S:g} s, waiting "
                                      f"for {waiting_for()}")
                     stalled = True
@@ -198,13 +198,18 @@ class LockstepNode:
             if not done():
                 self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
             self._until = None
+        if stalled and not self.stopping:
+            self._log_resumed(time.monotonic() - last_change)
+
+    def _log_resumed(self, seconds: float) -> None:
+        self.log.warning(f"stall: resumed after {seconds:.2f} s")  # the launcher counts these
 
     def run_steps(self, waiting_for: Callable[[], str]) -> None:
         """Start-up barrier, then spin while callbacks handle steps 0..K (they advance
         ``self.k``); ``timeout_s`` without a step fails naming ``waiting_for()``."""
         self.wait_for_peers()
         self.spin_until(lambda: self.k > self.steps, self.timeout, waiting_for,
-                        progress=lambda: self.k, track_stalls=True)
+                        progress=lambda: self.k, stalls_count=lambda: self.k > 0)
 
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event: a

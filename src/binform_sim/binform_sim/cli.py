@@ -129,6 +129,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     print(f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) on "
           f"ROS_DOMAIN_ID {summary['domain_id']}", file=sys.stderr)
+    stalls = summary["stalls_s"]
+    if stalls:
+        longest, name = max((max(v), k) for k, v in stalls.items())
+        print(f"note: {sum(map(len, stalls.values()))} wait(s) over 1 s during the run "
+              f"(longest {longest:.1f} s, {name}); see 'stall:' in {out}/logs", file=sys.stderr)
     if args.no_record:
         return EXIT_OK
     short = _incomplete_topics(bag, scenario.steps + 1)

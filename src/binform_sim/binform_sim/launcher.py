@@ -39,6 +39,7 @@ from binform_sim.scenario import Scenario
 
 DOMAIN_LOCKS = Path(os.environ.get("BINFORM_LOCK_DIR", "/tmp/binform-domains"))
 GRACE_S = 10.0
+STALL_RESUMED = "stall: resumed after "  # what binform_common.lockstep logs
 RECORDER_NICENESS = 10
 PR_SET_PDEATHSIG = 1
 
@@ -224,6 +225,7 @@ class Launcher:
         self.plant_wall_s: float | None = None
         self.steps_done = 0
         self.cpu_s: dict[str, float] = {}
+        self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
 
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
         command = [sys.executable, "-m", node.module, "--ros-args", "-r", f"__node:={node.name}",
@@ -245,6 +247,9 @@ class Launcher:
                 node.lines = (node.lines + [line.rstrip()])[-30:]
                 if line.startswith("cpu_s "):
                     self.cpu_s[node.name] = float(line.split()[1])
+                elif STALL_RESUMED in line:
+                    seconds = float(line.rsplit(STALL_RESUMED, 1)[1].split()[0])
+                    self.stalls_s.setdefault(node.name, []).append(seconds)
                 elif node.name == "plant_sim":
                     self._parse_plant(line)
 
@@ -321,7 +326,8 @@ class Launcher:
                 "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
                 "wall_time_s": self.finished - self.started, "plant_wall_s": self.plant_wall_s,
                 "steps_done": self.steps_done, "cpu_s": dict(sorted(self.cpu_s.items())),
-                "removed_shm_segments": len(self.removed_segments)}
+                "removed_shm_segments": len(self.removed_segments),
+                "stalls_s": dict(sorted(self.stalls_s.items()))}
 
     def _on_interrupt(self, signum: int, frame: object) -> None:
         self.interrupted = True

@@ -126,10 +126,12 @@ class PlantSimNode(LockstepNode):
                 self.spin_until(lambda: self.k - self._recorder_done <= self.max_lead,
                                 self.timeout, lambda: f"the recorder (at step "
                                 f"{self._recorder_done}) to catch up with step {self.k}",
-                                progress=lambda: self._recorder_done, track_stalls=True)
+                                progress=lambda: self._recorder_done,
+                                stalls_count=lambda: True)
             self._publish_step()
             self.spin_until(self._commands_complete, self.timeout, self._missing_commands,
-                            progress=lambda: len(self._u) + len(self._v_r), track_stalls=True)
+                            progress=lambda: len(self._u) + len(self._v_r),
+                            stalls_count=lambda: True)
             if self.stopping:
                 break
             if self.k < self.steps:

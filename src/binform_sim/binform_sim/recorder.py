@@ -115,7 +115,8 @@ class RecorderNode(LockstepNode):
         try:
             self.wait_for_peers()
             self.spin_until(self.complete, self.timeout, self._missing,
-                            progress=lambda: self.total, track_stalls=True)
+                            progress=lambda: self.total,
+                            stalls_count=lambda: self.recorded_steps() > 0)
             if not self.complete():
                 self._drain()
         finally:
