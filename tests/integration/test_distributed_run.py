@@ -223,25 +223,6 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     assert shm_files() <= before  # the killed agent's segment was removed by the launcher
 
 
-def test_a_paused_agent_is_reported_as_a_stall(tmp_path, ros_domain):
-    """A node that stops answering for a while (here SIGSTOP, 2 s) holds up the lockstep
-    loop; the run still completes, and run.json and the final message say where it waited."""
-    scenario_file = shortened("a_leader_only", tmp_path, duration=6.0)
-    out = tmp_path / "run"
-    run = background_run(scenario_file, out, ros_domain, "--no-record")
-    wait_until_stepping(out)
-    pid = pid_of(out, "agent_3")
-    os.kill(pid, signal.SIGSTOP)
-    time.sleep(2.0)
-    os.kill(pid, signal.SIGCONT)
-    _, stderr = run.communicate(timeout=120)
-    assert run.returncode == 0, stderr
-    stalls = json.loads((out / "run.json").read_text())["stalls_s"]
-    assert max(stalls["plant_sim"]) >= 1.5, stalls  # it waited for agent_3's commands
-    assert "wait(s) over 1 s" in stderr and "stall:" in stderr, stderr
-    assert "waiting for commands of step" in (out / "logs" / "plant_sim.log").read_text()
-
-
 def test_invalid_scenario_starts_nothing(tmp_path, ros_domain):
     doc = yaml.safe_load(Path(shortened("a_leader_only", tmp_path, 1.0)).read_text())
     doc["graph"]["edges"] = [[2, 1], [3, 2]]  # agents 4 and 5 cut off

@@ -1,4 +1,5 @@
-"""The Fast DDS profile `binform run` gives its nodes, and the environment that loads it."""
+"""The Fast DDS profile `binform run` gives its nodes, the environment that loads it, and the
+stall lines the launcher reads back from the nodes' logs."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 import pytest
 from binform_sim.dds_profile import (ANNOUNCEMENT_PERIOD_NS, HEARTBEAT_PERIOD_NS, PROFILES_ENV,
                                      write_profiles)
-from binform_sim.launcher import RunOptions, ros_environment
+from binform_sim.launcher import RunOptions, ros_environment, stall_seconds
 
 NS = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 
@@ -48,3 +49,12 @@ def test_nodes_load_the_profile_unless_the_user_has_one(tmp_path: Path,
     monkeypatch.setenv(PROFILES_ENV, "/home/me/my_profiles.xml")
     assert ros_environment(7, RunOptions(out=tmp_path), profiles)[PROFILES_ENV] == \
         "/home/me/my_profiles.xml"
+
+
+def test_stall_lines_are_read_back_by_the_launcher() -> None:
+    """The lockstep node's stall log line (binform_common.lockstep) and the launcher's parser
+    agree: run.json's stalls_s is built from these."""
+    assert stall_seconds("[WARN] [1797148891.6] [agent_1]: stall: resumed after 1.97 s") == 1.97
+    assert stall_seconds("[WARN] [1797148890.6] [agent_1]: stall: no progress for 1 s, "
+                         "waiting for step 109: /edge_1/sign") is None
+    assert stall_seconds("progress 82 20001") is None

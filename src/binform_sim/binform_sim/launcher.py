@@ -190,6 +190,13 @@ def remove_stale_segments(before: set[str] = frozenset()) -> list[str]:
     return removed
 
 
+def stall_seconds(line: str) -> float | None:
+    """How long a stall lasted, from a node's ``stall: resumed after X s`` log line."""
+    if STALL_RESUMED not in line:
+        return None
+    return float(line.rsplit(STALL_RESUMED, 1)[1].split()[0])
+
+
 def _die_with_parent() -> None:
     """In the child before exec: get SIGTERM when the launcher dies, however it dies."""
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
@@ -247,8 +254,7 @@ class Launcher:
                 node.lines = (node.lines + [line.rstrip()])[-30:]
                 if line.startswith("cpu_s "):
                     self.cpu_s[node.name] = float(line.split()[1])
-                elif STALL_RESUMED in line:
-                    seconds = float(line.rsplit(STALL_RESUMED, 1)[1].split()[0])
+                elif (seconds := stall_seconds(line)) is not None:
                     self.stalls_s.setdefault(node.name, []).append(seconds)
                 elif node.name == "plant_sim":
                     self._parse_plant(line)
