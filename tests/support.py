@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 from conftest import PAPER
@@ -32,6 +33,30 @@ def shortened(name: str, tmp_path: Path, duration: float) -> Path:
     path = tmp_path / f"{name}_{duration:g}s.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
+
+
+def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float = 90) -> None:
+    """Until the plant sim of the run ``run`` writing ``out`` logs its first progress line
+    (the lockstep loop is running); fails if the run exits or takes longer."""
+    log = out / "logs" / "plant_sim.log"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert run.poll() is None, f"the run exited early ({run.returncode})"
+        if log.is_file() and "progress" in log.read_text():
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"the run did not start stepping within {timeout:g} s")
+
+
+def bag_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """Every (log time, bytes) per topic, read with rosbags' reader."""
+    from rosbags.rosbag2 import Reader
+
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    with Reader(bag) as reader:
+        for connection, stamp, data in reader.messages():
+            out.setdefault(connection.topic, []).append((stamp, bytes(data)))
+    return out
 
 
 def processes_of(out: Path) -> list[str]:

@@ -21,8 +21,7 @@ from pathlib import Path
 
 import pytest
 from binform_sim.launcher import claimed_domain
-from rosbags.rosbag2 import Reader
-from support import SpinningNode, binform, shortened
+from support import SpinningNode, bag_messages, binform, shortened
 
 pytestmark = pytest.mark.integration
 STEPS = 1001
@@ -50,15 +49,6 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
                 run.send_signal(signal.SIGINT)
                 run.communicate(timeout=30)
     assert (out / "bag" / "metadata.yaml").is_file(), output
-    return out
-
-
-def bag_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
-    """Every (timestamp, bytes) per topic, read with rosbags."""
-    out: dict[str, list[tuple[int, bytes]]] = {}
-    with Reader(bag) as reader:
-        for connection, stamp, data in reader.messages():
-            out.setdefault(connection.topic, []).append((stamp, bytes(data)))
     return out
 
 

@@ -26,7 +26,7 @@ from binform_sim.launcher import recorded_topics
 from binform_sim.reference import run_reference
 from binform_sim.scenario import load_scenario
 from rosbags.rosbag2 import Reader
-from support import binform, processes_of, shortened
+from support import binform, processes_of, shortened, wait_until_stepping
 
 pytestmark = pytest.mark.integration
 PAPER_RUNS = ["a_leader_only", "b_case1_constant_disturbance", "c_case2_harmonic_tree",
@@ -45,14 +45,6 @@ def background_run(scenario: Path, out: Path, domain: int, *options: str) -> sub
     return subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario),
                              "--out", str(out), "--domain-id", str(domain), "--quiet", *options],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def wait_until_stepping(out: Path, seconds: float = 60) -> None:
-    """Until the plant sim of the run in ``out`` reports progress."""
-    log = out / "logs" / "plant_sim.log"
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline and not (log.exists() and "progress" in log.read_text()):
-        time.sleep(0.2)
 
 
 def pid_of(out: Path, node: str) -> int:
@@ -191,7 +183,7 @@ def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain):
     out = tmp_path / "run"
     before = shm_files()
     run = background_run(scenario_file, out, ros_domain, "--transport", "shm")
-    wait_until_stepping(out)
+    wait_until_stepping(out, run)
     time.sleep(1.0)
     run.send_signal(signal.SIGINT)
     _, stderr = run.communicate(timeout=60)
@@ -211,7 +203,7 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     out = tmp_path / "run"
     before = shm_files()
     run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
-    wait_until_stepping(out)
+    wait_until_stepping(out, run)
     os.kill(pid_of(out, "agent_3"), signal.SIGKILL)
     _, stderr = run.communicate(timeout=90)
     assert run.returncode == 1

@@ -26,23 +26,11 @@ import pytest
 import yaml
 from binform_sim.launcher import recorded_topics
 from binform_sim.scenario import load_scenario
-from support import SpinningNode, binform, processes_of, shortened
+from support import SpinningNode, binform, processes_of, shortened, wait_until_stepping
 
 pytestmark = pytest.mark.integration
 STARTUP_S = 90.0
 SETTLE = ("--settle", "3")  # discovery on a loaded 2-core machine can pause for 2 s
-
-
-def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float) -> None:
-    """Until the plant sim logs its first progress line (the lockstep loop is running)."""
-    log = out / "logs" / "plant_sim.log"
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        assert run.poll() is None, f"the run exited early ({run.returncode})"
-        if log.is_file() and "progress" in log.read_text():
-            return
-        time.sleep(0.2)
-    raise AssertionError(f"the run did not start stepping within {timeout:g} s")
 
 
 class ClockWatch(SpinningNode):

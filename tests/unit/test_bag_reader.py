@@ -12,11 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from binform_sim import mcap_index
 from binform_sim.bag_reader import read_raw, read_raw_indexed, read_raw_rosbags
+from support import bag_messages
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 # topic -> (type, payload size); odd sizes make the payloads unaligned in the file.
@@ -67,14 +68,6 @@ def write_bag(path: Path, steps: int, *, variable: str | None = None, late: bool
     return path
 
 
-def rosbags_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
-    out: dict[str, list[tuple[int, bytes]]] = {}
-    with Reader(bag) as reader:
-        for connection, timestamp, data in reader.messages():
-            out.setdefault(connection.topic, []).append((timestamp, bytes(data)))
-    return out
-
-
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_bag(tmp_path_factory.mktemp("bags") / "fixed", 2500)
@@ -83,7 +76,7 @@ def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_the_bag_exercises_several_chunks_and_out_of_order_log_times(bag: Path) -> None:
     mm = np.memmap(bag / "fixed.mcap", dtype=np.uint8, mode="r")
     assert len(mcap_index.read_summary(mm).chunks) >= 3
-    times = [t for msgs in rosbags_messages(bag).values() for t, _ in msgs]
+    times = [t for msgs in bag_messages(bag).values() for t, _ in msgs]
     assert len(times) > len(set(times))  # ties across topics
     # written out of log-time order within a topic: the index order is not the read order
     summary = mcap_index.read_summary(mm)
@@ -96,7 +89,7 @@ def test_the_bag_exercises_several_chunks_and_out_of_order_log_times(bag: Path) 
 
 
 def test_indexed_read_equals_rosbags_message_by_message(bag: Path) -> None:
-    expected = rosbags_messages(bag)
+    expected = bag_messages(bag)
     got = mcap_index.read_topics(bag / "fixed.mcap")
     assert list(got) == list(expected)  # topics in order of their first message
     for topic, msgs in expected.items():
@@ -125,7 +118,7 @@ def test_a_variable_size_topic_falls_back_to_rosbags(tmp_path: Path) -> None:
     with pytest.raises(mcap_index.Unsupported, match="sizes"):
         read_raw_indexed(bag)
     raw = read_raw(bag)
-    expected = rosbags_messages(bag)
+    expected = bag_messages(bag)
     assert list(raw) == list(expected)
     assert isinstance(raw["/agent_1/force"], list)
     assert raw["/agent_1/force"] == [d for _, d in expected["/agent_1/force"]]
@@ -143,7 +136,7 @@ def test_a_compressed_bag_falls_back_to_rosbags(tmp_path: Path) -> None:
     mcap = next(bag.glob("*.mcap"))
     with pytest.raises(mcap_index.Unsupported, match="compressed"):
         mcap_index.read_topics(mcap)
-    raw, expected = read_raw(bag), rosbags_messages(bag)
+    raw, expected = read_raw(bag), bag_messages(bag)
     assert {t: m.tobytes() for t, m in raw.items()} == {
         t: b"".join(d for _, d in msgs) for t, msgs in expected.items()}
 
@@ -173,7 +166,7 @@ def test_two_connections_on_one_topic_merge_in_log_order(tmp_path: Path) -> None
         for step in range(40_000):
             payload = bytes([step % 256, 0, 0, 0]) + step.to_bytes(8, "little")
             writer.write(conns[rng.randrange(2)], (step // 3) * 1000 + rng.randrange(2), payload)
-    expected = rosbags_messages(bag)
+    expected = bag_messages(bag)
     got = mcap_index.read_topics(bag / "two.mcap")
     assert got["/x"].log_time.tolist() == [t for t, _ in expected["/x"]]
     assert got["/x"].data.tobytes() == b"".join(d for _, d in expected["/x"])
