@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
     import rclpy
     from binform_common.lockstep import LATCHED_QOS, STEP_QOS
+    from binform_common.message_types import message_class
     from binform_sim.launcher import has_controller_state, recorded_topics
     from binform_sim.scenario import load_scenario
     from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
@@ -110,12 +111,8 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
         subscribe(Clock, topics.CLOCK, lambda _d: None)
     elif role == "recorder":
         for topic, type_name in recorded_topics(s):
-            if topic != topics.SCENARIO:
-                msg_type = {topics.CLOCK_TYPE: Clock, topics.ODOM_TYPE: Odometry,
-                            topics.VECTOR_TYPE: Vector3Stamped, topics.TWIST_TYPE: TwistStamped,
-                            topics.WRENCH_TYPE: WrenchStamped,
-                            topics.ARRAY_TYPE: Float64MultiArray}[type_name]
-                subscribe(msg_type, topic, lambda _d: None)
+            if topic != topics.SCENARIO:  # as binform's recorder subscribes
+                subscribe(message_class(type_name), topic, lambda _d: None)
     else:
         i = int(role.split("_")[1])
         edges = [k for k, (head, tail) in enumerate(s.edges, 1) if i in (head, tail)]
