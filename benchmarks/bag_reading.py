@@ -24,19 +24,12 @@ import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from binform_agent.controller import AgentController
-from binform_agent.node import state_layout
 from binform_common import topics, wire
-from binform_sim import bag_reader
-from binform_sim.launcher import recorded_topics
+from binform_sim.bag import reader as bag_reader
+from binform_sim.run.plan import bag_topics
 from binform_sim.scenario import parse_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def _string_cdr(text: str) -> bytes:
-    data = text.encode() + b"\0"
-    return wire.ENCAPSULATION + len(data).to_bytes(4, "little") + data
 
 
 def write_bag(bag: Path, scenario_doc: dict, steps: int) -> int:
@@ -48,16 +41,17 @@ def write_bag(bag: Path, scenario_doc: dict, steps: int) -> int:
     odom = {i: wire.OdometryCodec(topics.WORLD_FRAME, f"agent_{i}") for i in range(1, s.n + 1)}
     states = {}
     for i in range(1, s.n + 1):
-        labels, sizes = state_layout(AgentController(s.agent_config(i)).initial_state())
-        if len(labels) > 1:
-            states[i] = (wire.Float64ArrayCodec(labels, sizes), sum(sizes))
+        layout = s.agent_config(i).state_layout()
+        if layout:
+            labels, sizes = zip(*layout)
+            states[i] = (wire.Float64ArrayCodec([*labels, "stamp"], [*sizes, 1]), sum(sizes) + 1)
     typestore = get_typestore(Stores.ROS2_JAZZY)
     rng = np.random.default_rng(0)
     count = 0
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         conns = {t: writer.add_connection(t, msgtype, typestore=typestore)
-                 for t, msgtype in recorded_topics(s)}
-        writer.write(conns[topics.SCENARIO], 0, _string_cdr(yaml.safe_dump(scenario_doc)))
+                 for t, msgtype in bag_topics(s)}
+        writer.write(conns[topics.SCENARIO], 0, wire.string_message(yaml.safe_dump(scenario_doc)))
         count += 1
         encoders = [(conns[topics.CLOCK], lambda sec, ns, v: clock.encode(sec, ns))]
         for i in range(1, s.n + 1):

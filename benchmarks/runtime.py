@@ -39,7 +39,7 @@ def ring_scenario(n: int, duration: float) -> dict:
 
 
 def reference_rate(path: Path) -> float:
-    from binform_sim.reference import run_reference
+    from binform_sim.run.reference import run_reference
     from binform_sim.scenario import load_scenario
 
     s = load_scenario(path)

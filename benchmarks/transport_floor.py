@@ -33,9 +33,9 @@ ROOT = Path(__file__).resolve().parent.parent
 # -- one process of the pattern ----------------------------------------------------------
 def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
     import rclpy
-    from binform_common.lockstep import LATCHED_QOS, STEP_QOS
-    from binform_common.message_types import message_class
-    from binform_sim.launcher import has_controller_state, recorded_topics
+    from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS
+    from binform_common.ros.message_types import message_class
+    from binform_sim.run.plan import step_topics
     from binform_sim.scenario import load_scenario
     from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
     from nav_msgs.msg import Odometry
@@ -110,16 +110,15 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
             subscribe(Odometry, topics.odom(i), on_odom)
         subscribe(Clock, topics.CLOCK, lambda _d: None)
     elif role == "recorder":
-        for topic, type_name in recorded_topics(s):
-            if topic != topics.SCENARIO:  # as binform's recorder subscribes
-                subscribe(message_class(type_name), topic, lambda _d: None)
+        for topic, type_name in step_topics(s):  # as binform's recorder subscribes
+            subscribe(message_class(type_name), topic, lambda _d: None)
     else:
         i = int(role.split("_")[1])
         edges = [k for k, (head, tail) in enumerate(s.edges, 1) if i in (head, tail)]
         cmd = publisher(TwistStamped, topics.cmd_vel(i), 1 + recorders)
         force = publisher(WrenchStamped, topics.force(i), 1 + recorders)
         extra = ([publisher(Float64MultiArray, topics.controller_state(i), recorders)]
-                 if has_controller_state(s, i) and record else [])
+                 if s.agent_config(i).state_layout() and record else [])
 
         def command() -> None:
             cmd.publish(twist)
@@ -232,8 +231,10 @@ def main() -> None:
         serve(args.role, Path(args.scenario), args.steps, args.record)
         return
 
-    from binform_sim.dds_profile import write_profiles
-    from binform_sim.launcher import RunOptions, claimed_domain, ros_environment
+    from binform_sim.run.dds_profile import write_profiles
+    from binform_sim.run.domains import claimed_domain
+    from binform_sim.run.environment import ros_environment
+    from binform_sim.run.plan import RunOptions
 
     with tempfile.TemporaryDirectory() as tmp, claimed_domain() as domain:
         doc = yaml.safe_load(Path(args.scenario).read_text())

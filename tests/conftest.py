@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from binform_sim.launcher import claimed_domain
+from binform_sim.run.domains import claimed_domain
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "config" / "paper"

@@ -7,7 +7,7 @@
 # - The "rephrased" controller at the end of Sec. 5 writes the observer input as
 #   g (-(B (x) I) sign z~ + Gamma^d theta). The derivation and the error system (eq.
 #   est.err.var) need g (u + Gamma^d theta) = g (-(B (x) I) sign z~): the printed
-#   "+ Gamma^d theta" is a typo. binform_agent.disturbance_model implements g (u + Gamma^d theta)
+#   "+ Gamma^d theta" is a typo. binform_agent.rejection implements g (u + Gamma^d theta)
 #   with the applied u = u^ - Gamma^d theta.
 # - xi(0), theta_i(0) and xi^_i(0) are not stated: we take 0.
 name: paper_d_sec5_observer

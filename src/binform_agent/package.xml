@@ -6,6 +6,7 @@
   <description>One agent of a binary-information formation: the sign formation law, velocity and disturbance internal models, the Sec. 5 observer (Jafarian and De Persis), and the agent node.</description>
   <maintainer email="binform@example.org">binform developers</maintainer>
   <license>Apache-2.0</license>
+  <exec_depend>binform_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -6,6 +6,7 @@
   <description>Simulated coarse relative-position sensor: publishes only sign(z_k - z_k*) per edge and axis.</description>
   <maintainer email="binform@example.org">binform developers</maintainer>
   <license>Apache-2.0</license>
+  <exec_depend>binform_common</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

@@ -6,6 +6,7 @@
   <description>Plant simulator of strictly passive agents with matched disturbances, and the binform run harness: scenarios and validation, centralized reference run, launcher, recorder, analysis and the binform command line.</description>
   <maintainer email="binform@example.org">binform developers</maintainer>
   <license>Apache-2.0</license>
+  <exec_depend>binform_common</exec_depend>
   <exec_depend>binform_agent</exec_depend>
   <exec_depend>binform_sensor</exec_depend>
   <exec_depend>rclpy</exec_depend>
@@ -17,6 +18,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -21,9 +21,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'plant_sim = binform_sim.node:main',
+            'plant_sim = binform_sim.plant.node:main',
             'binform = binform_sim.cli:main',
-            'recorder = binform_sim.recorder:main',
+            'recorder = binform_sim.bag.recorder:main',
         ],
     },
 )

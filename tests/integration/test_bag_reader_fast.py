@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from binform_sim.bag_reader import (
+from binform_sim.bag.reader import (
     read_raw,
     read_raw_indexed,
     read_raw_rosbags,
@@ -14,7 +14,7 @@ from binform_sim.bag_reader import (
 )
 from support import binform, shortened
 
-from binform_sim import mcap_index
+from binform_sim.bag import mcap_index
 
 pytestmark = pytest.mark.integration
 

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
-from binform_sim.launcher import claimed_domain
+from binform_sim.run.domains import claimed_domain
 from support import SpinningNode, bag_messages, binform, shortened
 
 pytestmark = pytest.mark.integration
@@ -56,7 +56,7 @@ class Listener(SpinningNode):
     """Plain rclpy raw subscriptions in the test process, spun in a thread."""
 
     def __init__(self, topics: dict[str, str], latched: dict[str, str] | None = None) -> None:
-        from binform_common.message_types import message_class
+        from binform_common.ros.message_types import message_class
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
         super().__init__("listener")

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from binform_sim.bag_reader import read_trajectory
-from binform_sim.launcher import recorded_topics
-from binform_sim.reference import run_reference
+from binform_sim.bag.reader import read_trajectory
+from binform_sim.run.plan import bag_topics
+from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
 from rosbags.rosbag2 import Reader
 from support import binform, processes_of, shortened, wait_until_stepping
@@ -76,7 +76,7 @@ def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_
 
     counts = bag_counts(out / "bag")
     expected = {topic: (1 if topic == "/binform/scenario" else steps)
-                for topic, _ in recorded_topics(scenario)}
+                for topic, _ in bag_topics(scenario)}
     assert counts == expected
 
     _, distributed = read_trajectory(out / "bag")

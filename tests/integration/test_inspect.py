@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from binform_sim.launcher import recorded_topics
+from binform_sim.run.plan import step_topics
 from binform_sim.scenario import load_scenario
 from support import SpinningNode, binform, processes_of, shortened, wait_until_stepping
 
@@ -95,12 +95,12 @@ def check_topic_list(scenario: Path) -> None:
     for line in binform("topic", "list", "-t", *SETTLE).stdout.splitlines():
         name, _, types = line.partition(" [")
         listed[name] = types.rstrip("]")
-    documented = dict(recorded_topics(load_scenario(scenario)))
+    documented = dict(step_topics(load_scenario(scenario)))
     documented.update({"/binform/ready": "std_msgs/msg/String",
                        "/binform/recorded": "std_msgs/msg/UInt64"})
     wrong = {t: (ty, listed.get(t)) for t, ty in documented.items() if listed.get(t) != ty}
     assert not wrong, f"topic list -t misses or mistypes {wrong}"
-    assert len(documented) == 34  # 5 agents x 4 + 4 controller states + 6 edges + 4
+    assert len(documented) == 33  # 5 agents x 4 + 4 controller states + 6 edges + 3
     extra = set(listed) - set(documented)
     assert extra == {"/parameter_events"}, f"unexpected topics {extra}"  # rclpy's own
 

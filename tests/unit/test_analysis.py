@@ -21,8 +21,8 @@ from binform_sim.analysis.compare import compare_runs
 from binform_sim.analysis.figures import envelope, upper_envelope
 from binform_sim.analysis.report import analyze_run
 from binform_sim.cli import main
-from binform_sim.metrics import compute_metrics
-from binform_sim.reference import Trajectory
+from binform_sim.analysis.metrics import compute_metrics
+from binform_sim.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "config" / "paper"

@@ -7,9 +7,11 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from binform_sim.dds_profile import (ANNOUNCEMENT_PERIOD_NS, HEARTBEAT_PERIOD_NS, PROFILES_ENV,
+from binform_sim.run.dds_profile import (ANNOUNCEMENT_PERIOD_NS, HEARTBEAT_PERIOD_NS, PROFILES_ENV,
                                      write_profiles)
-from binform_sim.launcher import RunOptions, ros_environment, stall_seconds
+from binform_sim.run.environment import ros_environment
+from binform_sim.run.launcher import stall_seconds
+from binform_sim.run.plan import RunOptions
 
 NS = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 
@@ -52,7 +54,7 @@ def test_nodes_load_the_profile_unless_the_user_has_one(tmp_path: Path,
 
 
 def test_stall_lines_are_read_back_by_the_launcher() -> None:
-    """The lockstep node's stall log line (binform_common.lockstep) and the launcher's parser
+    """The lockstep node's stall log line (binform_common.ros.lockstep) and the launcher's parser
     agree: run.json's stalls_s is built from these."""
     assert stall_seconds("[WARN] [1797148891.6] [agent_1]: stall: resumed after 1.97 s") == 1.97
     assert stall_seconds("[WARN] [1797148890.6] [agent_1]: stall: no progress for 1 s, "

@@ -2,7 +2,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from binform_sim.graph import (components, edges_from_incidence, formation_from_offsets,
+from binform_sim.scenario.graph import (components, edges_from_incidence, formation_from_offsets,
                                fundamental_cycles, incidence_matrix, is_tree, short_cycles)
 
 PAPER_EDGES = [(2, 1), (3, 2), (4, 2), (4, 3), (5, 3), (5, 4)]

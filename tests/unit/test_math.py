@@ -5,11 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from binform_agent.controller import AgentController, AgentState
-from binform_agent.discretize import ZeroOrderHold, expm
+from binform_common.discretize import ZeroOrderHold, expm
 from binform_agent.formation import formation_input
-from binform_agent.plant_model import PlantModel
+from binform_agent.rejection import ObserverRejection
+from binform_common.plant_model import PlantModel
 from binform_sensor.quantizer import binary_sign, edge_signs
-from binform_sim.plant import AgentPlant, Disturbance
+from binform_common.exosystem import Exosystem
+from binform_sim.plant.dynamics import AgentPlant
 from binform_sim.scenario import load_scenario
 from conftest import PAPER
 
@@ -49,7 +51,7 @@ def test_zero_order_hold_is_exact_for_a_held_input():
 
 
 def test_linear_plant_exact_map_agrees_with_rk4_of_the_cubic_family_at_c0():
-    dist = Disturbance(phi=np.array([[0.0, 2.0], [-2.0, 0.0]]), gamma=np.array([[0.5, 0.5]]),
+    dist = Exosystem(phi=np.array([[0.0, 2.0], [-2.0, 0.0]]), gamma=np.array([[0.5, 0.5]]),
                        w0=np.array([0.1, 0.1]))
     exact = AgentPlant(PlantModel("linear", a=3.0, b=2.0), p=1, dt=1e-2, disturbance=dist)
     rk4 = AgentPlant(PlantModel("cubic", a=3.0, b=2.0, c=0.0), p=1, dt=1e-2, disturbance=dist,
@@ -75,26 +77,28 @@ def test_follower_internal_model_integrates_the_formation_input():
     cmd = ctrl.command(state, signs)
     assert np.array_equal(cmd.u_hat, -(np.array([1.0, -1.0, -1.0]) @ signs))
     nxt = ctrl.advance(state, np.zeros(2), cmd)
-    assert np.allclose(nxt.eta, state.eta + 1e-3 * cmd.u_hat, atol=1e-15)
-    assert np.array_equal(ctrl.command(nxt, signs).v_r, nxt.eta)
+    assert np.allclose(nxt.velocity, state.velocity + 1e-3 * cmd.u_hat, atol=1e-15)
+    assert np.array_equal(ctrl.command(nxt, signs).v_r, nxt.velocity)
+    assert ctrl.config.state_layout() == (("eta", 2),)
 
 
 def test_leader_knows_v_star_and_has_no_internal_model():
     ctrl = _controller("a_leader_only", 1)
     state = ctrl.initial_state()
-    assert state.eta is None and np.array_equal(ctrl.command(state, np.ones((1, 2))).v_r,
-                                                [1.0, 1.0])
+    assert ctrl.config.state_layout() == ()  # no estimate to publish
+    assert np.array_equal(ctrl.command(state, np.ones((1, 2))).v_r, [1.0, 1.0])
 
 
 def test_disturbance_internal_model_uses_measured_velocity_error():
     """Prop. 3, Case I: theta_{k+1} = theta_k + dt y_k, u = u^ - theta."""
     ctrl = _controller("b_case1_constant_disturbance", 2)
-    state = AgentState(eta=np.zeros(2), theta=np.array([1.0, 2.0]))
+    state = AgentState(velocity=np.zeros(2), rejection={"theta": np.array([1.0, 2.0])})
     cmd = ctrl.command(state, np.ones((3, 2)))
     assert np.array_equal(cmd.u, cmd.u_hat - np.array([1.0, 2.0]))
     y = np.array([0.5, -0.25])
-    assert np.allclose(ctrl.advance(state, y, cmd).theta, [1.0 + 1e-3 * 0.5, 2.0 - 1e-3 * 0.25],
-                       atol=1e-15)
+    assert np.allclose(ctrl.advance(state, y, cmd).rejection["theta"],
+                       [1.0 + 1e-3 * 0.5, 2.0 - 1e-3 * 0.25], atol=1e-15)
+    assert ctrl.config.state_layout() == (("eta", 2), ("theta", 2))
 
 
 def _observer_error_history(printed_erratum: bool, seconds: float = 60.0) -> list[float]:
@@ -114,8 +118,8 @@ def _observer_error_history(printed_erratum: bool, seconds: float = 60.0) -> lis
         state = ctrl.advance(state, ps.xi, type(cmd)(u=fed, v_r=cmd.v_r, u_hat=cmd.u_hat,
                                                      d_hat=cmd.d_hat))
         ps = plant.step(ps, cmd.u, cmd.v_r)
-        errors.append(float(np.linalg.norm(np.concatenate([ps.xi - state.xi_hat,
-                                                           state.theta - ps.w]))))
+        xi_hat, theta = state.rejection["xi_hat"], state.rejection["theta"]
+        errors.append(float(np.linalg.norm(np.concatenate([ps.xi - xi_hat, theta - ps.w]))))
     return errors
 
 
@@ -123,7 +127,10 @@ def test_observer_error_decays_at_the_rate_of_its_slowest_mode():
     """Sec. 5, eq. est.err.var: the error system is Hurwitz; its slowest eigenvalue for
     H = 50, g = 10 is about -0.05 1/s, so 60 s shrink the error by about e^-3 = 0.05."""
     s = load_scenario(PAPER / "d_sec5_observer.yaml")
-    slowest = max(np.linalg.eigvals(s.agent_config(2).observer.error_matrix()).real)
+    observer = s.agent_config(2).rejection
+    assert isinstance(observer, ObserverRejection)
+    assert observer.layout() == (("theta", s.disturbances[1].exosystem.size), ("xi_hat", 2))
+    slowest = max(np.linalg.eigvals(observer.error_matrix()).real)
     assert -0.06 < slowest < -0.04
     errors = _observer_error_history(printed_erratum=False)
     assert errors[-1] < 0.1 * max(errors)

@@ -18,8 +18,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from binform_sim.metrics import compute_metrics
-from binform_sim.reference import run_reference
+from binform_sim.analysis.metrics import compute_metrics
+from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario, parse_scenario
 from conftest import PAPER, PAPER_RUNS
 

@@ -1,5 +1,7 @@
 """Node parameters carry exactly what each node may know, and round-trip bit for bit."""
 
+import re
+
 import numpy as np
 import pytest
 import yaml
@@ -7,7 +9,8 @@ import yaml
 from binform_agent import parameters as agent_params
 from binform_common.parameters import nest, parameters_file
 from binform_sensor import parameters as sensor_params
-from binform_sim import plant_parameters
+from binform_sim.plant import config as plant_parameters
+from binform_sim.run.plan import RunOptions, node_parameters
 from binform_sim.scenario import load_scenario
 from conftest import PAPER, PAPER_RUNS
 
@@ -61,3 +64,20 @@ def test_sensor_and_plant_parameters_round_trip_exactly():
 
 def test_nest_builds_the_ros_parameters_tree():
     assert nest({"a.b": 1, "a.c": 2, "d": 3}) == {"a": {"b": 1, "c": 2}, "d": 3}
+
+
+PLANT_KNOWS = re.compile(r"(dt|steps|agents|x0(_shape)?|xi0(_shape)?|peers|max_lead|timeout_s|"
+                         r"startup_timeout_s|recorded|use_sim_time|agent_\d+\.(family|a|b|c|"
+                         r"disturbance\.(phi|gamma|w0)(_shape)?))")
+
+
+@pytest.mark.parametrize("name", PAPER_RUNS)
+def test_plant_parameters_are_dynamics_initial_state_and_disturbances_only(name, tmp_path):
+    """The plant sim integrates the agents: it never sees the graph, z* or a controller."""
+    path = PAPER / f"{name}.yaml"
+    nodes = node_parameters(load_scenario(path), RunOptions(out=tmp_path), path.read_text())
+    unknown = [key for key in nodes["plant_sim"] if not PLANT_KNOWS.fullmatch(key)]
+    assert not unknown, f"plant_sim must not know {unknown}"
+    z_star_keys = {node for node, params in nodes.items()
+                   if any("z_star" in key or key == "scenario_yaml" for key in params)}
+    assert z_star_keys == {"coarse_sensor", "recorder"}  # the recorder writes it into the bag

@@ -10,7 +10,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from binform_sim.graph import formation_from_offsets
+from binform_sim.scenario.graph import formation_from_offsets
 from binform_sim.scenario import ScenarioError, load_scenario, parse_scenario
 from conftest import PAPER, PAPER_RUNS
 
@@ -185,7 +185,7 @@ def test_perturbation_off_the_range_always_fails(case):
                           if a != b and (a, b) not in edges and (b, a) not in edges))
     z_star = formation_from_offsets(edges, rng.uniform(-5, 5, size=(n, 2)))
     # Project a random direction onto the orthogonal complement of range(B^T): the cycle space.
-    from binform_sim.graph import incidence_matrix
+    from binform_sim.scenario.graph import incidence_matrix
     b = incidence_matrix(n, edges)
     direction = rng.normal(size=(len(edges), 2))
     direction -= b.T @ np.linalg.lstsq(b.T, direction, rcond=None)[0]

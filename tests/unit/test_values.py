@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from binform_sim import values
+from binform_sim.scenario import arrays as values
 
 
 def test_expressions_evaluate_like_python_math():

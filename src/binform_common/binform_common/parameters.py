@@ -13,6 +13,10 @@ Array = NDArray[np.float64]
 Flat = dict[str, Any]
 
 
+class ParameterError(ValueError):
+    """A node parameter outside its domain; the message names the parameter."""
+
+
 def put_matrix(out: Flat, name: str, a: Array) -> None:
     """Store a vector or matrix as ``name`` (doubles, row-major) and ``name_shape`` (ints)."""
     a = np.asarray(a, dtype=float)
@@ -21,6 +25,7 @@ def put_matrix(out: Flat, name: str, a: Array) -> None:
 
 
 def get_matrix(params: Flat, name: str) -> Array:
+    """Inverse of :func:`put_matrix`."""
     shape = tuple(int(s) for s in params[f"{name}_shape"])
     return np.array(params[name], dtype=float).reshape(shape)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 CLOCK = "/clock"
 SCENARIO = "/binform/scenario"
 READY = "/binform/ready"
+RECORDED = "/binform/recorded"  # recorder -> plant sim: steps recorded on every topic
 
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 ODOM_TYPE = "nav_msgs/msg/Odometry"

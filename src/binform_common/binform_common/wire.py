@@ -170,3 +170,36 @@ class Float64ArrayCodec:
 
     def decode(self, data: bytes | memoryview) -> tuple[float, ...]:
         return self._s.unpack(data)[-self.count:] if self.count else ()
+
+
+def string_message(text: str) -> bytes:
+    """std_msgs/msg/String as a subscriber in another process receives it: Fast DDS pads a
+    serialized payload with zeros to a multiple of 4 bytes (rclpy's serialize_message does
+    not), and a recorder stores what it receives."""
+    data = text.encode() + b"\0"
+    payload = ENCAPSULATION + struct.pack("<I", len(data)) + data
+    return payload + b"\0" * (-len(payload) % 4)
+
+
+def array_layout(data: bytes | memoryview) -> tuple[list[str], list[int], int]:
+    """(labels, sizes, offset of data[0]) of a serialized Float64MultiArray: what a reader
+    needs to unpack the labelled parts of, e.g., /agent_i/controller_state."""
+    offset = 4  # after the encapsulation header; alignment is relative to offset 4
+
+    def uint32() -> int:
+        nonlocal offset
+        offset += -(offset - 4) % 4
+        (value,) = struct.unpack_from("<I", data, offset)
+        offset += 4
+        return int(value)
+    labels, sizes = [], []
+    for _ in range(uint32()):
+        length = uint32()
+        labels.append(bytes(data[offset:offset + length - 1]).decode())
+        offset += length
+        sizes.append(uint32())
+        uint32()  # stride
+    uint32()  # data_offset
+    uint32()  # len(data)
+    offset += -(offset - 4) % 8
+    return labels, sizes, offset

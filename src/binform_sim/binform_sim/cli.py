@@ -1,4 +1,7 @@
-"""The ``binform`` command line: one entry point, one subcommand per job.
+"""The ``binform`` command line: every command's arguments, and one lazy dispatch table.
+
+Each command is a ``cmd_*(args) -> exit code`` function in the room it belongs to; it is
+imported only when it runs, so ``binform validate`` never loads rclpy, rosbags or matplotlib.
 
 Exit codes: 0 success, 1 a run failed, 2 invalid input (scenario or arguments), 130 interrupted.
 """
@@ -6,186 +9,91 @@ Exit codes: 0 success, 1 a run failed, 2 invalid input (scenario or arguments), 
 from __future__ import annotations
 
 import argparse
-import json
+import importlib
 import sys
-import time
-from collections.abc import Sequence
-from pathlib import Path
+from collections.abc import Callable, Sequence
 
-from binform_sim import bag_tools, inspect_cli
-from binform_sim.analysis import cli as analysis_cli
-from binform_sim.scenario import Scenario, ScenarioError, load_scenario
+EXIT_INTERRUPTED = 130
 
-EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
+COMMANDS = {  # (command, subcommand) -> "module:function"
+    ("validate",): "binform_sim.commands:cmd_validate",
+    ("reference",): "binform_sim.commands:cmd_reference",
+    ("run",): "binform_sim.commands:cmd_run",
+    ("shm", "clean"): "binform_sim.commands:cmd_shm_clean",
+    ("analyze",): "binform_sim.analysis.cli:cmd_analyze",
+    ("compare",): "binform_sim.analysis.cli:cmd_compare",
+    ("topic", "list"): "binform_sim.tools.graph:cmd_topic_list",
+    ("topic", "echo"): "binform_sim.tools.graph:cmd_topic_echo",
+    ("topic", "hz"): "binform_sim.tools.graph:cmd_topic_hz",
+    ("topic", "info"): "binform_sim.tools.graph:cmd_topic_info",
+    ("node", "list"): "binform_sim.tools.graph:cmd_node_list",
+    ("node", "info"): "binform_sim.tools.graph:cmd_node_info",
+    ("bag", "info"): "binform_sim.bag.info:cmd_bag_info",
+    ("bag", "play"): "binform_sim.tools.bag_play:cmd_bag_play",
+}
+DEFAULT_TIMEOUT_S = 10.0
+DEFAULT_SETTLE_S = 2.0
 
 
-def _load(path: str) -> Scenario:
-    """Load a scenario or exit 2 with every problem listed on stderr."""
+def positive(text: str) -> float:
+    """argparse type: a number > 0."""
     try:
-        return load_scenario(path)
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        raise SystemExit(EXIT_INVALID) from None
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a positive number")
+    return value
 
 
-def _seconds(value: float | None) -> str:
-    return "never" if value is None else f"{value:.3f} s"
+def _parents() -> dict[str, argparse.ArgumentParser]:
+    """Options that several commands share, defined once."""
+    def parent() -> argparse.ArgumentParser:
+        return argparse.ArgumentParser(add_help=False)
+    tolerance, quiet, domain, discovery = parent(), parent(), parent(), parent()
+    tolerance.add_argument("--tolerance", type=positive, default=0.05,
+                           help="formation error tolerance in m for the settling time and the "
+                                "formation claim (default 0.05)")
+    quiet.add_argument("--quiet", action="store_true", help="no progress output")
+    domain.add_argument("--domain-id", type=int, default=None,
+                        help="ROS_DOMAIN_ID (default: ROS_DOMAIN_ID from the environment, "
+                             "else 0)")
+    discovery.add_argument("--timeout", type=positive, default=DEFAULT_TIMEOUT_S,
+                           help=f"seconds to wait for discovery (default {DEFAULT_TIMEOUT_S:g})")
+    discovery.add_argument("--settle", type=positive, default=DEFAULT_SETTLE_S,
+                           help="discovery is done when the answer stays the same this many "
+                                f"seconds (default {DEFAULT_SETTLE_S:g})")
+    graph = argparse.ArgumentParser(add_help=False, parents=[domain, discovery])
+    return {"tolerance": tolerance, "quiet": quiet, "domain": domain, "graph": graph}
 
 
-def _describe(s: Scenario) -> str:
-    leader = f"leader {s.leader}" if s.known_to == "leader" else "all agents"
-    return (f"{s.name}: N={s.n} agents in R^{s.p}, M={s.m} edges, v* known to {leader}, "
-            f"controller {s.variant}, dt={s.dt:g} s, T={s.duration:g} s ({s.steps} steps)")
+def _add(sub: argparse._SubParsersAction, name: str, help_: str, example: str,
+         parents: Sequence[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
+    return sub.add_parser(name, help=help_, description=help_[:1].upper() + help_[1:] + ".",
+                          epilog=f"example: {example}", parents=list(parents),
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
-def cmd_validate(args: argparse.Namespace) -> int:
-    for path in args.scenario:
-        print(f"ok: {path}: {_describe(_load(path))}")
-    return EXIT_OK
-
-
-def cmd_reference(args: argparse.Namespace) -> int:
-    from binform_sim.progress import Progress  # noqa: PLC0415
-    from binform_sim.reference import run_reference  # noqa: PLC0415
-
-    scenario = _load(args.scenario)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    print(_describe(scenario), file=sys.stderr)
-    started = time.perf_counter()
-    with Progress(scenario.steps, scenario.dt, quiet=args.quiet) as bar:
-        trajectory = run_reference(scenario, progress=bar.update)
-    wall = time.perf_counter() - started
-    trajectory.save(out / "trajectory.npz")
-    (out / "scenario.yaml").write_text(Path(args.scenario).read_text())
-    from binform_sim.analysis.report import analyze_run  # noqa: PLC0415 - matplotlib
-
-    metrics = analyze_run(out, args.tolerance, run_info={
-        "kind": "reference", "scenario": scenario.name, "dt": scenario.dt,
-        "duration": scenario.duration, "steps": scenario.steps, "wall_time_s": wall,
-        "steps_per_s": scenario.steps / wall})
-    fe = metrics["formation_error"]
-    print(f"wrote {out}/trajectory.npz, {out}/metrics.json, {out}/report.md: tail max |z~| = "
-          f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
-          f"{_seconds(fe['settling_time'])} ({scenario.steps / wall:.0f} steps/s)")
-    return EXIT_OK
-
-
-def _incomplete_topics(bag: Path, steps: int) -> dict[str, int]:
-    """Topics of a finished run's bag that hold fewer than ``steps`` messages."""
-    from rosbags.rosbag2 import Reader  # noqa: PLC0415
-
-    with Reader(bag) as reader:
-        return {c.topic: c.msgcount for c in reader.connections
-                if c.msgcount < (1 if c.topic == "/binform/scenario" else steps)}
-
-
-def cmd_run(args: argparse.Namespace) -> int:
-    import shutil  # noqa: PLC0415
-
-    from binform_sim.launcher import Launcher, RunOptions, claimed_domain  # noqa: PLC0415
-    from binform_sim.progress import Progress  # noqa: PLC0415
-
-    scenario = _load(args.scenario)
-    out = Path(args.out)
-    bag = out / "bag"
-    if bag.exists():
-        if not args.overwrite:
-            print(f"error: {bag} exists; choose another --out or pass --overwrite",
-                  file=sys.stderr)
-            return EXIT_INVALID
-        shutil.rmtree(bag)
-    out.mkdir(parents=True, exist_ok=True)
-    text = Path(args.scenario).read_text()
-    (out / "scenario.yaml").write_text(text)
-    options = RunOptions(out=out, record=not args.no_record, timeout_s=args.timeout,
-                         startup_timeout_s=args.startup_timeout,
-                         domain_id=args.domain_id, localhost_only=not args.subnet,
-                         transport=args.transport, quiet=args.quiet)
-    print(_describe(scenario), file=sys.stderr)
-    try:
-        with claimed_domain(args.domain_id) as domain, \
-                Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar:
-            launcher = Launcher(scenario, text, options, on_progress=bar.update)
-            summary = launcher.run(domain)
-    except RuntimeError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INVALID
-    steps = scenario.steps + 1
-    plant_wall = summary["plant_wall_s"]
-    summary.update({"kind": "distributed", "scenario": scenario.name, "dt": scenario.dt,
-                    "duration": scenario.duration, "steps": scenario.steps,
-                    "steps_per_s": steps / plant_wall if plant_wall else None})
-    (out / "run.json").write_text(json.dumps(summary, indent=2) + "\n")
-    if summary["failed"]:
-        for name in summary["failed"]:
-            tail = "\n    ".join(launcher.tail(name)[-8:])
-            print(f"error: node {name} failed (exit {summary['exit_codes'][name]}); "
-                  f"last lines of {out}/logs/{name}.log:\n    {tail}", file=sys.stderr)
-        return EXIT_FAILED
-    if summary["interrupted"]:
-        print(f"interrupted after {summary['steps_done']} of {steps} steps; "
-              f"the bag in {bag} is closed and readable", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    print(f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) on "
-          f"ROS_DOMAIN_ID {summary['domain_id']}", file=sys.stderr)
-    stalls = summary["stalls_s"]
-    if stalls:
-        longest, name = max((max(v), k) for k, v in stalls.items())
-        print(f"note: {sum(map(len, stalls.values()))} wait(s) over 1 s during the run "
-              f"(longest {longest:.1f} s, {name}); see 'stall:' in {out}/logs", file=sys.stderr)
-    if args.no_record:
-        return EXIT_OK
-    short = _incomplete_topics(bag, scenario.steps + 1)
-    if short:
-        print(f"error: the bag lacks steps: {short}; see {out}/logs/recorder.log",
-              file=sys.stderr)
-        return EXIT_FAILED
-    from binform_sim.analysis.report import analyze_run  # noqa: PLC0415 - matplotlib
-
-    metrics = analyze_run(out, args.tolerance, run_info=summary)
-    fe = metrics["formation_error"]
-    print(f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
-          f"(tail max |z~| = {fe['tail_max']:.4g}, "
-          f"settles below {args.tolerance:g} at t = {_seconds(fe['settling_time'])})")
-    return EXIT_OK
-
-
-def cmd_shm_clean(args: argparse.Namespace) -> int:
-    from binform_sim.launcher import remove_stale_segments, stale_segments  # noqa: PLC0415
-
-    stale = stale_segments() if args.dry_run else remove_stale_segments()
-    verb = "would remove" if args.dry_run else "removed"
-    if stale:
-        print(f"{verb} {len(stale)} stale Fast DDS file(s) from /dev/shm: " + ", ".join(stale))
-    else:
-        print("no stale Fast DDS files in /dev/shm")
-    return EXIT_OK
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="binform", description="Formation control with "
-                                     "binary information (Jafarian & De Persis): validate, "
-                                     "run, record and analyse.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    p = sub.add_parser("validate", help="check scenario files without running anything")
+def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
+                  ) -> None:
+    p = _add(sub, "validate", "check scenario files without running anything",
+             "binform validate config/paper/*.yaml")
     p.add_argument("scenario", nargs="+", help="scenario YAML file(s)")
-    p.set_defaults(func=cmd_validate)
-    p = sub.add_parser("reference", help="centralized ROS-free reference run")
+    p = _add(sub, "reference", "centralized ROS-free reference run",
+             "binform reference config/paper/a_leader_only.yaml --out runs/a_ref",
+             [par["tolerance"], par["quiet"]])
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--tolerance", type=float, default=0.05,
-                   help="formation error tolerance for time-to-tolerance (default 0.05)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_reference)
-    p = sub.add_parser("run", help="distributed run: one process per node, recorded to MCAP")
+    p = _add(sub, "run", "distributed run: one process per node, recorded to MCAP",
+             "binform run config/paper/a_leader_only.yaml --out runs/a",
+             [par["tolerance"], par["quiet"]])
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="output directory (bag, params, logs, metrics)")
     p.add_argument("--domain-id", type=int, default=None,
                    help="ROS_DOMAIN_ID (default: a free one in 1..101, locked for the run)")
-    p.add_argument("--timeout", type=float, default=30.0,
+    p.add_argument("--timeout", type=positive, default=30.0,
                    help="seconds a node may wait for a peer before the run fails (default 30)")
-    p.add_argument("--startup-timeout", type=float, default=60.0,
+    p.add_argument("--startup-timeout", type=positive, default=60.0,
                    help="seconds the nodes may take to discover each other (default 60)")
     p.add_argument("--transport", choices=["udp", "shm"], default="udp",
                    help="Fast DDS builtin transports: udp (default; with localhost-only "
@@ -194,27 +102,126 @@ def build_parser() -> argparse.ArgumentParser:
                    help="discover peers on the subnet (default: localhost only)")
     p.add_argument("--no-record", action="store_true", help="run without the recorder")
     p.add_argument("--overwrite", action="store_true", help="replace an existing DIR/bag")
-    p.add_argument("--tolerance", type=float, default=0.05,
-                   help="formation error tolerance for time-to-tolerance (default 0.05)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_run)
-    p = sub.add_parser("shm", help="Fast DDS shared-memory files (like fastdds shm)")
-    ssub = p.add_subparsers(dest="shm_command", required=True, metavar="SUBCOMMAND")
-    p = ssub.add_parser("clean", help="remove the /dev/shm files of Fast DDS participants that "
-                        "no longer exist (no live process maps or holds them)")
+    shm = _add(sub, "shm", "Fast DDS shared-memory files (like fastdds shm)",
+               "binform shm clean --dry-run")
+    ssub = shm.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    p = _add(ssub, "clean", "remove the /dev/shm files of Fast DDS participants that no "
+             "longer exist (no live process maps or holds them)", "binform shm clean")
     p.add_argument("--dry-run", action="store_true", help="only list what would be removed")
-    p.set_defaults(func=cmd_shm_clean)
-    inspect_cli.register(sub)
-    bag_tools.register(sub)
-    analysis_cli.register(sub)
+
+
+def _analysis_commands(sub: argparse._SubParsersAction,
+                       par: dict[str, argparse.ArgumentParser]) -> None:
+    p = _add(sub, "analyze", "report, metrics and the paper's figures of a run directory "
+             "(bag or reference)", "binform analyze runs/a", [par["tolerance"]])
+    p.add_argument("dir", help="run directory: DIR/bag (binform run) or DIR/trajectory.npz "
+                   "+ DIR/scenario.yaml (binform reference)")
+    p = _add(sub, "compare", "key metrics of several runs side by side and an overlay of their "
+             "formation errors", "binform compare runs/dt1 runs/dt2 --out runs/cmp",
+             [par["tolerance"]])
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="run directories")
+    p.add_argument("--out", default=None,
+                   help="write compare.md, compare.csv and formation_error_overlay.png here")
+
+
+def _graph_commands(sub: argparse._SubParsersAction,
+                    par: dict[str, argparse.ArgumentParser]) -> None:
+    graph = [par["graph"]]
+    topic = _add(sub, "topic", "inspect the live topics of a run (ros2 topic)",
+                 "binform topic list -t")
+    tsub = topic.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    p = _add(tsub, "list", "names (and types) of the discovered topics",
+             "ROS_DOMAIN_ID=7 binform topic list -t", graph)
+    p.add_argument("-t", "--show-types", action="store_true", help="also show each type")
+    p.add_argument("--include-hidden-topics", action="store_true",
+                   help="also topics with a token starting with '_'")
+    p = _add(tsub, "echo", "print the messages of a topic (YAML or CSV)",
+             "binform topic echo /edge_1/sign --count 3", graph)
+    p.add_argument("topic", help="topic name, e.g. /agent_1/odom")
+    p.add_argument("type", nargs="?", default=None,
+                   help="message type, e.g. nav_msgs/msg/Odometry (default: from the graph)")
+    p.add_argument("--once", action="store_true", help="print one message and exit")
+    p.add_argument("--count", type=int, default=None, help="exit after N messages")
+    p.add_argument("--csv", action="store_true",
+                   help="one CSV row per message, after a header of flattened field names")
+    p = _add(tsub, "hz", "receive rate of a topic", "binform topic hz /clock --duration 5",
+             graph)
+    p.add_argument("topic", help="topic name, e.g. /clock")
+    p.add_argument("type", nargs="?", default=None, help="message type (default: from the graph)")
+    p.add_argument("--window", "-w", type=int, default=10000,
+                   help="periods the statistics cover (default 10000)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="stop after S seconds of measuring and print the final statistics")
+    p.add_argument("--period", type=positive, default=1.0,
+                   help="seconds between printed statistics (default 1)")
+    p = _add(tsub, "info", "type, publishers and subscriptions of a topic",
+             "binform topic info /agent_2/cmd_vel -v", graph)
+    p.add_argument("topic", help="topic name")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="every endpoint's node, type, GID and QoS")
+    node = _add(sub, "node", "inspect the live nodes of a run (ros2 node)", "binform node list")
+    nsub = node.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    p = _add(nsub, "list", "fully qualified names of the discovered nodes",
+             "binform node list -a", graph)
+    p.add_argument("-a", "--all", action="store_true", help="also hidden nodes ('_...')")
+    p = _add(nsub, "info", "what a node publishes, subscribes to and serves",
+             "binform node info /agent_2", graph)
+    p.add_argument("node", help="node name, e.g. /agent_2")
+    p.add_argument("--include-hidden", action="store_true",
+                   help="also hidden topics and services")
+
+
+def _bag_commands(sub: argparse._SubParsersAction,
+                  par: dict[str, argparse.ArgumentParser]) -> None:
+    bag = _add(sub, "bag", "inspect and replay recorded runs (ros2 bag)", "binform bag info runs/a")
+    bsub = bag.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    p = _add(bsub, "info", "files, duration, message counts per topic", "binform bag info runs/a")
+    p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
+    p = _add(bsub, "play", "republish a bag's messages with their recorded timing",
+             "binform bag play runs/a --rate 0.5", [par["domain"], par["quiet"]])
+    p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
+    p.add_argument("--rate", "-r", type=float, default=1.0,
+                   help="playback speed factor (default 1: real time of the recorded "
+                        "stamps; 0: as fast as possible)")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", default=None,
+                   help="replay only these topics (and /clock unless --no-clock)")
+    p.add_argument("--loop", "-l", action="store_true", help="replay until Ctrl-C")
+    p.add_argument("--clock", action=argparse.BooleanOptionalAction, default=True,
+                   help="publish /clock with the replay: the recorded one, or synthesized if "
+                        "the bag has none (default); --no-clock publishes no /clock at all")
+    p.add_argument("--wait-for-subscribers", action="store_true",
+                   help="start only when every replayed topic has a subscriber")
+    p.add_argument("--delay", type=float, default=1.0,
+                   help="seconds between creating the publishers and the first message, for "
+                        "discovery (default 1)")
+    p.add_argument("--timeout", type=float, default=10.0,
+                   help="seconds --wait-for-subscribers waits (default 10)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="binform", description="Formation control with "
+                                     "binary information (Jafarian & De Persis): validate, "
+                                     "run, record and analyse.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parents = _parents()
+    _run_commands(sub, parents)
+    _analysis_commands(sub, parents)
+    _graph_commands(sub, parents)
+    _bag_commands(sub, parents)
     return parser
 
 
+def handler(args: argparse.Namespace) -> Callable[[argparse.Namespace], int]:
+    """The cmd_* function that runs the parsed command (imported now, not before)."""
+    key = tuple(k for k in (args.command, getattr(args, "subcommand", None)) if k)
+    module, function = COMMANDS[key].split(":")
+    return getattr(importlib.import_module(module), function)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args))
+        return int(handler(args)(args))
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -1,6 +1,6 @@
 # Example parameters of the plant_sim node for the paper's run A, as `binform run
 # config/paper/a_leader_only.yaml` writes them into DIR/params/plant_sim.yaml. Start the node by hand:
-#   python -m binform_sim.node --ros-args -r __node:=plant_sim --params-file src/binform_sim/config/plant_sim.example.yaml
+#   python -m binform_sim.plant.node --ros-args -r __node:=plant_sim --params-file src/binform_sim/config/plant_sim.example.yaml
 plant_sim:
   ros__parameters:
     dt: 0.001

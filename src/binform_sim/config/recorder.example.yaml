@@ -1,6 +1,6 @@
 # Example parameters of the recorder node for the paper's run A, as `binform run
 # config/paper/a_leader_only.yaml` writes them into DIR/params/recorder.yaml. Start the node by hand:
-#   python -m binform_sim.recorder --ros-args -r __node:=recorder --params-file src/binform_sim/config/recorder.example.yaml
+#   python -m binform_sim.bag.recorder --ros-args -r __node:=recorder --params-file src/binform_sim/config/recorder.example.yaml
 recorder:
   ros__parameters:
     steps: 30000

@@ -1,8 +1,4 @@
-"""``binform analyze`` and ``binform compare``.
-
-Heavy imports (matplotlib, rosbags) happen inside the command functions, so registering
-these subcommands keeps ``binform validate`` fast.
-"""
+"""``binform analyze`` and ``binform compare``."""
 
 from __future__ import annotations
 
@@ -10,6 +6,10 @@ import argparse
 import sys
 import time
 from pathlib import Path
+
+from binform_sim.analysis.compare import compare_runs
+from binform_sim.analysis.report import analyze_run
+from binform_sim.analysis.runs import AnalysisError
 
 EXIT_OK, EXIT_INVALID = 0, 2
 
@@ -19,7 +19,6 @@ def _seconds(value: float | None) -> str:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from binform_sim.analysis.report import AnalysisError, analyze_run  # noqa: PLC0415
 
     started = time.perf_counter()
     try:
@@ -39,8 +38,6 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from binform_sim.analysis.compare import compare_runs  # noqa: PLC0415
-    from binform_sim.analysis.report import AnalysisError  # noqa: PLC0415
 
     try:
         result = compare_runs([Path(d) for d in args.dirs], Path(args.out) if args.out else None,
@@ -52,22 +49,3 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if result.files:
         print("wrote " + ", ".join(map(str, result.files)), file=sys.stderr)
     return EXIT_OK
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``analyze`` and ``compare`` to the ``binform`` command line."""
-    p = subparsers.add_parser("analyze", help="report, metrics and the paper's figures of a "
-                              "run directory (bag or reference)")
-    p.add_argument("dir", help="run directory: DIR/bag (binform run) or DIR/trajectory.npz "
-                   "+ DIR/scenario.yaml (binform reference)")
-    p.add_argument("--tolerance", type=float, default=0.05,
-                   help="formation error tolerance in m (default 0.05)")
-    p.set_defaults(func=cmd_analyze)
-    p = subparsers.add_parser("compare", help="key metrics of several runs side by side and "
-                              "an overlay of their formation errors")
-    p.add_argument("dirs", nargs="+", metavar="DIR", help="run directories")
-    p.add_argument("--out", default=None,
-                   help="write compare.md, compare.csv and formation_error_overlay.png here")
-    p.add_argument("--tolerance", type=float, default=0.05,
-                   help="formation error tolerance in m (default 0.05)")
-    p.set_defaults(func=cmd_compare)

@@ -13,9 +13,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 
-from binform_sim.analysis.report import load_run
-from binform_sim.metrics import compute_metrics, formation_error
+from binform_sim.analysis.figures import DPI, upper_envelope
+from binform_sim.analysis.metrics import compute_metrics, formation_error
+from binform_sim.analysis.runs import load_run
 
 COLUMNS: list[tuple[str, str]] = [
     ("run", "run"), ("scenario", "scenario"), ("variant", "controller"), ("dt", "dt (s)"),
@@ -74,8 +76,6 @@ def to_csv(rows: list[dict[str, Any]]) -> str:
 def _overlay(curves: list[tuple[str, np.ndarray, np.ndarray]], tolerance: float,
              path: Path) -> Path:
     """The formation error norm of every run on one log-scale plot (per-bucket maxima)."""
-    from binform_sim.analysis.figures import DPI, upper_envelope  # noqa: PLC0415
-    from matplotlib.figure import Figure  # noqa: PLC0415
 
     fig = Figure(figsize=(11, 5))
     ax = fig.add_subplot()

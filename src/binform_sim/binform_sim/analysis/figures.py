@@ -20,7 +20,6 @@ that chatters by min/max envelope (:func:`envelope`), so a switching band stays 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib
@@ -33,64 +32,24 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from binform_sim.metrics import formation_error, time_to_tolerance  # noqa: E402
-from binform_sim.reference import Trajectory  # noqa: E402
+from binform_sim.analysis.metrics import (  # noqa: E402
+    TAIL_FRACTION,
+    formation_error,
+    tail_start,
+    time_to_tolerance,
+)
 from binform_sim.scenario import Scenario  # noqa: E402
+from binform_sim.scenario.paper_results import covering  # noqa: E402
+from binform_sim.trajectory import Trajectory  # noqa: E402
 
 Array = NDArray[np.float64]
 
 BUCKETS = 2000          # envelope buckets per curve: ~2 per pixel column of a 10 in figure
 MAX_PATH_POINTS = 5000  # stride-decimated points per position trace
 DPI = 110
-ZOOM_SECONDS = 1.0
-TAIL_FRACTION = 0.1     # shaded in the error plot: the tail metrics.compute_metrics uses      # the zoom column of the switching figure: the last second
+ZOOM_SECONDS = 1.0      # the zoom column of the switching figure: the last second
 AXES = "xyz"
 STYLES = ("-", "--", ":", "-.")
-
-
-# ----------------------------------------------------------------------------- run kinds
-
-@dataclass(frozen=True)
-class RunKind:
-    """Which result of the paper a scenario falls under, and which paper figures it makes."""
-
-    key: str                       # leader_only | known_velocity | case_i | case_ii | observer | other
-    result: str                    # the paper's result that covers it
-    paper_run: str | None          # A..D where the scenario is one of Sec. 6's set-ups
-    paper_figures: dict[str, str] = field(default_factory=dict)  # figure name -> "Fig. 2 [f3]"
-
-
-def run_kind(s: Scenario) -> RunKind:
-    """Classify a scenario as the paper does (Props. 1-3, Cor. 1-2, Sec. 5); the paper's
-    figure numbers are attached only to Sec. 6's set-up (five agents in the plane)."""
-    kind = _classify(s)
-    if s.n == 5 and s.p == 2:
-        return kind
-    return RunKind(kind.key, kind.result, None)
-
-
-def _classify(s: Scenario) -> RunKind:
-    disturbed = any(d is not None for d in s.disturbances)
-    if not disturbed:
-        if s.known_to == "all":
-            return RunKind("known_velocity", "Prop. 1 (v* known to every agent)", None)
-        return RunKind("leader_only", "Prop. 2 (v* known to the leader only)", "A",
-                       {"trajectories": "Fig. 1 [fig:f2]", "switching": "Fig. 2 [fig:f3]",
-                        "velocities": "Fig. 3 [fig:f5]"})
-    if s.variant == "observer":
-        return RunKind("observer", "Sec. 5 (observer-based disturbance rejection)", "D",
-                       {"disturbance": "Fig. 8 [fig:f12]", "switching": "Fig. 9 [fig:f13]"})
-    if s.variant == "internal_model":
-        constant = not np.any(s.velocity.phi) and all(
-            not np.any(d.exosystem.phi) for d in s.disturbances if d is not None)
-        if constant:
-            return RunKind("case_i", "Prop. 3, Case I (Cor. 1: constant v* and d)", "B",
-                           {"disturbance": "Fig. 4 [fig:f7]", "switching": "Fig. 5 [fig:f8]"})
-        if s.known_to == "all" and s.m == s.n - 1:
-            return RunKind("case_ii", "Prop. 3, Case II (Cor. 2: known v*, harmonic d, tree)",
-                           "C", {"disturbance": "Fig. 6 [fig:f10]",
-                                 "switching": "Fig. 7 [fig:f11]"})
-    return RunKind("other", "none (outside the paper's results)", None)
 
 
 def applicable_figures(s: Scenario) -> list[str]:
@@ -106,7 +65,7 @@ def applicable_figures(s: Scenario) -> list[str]:
 
 def _title(s: Scenario, name: str, what: str, like: str) -> str:
     """'Paper Fig. N [label]: what' where the run is the paper's, else 'As paper Fig. ...'."""
-    fig = run_kind(s).paper_figures.get(name)
+    fig = covering(s).paper_figures.get(name)
     head = f"Paper {fig}" if fig else f"Like paper {like} (shown there for another run)"
     return f"{head}: {what}\n{s.name} (dt = {s.dt:g} s, T = {s.duration:g} s)"
 
@@ -449,8 +408,8 @@ def figure_formation_error(traj: Trajectory, scenario: Scenario, path: Path,
     te, ye = envelope(t, np.where(e > 0, e, np.nan))
     ax.semilogy(te, ye, color="C0", lw=0.8, label=r"$\max_k |\tilde z_k(t)|$")
     ax.axhline(tolerance, color="C3", ls="--", label=f"tolerance {tolerance:g} m")
-    tail_start = t[t.size - max(1, int(np.ceil(TAIL_FRACTION * t.size)))]
-    ax.axvspan(tail_start, t[-1], color="0.88", zorder=0,
+    tail_from = t[tail_start(t.size)]
+    ax.axvspan(tail_from, t[-1], color="0.88", zorder=0,
                label=f"tail (last {TAIL_FRACTION:.0%}) of the metrics")
     if settle is not None:
         ax.axvline(settle, color="C2", ls=":", label=f"stays below from t = {settle:.2f} s")

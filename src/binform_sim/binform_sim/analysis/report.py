@@ -4,30 +4,23 @@
 ``DIR/trajectory.npz`` + ``DIR/scenario.yaml`` from ``binform reference``) and writes
 ``DIR/metrics.json``, ``DIR/figures/*.png`` and ``DIR/report.md``.
 
-The claims (Sec. 6 captions of Figs. 1-9, Props. 1-3, Cor. 1-2, Sec. 5) are checked with
-explicit thresholds, stated again in every report:
-
-* formation converged: tail max |z~| < tolerance (absolute, metres);
-* a signal that the paper proves tends to zero (xi, v^r_i - v*, theta~, xi~) "converged to its
-  band" when its tail max is at most ``REL_CONVERGED`` of its peak over the run, and is
-  "shrinking" (not yet settled at T) when at most ``REL_SHRINKING`` of it.
+The claims are checked by :mod:`binform_sim.analysis.claims`, whose thresholds every report
+states again.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from binform_sim.metrics import compute_metrics
-from binform_sim.reference import Trajectory
-from binform_sim.scenario import Scenario, ScenarioError, load_scenario
-
-REL_CONVERGED = 0.2   # tail max <= 20 % of the peak: converged to the sampling band
-REL_SHRINKING = 0.5   # tail max <= 50 % of the peak: decaying, not settled at T
-TAIL_FRACTION = 0.1   # the tail is the last 10 % of the samples (metrics.compute_metrics)
+from binform_sim.analysis.claims import REL_CONVERGED, REL_SHRINKING, paper_claims, secs
+from binform_sim.analysis.figures import write_figures
+from binform_sim.analysis.metrics import compute_metrics
+from binform_sim.analysis.runs import load_run
+from binform_sim.scenario import Scenario
+from binform_sim.scenario.paper_results import covering
 
 FIGURE_CAPTIONS = {
     "trajectories": "agents in the plane from their start markers, final formation drawn "
@@ -41,160 +34,6 @@ FIGURE_CAPTIONS = {
 }
 
 
-class AnalysisError(RuntimeError):
-    """The directory holds no analysable run; the message says what is missing."""
-
-
-@dataclass
-class LoadedRun:
-    """A run read back from its directory."""
-
-    run_dir: Path
-    source: str                                 # "bag" | "reference"
-    scenario: Scenario
-    trajectory: Trajectory
-    topics: dict[str, dict[str, Any]] | None    # bag runs: topic -> type, messages, bytes
-    run_info: dict[str, Any] | None
-
-
-# ----------------------------------------------------------------------------- loading
-
-def _topic_stats(raw: dict[str, list[bytes]], bag: Path) -> dict[str, dict[str, Any]]:
-    """Messages and serialized bytes per recorded topic (types from the bag's connections)."""
-    from rosbags.rosbag2 import Reader  # noqa: PLC0415
-
-    with Reader(bag) as reader:
-        types = {c.topic: c.msgtype for c in reader.connections}
-    return {topic: {"type": types.get(topic, "?"), "messages": len(msgs),
-                    "bytes": int(getattr(msgs, "nbytes", None) or sum(map(len, msgs)))}
-            for topic, msgs in sorted(raw.items())}
-
-
-def _run_info(run_dir: Path) -> dict[str, Any] | None:
-    """DIR/run.json (``binform run``), else the "run" block of an earlier DIR/metrics.json."""
-    for name, key in (("run.json", None), ("metrics.json", "run")):
-        path = run_dir / name
-        if path.is_file():
-            try:
-                data = json.loads(path.read_text())
-            except json.JSONDecodeError:
-                continue
-            info = data if key is None else data.get(key)
-            if isinstance(info, dict):
-                return info
-    return None
-
-
-def load_run(run_dir: Path) -> LoadedRun:
-    """Scenario and trajectory of a run directory: from DIR/bag if there is one (the bag
-    alone), else from DIR/trajectory.npz and DIR/scenario.yaml."""
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise AnalysisError(f"{run_dir} is not a directory")
-    bag = run_dir / "bag"
-    if bag.exists():
-        from binform_sim.bag_reader import BagError, read_raw, trajectory_from_raw  # noqa: PLC0415
-
-        try:
-            raw = read_raw(bag)
-            scenario, traj = trajectory_from_raw(raw, bag)
-        except (BagError, ScenarioError) as exc:
-            raise AnalysisError(str(exc)) from exc
-        return LoadedRun(run_dir, "bag", scenario, traj, _topic_stats(raw, bag),
-                         _run_info(run_dir))
-    npz, yaml_path = run_dir / "trajectory.npz", run_dir / "scenario.yaml"
-    if not npz.is_file():
-        raise AnalysisError(f"{run_dir} has neither bag/ (a `binform run` recording) nor "
-                            f"trajectory.npz (a `binform reference` run)")
-    if not yaml_path.is_file():
-        raise AnalysisError(f"{run_dir} has trajectory.npz but no scenario.yaml: copy the "
-                            f"scenario file that made it to {yaml_path}")
-    try:
-        scenario = load_scenario(yaml_path)
-    except ScenarioError as exc:
-        raise AnalysisError(str(exc)) from exc
-    return LoadedRun(run_dir, "reference", scenario, Trajectory.load(npz), None,
-                     _run_info(run_dir))
-
-
-# ----------------------------------------------------------------------------- claims
-
-def _relative_claim(claim: str, paper: str, summary: dict[str, float] | None,
-                    symbol: str) -> dict[str, Any]:
-    """A signal the paper proves tends to 0: compare its tail max with its peak."""
-    criterion = (f"tail max {symbol} <= {REL_CONVERGED:g} x peak (converged); "
-                 f"<= {REL_SHRINKING:g} x peak (shrinking)")
-    if summary is None:
-        return {"claim": claim, "paper": paper, "criterion": criterion,
-                "measured": "signal not present", "verdict": "n/a", "met": None}
-    peak, tail = summary["peak"], summary["tail_max"]
-    ratio = tail / peak if peak > 0 else 0.0
-    if ratio <= REL_CONVERGED:
-        verdict, met = "met", True
-    elif ratio <= REL_SHRINKING:
-        verdict, met = "shrinking, not settled at T", False
-    else:
-        verdict, met = "not met", False
-    return {"claim": claim, "paper": paper, "criterion": criterion,
-            "measured": f"tail max {tail:.4g}, peak {peak:.4g} (ratio {ratio:.3f})",
-            "ratio": ratio, "verdict": verdict, "met": met}
-
-
-def paper_claims(scenario: Scenario, metrics: dict[str, Any]) -> list[dict[str, Any]]:
-    """What the paper claims for this kind of run, each with the numbers and a verdict."""
-    from binform_sim.analysis.figures import run_kind  # noqa: PLC0415
-
-    kind = run_kind(scenario)
-    covered = kind.key != "other"
-    fe = metrics["formation_error"]
-    tol = metrics["tolerance"]
-    where = kind.result if covered else "no result covers this run (measured only)"
-    claims = [{
-        "claim": "formation reached (z~ -> 0)", "paper": where,
-        "criterion": f"tail max |z~| < tolerance {tol:g} m",
-        "measured": f"tail max {fe['tail_max']:.4g} m (from {fe['initial']:.4g} m); stays "
-                    f"below {tol:g} m from t = {_secs(fe['settling_time'])}",
-        "verdict": "met" if fe["tail_max"] < tol else "not met",
-        "met": bool(fe["tail_max"] < tol)}]
-    if scenario.known_to == "all":
-        claims.append({"claim": "reference velocities tracked (v^r_i = v*)", "paper": where,
-                       "criterion": "v* known to every agent",
-                       "measured": "v^r_i = v* by construction", "verdict": "met (trivially)",
-                       "met": True})
-    else:
-        claims.append(_relative_claim("reference velocities tracked (v^r_i -> v*, eta~ -> 0)",
-                                      where, metrics["reference_velocity_error"],
-                                      "max_i |v^r_i - v*|"))
-    claims.append(_relative_claim("velocity error xi -> 0 (agents move with v*)", where,
-                                  metrics["xi"], "max_i |xi_i|"))
-    if kind.key in ("case_i", "observer"):
-        paper = "Cor. 1 (Case I)" if kind.key == "case_i" else "Sec. 5"
-        claim = _relative_claim("disturbance rejected (theta~ -> 0)", paper,
-                                metrics["theta_error"], "max_i |theta~_i|")
-        d = metrics["disturbance_error"]
-        if d is not None:
-            claim["measured"] += (f"; d~ = d^ - d: tail max {d['tail_max']:.4g}, peak "
-                                  f"{d['peak']:.4g}")
-        claims.append(claim)
-        if kind.key == "observer":
-            claims.append(_relative_claim("observer error xi~ = xi - xi^ -> 0", "Sec. 5",
-                                          metrics["xi_error"], "max_i |xi~_i|"))
-    elif kind.key == "case_ii":
-        th = metrics["theta_error"]
-        claims.append({"claim": "theta~ -> 0", "paper": "Cor. 2 (Case II)",
-                       "criterion": "not claimed: Cor. 2 proves z~ -> 0 and xi -> 0 only",
-                       "measured": f"tail max {th['tail_max']:.4g}, peak {th['peak']:.4g}"
-                       if th else "signal not present",
-                       "verdict": "not claimed", "met": None})
-    elif any(d is not None for d in scenario.disturbances):
-        th = metrics["theta_error"]
-        claims.append({"claim": "disturbance rejected", "paper": "none",
-                       "criterion": "no result of the paper covers this combination",
-                       "measured": f"tail max |theta~| {th['tail_max']:.4g}" if th
-                       else "no disturbance model", "verdict": "not claimed", "met": None})
-    return claims
-
-
 # ----------------------------------------------------------------------------- report
 
 def _fmt(value: Any, digits: int = 4) -> str:
@@ -205,14 +44,8 @@ def _fmt(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
-def _secs(value: float | None) -> str:
-    return "never" if value is None else f"{value:.4g} s"
-
-
 def _scenario_block(s: Scenario) -> dict[str, Any]:
-    from binform_sim.analysis.figures import run_kind  # noqa: PLC0415
-
-    kind = run_kind(s)
+    kind = covering(s)
     return {"name": s.name, "description": s.description, "n": s.n, "p": s.p, "m": s.m,
             "known_to": s.known_to, "leader": s.leader, "variant": s.variant, "dt": s.dt,
             "duration": s.duration, "steps": s.steps, "kind": kind.key,
@@ -265,8 +98,8 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
               f"| initial | {_fmt(fe['initial'])} m |",
               f"| tail max | {_fmt(fe['tail_max'])} m |",
               f"| tail rms | {_fmt(fe['tail_rms'])} m |",
-              f"| first below {metrics['tolerance']:g} m | {_secs(fe['time_to_tolerance'])} |",
-              f"| stays below {metrics['tolerance']:g} m from | {_secs(fe['settling_time'])} |",
+              f"| first below {metrics['tolerance']:g} m | {secs(fe['time_to_tolerance'])} |",
+              f"| stays below {metrics['tolerance']:g} m from | {secs(fe['settling_time'])} |",
               f"| per-edge tail max (m) | {', '.join(_fmt(v, 3) for v in fe['per_edge_tail_max'])} |",
               "", "| signal | peak | tail max | final |", "| --- | --- | --- | --- |"]
     for key, label in SIGNALS:
@@ -315,19 +148,17 @@ def analyze_run(run_dir: Path, tolerance: float = 0.05, *,
                 run_info: dict[str, Any] | None = None) -> dict[str, Any]:
     """Analyse one run directory; writes metrics.json, figures/*.png and report.md there and
     returns the metrics dict. ``run_info`` (wall time, ...) overrides DIR/run.json."""
-    from binform_sim.analysis.figures import run_kind, write_figures  # noqa: PLC0415
 
     loaded = load_run(run_dir)
     run_dir, s = loaded.run_dir, loaded.scenario
-    metrics = compute_metrics(loaded.trajectory, tolerance=tolerance,
-                              tail_fraction=TAIL_FRACTION)
+    metrics = compute_metrics(loaded.trajectory, tolerance=tolerance)
     metrics["run"] = run_info if run_info is not None else loaded.run_info
     metrics["source"] = loaded.source
     metrics["scenario"] = _scenario_block(s)
     metrics["thresholds"] = {"tolerance": tolerance, "rel_converged": REL_CONVERGED,
                              "rel_shrinking": REL_SHRINKING}
     metrics["claims"] = paper_claims(s, metrics)
-    metrics["paper_figures"] = run_kind(s).paper_figures
+    metrics["paper_figures"] = covering(s).paper_figures
     if loaded.topics is not None:
         metrics["bag_topics"] = loaded.topics
     fig_dir = run_dir / "figures"
@@ -339,12 +170,3 @@ def analyze_run(run_dir: Path, tolerance: float = 0.05, *,
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     (run_dir / "report.md").write_text(render_report(metrics, figures))
     return metrics
-
-
-def claims_met(metrics: dict[str, Any]) -> bool:
-    """True when every claim the paper makes for this run was met (n/a ones ignored)."""
-    return all(c["met"] is not False for c in metrics["claims"])
-
-
-__all__ = ["AnalysisError", "LoadedRun", "analyze_run", "claims_met", "load_run",
-           "paper_claims", "render_report"]

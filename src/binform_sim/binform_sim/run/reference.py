@@ -9,62 +9,13 @@ discrete-time semantics).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, fields
-from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
 from binform_agent.controller import AgentController
 from binform_sensor.quantizer import edge_signs
-from binform_sim.scenario import Scenario
-
-Array = NDArray[np.float64]
-
-
-@dataclass
-class Trajectory:
-    """Samples k = 0..K of a run. Shapes: (K+1, N, p) per agent, (K+1, M, p) per edge;
-    internal-model states are NaN where an agent has none."""
-
-    t: Array
-    x: Array
-    xi: Array
-    z_error: Array
-    signs: Array
-    u: Array
-    u_hat: Array
-    v_r: Array
-    v_star: Array
-    d: Array
-    d_hat: Array
-    eta: Array
-    w_v: Array
-    theta: Array
-    w_d: Array
-    xi_hat: Array
-
-    def save(self, path: Path) -> None:
-        np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
-
-    @classmethod
-    def blank(cls, s: Scenario, samples: int) -> Trajectory:
-        """All signals of ``samples`` samples of scenario ``s``, every value NaN."""
-        n, p, m = s.n, s.p, s.m
-        q = s.velocity.w0.shape[0]
-        r = max((d.exosystem.w0.shape[0] for d in s.disturbances if d), default=0)
-
-        def nan(*shape: int) -> Array:
-            return np.full((samples, *shape), np.nan)
-        return cls(t=nan(), x=nan(n, p), xi=nan(n, p), z_error=nan(m, p), signs=nan(m, p),
-                   u=nan(n, p), u_hat=nan(n, p), v_r=nan(n, p), v_star=nan(p), d=nan(n, p),
-                   d_hat=nan(n, p), eta=nan(n, q), w_v=nan(q), theta=nan(n, r), w_d=nan(n, r),
-                   xi_hat=nan(n, p))
-
-    @classmethod
-    def load(cls, path: Path) -> Trajectory:
-        with np.load(path) as data:
-            return cls(**{f.name: data[f.name] for f in fields(cls)})
+from binform_sim.scenario.model import Scenario
+from binform_sim.trajectory import Trajectory
 
 
 def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = None) -> Trajectory:
@@ -77,6 +28,7 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     agent_states = [c.initial_state() for c in controllers]
     plant_states = [pl.initial_state(s.x0[i], s.xi0[i]) for i, pl in enumerate(plants)]
     edge_index = [[k - 1 for k in c.config.edges] for c in controllers]
+    followers = [c.config.is_follower for c in controllers]
     out = Trajectory.blank(s, steps + 1)
     out.t = np.arange(steps + 1) * s.dt
     exo = s.velocity
@@ -88,7 +40,7 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
         signs = edge_signs(x, heads, tails, s.z_star)
         out.x[k], out.signs[k] = x, signs
         out.z_error[k] = x[heads] - x[tails] - s.z_star
-        out.w_v[k], out.v_star[k] = w_v, exo.gamma @ w_v
+        out.w_v[k], out.v_star[k] = w_v, exo.output(w_v)
         commands = []
         for i, (ctrl, state, ps) in enumerate(zip(controllers, agent_states, plant_states)):
             cmd = ctrl.command(state, signs[edge_index[i]])
@@ -98,14 +50,10 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
             out.d[k, i] = plants[i].disturbance_value(ps)
             if cmd.d_hat is not None:
                 out.d_hat[k, i] = cmd.d_hat
-            if state.eta is not None:
-                out.eta[k, i] = state.eta
-            if state.theta is not None:
-                out.theta[k, i, :state.theta.shape[0]] = state.theta
+            for label, value in state.labelled(followers[i]).items():  # eta, theta, xi_hat
+                getattr(out, label)[k, i, :value.shape[0]] = value
             if ps.w.shape[0]:
                 out.w_d[k, i, :ps.w.shape[0]] = ps.w
-            if state.xi_hat is not None:
-                out.xi_hat[k, i] = state.xi_hat
         if k == steps:
             break
         for i, ctrl in enumerate(controllers):

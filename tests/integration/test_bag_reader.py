@@ -1,4 +1,4 @@
-"""Reading a bag from its MCAP indexes (binform_sim.mcap_index) gives exactly what rosbags'
+"""Reading a bag from its MCAP indexes (binform_sim.bag.mcap_index) gives exactly what rosbags'
 reader gives, message by message; a bag it cannot read that way falls back to rosbags.
 
 Real bags, written with rosbags' writer (MCAP, version 9) as the recorder writes them.
@@ -15,8 +15,8 @@ import pytest
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from binform_sim import mcap_index
-from binform_sim.bag_reader import read_raw, read_raw_indexed, read_raw_rosbags
+from binform_sim.bag import mcap_index
+from binform_sim.bag.reader import read_raw, read_raw_indexed, read_raw_rosbags
 from support import bag_messages
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -180,8 +180,8 @@ def test_a_selection_without_any_recorded_topic_reads_as_rosbags_does(bag: Path)
 
 
 def test_orbit_matches_the_step_by_step_exosystem():
-    from binform_agent.discretize import expm
-    from binform_sim.bag_reader import orbit
+    from binform_common.discretize import expm
+    from binform_sim.bag.reader import orbit
 
     ad = expm(np.kron(np.eye(2), np.array([[0.0, 1.0], [-1.0, 0.0]])) * 1e-3)
     w0 = np.array([0.1, 0.2, -0.3, 0.4])

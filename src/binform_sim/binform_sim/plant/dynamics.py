@@ -13,21 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
-from binform_agent.discretize import ZeroOrderHold
-from binform_agent.plant_model import PlantModel
-
-Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    """Matched disturbance exosystem of one agent (eq. exos.d)."""
-
-    phi: Array
-    gamma: Array
-    w0: Array
+from binform_common.discretize import Array, ZeroOrderHold
+from binform_common.exosystem import Exosystem
+from binform_common.plant_model import PlantModel
 
 
 @dataclass(frozen=True)
@@ -44,7 +33,7 @@ class AgentPlant:
     model: PlantModel
     p: int
     dt: float
-    disturbance: Disturbance | None = None
+    disturbance: Exosystem | None = None  # the matched disturbance of eq. exos.d
     substeps: int = 10
     _zoh: ZeroOrderHold | None = field(init=False, default=None)
 

@@ -9,7 +9,7 @@ from binform_common import wire
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # noqa: E402
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String  # noqa: E402
 
 SEC, NSEC = 1234, 567_000_000
 
@@ -62,3 +62,26 @@ def test_float64_multi_array():
     ref.layout.dim = [MultiArrayDimension(label=lab, size=s, stride=s)
                       for lab, s in zip(["stamp", "eta", "theta"], [1, 2, 3])]
     assert codec.decode(serialize_message(ref)) == (0.25,) * 6
+
+
+@pytest.mark.parametrize("labels", [["eta", "stamp"], ["eta", "theta", "xi_hat", "stamp"],
+                                    ["theta_long_label", "x", "stamp"]])
+def test_array_layout_reads_what_rclpy_writes(labels):
+    """The bag reader unpacks controller states by the labels the message carries."""
+    sizes = list(range(2, 2 + len(labels)))
+    ref = Float64MultiArray(data=[float(v) for v in range(sum(sizes))])
+    ref.layout.dim = [MultiArrayDimension(label=lab, size=s, stride=s)
+                      for lab, s in zip(labels, sizes)]
+    data = serialize_message(ref)
+    got_labels, got_sizes, start = wire.array_layout(data)
+    assert (got_labels, got_sizes) == (labels, sizes)
+    assert np.frombuffer(data[start:], "<f8").tolist() == list(ref.data)
+
+
+@pytest.mark.parametrize("text", ["", "name: run\n", "ünïcode: z*\n" * 50])
+def test_string_message(text):
+    data = wire.string_message(text)
+    unpadded = serialize_message(String(data=text))
+    assert data[:len(unpadded)] == unpadded and set(data[len(unpadded):]) <= {0}
+    assert len(data) % 4 == 0 and len(data) - len(unpadded) < 4
+    assert deserialize_message(data, String).data == text

@@ -6,7 +6,7 @@ does not carry (v*, the disturbance exosystems' states) are recomputed from the 
 exactly as the reference run computes them.
 
 A bag is read from its MCAP indexes without a per-message Python loop
-(:mod:`binform_sim.mcap_index`); a bag that cannot be read exactly that way (compressed,
+(:mod:`binform_sim.bag.mcap_index`); a bag that cannot be read exactly that way (compressed,
 split, a topic of variable message size, ...) is read message by message with rosbags,
 with the same result.
 """
@@ -20,15 +20,15 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 from rosbags.rosbag2 import Reader
+from rosbags.rosbag2.metadata import parse_qos
 
-from binform_agent.discretize import expm
+from binform_agent.rejection import InternalModelRejection, ObserverRejection
 from binform_common import topics
-from binform_common.wire import OdometryCodec, vector3_stamped
-from binform_sim import mcap_index
-from binform_sim.reference import Trajectory
+from binform_common.discretize import Array, expm
+from binform_common.wire import OdometryCodec, array_layout, vector3_stamped
+from binform_sim.bag import mcap_index
 from binform_sim.scenario import Scenario, parse_scenario
-
-Array = NDArray[np.float64]
+from binform_sim.trajectory import Trajectory
 # A topic's messages: (messages x size) bytes when all have one size, else a list of bytes.
 # Both support len(), indexing and slicing; .nbytes / sum(map(len, ...)) give the bytes.
 Messages = NDArray[np.uint8] | list[bytes]
@@ -72,9 +72,8 @@ def _block(messages: Messages) -> NDArray[np.uint8]:
 
 
 def read_raw_indexed(bag: Path, wanted: set[str] | None = None) -> dict[str, Messages]:
-    """:func:`read_raw` from the MCAP indexes (:mod:`binform_sim.mcap_index`); raises
+    """:func:`read_raw` from the MCAP indexes (:mod:`binform_sim.bag.mcap_index`); raises
     :class:`mcap_index.Unsupported` for a bag it cannot read exactly as rosbags reads it."""
-    from rosbags.rosbag2.metadata import parse_qos  # noqa: PLC0415
 
     try:
         info: Any = yaml.load((bag / "metadata.yaml").read_text(),
@@ -109,6 +108,15 @@ def read_raw_indexed(bag: Path, wanted: set[str] | None = None) -> dict[str, Mes
                    for topic, msgtype, fmt, offered in chosen)
 
     return {topic: m.data for topic, m in mcap_index.read_topics(path, select).items()}
+
+
+def topic_stats(raw: dict[str, Messages], bag: Path) -> dict[str, dict[str, Any]]:
+    """Messages and serialized bytes per recorded topic (types from the bag's connections)."""
+    with Reader(bag) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+    return {topic: {"type": types.get(topic, "?"), "messages": len(msgs),
+                    "bytes": int(getattr(msgs, "nbytes", None) or sum(map(len, msgs)))}
+            for topic, msgs in sorted(raw.items())}
 
 
 def scenario_of(raw: dict[str, Messages], bag: Path) -> Scenario:
@@ -176,33 +184,27 @@ def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, 
         msgs = raw.get(topics.controller_state(i))
         if msgs is None or len(msgs) == 0:
             continue
-        _fill_states(traj, s, i, msgs[:samples])
+        _fill_states(traj, i, msgs[:samples])
     traj.d_hat = np.full((samples, n, p), np.nan)
-    for i, dist in enumerate(s.disturbances):
-        if dist is not None and s.variant in ("internal_model", "observer"):
-            r = dist.exosystem.w0.shape[0]
-            traj.d_hat[:, i] = traj.theta[:, i, :r] @ dist.exosystem.gamma.T
+    for i in range(1, n + 1):
+        rejection = s.agent_config(i).rejection
+        if isinstance(rejection, (InternalModelRejection, ObserverRejection)):
+            model = rejection.model  # d^_i = Gamma^d_i theta_i, every sample at once
+            traj.d_hat[:, i - 1] = traj.theta[:, i - 1, :model.size] @ model.gamma.T
     traj.u_hat = np.where(np.isnan(traj.d_hat), u, u + np.nan_to_num(traj.d_hat))
     return s, traj
 
 
-def _fill_states(traj: Trajectory, s: Scenario, agent: int, msgs: Messages) -> None:
-    """Unpack [eta | theta | xi_hat | stamp] of /agent_i/controller_state."""
-    cfg = s.agent_config(agent)
-    sizes = []
-    if cfg.is_follower:
-        sizes.append(("eta", s.velocity.w0.shape[0]))
-    model = cfg.observer.disturbance if cfg.observer else cfg.disturbance
-    if model is not None and s.variant != "plain":
-        sizes.append(("theta", model.theta0.shape[0]))
-    if cfg.observer is not None:
-        sizes.append(("xi_hat", s.p))
-    total = sum(size for _, size in sizes) + 1
-    values = _doubles(msgs, len(msgs[0]) - 8 * total, total)
+def _fill_states(traj: Trajectory, agent: int, msgs: Messages) -> None:
+    """Unpack /agent_i/controller_state by the labels its layout carries (eta, theta,
+    xi_hat, then the stamp)."""
+    labels, sizes, start = array_layout(bytes(msgs[0]))
+    total = sum(sizes)
+    values = _doubles(msgs, start, total)
     column = 0
-    for name, size in sizes:
-        target = getattr(traj, name)
-        target[:values.shape[0], agent - 1, :size] = values[:, column:column + size]
+    for label, size in zip(labels, sizes):
+        if label != "stamp":
+            getattr(traj, label)[:values.shape[0], agent - 1, :size] = values[:, column:column + size]
         column += size
 
 
@@ -231,7 +233,6 @@ def _recomputed(s: Scenario, samples: int) -> Trajectory:
         if dist is None:
             continue
         exo = dist.exosystem
-        size = exo.w0.shape[0]
-        traj.w_d[:, i, :size] = orbit(expm(exo.phi * s.dt), exo.w0, samples)
-        traj.d[:, i] = traj.w_d[:, i, :size] @ exo.gamma.T
+        traj.w_d[:, i, :exo.size] = orbit(expm(exo.phi * s.dt), exo.w0, samples)
+        traj.d[:, i] = traj.w_d[:, i, :exo.size] @ exo.gamma.T
     return traj

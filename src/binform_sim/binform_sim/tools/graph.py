@@ -23,11 +23,22 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
-if TYPE_CHECKING:  # rclpy costs ~0.5 s to import: only inside the commands
-    from rclpy.node import Node
-    from rclpy.qos import QoSProfile
+import rclpy
+import yaml
+from rclpy.context import Context
+from rclpy.exceptions import InvalidTopicNameException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node, NodeNameNonExistentError
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_full_topic_name import validate_full_topic_name
+from rclpy.validate_namespace import validate_namespace
+from rclpy.validate_node_name import validate_node_name
+
+from binform_common.ros.message_types import message_class
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 DEFAULT_TIMEOUT_S = 10.0
@@ -43,6 +54,24 @@ class InspectError(RuntimeError):
 
 class UsageError(ValueError):
     """Invalid arguments found after parsing: exit 2."""
+
+
+def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    """Errors to stderr with the exit code of their kind (1 nothing found, 2 bad arguments)."""
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return func(args)
+        except UsageError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_INVALID
+        except InspectError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_FAILED
+        except BrokenPipeError:  # `binform topic echo ... | head`: stop quietly
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return EXIT_OK
+    return run
 
 
 # -- ROS session -------------------------------------------------------------------------
@@ -76,11 +105,6 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
     if not 0 <= domain <= 232:
         raise UsageError(f"ROS domain {domain} is outside 0..232")
     os.environ["ROS_DOMAIN_ID"] = str(domain)  # what rcl reads, and what errors name
-    import rclpy  # noqa: PLC0415
-    from rclpy.context import Context  # noqa: PLC0415
-    from rclpy.node import Node  # noqa: PLC0415
-    from rclpy.parameter import Parameter  # noqa: PLC0415
-    from rclpy.signals import SignalHandlerOptions  # noqa: PLC0415
 
     context = Context()
     rclpy.init(context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
@@ -132,8 +156,6 @@ def nothing_found(what: str, timeout: float) -> InspectError:
 
 def full_topic(name: str) -> str:
     """'/x/y' for 'x/y' or '/x/y' (the root namespace); UsageError if it is not a valid name."""
-    from rclpy.exceptions import InvalidTopicNameException  # noqa: PLC0415
-    from rclpy.validate_full_topic_name import validate_full_topic_name  # noqa: PLC0415
 
     topic = name if name.startswith("/") else "/" + name
     try:
@@ -161,7 +183,6 @@ def foreign(node: Node, endpoints: Sequence[Any]) -> list[Any]:
 def tool_only_topics(node: Node) -> set[str]:
     """Topics that only hidden nodes (this command, other binform/ros2 tools: '_...') use,
     e.g. the /parameter_events every rclpy node publishes."""
-    from rclpy.node import NodeNameNonExistentError  # noqa: PLC0415
 
     tools = {(name, ns) for name, ns in node.get_node_names_and_namespaces()
              if name.startswith("_")} | {own(node)}
@@ -190,6 +211,7 @@ def graph_nodes(node: Node) -> list[tuple[str, str]]:
     return sorted(node.get_node_names_and_namespaces())
 
 
+@guarded
 def cmd_topic_list(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "topic_list") as node:
         found = settled(lambda: (topics_and_types(node, args.include_hidden_topics),
@@ -203,7 +225,6 @@ def cmd_topic_list(args: argparse.Namespace) -> int:
 
 
 def _qos_lines(qos: Any) -> list[str]:
-    from rclpy.qos import HistoryPolicy  # noqa: PLC0415
 
     history = (f"{qos.history.name} ({qos.depth})" if qos.history == HistoryPolicy.KEEP_LAST
                else qos.history.name)
@@ -229,6 +250,7 @@ def _endpoint_key(info: Any) -> tuple:
             tuple(info.endpoint_gid))
 
 
+@guarded
 def cmd_topic_info(args: argparse.Namespace) -> int:
     topic = full_topic(args.topic)
     with ros_session(args.domain_id, "topic_info") as node:
@@ -258,8 +280,6 @@ def cmd_topic_info(args: argparse.Namespace) -> int:
 def adapted_qos(publishers: Sequence[Any], depth: int) -> QoSProfile:
     """What ``ros2 topic echo`` asks for: reliable (transient local) only if every publisher
     offers it, else best effort (volatile); a warning when the publishers disagree."""
-    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: PLC0415
-                           ReliabilityPolicy)
 
     reliable = sum(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
     latched = sum(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
@@ -291,7 +311,6 @@ def wait_for_publishers(node: Node, topic: str, timeout: float,
 
 def resolve_type(topic: str, publishers: Sequence[Any], given: str | None) -> type:
     """The message class: the given type, else the one type the publishers agree on."""
-    from binform_common.message_types import message_class  # noqa: PLC0415
 
     types = sorted({p.topic_type for p in publishers})
     if given is None and len(types) != 1:
@@ -321,7 +340,6 @@ def to_plain(value: Any) -> Any:
 
 def message_yaml(msg: Any) -> str:
     """``ros2 topic echo``'s block YAML of one message (without the ``---``)."""
-    import yaml  # noqa: PLC0415
 
     return yaml.safe_dump(to_plain(msg), sort_keys=False, default_flow_style=False,
                           allow_unicode=True, width=math.inf)
@@ -363,6 +381,7 @@ class EchoPrinter:
         self.count += 1
 
 
+@guarded
 def cmd_topic_echo(args: argparse.Namespace) -> int:
     topic = full_topic(args.topic)
     count = 1 if args.once else args.count
@@ -381,7 +400,6 @@ def spin_until(node: Node, done: Callable[[], bool], duration: float | None = No
                tick: Callable[[], None] = lambda: None) -> None:
     """Spin ``node`` on its own executor until ``done()`` or ``duration`` s have passed,
     calling ``tick()`` after every wake-up."""
-    from rclpy.executors import SingleThreadedExecutor  # noqa: PLC0415
 
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
@@ -423,6 +441,7 @@ def format_rate(stats: tuple[float, float, float, float, int]) -> str:
             f"std dev: {std:.5f}s window: {window}")
 
 
+@guarded
 def cmd_topic_hz(args: argparse.Namespace) -> int:
     topic = full_topic(args.topic)
     if args.window < 1:
@@ -467,6 +486,7 @@ def visible_nodes(node: Node, include_hidden: bool) -> list[str]:
                    if full_node_name(ns, name) != own and (include_hidden or not hidden(name))})
 
 
+@guarded
 def cmd_node_list(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "node_list") as node:
         found = settled(lambda: visible_nodes(node, args.all), args.timeout, args.settle)
@@ -479,8 +499,6 @@ def cmd_node_list(args: argparse.Namespace) -> int:
 def split_node_name(text: str) -> tuple[str, str]:
     """('/ns', 'name') of '/ns/name', 'ns/name' or 'name'."""
     from rclpy.exceptions import InvalidNamespaceException, InvalidNodeNameException  # noqa
-    from rclpy.validate_namespace import validate_namespace  # noqa: PLC0415
-    from rclpy.validate_node_name import validate_node_name  # noqa: PLC0415
 
     full = text if text.startswith("/") else "/" + text
     namespace, _, name = full.rpartition("/")
@@ -496,7 +514,6 @@ def split_node_name(text: str) -> tuple[str, str]:
 def node_interfaces(node: Node, name: str, namespace: str,
                     include_hidden: bool) -> dict[str, list[tuple[str, list[str]]]] | None:
     """Subscribers, publishers, service servers and clients of a node; None if unknown."""
-    from rclpy.node import NodeNameNonExistentError  # noqa: PLC0415
 
     queries = {"Subscribers": node.get_subscriber_names_and_types_by_node,
                "Publishers": node.get_publisher_names_and_types_by_node,
@@ -510,6 +527,7 @@ def node_interfaces(node: Node, name: str, namespace: str,
         return None
 
 
+@guarded
 def cmd_node_info(args: argparse.Namespace) -> int:
     namespace, name = split_node_name(args.node)
     full = full_node_name(namespace, name)
@@ -535,95 +553,3 @@ def cmd_node_info(args: argparse.Namespace) -> int:
 
 
 # -- argparse ----------------------------------------------------------------------------
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: give a positive number")
-    return value
-
-
-def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--timeout", type=_positive, default=DEFAULT_TIMEOUT_S,
-                   help=f"seconds to wait for discovery (default {DEFAULT_TIMEOUT_S:g})")
-    p.add_argument("--settle", type=_positive, default=DEFAULT_SETTLE_S,
-                   help="discovery is done when the answer stays the same this many "
-                        f"seconds (default {DEFAULT_SETTLE_S:g})")
-    p.add_argument("--domain-id", type=int, default=None,
-                   help="ROS domain (default: ROS_DOMAIN_ID from the environment, else 0)")
-
-
-def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
-    """Errors to stderr with the exit code of their kind (1 nothing found, 2 bad arguments)."""
-    def run(args: argparse.Namespace) -> int:
-        try:
-            return func(args)
-        except UsageError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return EXIT_INVALID
-        except InspectError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return EXIT_FAILED
-        except BrokenPipeError:  # `binform topic echo ... | head`: stop quietly
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-            return EXIT_OK
-    return run
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``topic`` (list, echo, hz, info) and ``node`` (list, info) to the binform CLI."""
-    topic = subparsers.add_parser("topic", help="inspect the live topics of a run (ros2 topic)")
-    tsub = topic.add_subparsers(dest="topic_command", required=True, metavar="SUBCOMMAND")
-
-    p = tsub.add_parser("list", help="names (and types) of the discovered topics")
-    p.add_argument("-t", "--show-types", action="store_true", help="also show each type")
-    p.add_argument("--include-hidden-topics", action="store_true",
-                   help="also topics with a token starting with '_'")
-    _common(p)
-    p.set_defaults(func=guarded(cmd_topic_list))
-
-    p = tsub.add_parser("echo", help="print the messages of a topic (YAML or CSV)")
-    p.add_argument("topic", help="topic name, e.g. /agent_1/odom")
-    p.add_argument("type", nargs="?", default=None,
-                   help="message type, e.g. nav_msgs/msg/Odometry (default: from the graph)")
-    p.add_argument("--once", action="store_true", help="print one message and exit")
-    p.add_argument("--count", type=int, default=None, help="exit after N messages")
-    p.add_argument("--csv", action="store_true",
-                   help="one CSV row per message, after a header of flattened field names")
-    _common(p)
-    p.set_defaults(func=guarded(cmd_topic_echo))
-
-    p = tsub.add_parser("hz", help="receive rate of a topic")
-    p.add_argument("topic", help="topic name, e.g. /clock")
-    p.add_argument("type", nargs="?", default=None, help="message type (default: from the graph)")
-    p.add_argument("--window", "-w", type=int, default=10000,
-                   help="periods the statistics cover (default 10000)")
-    p.add_argument("--duration", type=float, default=None,
-                   help="stop after S seconds of measuring and print the final statistics")
-    p.add_argument("--period", type=_positive, default=1.0,
-                   help="seconds between printed statistics (default 1)")
-    _common(p)
-    p.set_defaults(func=guarded(cmd_topic_hz))
-
-    p = tsub.add_parser("info", help="type, publishers and subscriptions of a topic")
-    p.add_argument("topic", help="topic name")
-    p.add_argument("-v", "--verbose", action="store_true",
-                   help="every endpoint's node, type, GID and QoS")
-    _common(p)
-    p.set_defaults(func=guarded(cmd_topic_info))
-
-    node = subparsers.add_parser("node", help="inspect the live nodes of a run (ros2 node)")
-    nsub = node.add_subparsers(dest="node_command", required=True, metavar="SUBCOMMAND")
-    p = nsub.add_parser("list", help="fully qualified names of the discovered nodes")
-    p.add_argument("-a", "--all", action="store_true", help="also hidden nodes ('_...')")
-    _common(p)
-    p.set_defaults(func=guarded(cmd_node_list))
-    p = nsub.add_parser("info", help="what a node publishes, subscribes to and serves")
-    p.add_argument("node", help="node name, e.g. /agent_2")
-    p.add_argument("--include-hidden", action="store_true",
-                   help="also hidden topics and services")
-    _common(p)
-    p.set_defaults(func=guarded(cmd_node_info))

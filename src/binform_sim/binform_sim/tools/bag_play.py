@@ -1,7 +1,6 @@
-"""``binform bag info`` and ``binform bag play``: ros2 bag's two everyday verbs on rosbags + rclpy.
+"""``binform bag play``: ros2 bag play on rosbags + rclpy.
 
-``bag info`` reads a bag's metadata with rosbags (no ROS needed). ``bag play`` republishes the
-recorded CDR bytes untouched (``publisher.publish(bytes)``) on the recorded topics and types,
+``bag play`` republishes the recorded CDR bytes untouched (``publisher.publish(bytes)``) on the recorded topics and types,
 paced by the recorded timestamps (which are simulation time in a binform bag) scaled by
 ``--rate`` (0: as fast as possible), and keeps /clock advancing with the replay: the recorded
 /clock if the bag has one, else a synthesized one at every new timestamp.
@@ -20,7 +19,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from binform_sim.inspect_cli import EXIT_OK, InspectError, UsageError, guarded, ros_session
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from binform_common.ros.message_types import message_class
+from binform_common.wire import ClockCodec
+from binform_sim.bag.info import NotABag, open_reader, resolve_bag
+from binform_sim.tools.graph import EXIT_OK, InspectError, UsageError, guarded, ros_session
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
@@ -30,97 +35,10 @@ ACK_BUDGET_S = 5.0
 MATCH_GRACE_S = 0.5  # our side sees a match before the subscriber's side does
 
 
-def resolve_bag(path: str | Path) -> Path:
-    """The rosbag2 directory of PATH: PATH itself (it holds metadata.yaml) or PATH/bag (a run
-    directory); UsageError otherwise."""
-    path = Path(path)
-    for candidate in (path, path / "bag"):
-        if (candidate / "metadata.yaml").is_file():
-            return candidate
-    if not path.exists():
-        raise UsageError(f"{path} does not exist; pass a run directory (binform run --out DIR) "
-                         f"or its bag directory DIR/bag")
-    raise UsageError(f"{path} is neither a rosbag2 directory (no metadata.yaml) nor a run "
-                     f"directory (no bag/metadata.yaml); a recording that was killed before "
-                     f"closing its bag has no metadata and cannot be read")
-
-
-def open_reader(bag: Path) -> Any:
-    """An opened rosbags Reader, or UsageError naming why the bag cannot be read."""
-    from rosbags.rosbag2 import Reader  # noqa: PLC0415
-    from rosbags.rosbag2.errors import ReaderError  # noqa: PLC0415
-
-    try:
-        reader = Reader(bag)
-        reader.open()
-    except (ReaderError, OSError) as exc:
-        raise UsageError(f"cannot read the bag {bag}: {exc}") from None
-    return reader
-
-
-# -- bag info ----------------------------------------------------------------------------
-def _stamp(ns: int) -> str:
-    """'Jan  1 1970 00:00:01.000000000 (1.000000000)' in local time, as ros2 bag info."""
-    sec, frac = divmod(ns, 1_000_000_000)
-    text = time.strftime("%b %e %Y %H:%M:%S", time.localtime(sec))
-    return f"{text}.{frac:09d} ({sec}.{frac:09d})"
-
-
-def _size(nbytes: int) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB"):
-        if nbytes < 1024 or unit == "GiB":
-            return f"{nbytes:.1f} {unit}" if unit != "B" else f"{nbytes} B"
-        nbytes /= 1024
-    return ""
-
-
-def info_text(bag: Path) -> str:
-    """``ros2 bag info``'s summary of a bag, from its metadata."""
-    reader = open_reader(bag)
-    try:
-        files = [f["path"] for f in getattr(reader.storage, "files", [])] or \
-            sorted(p.name for p in bag.iterdir() if p.name != "metadata.yaml")
-        size = sum(p.stat().st_size for p in bag.iterdir() if p.is_file())
-        count = reader.message_count
-        # rosbags reports end = last + 1 ns and duration = last - first + 1 ns
-        start = reader.start_time if count else 0
-        end = reader.end_time - 1 if count else 0
-        storage_id = _storage_id(bag)
-        rows = [f"Topic: {c.topic} | Type: {c.msgtype} | Count: {c.msgcount} | "
-                f"Serialization Format: {c.ext.serialization_format}"
-                for c in reader.connections]
-        distro = reader.ros_distro or "unknown"
-    finally:
-        reader.close()
-    pad = " " * len("Topic information: ")
-    lines = [f"Files:             {', '.join(files)}", f"Bag size:          {_size(size)}",
-             f"Storage id:        {storage_id}", f"ROS Distro:        {distro}",
-             f"Duration:          {(end - start) / 1e9:.9f}s",
-             f"Start:             {_stamp(start)}", f"End:               {_stamp(end)}",
-             f"Messages:          {count}",
-             "Topic information: " + f"\n{pad}".join(rows) if rows else "Topic information:"]
-    return "\n".join([f"Path:              {bag}", *lines])
-
-
-def _storage_id(bag: Path) -> str:
-    import yaml  # noqa: PLC0415
-
-    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
-    return str(meta.get("rosbag2_bagfile_information", {}).get("storage_identifier", "?"))
-
-
-def cmd_bag_info(args: argparse.Namespace) -> int:
-    print(info_text(resolve_bag(args.bag)))
-    return EXIT_OK
-
-
-# -- bag play ----------------------------------------------------------------------------
 def replay_qos(connection: Any) -> Any:
     """The QoS to offer for a recorded topic: the recorded offer if the bag has one; latched
     binform topics transient local; everything else reliable, volatile, KEEP_ALL (nothing a
     matched subscriber can lose, as in a run)."""
-    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: PLC0415
-                           ReliabilityPolicy)
 
     offered = list(getattr(connection.ext, "offered_qos_profiles", []) or [])
     reliable, latched = True, connection.topic in LATCHED_TOPICS
@@ -171,8 +89,6 @@ class Player:
     """Publishes a bag's messages with their recorded timing on one rclpy node."""
 
     def __init__(self, node: Any, reader: Any, play: PlayPlan, rate: float, quiet: bool) -> None:
-        from binform_common.message_types import message_class  # noqa: PLC0415
-        from binform_common.wire import ClockCodec  # noqa: PLC0415
 
         self.reader, self.play, self.rate, self.quiet = reader, play, rate, quiet
         self.node = node
@@ -187,8 +103,6 @@ class Player:
             self.publishers[c.id] = node.create_publisher(msg_class, c.topic, replay_qos(c))
         self.clock = None
         if play.synthesize_clock:
-            from rclpy.qos import (DurabilityPolicy, HistoryPolicy,  # noqa: PLC0415
-                                   QoSProfile, ReliabilityPolicy)
             self.clock = node.create_publisher(
                 message_class(CLOCK_TYPE), CLOCK_TOPIC,
                 QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
@@ -245,8 +159,6 @@ class Player:
 
     def wait_for_acks(self, budget: float = ACK_BUDGET_S) -> None:
         """Give subscribers the time to acknowledge the tail of the replay."""
-        from rclpy.duration import Duration  # noqa: PLC0415
-        from rclpy.qos import ReliabilityPolicy  # noqa: PLC0415
 
         deadline = time.monotonic() + budget
         for pub in self.all_publishers():
@@ -257,14 +169,18 @@ class Player:
                 pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
 
+@guarded
 def cmd_bag_play(args: argparse.Namespace) -> int:
     if args.rate < 0:
         raise UsageError(f"--rate {args.rate:g}: give a positive factor, or 0 for as fast as "
                          f"possible")
     if args.delay < 0:
         raise UsageError(f"--delay {args.delay:g}: give 0 or more seconds")
-    bag = resolve_bag(args.bag)
-    reader = open_reader(bag)
+    try:
+        bag = resolve_bag(args.bag)
+        reader = open_reader(bag)
+    except NotABag as exc:
+        raise UsageError(str(exc)) from None
     try:
         play = plan(reader, args.topics, args.clock)
         with ros_session(args.domain_id, "bag_play") as node:
@@ -293,38 +209,3 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
           f"{f'; {acks:.1f} s more until subscribers acknowledged' if acks > 0.1 else ''})",
           file=sys.stderr)
     return EXIT_OK
-
-
-# -- argparse ----------------------------------------------------------------------------
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``bag`` (info, play) to the binform CLI."""
-    bag = subparsers.add_parser("bag", help="inspect and replay recorded runs (ros2 bag)")
-    bsub = bag.add_subparsers(dest="bag_command", required=True, metavar="SUBCOMMAND")
-
-    p = bsub.add_parser("info", help="files, duration, message counts per topic")
-    p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
-    p.set_defaults(func=guarded(cmd_bag_info))
-
-    p = bsub.add_parser("play", help="republish a bag's messages with their recorded timing")
-    p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
-    p.add_argument("--rate", "-r", type=float, default=1.0,
-                   help="playback speed factor (default 1: real time of the recorded "
-                        "stamps; 0: as fast as possible)")
-    p.add_argument("--topics", nargs="+", metavar="TOPIC", default=None,
-                   help="replay only these topics (and /clock unless --no-clock)")
-    p.add_argument("--loop", "-l", action="store_true", help="replay until Ctrl-C")
-    p.add_argument("--clock", action=argparse.BooleanOptionalAction, default=True,
-                   help="publish /clock with the replay: the recorded one, or synthesized if "
-                        "the bag has none (default); --no-clock publishes no /clock at all")
-    p.add_argument("--wait-for-subscribers", action="store_true",
-                   help="start only when every replayed topic has a subscriber")
-    p.add_argument("--delay", type=float, default=1.0,
-                   help="seconds between creating the publishers and the first message, for "
-                        "discovery (default 1)")
-    p.add_argument("--timeout", type=float, default=10.0,
-                   help="seconds --wait-for-subscribers waits (default 10)")
-    p.add_argument("--domain-id", type=int, default=None,
-                   help="ROS domain (default: ROS_DOMAIN_ID from the environment, else 0)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
-    p.set_defaults(func=guarded(cmd_bag_play))
-

@@ -11,9 +11,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from binform_sim.reference import Trajectory
+from binform_sim.trajectory import Trajectory
 
 Array = NDArray[np.float64]
+TAIL_FRACTION = 0.1  # the tail is the last 10 % of the samples
+
+
+def tail_start(samples: int, tail_fraction: float = TAIL_FRACTION) -> int:
+    """Index of the first sample of the tail (at least the last sample)."""
+    return samples - max(1, int(np.ceil(tail_fraction * samples)))
 
 
 def _norms(a: Array) -> Array:
@@ -59,10 +65,10 @@ def _summary(signal: Array, tail: slice) -> dict[str, float] | None:
 
 
 def compute_metrics(traj: Trajectory, tolerance: float = 0.05,
-                    tail_fraction: float = 0.1) -> dict[str, Any]:
+                    tail_fraction: float = TAIL_FRACTION) -> dict[str, Any]:
     """All metrics of one run as a JSON-ready dict."""
     samples = traj.t.size
-    tail = slice(samples - max(1, int(np.ceil(tail_fraction * samples))), samples)
+    tail = slice(tail_start(samples, tail_fraction), samples)
     duration = float(traj.t[-1] - traj.t[0])
     error = formation_error(traj.z_error)
     edge_norms = _norms(traj.z_error)

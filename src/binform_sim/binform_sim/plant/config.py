@@ -1,17 +1,16 @@
-"""The plant simulator's ROS parameters: every agent's plant, initial state and disturbance."""
+"""The plant simulator's ROS parameters: every agent's plant, initial state and disturbance.
+
+That is all the plant simulator knows: no graph, no z*, no controller."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-from numpy.typing import NDArray
-
-from binform_agent.plant_model import PlantModel
+from binform_common.discretize import Array
+from binform_common.exosystem import Exosystem
 from binform_common.parameters import Flat, get_matrix, put_matrix
-from binform_sim.plant import AgentPlant, Disturbance
-
-Array = NDArray[np.float64]
+from binform_common.plant_model import PlantModel
+from binform_sim.plant.dynamics import AgentPlant
 
 
 @dataclass(frozen=True)
@@ -21,7 +20,7 @@ class PlantSimConfig:
     x0: Array  # (N, p)
     xi0: Array  # (N, p)
     models: tuple[PlantModel, ...]
-    disturbances: tuple[Disturbance | None, ...]
+    disturbances: tuple[Exosystem | None, ...]
 
     @property
     def n(self) -> int:
@@ -57,7 +56,7 @@ def from_parameters(params: Flat) -> PlantSimConfig:
         key = f"agent_{i}"
         models.append(PlantModel(family=params[f"{key}.family"], a=float(params[f"{key}.a"]),
                                  b=float(params[f"{key}.b"]), c=float(params[f"{key}.c"])))
-        disturbances.append(Disturbance(**{name: get_matrix(params, f"{key}.disturbance.{name}")
+        disturbances.append(Exosystem(**{name: get_matrix(params, f"{key}.disturbance.{name}")
                                            for name in ("phi", "gamma", "w0")})
                             if f"{key}.disturbance.phi" in params else None)
     return PlantSimConfig(dt=float(params["dt"]), steps=int(params["steps"]),

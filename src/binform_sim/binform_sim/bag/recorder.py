@@ -2,8 +2,10 @@
 
 Subscriptions are ``raw=True`` and the bytes go to rosbags' writer untouched. Each message is
 logged at its own simulation stamp (the header stamp; the clock value for /clock; the last
-element, the stamp, of a controller state; 0 for the scenario), so a bag is the same on every
-run and replays on sim time. It reports on /binform/recorded how many steps it holds on every
+element, the stamp, of a controller state), so a bag is the same on every run and replays on
+sim time. The recorder writes the scenario itself into the bag, as one /binform/scenario
+message (std_msgs/String) at t = 0, so that a bag explains itself: no node of the loop
+publishes it (the plant sim must not know z*). It reports on /binform/recorded how many steps it holds on every
 step topic, which the plant sim's flow control waits on, and closes the bag (MCAP summary,
 metadata.yaml) when every topic holds every step, or on SIGINT/SIGTERM after draining what
 is still in flight.
@@ -21,10 +23,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import UInt64
 
-from binform_common import topics
-from binform_common.lockstep import LATCHED_QOS, STEP_QOS, LockstepNode, run_node
-from binform_common.message_types import message_class
-from binform_sim.node import RECORDED_TOPIC
+from binform_common import topics, wire
+from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS, LockstepNode, run_node
+from binform_common.ros.message_types import message_class
 
 DRAIN_IDLE_S = 0.5
 REPORT_PERIOD_S = 0.01
@@ -42,9 +43,7 @@ def _last_double_stamp(data: bytes) -> int:
 
 
 def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
-    """The simulation time (ns) of a serialized message of a binform topic of this type."""
-    if msgtype == topics.STRING_TYPE:
-        return lambda data: 0
+    """The simulation time (ns) of a serialized message of a binform step topic of this type."""
     if msgtype == topics.ARRAY_TYPE:
         return _last_double_stamp
     return _header_stamp  # Clock and every stamped type start with a builtin Time
@@ -58,18 +57,18 @@ class RecorderNode(LockstepNode):
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
+        scenario = self.writer.add_connection(topics.SCENARIO, topics.STRING_TYPE,
+                                              typestore=typestore)
+        self.writer.write(scenario, 0, wire.string_message(str(self.parameter("scenario_yaml"))))
         self.counts: dict[str, int] = {}
-        self._step_topics = [t for t in names if t != topics.SCENARIO]
         self.total = 0
-        self._expected_total = len(self._step_topics) * (self.steps + 1) + (
-            1 if topics.SCENARIO in names else 0)
+        self._expected_total = len(names) * (self.steps + 1)
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
             self.counts[topic] = 0
             callback = self._writer_for(topic, connection, stamp_reader(msgtype))
-            qos = LATCHED_QOS if topic == topics.SCENARIO else STEP_QOS
-            self.subscription(message_class(msgtype), topic, callback, qos)
-        self._progress = self.node.create_publisher(UInt64, RECORDED_TOPIC, LATCHED_QOS)
+            self.subscription(message_class(msgtype), topic, callback, STEP_QOS)
+        self._progress = self.node.create_publisher(UInt64, topics.RECORDED, LATCHED_QOS)
         self._reported = -1
         self.node.create_timer(REPORT_PERIOD_S, self._report)
 
@@ -83,14 +82,17 @@ class RecorderNode(LockstepNode):
             self.total += 1
         return record
 
+    def _short(self) -> dict[str, int]:
+        """Topics that do not yet hold every step, with their counts."""
+        return {t: c for t, c in self.counts.items() if c < self.steps + 1}
+
     def _missing(self) -> str:
-        short = [t for t, c in self.counts.items()
-                 if c < (1 if t == topics.SCENARIO else self.steps + 1)]
+        short = list(self._short())
         return (f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
                 f"{self.counts[short[0]]})" if short else "nothing")
 
     def recorded_steps(self) -> int:
-        return min(self.counts[t] for t in self._step_topics)
+        return min(self.counts.values())
 
     def _report(self) -> None:
         done = self.recorded_steps()
@@ -121,14 +123,13 @@ class RecorderNode(LockstepNode):
                 self._drain()
         finally:
             self.writer.close()
-        short = {t: c for t, c in self.counts.items()
-                 if c < (1 if t == topics.SCENARIO else self.steps + 1)}
-        print(f"recorded {sum(self.counts.values())} messages"
+        short = self._short()
+        print(f"recorded {sum(self.counts.values()) + 1} messages"
               + (f"; incomplete topics {short}" if short else ""), flush=True)
 
 
 def main(argv: list[str] | None = None) -> None:
-    sys.exit(run_node(lambda: RecorderNode(argv), lambda node: node.run()))
+    sys.exit(run_node(lambda: RecorderNode(argv), RecorderNode.run))
 
 
 if __name__ == "__main__":

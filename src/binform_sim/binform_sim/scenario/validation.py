@@ -16,13 +16,12 @@ experiments); the structural checks (shapes, connectivity, feasibility) always a
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
-from binform_sim.graph import Cycle, components, fundamental_cycles, is_tree, short_cycles
-from binform_sim.scenario import Problem, Scenario
-
-Array = NDArray[np.float64]
-TOLERANCE = 1e-9
+from binform_agent.rejection import ObserverRejection
+from binform_common.discretize import Array
+from binform_sim.scenario.graph import Cycle, components, fundamental_cycles, short_cycles
+from binform_sim.scenario.model import Problem, Scenario
+from binform_sim.scenario.paper_results import TOLERANCE, covering
 
 
 def is_skew(a: Array) -> bool:
@@ -38,24 +37,6 @@ def observability_rank(c: Array, a: Array) -> int:
         blocks.append(block)
         block = block @ a
     return int(np.linalg.matrix_rank(np.vstack(blocks), tol=1e-9)) if n else 0
-
-
-def is_harmonic_case_ii(phi: Array, gamma: Array) -> bool:
-    """The form of Cor. 2: Phi^d = blockdiag([[0, w_l], [-w_l, 0]]), w_l != 0, and
-    Gamma^d = blockdiag(Gamma_l) with nonzero 1x2 blocks, one pair per axis l."""
-    p = gamma.shape[0]
-    if phi.shape != (2 * p, 2 * p):
-        return False
-    expected_phi, expected_gamma = np.zeros_like(phi), np.zeros_like(gamma)
-    for axis in range(p):
-        s = slice(2 * axis, 2 * axis + 2)
-        omega = phi[2 * axis, 2 * axis + 1]
-        if omega == 0 or not gamma[axis, s].any():
-            return False
-        expected_phi[s, s] = [[0.0, omega], [-omega, 0.0]]
-        expected_gamma[axis, s] = gamma[axis, s]
-    return bool(np.allclose(phi, expected_phi, atol=TOLERANCE)
-                and np.allclose(gamma, expected_gamma, atol=TOLERANCE))
 
 
 def validate(s: Scenario) -> list[Problem]:
@@ -150,8 +131,8 @@ def _disturbance_problems(s: Scenario) -> list[Problem]:
 
 
 def _observer_problems(s: Scenario, agent: int) -> list[Problem]:
-    observer = s.agent_config(agent).observer
-    assert observer is not None
+    observer = s.rejection(agent)
+    assert isinstance(observer, ObserverRejection), "called for the observer variant only"
     worst = float(np.max(np.linalg.eigvals(observer.error_matrix()).real))
     if worst < -TOLERANCE:
         return []
@@ -162,49 +143,7 @@ def _observer_problems(s: Scenario, agent: int) -> list[Problem]:
 
 
 def _guarantee_problems(s: Scenario) -> list[Problem]:
-    has_any = any(d is not None for d in s.disturbances)
-    off = " or set validation.require_guarantee: false to run it as an experiment"
-    if s.variant == "plain" and has_any:
-        return [Problem("controller.variant", "is plain but the agents are disturbed; no "
-                        "result of the paper says the formation is reached.",
-                        "use internal_model (Prop. 3) or observer (Sec. 5)," + off)]
-    if s.variant != "internal_model":
+    result = covering(s)
+    if result.covered:
         return []
-    disturbed = [d for d in s.disturbances if d is not None]
-    constant = (not s.velocity.phi.any() and all(not d.exosystem.phi.any() for d in disturbed)
-                and all(_nonsingular(d.exosystem.gamma) for d in disturbed))
-    # Cor. 1 is Prop. 3 in Prop. 2's setting: its proof needs the followers' velocity
-    # internal model (eta~' = 0 on the limit set forces (B (x) I) w = 0, hence theta~ = 0).
-    # With v* known to all there is no eta, and the limit set holds constant, zero-sum
-    # theta~ != 0, even z~ != 0 with saturated signs (measured on a 3-agent triangle).
-    case_i = constant and s.known_to == "leader" and _nonsingular(s.velocity.gamma)
-    if case_i:
-        return []
-    harmonic = all(is_harmonic_case_ii(d.exosystem.phi, d.exosystem.gamma) for d in disturbed)
-    reasons = []
-    if constant and s.known_to == "all":
-        reasons.append("Case I needs v* known to the leader only (reference_velocity."
-                       "known_to: leader): Cor. 1 relies on the followers' velocity internal "
-                       "model, and with v* known to all a constant disturbance can leave z~ "
-                       "and theta~ at nonzero constants")
-    if s.known_to != "all":
-        reasons.append("v* is not known to all agents (reference_velocity.known_to: all)")
-    if not is_tree(s.n, s.edges):
-        cycles = fundamental_cycles(s.n, s.edges)
-        reasons.append(f"the graph is not a tree ({len(cycles)} independent cycle"
-                       f"{'s' if len(cycles) != 1 else ''}, e.g. "
-                       f"{cycles[0].describe() if cycles else ''}); keep a spanning tree of "
-                       f"{s.n - 1} edges")
-    if not harmonic:
-        reasons.append("the disturbances are not of Cor. 2's form (Phi^d_i = blockdiag of "
-                       "[[0, w], [-w, 0]] with w != 0 per axis, Gamma^d_i blockdiag)")
-    if not reasons:
-        return []
-    return [Problem("controller.variant", "internal_model reaches the formation only in "
-                    "Case I (constant v* and disturbances, Cor. 1) or Case II (Cor. 2); this "
-                    "scenario is in neither: " + "; ".join(reasons) + ".",
-                    "meet Case I or Case II, use variant: observer (Sec. 5)," + off)]
-
-
-def _nonsingular(a: Array) -> bool:
-    return a.shape[0] == a.shape[1] and np.linalg.matrix_rank(a) == a.shape[0]
+    return [Problem("controller.variant", result.why_not, result.fix)]

@@ -14,6 +14,12 @@ each of its subscriptions has a publisher, then announces itself on /binform/rea
 A node whose inputs stop arriving for ``timeout_s`` ends the run with an error that names
 what it was waiting for. Each node exits by itself after step K.
 
+Template method (after ChoiRbot's layering): a node declares its per-step inputs with
+:meth:`LockstepNode.step_input`; the base decodes each message, checks that it is stamped with
+the current step t_k, holds its value, and once every input of step k is held calls the
+node's :meth:`LockstepNode.on_step` with the values in declaration order, then advances k.
+A node writes only what it computes from them.
+
 Everything here is reliable and volatile with KEEP_ALL history: in lockstep at most one
 sample per topic is in flight between loop nodes, and the recorder (outside the loop) must
 never lose one; the plant sim bounds how far it runs ahead of the recorder.
@@ -45,6 +51,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from binform_common import topics
+from binform_common.stamps import stamp_of, step_ns, step_of
 
 STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
@@ -95,9 +102,14 @@ class LockstepNode:
         self._until: Future | None = None
         self._done: Callable[[], bool] = lambda: False
         self.log = self.node.get_logger()
-        self.k = 0
         self.steps = int(self.parameter("steps"))
         self.timeout = float(self.parameter("timeout_s"))
+        self.dt_ns = step_ns(float(self.parameter("dt")))
+        self._step_topics: list[str] = []
+        self._held: list[Any] = []
+        self._missing = 0
+        self.k = 0
+        self.stamp = stamp_of(0, self.dt_ns)
 
     # -- parameters ---------------------------------------------------------------------
     def parameters(self) -> dict[str, Any]:
@@ -127,6 +139,48 @@ class LockstepNode:
                                             raw=True)
         self._inputs.append(sub)
         return sub
+
+    def step_input(self, msg_type: type, topic: str,
+                   decode: Callable[[bytes], tuple[int, int, Any]]) -> None:
+        """An input that arrives once per step, stamped t_k: ``decode(data)`` gives
+        (sec, nanosec, value). Once every step input of step k is held, :meth:`on_step`."""
+        slot = len(self._step_topics)
+        self._step_topics.append(topic)
+        self._held.append(None)
+        self._missing += 1
+        name = self.node.get_name()
+
+        def receive(data: bytes) -> None:
+            sec, nanosec, value = decode(data)
+            if (sec, nanosec) != self.stamp:
+                raise RunError(f"{name}: {topic} stamped step {step_of(sec, nanosec, self.dt_ns)}"
+                               f" while at step {self.k}: the lockstep protocol was broken")
+            held = self._held
+            if held[slot] is not None:
+                raise RunError(f"{name}: {topic} arrived twice in step {self.k}: another "
+                               f"publisher is on this topic")
+            held[slot] = value
+            self._missing -= 1
+            if not self._missing:
+                self._held = [None] * len(held)
+                self._missing = len(held)
+                self.on_step(held)
+                self.k += 1
+                self.stamp = stamp_of(self.k, self.dt_ns)
+        self.subscription(msg_type, topic, receive)
+
+    def on_step(self, values: list[Any]) -> None:
+        """What the node computes at step k from its step inputs (declaration order)."""
+        raise NotImplementedError
+
+    def waiting_for(self) -> str:
+        """The step inputs of step k not yet held (for timeouts and stall logs)."""
+        missing = [t for t, v in zip(self._step_topics, self._held) if v is None]
+        return f"step {self.k}: " + ", ".join(missing)
+
+    def step_progress(self) -> tuple[int, int]:
+        """Changes with every step input taken: (k, inputs still missing)."""
+        return self.k, self._missing
 
     def follow_sim_clock(self) -> None:
         """Subscribe to /clock and drive this node's ROS clock from it (sim time).
@@ -204,12 +258,12 @@ class LockstepNode:
     def _log_resumed(self, seconds: float) -> None:
         self.log.warning(f"stall: resumed after {seconds:.2f} s")  # the launcher counts these
 
-    def run_steps(self, waiting_for: Callable[[], str]) -> None:
-        """Start-up barrier, then spin while callbacks handle steps 0..K (they advance
-        ``self.k``); ``timeout_s`` without a step fails naming ``waiting_for()``."""
+    def run_steps(self) -> None:
+        """Start-up barrier, then spin while the step inputs drive steps 0..K;
+        ``timeout_s`` without an input fails naming :meth:`waiting_for`."""
         self.wait_for_peers()
-        self.spin_until(lambda: self.k > self.steps, self.timeout, waiting_for,
-                        progress=lambda: self.k, stalls_count=lambda: self.k > 0)
+        self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for,
+                        progress=self.step_progress, stalls_count=lambda: self.k > 0)
 
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event: a
@@ -271,7 +325,8 @@ class LockstepNode:
         faulthandler.cancel_dump_traceback_later()
 
 
-def run_node(factory: Callable[[], LockstepNode], body: Callable[[Any], None]) -> int:
+def run_node(factory: Callable[[], LockstepNode],
+             body: Callable[[Any], None] = LockstepNode.run_steps) -> int:
     """main() of every binform node: build, run, always close; exit codes for the launcher."""
     node = None
     code = EXIT_OK

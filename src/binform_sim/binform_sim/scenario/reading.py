@@ -1,148 +1,30 @@
-"""The scenario model: one YAML file describes a run; :func:`load_scenario` reads and checks it.
+"""Reading a scenario: YAML in, a validated :class:`Scenario` out, or every problem at once.
 
 Reading collects every structural problem (unknown keys, wrong types and shapes) with the
-field it is in and how to fix it; :mod:`binform_sim.validation` then checks what the paper's
-results need. Either step raises :class:`ScenarioError` listing all problems at once.
+field it is in and how to fix it; :func:`binform_sim.scenario.validation.validate` then
+checks what the paper's results need. Either step raises :class:`ScenarioError`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 import yaml
-from numpy.typing import NDArray
 
-from binform_agent.controller import VARIANTS, AgentConfig, Variant
-from binform_agent.disturbance_model import DisturbanceModel, ObserverModel
-from binform_agent.plant_model import PLANT_FAMILIES, PlantModel
-from binform_agent.velocity_model import InternalModelVelocity, KnownVelocity
-from binform_sim import values
-from binform_sim.graph import Edge, edges_from_incidence, formation_from_offsets, incidence_matrix
+from binform_agent.rejection import VARIANTS
+from binform_common.discretize import Array
+from binform_common.exosystem import Exosystem
+from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 from binform_common.stamps import step_ns
-from binform_sensor.parameters import SensorConfig
-from binform_sim.plant import Disturbance
-from binform_sim.plant_parameters import PlantSimConfig
+from binform_sim.scenario import arrays
+from binform_sim.scenario.graph import Edge, edges_from_incidence, formation_from_offsets
+from binform_sim.scenario.model import AgentDisturbance, Problem, Scenario, ScenarioError
+from binform_sim.scenario.validation import validate
 
-Array = NDArray[np.float64]
 T = TypeVar("T")
-KnownTo = Literal["leader", "all"]
-
-
-@dataclass(frozen=True)
-class Problem:
-    """One thing wrong with a scenario: where, what, and how to fix it."""
-
-    field: str
-    message: str
-    fix: str = ""
-
-    def __str__(self) -> str:
-        return f"{self.field}: {self.message}" + (f" Fix: {self.fix}" if self.fix else "")
-
-
-class ScenarioError(ValueError):
-    """A scenario that must not run; ``problems`` lists every reason."""
-
-    def __init__(self, source: str, problems: list[Problem]):
-        self.source = source
-        self.problems = problems
-        lines = "\n".join(f"  - {p}" for p in problems)
-        super().__init__(f"{source}: invalid scenario ({len(problems)} problem"
-                         f"{'s' if len(problems) != 1 else ''}):\n{lines}")
-
-
-@dataclass(frozen=True)
-class AgentDisturbance:
-    """Agent i's disturbance exosystem (plant side) and its internal model gain/state."""
-
-    exosystem: Disturbance
-    g: Array
-    theta0: Array
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A validated run description. Agents are 1-based in every user-facing place."""
-
-    name: str
-    description: str
-    p: int
-    n: int
-    edges: list[Edge]
-    z_star: Array
-    x0: Array
-    xi0: Array
-    plants: tuple[PlantModel, ...]
-    known_to: KnownTo
-    leader: int | None
-    velocity: KnownVelocity
-    follower_g: Array
-    eta0: dict[int, Array]
-    disturbances: tuple[AgentDisturbance | None, ...]
-    variant: Variant
-    observer_gain: tuple[Array, ...]
-    xi_hat0: Array
-    dt: float
-    duration: float
-    require_guarantee: bool = True
-    document: dict[str, Any] = field(default_factory=dict, compare=False)
-
-    @property
-    def m(self) -> int:
-        return len(self.edges)
-
-    @property
-    def steps(self) -> int:
-        """Number of integration steps K; samples are k = 0..K."""
-        return int(round(self.duration / self.dt))
-
-    @property
-    def incidence(self) -> Array:
-        return incidence_matrix(self.n, self.edges)
-
-    def knows_velocity(self, agent: int) -> bool:
-        return self.known_to == "all" or agent == self.leader
-
-    def agent_config(self, agent: int) -> AgentConfig:
-        """Exactly what agent ``agent`` (1-based) may know, and nothing more."""
-        b = self.incidence[agent - 1]
-        own = tuple(int(k) for k in np.flatnonzero(b))
-        v = self.velocity
-        source: KnownVelocity | InternalModelVelocity
-        if self.knows_velocity(agent):
-            source = v
-        else:
-            source = InternalModelVelocity(phi=v.phi, gamma=v.gamma, g=self.follower_g,
-                                           eta0=self.eta0[agent])
-        dist = self.disturbances[agent - 1]
-        model = observer = None
-        if dist is not None and self.variant in ("internal_model", "observer"):
-            model = DisturbanceModel(phi=dist.exosystem.phi, gamma=dist.exosystem.gamma,
-                                     g=dist.g, theta0=dist.theta0)
-            if self.variant == "observer":
-                observer = ObserverModel(disturbance=model, h=self.observer_gain[agent - 1],
-                                         plant=self.plants[agent - 1],
-                                         xi_hat0=self.xi_hat0[agent - 1])
-        return AgentConfig(index=agent, dt=self.dt, edges=tuple(k + 1 for k in own),
-                           incidence=tuple(float(b[k]) for k in own), velocity=source,
-                           variant=self.variant, disturbance=model, observer=observer)
-
-
-    def sensor_config(self) -> SensorConfig:
-        """What the coarse sensor knows: the edges and z*."""
-        return SensorConfig(n=self.n, dt=self.dt, heads=tuple(h for h, _ in self.edges),
-                            tails=tuple(t for _, t in self.edges), z_star=self.z_star)
-
-    def plant_config(self) -> PlantSimConfig:
-        """What the plant simulator knows: every plant, initial state and disturbance."""
-        return PlantSimConfig(dt=self.dt, steps=self.steps, x0=self.x0, xi0=self.xi0,
-                              models=self.plants,
-                              disturbances=tuple(d.exosystem if d else None
-                                                 for d in self.disturbances))
 
 
 class _Reader:
@@ -186,14 +68,14 @@ class _Reader:
 
 
 def _positive(value: Any) -> float:
-    number = values.scalar(value)
+    number = arrays.scalar(value)
     if number <= 0:
         raise ValueError(f"must be positive, got {number}")
     return number
 
 
 def _non_negative(value: Any) -> float:
-    number = values.scalar(value)
+    number = arrays.scalar(value)
     if number < 0:
         raise ValueError(f"must not be negative, got {number}")
     return number
@@ -201,7 +83,7 @@ def _non_negative(value: Any) -> float:
 
 def _whole(low: int, high: int | None = None) -> Callable[[Any], int]:
     def convert(value: Any) -> int:
-        number = values.scalar(value)
+        number = arrays.scalar(value)
         if number != int(number) or number < low or (high is not None and number > high):
             bound = f"from {low} to {high}" if high is not None else f"at least {low}"
             raise ValueError(f"must be a whole number {bound}, got {value!r}")
@@ -235,8 +117,6 @@ def _agent_overrides(r: _Reader, doc: dict, where: str, n: int, allowed: set[str
 
 def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     """Build a :class:`Scenario` from a parsed YAML document and validate it."""
-    from binform_sim.validation import validate  # noqa: PLC0415 - validation imports Scenario
-
     r = _Reader()
     top = r.section(doc, "scenario", {"name", "description", "dimension", "agents", "graph",
                                       "formation", "initial", "plant", "reference_velocity",
@@ -261,15 +141,15 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
         r.problem("formation", "gives both z_star and positions.", "keep one of them")
     elif "positions" in formation:
         x_star = r.value(formation, "positions", "formation",
-                         lambda v: values.matrix(v, n, p))
+                         lambda v: arrays.matrix(v, n, p))
         z_star = formation_from_offsets(edges, x_star) if x_star is not None and edges else None
     else:
-        z_star = r.value(formation, "z_star", "formation", lambda v: values.matrix(v, m, p),
+        z_star = r.value(formation, "z_star", "formation", lambda v: arrays.matrix(v, m, p),
                          fix=f"give one [{', '.join(['dx', 'dy', 'dz'][:p])}] per edge, "
                              f"{m} in all, in edge order")
 
     initial = r.section(top.get("initial"), "initial", {"x", "xi"}, required=True)
-    x0 = r.value(initial, "x", "initial", lambda v: values.matrix(v, n, p),
+    x0 = r.value(initial, "x", "initial", lambda v: arrays.matrix(v, n, p),
                  fix=f"give one position per agent: {n} rows of {p}")
     xi0 = r.value(initial, "xi", "initial", lambda v: _rows(v, n, p), default=0.0)
 
@@ -322,7 +202,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
 
 def _rows(value: Any, n: int, p: int) -> Array:
     """(n, p) from a matrix, one row repeated, or a scalar repeated."""
-    a = values.array(value)
+    a = arrays.array(value)
     if a.ndim == 0:
         return np.full((n, p), float(a))
     if a.shape == (p,):
@@ -339,7 +219,7 @@ def _read_edges(r: _Reader, graph: dict, n: int) -> list[Edge]:
         return []
     if "incidence" in graph:
         try:
-            b = values.array(graph["incidence"])
+            b = arrays.array(graph["incidence"])
             if b.ndim != 2 or b.shape[0] != n:
                 raise ValueError(f"must be an {n} x M matrix (one row per agent)")
             return edges_from_incidence(b)
@@ -410,23 +290,23 @@ def _read_velocity(r: _Reader, doc: Any, n: int, p: int) -> dict | None:
     if eta0 is None:
         return None
     return {"known_to": known_to, "leader": leader, "g": g, "eta0": eta0,
-            "exo": KnownVelocity(phi=phi, gamma=gamma, w0=w0)}
+            "exo": Exosystem(phi=phi, gamma=gamma, w0=w0)}
 
 
 def _read_exosystem(r: _Reader, doc: dict, where: str, p: int,
                     state: str) -> tuple[Array, Array, Array, Array] | None:
     """(w0, Phi, Gamma, G) of an exosystem w' = Phi w, output Gamma w, with its internal
     model's gain G (default Gamma^T); None (problems recorded) if any is unusable."""
-    w0 = r.value(doc, "w0", where, values.array, fix=f"give the exosystem's initial state {state}")
+    w0 = r.value(doc, "w0", where, arrays.array, fix=f"give the exosystem's initial state {state}")
     if w0 is None or w0.ndim != 1:
         if w0 is not None:
             r.problem(f"{where}.w0", "must be a vector.")
         return None
     q = w0.shape[0]
-    phi = r.value(doc, "Phi", where, lambda x: values.matrix(x, q, q), default=0.0)
-    gamma = r.value(doc, "Gamma", where, lambda x: values.matrix(x, p, q),
+    phi = r.value(doc, "Phi", where, lambda x: arrays.matrix(x, q, q), default=0.0)
+    gamma = r.value(doc, "Gamma", where, lambda x: arrays.matrix(x, p, q),
                     default=np.eye(p).tolist() if q == p else ...)
-    g = r.value(doc, "G", where, lambda x: values.matrix(x, q, p),
+    g = r.value(doc, "G", where, lambda x: arrays.matrix(x, q, p),
                 default=gamma.T.tolist() if gamma is not None else 0.0)
     if phi is None or gamma is None or g is None:
         return None
@@ -438,12 +318,12 @@ def _per_agent_vector(r: _Reader, doc: dict, key: str, where: str, n: int,
     """A vector for every agent: one vector (or scalar) for all, or a list of N vectors."""
     raw = doc.get(key, 0.0)
     try:
-        a = values.array(raw)
+        a = arrays.array(raw)
         if a.ndim == 2:
             if a.shape != (n, size):
                 raise ValueError(f"expected {n} rows of {size} numbers")
             return {i: a[i - 1] for i in range(1, n + 1)}
-        single = values.vector(raw, size)
+        single = arrays.vector(raw, size)
         return {i: single.copy() for i in range(1, n + 1)}
     except ValueError as exc:
         r.problem(f"{where}.{key}", f"{exc}.")
@@ -454,7 +334,7 @@ def _per_agent_matrix(r: _Reader, doc: dict, key: str, where: str, n: int, p: in
                       default: float) -> tuple[Array, ...]:
     raw = doc.get(key, default)
     try:
-        return tuple(values.matrix(raw, p, p) for _ in range(n))
+        return tuple(arrays.matrix(raw, p, p) for _ in range(n))
     except ValueError as exc:
         r.problem(f"{where}.{key}", f"{exc}.", f"give a number (times I_{p}) or a {p}x{p} matrix")
         return tuple(np.eye(p) for _ in range(n))
@@ -475,13 +355,13 @@ def _read_disturbances(r: _Reader, doc: Any, n: int, p: int) -> tuple[AgentDistu
         where = f"disturbance.per_agent.{i}" if i in overrides else "disturbance"
         exo = _read_exosystem(r, merged, where, p, "w^d_i(0)")
         theta0 = r.value(merged, "theta0", where,
-                         lambda x: values.vector(x, exo[0].shape[0]) if exo else None,
+                         lambda x: arrays.vector(x, exo[0].shape[0]) if exo else None,
                          default=0.0)
         if exo is None or theta0 is None:
             result.append(None)
             continue
         w0, phi, gamma, g = exo
-        result.append(AgentDisturbance(Disturbance(phi=phi, gamma=gamma, w0=w0), g, theta0))
+        result.append(AgentDisturbance(Exosystem(phi=phi, gamma=gamma, w0=w0), g, theta0))
     return tuple(result)
 
 

@@ -1,0 +1,112 @@
+"""``binform bag info``: ros2 bag info's summary of a bag, from its metadata (no ROS needed);
+and the checks a run makes of its own bag."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+from rosbags.rosbag2 import Reader
+from rosbags.rosbag2.errors import ReaderError
+
+from binform_common import topics
+
+EXIT_OK, EXIT_INVALID = 0, 2
+
+
+class NotABag(ValueError):
+    """The path holds no readable rosbag2 bag; the message says what to pass instead."""
+
+
+def resolve_bag(path: str | Path) -> Path:
+    """The rosbag2 directory of PATH: PATH itself (it holds metadata.yaml) or PATH/bag (a run
+    directory); NotABag otherwise."""
+    path = Path(path)
+    for candidate in (path, path / "bag"):
+        if (candidate / "metadata.yaml").is_file():
+            return candidate
+    if not path.exists():
+        raise NotABag(f"{path} does not exist; pass a run directory (binform run --out DIR) "
+                         f"or its bag directory DIR/bag")
+    raise NotABag(f"{path} is neither a rosbag2 directory (no metadata.yaml) nor a run "
+                     f"directory (no bag/metadata.yaml); a recording that was killed before "
+                     f"closing its bag has no metadata and cannot be read")
+
+
+def open_reader(bag: Path) -> Any:
+    """An opened rosbags Reader, or NotABag naming why the bag cannot be read."""
+    try:
+        reader = Reader(bag)
+        reader.open()
+    except (ReaderError, OSError) as exc:
+        raise NotABag(f"cannot read the bag {bag}: {exc}") from None
+    return reader
+
+
+def _stamp(ns: int) -> str:
+    """'Jan  1 1970 00:00:01.000000000 (1.000000000)' in local time, as ros2 bag info."""
+    sec, frac = divmod(ns, 1_000_000_000)
+    text = time.strftime("%b %e %Y %H:%M:%S", time.localtime(sec))
+    return f"{text}.{frac:09d} ({sec}.{frac:09d})"
+
+
+def _size(nbytes: int) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if nbytes < 1024 or unit == "GiB":
+            return f"{nbytes:.1f} {unit}" if unit != "B" else f"{nbytes} B"
+        nbytes /= 1024
+    return ""
+
+
+def info_text(bag: Path) -> str:
+    """``ros2 bag info``'s summary of a bag, from its metadata."""
+    reader = open_reader(bag)
+    try:
+        files = [f["path"] for f in getattr(reader.storage, "files", [])] or \
+            sorted(p.name for p in bag.iterdir() if p.name != "metadata.yaml")
+        size = sum(p.stat().st_size for p in bag.iterdir() if p.is_file())
+        count = reader.message_count
+        # rosbags reports end = last + 1 ns and duration = last - first + 1 ns
+        start = reader.start_time if count else 0
+        end = reader.end_time - 1 if count else 0
+        storage_id = _storage_id(bag)
+        rows = [f"Topic: {c.topic} | Type: {c.msgtype} | Count: {c.msgcount} | "
+                f"Serialization Format: {c.ext.serialization_format}"
+                for c in reader.connections]
+        distro = reader.ros_distro or "unknown"
+    finally:
+        reader.close()
+    pad = " " * len("Topic information: ")
+    lines = [f"Files:             {', '.join(files)}", f"Bag size:          {_size(size)}",
+             f"Storage id:        {storage_id}", f"ROS Distro:        {distro}",
+             f"Duration:          {(end - start) / 1e9:.9f}s",
+             f"Start:             {_stamp(start)}", f"End:               {_stamp(end)}",
+             f"Messages:          {count}",
+             "Topic information: " + f"\n{pad}".join(rows) if rows else "Topic information:"]
+    return "\n".join([f"Path:              {bag}", *lines])
+
+
+def _storage_id(bag: Path) -> str:
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+    return str(meta.get("rosbag2_bagfile_information", {}).get("storage_identifier", "?"))
+
+
+def incomplete_topics(bag: Path, steps: int) -> dict[str, int]:
+    """Topics of a finished run's bag that hold fewer than ``steps`` messages (the scenario:
+    fewer than one)."""
+    with Reader(bag) as reader:
+        return {c.topic: c.msgcount for c in reader.connections
+                if c.msgcount < (1 if c.topic == topics.SCENARIO else steps)}
+
+
+def cmd_bag_info(args: argparse.Namespace) -> int:
+    try:
+        print(info_text(resolve_bag(args.bag)))
+    except NotABag as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    return EXIT_OK

@@ -1,0 +1,79 @@
+"""The plan of a distributed run: which nodes, which module runs each, what each one knows.
+
+:func:`node_parameters` splits a scenario into one ``ros__parameters`` set per node; each
+node gets only what it needs (:meth:`Scenario.agent_config`, :meth:`Scenario.sensor_config`,
+:meth:`Scenario.plant_config`), and the recorder, which is outside the loop, gets the topic
+list and the scenario text that it writes into the bag.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from binform_agent.parameters import to_parameters as agent_parameters
+from binform_common import topics
+from binform_common.parameters import Flat
+from binform_sensor.parameters import to_parameters as sensor_parameters
+from binform_sim.plant.config import to_parameters as plant_parameters
+from binform_sim.scenario.model import Scenario
+
+PLANT, SENSOR, RECORDER = "plant_sim", "coarse_sensor", "recorder"
+MODULES = {PLANT: "binform_sim.plant.node", SENSOR: "binform_sensor.node",
+           RECORDER: "binform_sim.bag.recorder"}
+AGENT_MODULE = "binform_agent.node"
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    out: Path
+    record: bool = True
+    timeout_s: float = 30.0
+    startup_timeout_s: float = 60.0
+    max_lead: int = 200
+    domain_id: int | None = None
+    localhost_only: bool = True
+    transport: str = "udp"  # FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (see README: rmw still adds
+    # shared memory under localhost-only discovery); shm: Fast DDS's default
+    quiet: bool = False
+
+
+def step_topics(s: Scenario) -> list[tuple[str, str]]:
+    """Every topic that carries one message per step, with its type, in a stable order."""
+    out = [(topics.CLOCK, topics.CLOCK_TYPE)]
+    for i in range(1, s.n + 1):
+        out += [(topics.odom(i), topics.ODOM_TYPE), (topics.velocity_error(i), topics.VECTOR_TYPE),
+                (topics.cmd_vel(i), topics.TWIST_TYPE), (topics.force(i), topics.WRENCH_TYPE)]
+        if s.agent_config(i).state_layout():
+            out.append((topics.controller_state(i), topics.ARRAY_TYPE))
+    out += [(topics.edge_sign(k), topics.VECTOR_TYPE) for k in range(1, s.m + 1)]
+    return out
+
+
+def bag_topics(s: Scenario) -> list[tuple[str, str]]:
+    """What a recorded run's bag holds: the scenario (one message), then every step topic."""
+    return [(topics.SCENARIO, topics.STRING_TYPE), *step_topics(s)]
+
+
+def module_of(node: str) -> str:
+    """The Python module whose main() runs ``node``."""
+    return MODULES.get(node, AGENT_MODULE)
+
+
+def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dict[str, Flat]:
+    """The parameters of every node, keyed by node name."""
+    runtime: Flat = {"steps": s.steps, "dt": float(s.dt), "timeout_s": float(options.timeout_s),
+                     "startup_timeout_s": float(options.startup_timeout_s),
+                     "recorded": options.record, "use_sim_time": False}
+    nodes: dict[str, Flat] = {}
+    for i in range(1, s.n + 1):
+        nodes[topics.node_name("agent", i)] = {**agent_parameters(s.agent_config(i)), **runtime}
+    nodes[SENSOR] = {**sensor_parameters(s.sensor_config()), **runtime}
+    peers = [*nodes, *([RECORDER] if options.record else [])]
+    nodes[PLANT] = {**plant_parameters(s.plant_config()), **runtime, "peers": peers,
+                    "max_lead": options.max_lead}
+    if options.record:
+        names, types = zip(*step_topics(s))
+        nodes[RECORDER] = {**runtime, "topics": list(names), "types": list(types),
+                           "bag": str(options.out / "bag"), "scenario_yaml": scenario_text}
+    return nodes
