@@ -49,26 +49,40 @@ def write_bag(bag: Path, scenario_doc: dict, steps: int) -> int:
     rng = np.random.default_rng(0)
     count = 0
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conns = {t: writer.add_connection(t, msgtype, typestore=typestore)
-                 for t, msgtype in bag_topics(s)}
+        conns = {
+            t: writer.add_connection(t, msgtype, typestore=typestore)
+            for t, msgtype in bag_topics(s)
+        }
         writer.write(conns[topics.SCENARIO], 0, wire.string_message(yaml.safe_dump(scenario_doc)))
         count += 1
         encoders = [(conns[topics.CLOCK], lambda sec, ns, v: clock.encode(sec, ns))]
         for i in range(1, s.n + 1):
             encoders += [
-                (conns[topics.odom(i)], lambda sec, ns, v, c=odom[i]: c.encode(sec, ns, v[:3],
-                                                                              v[3:6])),
+                (
+                    conns[topics.odom(i)],
+                    lambda sec, ns, v, c=odom[i]: c.encode(sec, ns, v[:3], v[3:6]),
+                ),
                 (conns[topics.velocity_error(i)], lambda sec, ns, v: vector.encode(sec, ns, v[:3])),
                 (conns[topics.cmd_vel(i)], lambda sec, ns, v: six.encode(sec, ns, v[:6])),
-                (conns[topics.force(i)], lambda sec, ns, v: six.encode(sec, ns, v[:6]))]
+                (conns[topics.force(i)], lambda sec, ns, v: six.encode(sec, ns, v[:6])),
+            ]
             if i in states:
                 codec, size = states[i]
-                encoders.append((conns[topics.controller_state(i)],
-                                 lambda sec, ns, v, c=codec, n=size:
-                                 c.encode([*v[:n - 1], sec + ns * 1e-9])))
+                encoders.append(
+                    (
+                        conns[topics.controller_state(i)],
+                        lambda sec, ns, v, c=codec, n=size: c.encode(
+                            [*v[: n - 1], sec + ns * 1e-9]
+                        ),
+                    )
+                )
         for k in range(1, s.m + 1):
-            encoders.append((conns[topics.edge_sign(k)],
-                             lambda sec, ns, v: vector.encode(sec, ns, np.sign(v[:3]))))
+            encoders.append(
+                (
+                    conns[topics.edge_sign(k)],
+                    lambda sec, ns, v: vector.encode(sec, ns, np.sign(v[:3])),
+                )
+            )
         width = max(8, max((size for _, size in states.values()), default=0))
         for step in range(steps + 1):
             stamp = step * dt_ns
@@ -106,30 +120,40 @@ def main(argv: list[str] | None = None) -> int:
         bag.parent.mkdir(parents=True, exist_ok=True)
         write_s, messages = timed(lambda: write_bag(bag, doc, args.steps))
         size = sum(f.stat().st_size for f in bag.iterdir())
-        print(f"bag: {args.scenario}, {args.steps + 1} steps, {messages} messages, "
-              f"{size / 2**20:.0f} MiB (written in {write_s:.1f} s)")
+        print(
+            f"bag: {args.scenario}, {args.steps + 1} steps, {messages} messages, "
+            f"{size / 2**20:.0f} MiB (written in {write_s:.1f} s)"
+        )
 
         fast_s, fast = timed(lambda: bag_reader.read_raw_indexed(bag), repeat=3)
         slow_s, slow = timed(lambda: bag_reader.read_raw_rosbags(bag))
         assert list(fast) == list(slow)
         assert all(np.array_equal(fast[t], slow[t]) for t in slow), "payloads differ"
         del slow
-        print(f"read_raw  indexed (fast): {fast_s:8.3f} s  "
-              f"({messages / fast_s / 1e6:.1f} M messages/s)")
-        print(f"read_raw  rosbags (base): {slow_s:8.3f} s  "
-              f"({messages / slow_s / 1e6:.2f} M messages/s)")
+        print(
+            f"read_raw  indexed (fast): {fast_s:8.3f} s  "
+            f"({messages / fast_s / 1e6:.1f} M messages/s)"
+        )
+        print(
+            f"read_raw  rosbags (base): {slow_s:8.3f} s  "
+            f"({messages / slow_s / 1e6:.2f} M messages/s)"
+        )
         print(f"speedup read_raw: {slow_s / fast_s:.0f}x")
 
         decode_s, (_, traj) = timed(lambda: bag_reader.trajectory_from_raw(fast, bag))
         print(f"trajectory_from_raw (decode + recomputed signals): {decode_s:.3f} s")
         total_fast = fast_s + decode_s
         total_slow = slow_s + decode_s
-        print(f"read_trajectory: fast {total_fast:.2f} s, baseline {total_slow:.2f} s "
-              f"(speedup {total_slow / total_fast:.1f}x)")
+        print(
+            f"read_trajectory: fast {total_fast:.2f} s, baseline {total_slow:.2f} s "
+            f"(speedup {total_slow / total_fast:.1f}x)"
+        )
         rosbags_raw = bag_reader.read_raw_rosbags(bag)
         _, traj_slow = bag_reader.trajectory_from_raw(rosbags_raw, bag)
-        same = all(np.array_equal(getattr(traj, f), getattr(traj_slow, f), equal_nan=True)
-                   for f in vars(traj))
+        same = all(
+            np.array_equal(getattr(traj, f), getattr(traj_slow, f), equal_nan=True)
+            for f in vars(traj)
+        )
         print(f"trajectories identical: {same}")
         return 0 if same else 1
     finally:

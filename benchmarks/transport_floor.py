@@ -33,10 +33,6 @@ ROOT = Path(__file__).resolve().parent.parent
 # -- one process of the pattern ----------------------------------------------------------
 def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
     import rclpy
-    from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS
-    from binform_common.ros.message_types import message_class
-    from binform_sim.run.plan import step_topics
-    from binform_sim.scenario import load_scenario
     from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
     from nav_msgs.msg import Odometry
     from rclpy.executors import ExternalShutdownException
@@ -47,6 +43,10 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
     from std_msgs.msg import Float64MultiArray, String
 
     from binform_common import topics, wire
+    from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS
+    from binform_common.ros.message_types import message_class
+    from binform_sim.run.plan import step_topics
+    from binform_sim.scenario import load_scenario
 
     s = load_scenario(scenario_path)
     rclpy.init()
@@ -55,8 +55,7 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
     executor.add_node(node)
     vector = wire.vector3_stamped(topics.WORLD_FRAME).encode(1, 0, (1.0, -1.0, 0.0))
     twist = wire.twist_stamped(topics.WORLD_FRAME).encode(1, 0, (0.0,) * 6)
-    odom = wire.OdometryCodec(topics.WORLD_FRAME, "agent_1").encode(1, 0, (0.0,) * 3,
-                                                                    (0.0,) * 3)
+    odom = wire.OdometryCodec(topics.WORLD_FRAME, "agent_1").encode(1, 0, (0.0,) * 3, (0.0,) * 3)
     state = wire.Float64ArrayCodec(["eta", "stamp"], [s.p, 1]).encode((0.0,) * (s.p + 1))
     clock = wire.ClockCodec().encode(1, 0)
     recorders = 1 if record else 0
@@ -73,19 +72,23 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
 
     def every(needed: int, act) -> callable:
         """A callback that calls act() once ``needed`` messages of the step are in."""
+
         def on_message(_data: bytes) -> None:
             count["got"] += 1
             if count["got"] == needed:
                 count["got"] = 0
                 act()
                 count["k"] += 1
+
         return on_message
 
     if role == "plant_sim":
         clock_pub = publisher(Clock, topics.CLOCK, s.n + 1 + recorders)
         odoms = [publisher(Odometry, topics.odom(i), 1 + recorders) for i in range(1, s.n + 1)]
-        ys = [publisher(Vector3Stamped, topics.velocity_error(i), 1 + recorders)
-              for i in range(1, s.n + 1)]
+        ys = [
+            publisher(Vector3Stamped, topics.velocity_error(i), 1 + recorders)
+            for i in range(1, s.n + 1)
+        ]
 
         def publish_step() -> None:
             for pub in odoms:
@@ -93,18 +96,21 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
             for pub in ys:
                 pub.publish(vector)
             clock_pub.publish(clock)
+
         def next_step() -> None:
             if count["k"] + 1 < steps:
                 publish_step()
             else:
                 finished.set_result(True)
+
         on_command = every(2 * s.n, next_step)
         for i in range(1, s.n + 1):
             subscribe(TwistStamped, topics.cmd_vel(i), on_command)
             subscribe(WrenchStamped, topics.force(i), on_command)
     elif role == "coarse_sensor":
-        signs = [publisher(Vector3Stamped, topics.edge_sign(k), 2 + recorders)
-                 for k in range(1, s.m + 1)]
+        signs = [
+            publisher(Vector3Stamped, topics.edge_sign(k), 2 + recorders) for k in range(1, s.m + 1)
+        ]
         on_odom = every(s.n, lambda: [pub.publish(vector) for pub in signs])
         for i in range(1, s.n + 1):
             subscribe(Odometry, topics.odom(i), on_odom)
@@ -117,14 +123,18 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
         edges = [k for k, (head, tail) in enumerate(s.edges, 1) if i in (head, tail)]
         cmd = publisher(TwistStamped, topics.cmd_vel(i), 1 + recorders)
         force = publisher(WrenchStamped, topics.force(i), 1 + recorders)
-        extra = ([publisher(Float64MultiArray, topics.controller_state(i), recorders)]
-                 if s.agent_config(i).state_layout() and record else [])
+        extra = (
+            [publisher(Float64MultiArray, topics.controller_state(i), recorders)]
+            if s.agent_config(i).state_layout() and record
+            else []
+        )
 
         def command() -> None:
             cmd.publish(twist)
             force.publish(twist)
             for pub in extra:
                 pub.publish(state)
+
         on_input = every(len(edges) + 2, command)
         for k in edges:
             subscribe(Vector3Stamped, topics.edge_sign(k), on_input)
@@ -141,16 +151,17 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
             while True:  # until the benchmark terminates this process
                 executor.spin_until_future_complete(finished, timeout_sec=0.5)
         peers: set[str] = set()
-        node.create_subscription(String, "/floor/ready", lambda m: peers.add(m.data),
-                                 LATCHED_QOS)
+        node.create_subscription(String, "/floor/ready", lambda m: peers.add(m.data), LATCHED_QOS)
         while len(peers) < s.n + 2 + recorders:  # every process matched, the plant too
             executor.spin_once(timeout_sec=0.05)
         started = time.monotonic()
         publish_step()
         while count["k"] < steps:
             executor.spin_until_future_complete(finished, timeout_sec=0.5)
-        print(f"rate {steps / (time.monotonic() - started):.1f} cpu_s {time.process_time():.3f}",
-              flush=True)
+        print(
+            f"rate {steps / (time.monotonic() - started):.1f} cpu_s {time.process_time():.3f}",
+            flush=True,
+        )
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -165,12 +176,15 @@ def cpu_seconds(pid: int) -> float:
 
 
 def print_cpu(what: str, cpu_s: dict[str, float], steps: int) -> None:
-    print(f"    {what} CPU ms/step: " + ", ".join(f"{name} {1e3 * c / steps:.2f}"
-                                                  for name, c in sorted(cpu_s.items())))
+    print(
+        f"    {what} CPU ms/step: "
+        + ", ".join(f"{name} {1e3 * c / steps:.2f}" for name, c in sorted(cpu_s.items()))
+    )
 
 
-def floor_rate(scenario: Path, steps: int, record: bool, env: dict[str, str],
-               per_process: bool) -> tuple[float, float]:
+def floor_rate(
+    scenario: Path, steps: int, record: bool, env: dict[str, str], per_process: bool
+) -> tuple[float, float]:
     """(steps/s, CPU ms per step summed over the processes) of the bare pattern."""
     from binform_sim.scenario import load_scenario
 
@@ -179,11 +193,18 @@ def floor_rate(scenario: Path, steps: int, record: bool, env: dict[str, str],
     roles += ["recorder"] if record else []
     base = [sys.executable, __file__, "--serve", "--steps", str(steps), str(scenario)]
     base += ["--record"] if record else []
-    procs = [subprocess.Popen([*base, "--role", r], env=env, stdout=subprocess.DEVNULL)
-             for r in roles]
+    procs = [
+        subprocess.Popen([*base, "--role", r], env=env, stdout=subprocess.DEVNULL) for r in roles
+    ]
     try:
-        plant = subprocess.run([*base, "--role", "plant_sim"], env=env, capture_output=True,
-                               text=True, timeout=600, check=False)
+        plant = subprocess.run(
+            [*base, "--role", "plant_sim"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=600,
+            check=False,
+        )
         per_role = {role: cpu_seconds(proc.pid) for role, proc in zip(roles, procs)}
         cpu = sum(per_role.values())
     finally:
@@ -200,13 +221,26 @@ def floor_rate(scenario: Path, steps: int, record: bool, env: dict[str, str],
     return float(words[1]), 1e3 * (cpu + per_role["plant_sim"]) / steps
 
 
-def binform_rate(scenario: Path, out: Path, record: bool, domain: int,
-                 per_process: bool) -> tuple[float, float]:
+def binform_rate(
+    scenario: Path, out: Path, record: bool, domain: int, per_process: bool
+) -> tuple[float, float]:
     """(steps/s, CPU ms per step summed over the nodes) of `binform run`."""
-    command = [sys.executable, "-m", "binform_sim.cli", "run", str(scenario), "--out",
-               str(out), "--quiet", "--overwrite", "--domain-id", str(domain)]
-    result = subprocess.run(command + ([] if record else ["--no-record"]),
-                            capture_output=True, text=True, check=False)
+    command = [
+        sys.executable,
+        "-m",
+        "binform_sim.cli",
+        "run",
+        str(scenario),
+        "--out",
+        str(out),
+        "--quiet",
+        "--overwrite",
+        "--domain-id",
+        str(domain),
+    ]
+    result = subprocess.run(
+        command + ([] if record else ["--no-record"]), capture_output=True, text=True, check=False
+    )
     if result.returncode != 0:
         raise RuntimeError(f"binform run exited {result.returncode}:\n{result.stderr}")
     run = json.loads((out / "run.json").read_text())
@@ -217,11 +251,14 @@ def binform_rate(scenario: Path, out: Path, record: bool, domain: int,
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", nargs="?", default=str(ROOT / "config/paper/a_leader_only.yaml"))
+    parser.add_argument(
+        "scenario", nargs="?", default=str(ROOT / "config/paper/a_leader_only.yaml")
+    )
     parser.add_argument("--duration", type=float, default=4.0, help="simulated seconds")
     parser.add_argument("--repeat", type=int, default=2, help="alternating repetitions")
-    parser.add_argument("--per-process", action="store_true",
-                        help="print every process's CPU time per step too")
+    parser.add_argument(
+        "--per-process", action="store_true", help="print every process's CPU time per step too"
+    )
     parser.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--role", help=argparse.SUPPRESS)
     parser.add_argument("--steps", type=int, help=argparse.SUPPRESS)
@@ -242,19 +279,23 @@ def main() -> None:
         scenario = Path(tmp) / "scenario.yaml"
         scenario.write_text(yaml.safe_dump(doc))
         steps = round(args.duration / float(doc["time"]["dt"]))
-        env = ros_environment(domain, RunOptions(out=Path(tmp)),
-                              write_profiles(Path(tmp) / "profiles.xml"))
+        env = ros_environment(
+            domain, RunOptions(out=Path(tmp)), write_profiles(Path(tmp) / "profiles.xml")
+        )
         rates: dict[str, list[tuple[float, float]]] = {}
         for _ in range(args.repeat):
             for record in (False, True):
                 kind = "recorded" if record else "no recorder"
                 rates.setdefault(f"floor, {kind}", []).append(
-                    floor_rate(scenario, steps, record, env, args.per_process))
+                    floor_rate(scenario, steps, record, env, args.per_process)
+                )
                 rates.setdefault(f"binform run, {kind}", []).append(
-                    binform_rate(scenario, Path(tmp) / "run", record, domain,
-                                 args.per_process))
-        print(f"{doc['name']}: {steps} steps; per repetition steps/s (CPU ms per step, all "
-              f"processes, start-up included)")
+                    binform_rate(scenario, Path(tmp) / "run", record, domain, args.per_process)
+                )
+        print(
+            f"{doc['name']}: {steps} steps; per repetition steps/s (CPU ms per step, all "
+            f"processes, start-up included)"
+        )
         for name, values in rates.items():
             shown = "  ".join(f"{rate:5.0f} ({cpu:4.2f})" for rate, cpu in values)
             print(f"  {name:<24} {shown}   best {max(r for r, _ in values):5.0f}")

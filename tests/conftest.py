@@ -15,8 +15,12 @@ from binform_sim.run.domains import claimed_domain
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "config" / "paper"
-PAPER_RUNS = ["a_leader_only", "b_case1_constant_disturbance", "c_case2_harmonic_tree",
-              "d_sec5_observer"]
+PAPER_RUNS = [
+    "a_leader_only",
+    "b_case1_constant_disturbance",
+    "c_case2_harmonic_tree",
+    "d_sec5_observer",
+]
 
 
 @pytest.fixture(scope="session")

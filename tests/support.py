@@ -12,15 +12,23 @@ from pathlib import Path
 from conftest import PAPER
 
 
-def binform(*args: str, check: bool = True, timeout: float = 600,
-            **kwargs) -> subprocess.CompletedProcess:
+def binform(
+    *args: str, check: bool = True, timeout: float = 600, **kwargs
+) -> subprocess.CompletedProcess:
     """Run the binform command line in a child process (inherits the test's environment)."""
-    result = subprocess.run([sys.executable, "-m", "binform_sim.cli", *args],
-                            capture_output=True, text=True, timeout=timeout,
-                            env=dict(os.environ), **kwargs)
+    result = subprocess.run(
+        [sys.executable, "-m", "binform_sim.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=dict(os.environ),
+        **kwargs,
+    )
     if check and result.returncode != 0:
-        raise AssertionError(f"binform {' '.join(args)} exited {result.returncode}:\n"
-                             f"{result.stdout}\n{result.stderr}")
+        raise AssertionError(
+            f"binform {' '.join(args)} exited {result.returncode}:\n"
+            f"{result.stdout}\n{result.stderr}"
+        )
     return result
 
 
@@ -83,8 +91,9 @@ class SpinningNode:
 
         self.context = Context()
         rclpy.init(context=self.context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
-        self.node = Node(name, context=self.context, enable_rosout=False,
-                         start_parameter_services=False)
+        self.node = Node(
+            name, context=self.context, enable_rosout=False, start_parameter_services=False
+        )
 
     def start(self) -> None:
         from rclpy.executors import SingleThreadedExecutor

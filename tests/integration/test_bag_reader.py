@@ -21,14 +21,22 @@ from support import bag_messages
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 # topic -> (type, payload size); odd sizes make the payloads unaligned in the file.
-TOPICS = {"/clock": ("rosgraph_msgs/msg/Clock", 12),
-          "/agent_1/odom": ("nav_msgs/msg/Odometry", 708),
-          "/agent_1/force": ("geometry_msgs/msg/WrenchStamped", 77),
-          "/edge_1/sign": ("geometry_msgs/msg/Vector3Stamped", 61)}
+TOPICS = {
+    "/clock": ("rosgraph_msgs/msg/Clock", 12),
+    "/agent_1/odom": ("nav_msgs/msg/Odometry", 708),
+    "/agent_1/force": ("geometry_msgs/msg/WrenchStamped", 77),
+    "/edge_1/sign": ("geometry_msgs/msg/Vector3Stamped", 61),
+}
 
 
-def write_bag(path: Path, steps: int, *, variable: str | None = None, late: bool = True,
-              compression: bool = False) -> Path:
+def write_bag(
+    path: Path,
+    steps: int,
+    *,
+    variable: str | None = None,
+    late: bool = True,
+    compression: bool = False,
+) -> Path:
     """Every topic once a step, in a shuffled order and with some messages logged late (out of
     log-time order, as the recorder logs what arrives at the message's own stamp), ties within
     a step; a latched-style single message at t = 0 written after the first steps."""
@@ -37,10 +45,13 @@ def write_bag(path: Path, steps: int, *, variable: str | None = None, late: bool
     if compression:
         writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     with writer:
-        conns = {t: writer.add_connection(t, msgtype, typestore=TYPESTORE)
-                 for t, (msgtype, _) in TOPICS.items()}
-        scenario = writer.add_connection("/binform/scenario", "std_msgs/msg/String",
-                                         typestore=TYPESTORE)
+        conns = {
+            t: writer.add_connection(t, msgtype, typestore=TYPESTORE)
+            for t, (msgtype, _) in TOPICS.items()
+        }
+        scenario = writer.add_connection(
+            "/binform/scenario", "std_msgs/msg/String", typestore=TYPESTORE
+        )
         pending: list[tuple[str, int, bytes]] = []
         for step in range(steps):
             stamp = step * 1_000_000
@@ -83,8 +94,8 @@ def test_the_bag_exercises_several_chunks_and_out_of_order_log_times(bag: Path) 
     odom = next(c.id for c in summary.channels.values() if c.topic == "/agent_1/odom")
     chunk = next(c for c in summary.chunks if odom in c.message_index_offsets)
     at = chunk.message_index_offsets[odom]
-    count = int(mm[at + 11:at + 15].view("<u4")[0]) // 16
-    logged = mm[at + 15:at + 15 + 16 * count].view("<u8")[::2]
+    count = int(mm[at + 11 : at + 15].view("<u4")[0]) // 16
+    logged = mm[at + 15 : at + 15 + 16 * count].view("<u8")[::2]
     assert np.any(np.diff(logged.astype(np.int64)) < 0)
 
 
@@ -138,7 +149,8 @@ def test_a_compressed_bag_falls_back_to_rosbags(tmp_path: Path) -> None:
         mcap_index.read_topics(mcap)
     raw, expected = read_raw(bag), bag_messages(bag)
     assert {t: m.tobytes() for t, m in raw.items()} == {
-        t: b"".join(d for _, d in msgs) for t, msgs in expected.items()}
+        t: b"".join(d for _, d in msgs) for t, msgs in expected.items()
+    }
 
 
 def test_a_file_without_its_summary_is_not_read_from_indexes(bag: Path, tmp_path: Path) -> None:
@@ -151,18 +163,39 @@ def test_a_file_without_its_summary_is_not_read_from_indexes(bag: Path, tmp_path
 
 
 def test_two_connections_on_one_topic_merge_in_log_order(tmp_path: Path) -> None:
-    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
-    from rosbags.interfaces import QosTime
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
 
     forever = QosTime(sec=0, nsec=0)
-    qos = [Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE, QosDurability.VOLATILE,
-               forever, forever, QosLiveliness.AUTOMATIC, forever, False)
-           for depth in (1, 10)]
+    qos = [
+        Qos(
+            QosHistory.KEEP_LAST,
+            depth,
+            QosReliability.RELIABLE,
+            QosDurability.VOLATILE,
+            forever,
+            forever,
+            QosLiveliness.AUTOMATIC,
+            forever,
+            False,
+        )
+        for depth in (1, 10)
+    ]
     bag = tmp_path / "two"
     rng = random.Random(3)
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conns = [writer.add_connection("/x", "std_msgs/msg/Float64", typestore=TYPESTORE,
-                                       offered_qos_profiles=[q]) for q in qos]
+        conns = [
+            writer.add_connection(
+                "/x", "std_msgs/msg/Float64", typestore=TYPESTORE, offered_qos_profiles=[q]
+            )
+            for q in qos
+        ]
         for step in range(40_000):
             payload = bytes([step % 256, 0, 0, 0]) + step.to_bytes(8, "little")
             writer.write(conns[rng.randrange(2)], (step // 3) * 1000 + rng.randrange(2), payload)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+from binform_sim.bag import mcap_index
 from binform_sim.bag.reader import (
     read_raw,
     read_raw_indexed,
@@ -14,16 +16,13 @@ from binform_sim.bag.reader import (
 )
 from support import binform, shortened
 
-from binform_sim.bag import mcap_index
-
 pytestmark = pytest.mark.integration
 
 
 def test_a_recorded_bag_reads_from_its_indexes_as_rosbags_reads_it(tmp_path, ros_domain):
     scenario_file = shortened("d_sec5_observer", tmp_path, 0.1)
     out = tmp_path / "run"
-    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain),
-            "--quiet")
+    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet")
     bag = out / "bag"
     slow = read_raw_rosbags(bag)
     fast = read_raw_indexed(bag)  # raises mcap_index.Unsupported if it cannot

@@ -20,15 +20,18 @@ import time
 from pathlib import Path
 
 import pytest
+
 from binform_sim.run.domains import claimed_domain
 from support import SpinningNode, bag_messages, binform, shortened
 
 pytestmark = pytest.mark.integration
 STEPS = 1001
-PLAYED = {"/agent_1/odom": "nav_msgs/msg/Odometry",
-          "/edge_1/sign": "geometry_msgs/msg/Vector3Stamped",
-          "/agent_2/controller_state": "std_msgs/msg/Float64MultiArray",
-          "/clock": "rosgraph_msgs/msg/Clock"}
+PLAYED = {
+    "/agent_1/odom": "nav_msgs/msg/Odometry",
+    "/edge_1/sign": "geometry_msgs/msg/Vector3Stamped",
+    "/agent_2/controller_state": "std_msgs/msg/Float64MultiArray",
+    "/clock": "rosgraph_msgs/msg/Clock",
+}
 LATCHED = {"/binform/scenario": "std_msgs/msg/String"}
 
 
@@ -39,9 +42,23 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     scenario = shortened("a_leader_only", tmp, 1.0)
     out = tmp / "run"
     with claimed_domain() as domain:
-        run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario),
-                                "--out", str(out), "--domain-id", str(domain), "--quiet"],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        run = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "binform_sim.cli",
+                "run",
+                str(scenario),
+                "--out",
+                str(out),
+                "--domain-id",
+                str(domain),
+                "--quiet",
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         try:
             output, _ = run.communicate(timeout=120)
         finally:
@@ -56,23 +73,33 @@ class Listener(SpinningNode):
     """Plain rclpy raw subscriptions in the test process, spun in a thread."""
 
     def __init__(self, topics: dict[str, str], latched: dict[str, str] | None = None) -> None:
-        from binform_common.ros.message_types import message_class
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        from binform_common.ros.message_types import message_class
 
         super().__init__("listener")
         self.received: dict[str, list[tuple[float, bytes]]] = {}
-        step = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
-        latch = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                           reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        step = QoSProfile(
+            history=HistoryPolicy.KEEP_ALL,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.VOLATILE,
+        )
+        latch = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=10,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
         for qos, group in ((step, topics), (latch, latched or {})):
             for topic, msgtype in group.items():
                 self.received[topic] = []
                 self.node.create_subscription(
-                    message_class(msgtype), topic,
+                    message_class(msgtype),
+                    topic,
                     lambda data, t=topic: self.received[t].append((time.monotonic(), data)),
-                    qos, raw=True)
+                    qos,
+                    raw=True,
+                )
         self.start()
 
     def wait_for(self, counts: dict[str, int], timeout: float) -> None:
@@ -87,16 +114,20 @@ class Listener(SpinningNode):
 
 
 def clock_ns(data: bytes) -> int:
-    return int.from_bytes(data[4:8], "little", signed=True) * 10**9 + \
-        int.from_bytes(data[8:12], "little")
+    return int.from_bytes(data[4:8], "little", signed=True) * 10**9 + int.from_bytes(
+        data[8:12], "little"
+    )
 
 
 def test_bag_info_reports_what_the_bag_holds(run_dir: Path) -> None:
     real = bag_messages(run_dir / "bag")
     text = binform("bag", "info", str(run_dir)).stdout
     assert binform("bag", "info", str(run_dir / "bag")).stdout == text
-    rows = re.findall(r"Topic: (\S+) \| Type: (\S+) \| Count: (\d+) \| "
-                      r"Serialization Format: (\w+)", text)
+    rows = re.findall(
+        r"Topic: (\S+) \| Type: (\S+) \| Count: (\d+) \| "
+        r"Serialization Format: (\w+)",
+        text,
+    )
     assert {t: int(n) for t, _, n, _ in rows} == {t: len(v) for t, v in real.items()}
     assert {fmt for *_, fmt in rows} == {"cdr"}
     assert dict((t, ty) for t, ty, _, _ in rows)["/agent_1/odom"] == "nav_msgs/msg/Odometry"
@@ -116,8 +147,20 @@ def test_bag_play_delivers_every_message_in_order(run_dir: Path, ros_domain: int
     listener = Listener(PLAYED, LATCHED)
     try:
         started = time.monotonic()
-        result = binform("bag", "play", str(run_dir), "--rate", "0", "--wait-for-subscribers",
-                         "--delay", "0", "--topics", *PLAYED, *LATCHED, timeout=120)
+        result = binform(
+            "bag",
+            "play",
+            str(run_dir),
+            "--rate",
+            "0",
+            "--wait-for-subscribers",
+            "--delay",
+            "0",
+            "--topics",
+            *PLAYED,
+            *LATCHED,
+            timeout=120,
+        )
         listener.wait_for({t: len(real[t]) for t in [*PLAYED, *LATCHED]}, timeout=10)
         wall = time.monotonic() - started
     finally:
@@ -135,7 +178,8 @@ def test_bag_play_delivers_every_message_in_order(run_dir: Path, ros_domain: int
 
 
 def test_bag_play_rate_zero_is_fast_and_rate_two_takes_half_the_time(
-        run_dir: Path, ros_domain: int) -> None:
+    run_dir: Path, ros_domain: int
+) -> None:
     # as fast as possible, nobody listening: the whole bag
     result = binform("bag", "play", str(run_dir), "--rate", "0", "--delay", "0", "--quiet")
     total = sum(len(v) for v in bag_messages(run_dir / "bag").values())
@@ -145,8 +189,19 @@ def test_bag_play_rate_zero_is_fast_and_rate_two_takes_half_the_time(
 
     listener = Listener({"/clock": PLAYED["/clock"]})
     try:
-        binform("bag", "play", str(run_dir), "--rate", "2", "--wait-for-subscribers",
-                "--delay", "0", "--topics", "/clock", "--quiet")
+        binform(
+            "bag",
+            "play",
+            str(run_dir),
+            "--rate",
+            "2",
+            "--wait-for-subscribers",
+            "--delay",
+            "0",
+            "--topics",
+            "/clock",
+            "--quiet",
+        )
         listener.wait_for({"/clock": STEPS}, timeout=10)
     finally:
         listener.close()
@@ -158,11 +213,29 @@ def test_bag_play_rate_zero_is_fast_and_rate_two_takes_half_the_time(
 
 def test_bag_play_loops_until_ctrl_c(run_dir: Path, ros_domain: int) -> None:
     listener = Listener({"/clock": PLAYED["/clock"]})
-    play = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "bag", "play",
-                             str(run_dir), "--loop", "--rate", "4", "--topics", "/clock",
-                             "--wait-for-subscribers", "--delay", "0", "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ))
+    play = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "binform_sim.cli",
+            "bag",
+            "play",
+            str(run_dir),
+            "--loop",
+            "--rate",
+            "4",
+            "--topics",
+            "/clock",
+            "--wait-for-subscribers",
+            "--delay",
+            "0",
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=dict(os.environ),
+    )
     try:
         listener.wait_for({"/clock": STEPS + 100}, timeout=30)
         play.send_signal(signal.SIGINT)
@@ -179,24 +252,26 @@ def test_bag_play_loops_until_ctrl_c(run_dir: Path, ros_domain: int) -> None:
 
 
 def test_bag_without_clock_gets_a_synthesized_one(tmp_path: Path, ros_domain: int) -> None:
-    from binform_common.wire import vector3_stamped
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
+
+    from binform_common.wire import vector3_stamped
 
     bag = tmp_path / "probe"
     codec = vector3_stamped("world")
     stamps = [k * 10_000_000 for k in range(50)]  # 0 .. 0.49 s every 10 ms
     sent = [codec.encode(s // 10**9, s % 10**9, (k, -k, 0.5)) for k, s in enumerate(stamps)]
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        connection = writer.add_connection("/probe", "geometry_msgs/msg/Vector3Stamped",
-                                           typestore=get_typestore(Stores.ROS2_JAZZY))
+        connection = writer.add_connection(
+            "/probe", "geometry_msgs/msg/Vector3Stamped", typestore=get_typestore(Stores.ROS2_JAZZY)
+        )
         for stamp, data in zip(stamps, sent):
             writer.write(connection, stamp, data)
-    listener = Listener({"/probe": "geometry_msgs/msg/Vector3Stamped",
-                         "/clock": PLAYED["/clock"]})
+    listener = Listener({"/probe": "geometry_msgs/msg/Vector3Stamped", "/clock": PLAYED["/clock"]})
     try:
-        result = binform("bag", "play", str(bag), "--rate", "0", "--wait-for-subscribers",
-                         "--delay", "0")
+        result = binform(
+            "bag", "play", str(bag), "--rate", "0", "--wait-for-subscribers", "--delay", "0"
+        )
         listener.wait_for({"/probe": 50, "/clock": 50}, timeout=10)
     finally:
         listener.close()

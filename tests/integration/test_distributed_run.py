@@ -21,30 +21,51 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from rosbags.rosbag2 import Reader
+
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.plan import bag_topics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
-from rosbags.rosbag2 import Reader
 from support import binform, processes_of, shortened, wait_until_stepping
 
 pytestmark = pytest.mark.integration
-PAPER_RUNS = ["a_leader_only", "b_case1_constant_disturbance", "c_case2_harmonic_tree",
-              "d_sec5_observer"]
+PAPER_RUNS = [
+    "a_leader_only",
+    "b_case1_constant_disturbance",
+    "c_case2_harmonic_tree",
+    "d_sec5_observer",
+]
 
 
 def shm_files() -> set[str]:
     """Fast DDS's per-participant shared-memory segments. The ``port`` mailboxes are left
     out: participants of every process share them and Fast DDS reclaims them itself."""
-    return {f for f in os.listdir("/dev/shm")
-            if ("fastrtps" in f or "fastdds" in f) and "port" not in f}
+    return {
+        f for f in os.listdir("/dev/shm") if ("fastrtps" in f or "fastdds" in f) and "port" not in f
+    }
 
 
 def background_run(scenario: Path, out: Path, domain: int, *options: str) -> subprocess.Popen:
     """``binform run`` of ``scenario`` into ``out`` on ``domain``, not waited for."""
-    return subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario),
-                             "--out", str(out), "--domain-id", str(domain), "--quiet", *options],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "binform_sim.cli",
+            "run",
+            str(scenario),
+            "--out",
+            str(out),
+            "--domain-id",
+            str(domain),
+            "--quiet",
+            *options,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def pid_of(out: Path, node: str) -> int:
@@ -69,14 +90,14 @@ def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_
     scenario_file = shortened(name, tmp_path, duration=0.8)
     out = tmp_path / "run"
     before = shm_files()
-    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain),
-            "--quiet")
+    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet")
     scenario = load_scenario(scenario_file)
     steps = scenario.steps + 1
 
     counts = bag_counts(out / "bag")
-    expected = {topic: (1 if topic == "/binform/scenario" else steps)
-                for topic, _ in bag_topics(scenario)}
+    expected = {
+        topic: (1 if topic == "/binform/scenario" else steps) for topic, _ in bag_topics(scenario)
+    }
     assert counts == expected
 
     _, distributed = read_trajectory(out / "bag")
@@ -98,7 +119,7 @@ def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_
 def _graph_probe(domain: int, seconds: float) -> dict:
     """In a separate process: an ordinary rclpy node (not project code) reads the live graph
     and subscribes with standard message types."""
-    code = r'''
+    code = r"""
 import json, sys, time
 import rclpy
 from rclpy.node import Node
@@ -142,9 +163,14 @@ while time.monotonic() < deadline:
         break
 print(json.dumps({"graph": graph, "got": got}))
 node.destroy_node(); rclpy.shutdown()
-'''
-    result = subprocess.run([sys.executable, "-c", code, str(seconds)], capture_output=True,
-                            text=True, timeout=seconds + 60, env=dict(os.environ))
+"""
+    result = subprocess.run(
+        [sys.executable, "-c", code, str(seconds)],
+        capture_output=True,
+        text=True,
+        timeout=seconds + 60,
+        env=dict(os.environ),
+    )
     assert result.returncode == 0, result.stderr
     return json.loads(result.stdout.strip().splitlines()[-1])
 
@@ -162,14 +188,16 @@ def test_information_boundary_on_the_live_graph(tmp_path, ros_domain):
     scenario = load_scenario(scenario_file)
     for i in range(1, 6):
         own_edges = scenario.agent_config(i).edges
-        expected = sorted([f"/edge_{k}/sign" for k in own_edges]
-                          + [f"/agent_{i}/velocity_error", "/clock"])
+        expected = sorted(
+            [f"/edge_{k}/sign" for k in own_edges] + [f"/agent_{i}/velocity_error", "/clock"]
+        )
         assert graph[f"agent_{i}"]["subscribes"] == expected
         assert f"/agent_{i}/cmd_vel" in graph[f"agent_{i}"]["publishes"]
         assert f"/agent_{i}/force" in graph[f"agent_{i}"]["publishes"]
         endpoints = graph[f"agent_{i}"]["subscribes"] + graph[f"agent_{i}"]["publishes"]
-        assert not any(t.startswith("/agent_") and not t.startswith(f"/agent_{i}/")
-                       for t in endpoints)
+        assert not any(
+            t.startswith("/agent_") and not t.startswith(f"/agent_{i}/") for t in endpoints
+        )
     assert graph["odom_subscribers"] == ["coarse_sensor", "recorder"]
     assert got["/edge_1/sign"]["type"] == "Vector3Stamped"
     assert set(got["/edge_1/sign"]["values"]) <= {-1.0, 0.0, 1.0}  # z is 0 in the plane
@@ -221,8 +249,9 @@ def test_invalid_scenario_starts_nothing(tmp_path, ros_domain):
     doc["formation"]["z_star"] = doc["formation"]["z_star"][:2]
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(doc))
-    result = binform("run", str(bad), "--out", str(tmp_path / "run"), "--domain-id",
-                     str(ros_domain), check=False)
+    result = binform(
+        "run", str(bad), "--out", str(tmp_path / "run"), "--domain-id", str(ros_domain), check=False
+    )
     assert result.returncode == 2 and "not connected" in result.stderr
     assert not (tmp_path / "run").exists()
 
@@ -236,8 +265,7 @@ def test_bag_reads_with_independent_readers(tmp_path, ros_domain):
 
     scenario_file = shortened("d_sec5_observer", tmp_path, duration=0.2)
     out = tmp_path / "run"
-    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain),
-            "--quiet")
+    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet")
     expected = bag_counts(out / "bag")
     (mcap_file,) = (out / "bag").glob("*.mcap")
     decoded: dict[str, int] = {}

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+
 from binform_sim.run.plan import step_topics
 from binform_sim.scenario import load_scenario
 from support import SpinningNode, binform, processes_of, shortened, wait_until_stepping
@@ -42,10 +43,12 @@ class ClockWatch(SpinningNode):
 
         super().__init__("clock_watch")
         self.times: list[float] = []
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                         reliability=ReliabilityPolicy.RELIABLE)
-        self.node.create_subscription(Clock, "/clock", lambda _: self.times.append(
-            time.monotonic()), qos, raw=True)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE
+        )
+        self.node.create_subscription(
+            Clock, "/clock", lambda _: self.times.append(time.monotonic()), qos, raw=True
+        )
         self.start()
 
     def longest_gap(self, start: float, end: float) -> float:
@@ -74,9 +77,16 @@ def sections(text: str) -> dict[str, dict[str, str]]:
 
 def binform_all(*commands: list[str]) -> list[subprocess.CompletedProcess]:
     """Several binform commands at once (each its own process); their results in order."""
-    procs = [subprocess.Popen([sys.executable, "-m", "binform_sim.cli", *args], text=True,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              env=dict(os.environ)) for args in commands]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "binform_sim.cli", *args],
+            text=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            env=dict(os.environ),
+        )
+        for args in commands
+    ]
     results = []
     try:
         for args, proc in zip(commands, procs):
@@ -96,8 +106,9 @@ def check_topic_list(scenario: Path) -> None:
         name, _, types = line.partition(" [")
         listed[name] = types.rstrip("]")
     documented = dict(step_topics(load_scenario(scenario)))
-    documented.update({"/binform/ready": "std_msgs/msg/String",
-                       "/binform/recorded": "std_msgs/msg/UInt64"})
+    documented.update(
+        {"/binform/ready": "std_msgs/msg/String", "/binform/recorded": "std_msgs/msg/UInt64"}
+    )
     wrong = {t: (ty, listed.get(t)) for t, ty in documented.items() if listed.get(t) != ty}
     assert not wrong, f"topic list -t misses or mistypes {wrong}"
     assert len(documented) == 33  # 5 agents x 4 + 4 controller states + 6 edges + 3
@@ -106,8 +117,10 @@ def check_topic_list(scenario: Path) -> None:
 
 
 def check_echo() -> None:
-    once, csv = binform_all(["topic", "echo", "/agent_1/odom", "--once"],
-                            ["topic", "echo", "/agent_2/velocity_error", "--csv", "--count", "3"])
+    once, csv = binform_all(
+        ["topic", "echo", "/agent_1/odom", "--once"],
+        ["topic", "echo", "/agent_2/velocity_error", "--csv", "--count", "3"],
+    )
     assert once.returncode == 0 and csv.returncode == 0, (once.stderr, csv.stderr)
     text = once.stdout
     assert text.rstrip().endswith("---") and text.count("---") == 1, text
@@ -121,8 +134,9 @@ def check_echo() -> None:
     assert len(msg["pose"]["covariance"]) == 36
 
     rows = csv.stdout.splitlines()
-    assert rows[0] == ("header.stamp.sec,header.stamp.nanosec,header.frame_id,"
-                       "vector.x,vector.y,vector.z"), rows[0]
+    assert rows[0] == (
+        "header.stamp.sec,header.stamp.nanosec,header.frame_id,vector.x,vector.y,vector.z"
+    ), rows[0]
     assert len(rows) == 4, rows
     stamps = [int(r.split(",")[0]) * 10**9 + int(r.split(",")[1]) for r in rows[1:]]
     assert [b - a for a, b in zip(stamps, stamps[1:])] == [1_000_000, 1_000_000], stamps
@@ -145,8 +159,11 @@ def check_hz() -> None:
         gap = watch.longest_gap(began, ended)
     finally:
         watch.close()
-    rates = [float(line.split()[-1]) for line in result.stdout.splitlines()
-             if line.startswith("average rate:")]
+    rates = [
+        float(line.split()[-1])
+        for line in result.stdout.splitlines()
+        if line.startswith("average rate:")
+    ]
     assert gap < 2.0, f"/clock stopped for {gap:.2f} s while topic hz ran"
     assert len(rates) >= 3, result.stdout  # periodic output, then the final statistics
     assert "min:" in result.stdout and "std dev:" in result.stdout and "window:" in result.stdout
@@ -154,44 +171,84 @@ def check_hz() -> None:
 
 
 def check_topic_info() -> None:
-    plain, verbose = (r.stdout for r in binform_all(
-        ["topic", "info", "/agent_1/odom", *SETTLE],
-        ["topic", "info", "/agent_1/odom", "-v", *SETTLE]))
-    assert plain.splitlines() == ["Type: nav_msgs/msg/Odometry", "Publisher count: 1",
-                                  "Subscription count: 2"], plain
+    plain, verbose = (
+        r.stdout
+        for r in binform_all(
+            ["topic", "info", "/agent_1/odom", *SETTLE],
+            ["topic", "info", "/agent_1/odom", "-v", *SETTLE],
+        )
+    )
+    assert plain.splitlines() == [
+        "Type: nav_msgs/msg/Odometry",
+        "Publisher count: 1",
+        "Subscription count: 2",
+    ], plain
     blocks = [b for b in verbose.split("\n\n") if b.startswith("Node name:")]
-    kinds = sorted((b.splitlines()[0].split(": ")[1], b.split("Endpoint type: ")[1].split()[0])
-                   for b in blocks)
-    assert kinds == [("coarse_sensor", "SUBSCRIPTION"), ("plant_sim", "PUBLISHER"),
-                     ("recorder", "SUBSCRIPTION")], verbose
+    kinds = sorted(
+        (b.splitlines()[0].split(": ")[1], b.split("Endpoint type: ")[1].split()[0]) for b in blocks
+    )
+    assert kinds == [
+        ("coarse_sensor", "SUBSCRIPTION"),
+        ("plant_sim", "PUBLISHER"),
+        ("recorder", "SUBSCRIPTION"),
+    ], verbose
     assert all("Reliability: RELIABLE" in b and "Durability: VOLATILE" in b for b in blocks)
 
 
 def check_node_info() -> None:
-    listed, info_text = (r.stdout for r in binform_all(["node", "list", *SETTLE],
-                                                       ["node", "info", "/agent_2", *SETTLE]))
-    assert listed.split() == ["/agent_1", "/agent_2", "/agent_3", "/agent_4", "/agent_5",
-                              "/coarse_sensor", "/plant_sim", "/recorder"], listed
+    listed, info_text = (
+        r.stdout
+        for r in binform_all(["node", "list", *SETTLE], ["node", "info", "/agent_2", *SETTLE])
+    )
+    assert listed.split() == [
+        "/agent_1",
+        "/agent_2",
+        "/agent_3",
+        "/agent_4",
+        "/agent_5",
+        "/coarse_sensor",
+        "/plant_sim",
+        "/recorder",
+    ], listed
     info = sections(info_text)
     vector = "geometry_msgs/msg/Vector3Stamped"
-    assert info["Subscribers"] == {"/edge_1/sign": vector, "/edge_2/sign": vector,
-                                   "/edge_3/sign": vector, "/agent_2/velocity_error": vector,
-                                   "/clock": "rosgraph_msgs/msg/Clock"}, info
+    assert info["Subscribers"] == {
+        "/edge_1/sign": vector,
+        "/edge_2/sign": vector,
+        "/edge_3/sign": vector,
+        "/agent_2/velocity_error": vector,
+        "/clock": "rosgraph_msgs/msg/Clock",
+    }, info
     assert info["Publishers"] == {
         "/agent_2/cmd_vel": "geometry_msgs/msg/TwistStamped",
         "/agent_2/force": "geometry_msgs/msg/WrenchStamped",
         "/agent_2/controller_state": "std_msgs/msg/Float64MultiArray",
         "/binform/ready": "std_msgs/msg/String",
-        "/parameter_events": "rcl_interfaces/msg/ParameterEvent"}, info
+        "/parameter_events": "rcl_interfaces/msg/ParameterEvent",
+    }, info
 
 
 def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     scenario = shortened("a_leader_only", tmp_path, 20.0)
     out = tmp_path / "run"
     log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
-    run = subprocess.Popen([sys.executable, "-m", "binform_sim.cli", "run", str(scenario),
-                            "--out", str(out), "--domain-id", str(ros_domain), "--quiet"],
-                           stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
+    run = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "binform_sim.cli",
+            "run",
+            str(scenario),
+            "--out",
+            str(out),
+            "--domain-id",
+            str(ros_domain),
+            "--quiet",
+        ],
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        env=dict(os.environ),
+    )
     try:
         wait_until_stepping(out, run, STARTUP_S)
         check_topic_list(scenario)
@@ -218,15 +275,28 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
 
 
 def test_nothing_to_inspect_and_bad_arguments(ros_domain: int) -> None:
-    empty = [["topic", "list"], ["node", "list"], ["topic", "echo", "/clock", "--once"],
-             ["topic", "hz", "/clock"], ["topic", "info", "/clock"], ["node", "info", "/agent_2"]]
+    empty = [
+        ["topic", "list"],
+        ["node", "list"],
+        ["topic", "echo", "/clock", "--once"],
+        ["topic", "hz", "/clock"],
+        ["topic", "info", "/clock"],
+        ["node", "info", "/agent_2"],
+    ]
     for result in binform_all(*([*args, "--timeout", "1.5"] for args in empty)):
         assert result.returncode == 1, (result.args, result.returncode, result.stderr)
-        assert f"ROS_DOMAIN_ID {ros_domain}" in result.stderr and "Traceback" not in \
-            result.stderr, result.stderr
-    bad = [["topic", "echo", "not a topic"], ["topic", "echo", "/clock", "--count", "0"],
-           ["topic", "hz", "/clock", "--window", "0"], ["topic", "list", "--timeout", "-1"],
-           ["node", "info", "/bad-name"], ["topic"], ["topic", "list", "--bogus"]]
+        assert (
+            f"ROS_DOMAIN_ID {ros_domain}" in result.stderr and "Traceback" not in result.stderr
+        ), result.stderr
+    bad = [
+        ["topic", "echo", "not a topic"],
+        ["topic", "echo", "/clock", "--count", "0"],
+        ["topic", "hz", "/clock", "--window", "0"],
+        ["topic", "list", "--timeout", "-1"],
+        ["node", "info", "/bad-name"],
+        ["topic"],
+        ["topic", "list", "--bogus"],
+    ]
     for result in binform_all(*bad):
         assert result.returncode == 2, (result.args, result.returncode, result.stderr)
         assert "error" in result.stderr and "Traceback" not in result.stderr, result.stderr

@@ -2,14 +2,13 @@
 
 import numpy as np
 import pytest
+from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
+from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from binform_common import wire
-
-from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped  # noqa: E402
-from nav_msgs.msg import Odometry  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String  # noqa: E402
 
 SEC, NSEC = 1234, 567_000_000
 
@@ -34,8 +33,9 @@ def test_twist_and_wrench_stamped():
     codec = wire.twist_stamped("world")
     msg = deserialize_message(codec.encode(SEC, NSEC, (1.5, 2.5, 0, 0, 0, -3)), TwistStamped)
     assert (msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z) == (1.5, 2.5, -3.0)
-    w = deserialize_message(wire.wrench_stamped("world").encode(SEC, NSEC, (7, 8, 9, 0, 0, 0)),
-                            WrenchStamped)
+    w = deserialize_message(
+        wire.wrench_stamped("world").encode(SEC, NSEC, (7, 8, 9, 0, 0, 0)), WrenchStamped
+    )
     assert (w.wrench.force.x, w.wrench.force.z, w.header.frame_id) == (7.0, 9.0, "world")
     assert codec.decode(serialize_message(msg))[2][:2] == (1.5, 2.5)
 
@@ -48,7 +48,7 @@ def test_odometry():
     assert (msg.pose.pose.position.x, msg.pose.pose.position.y) == (0.5, -0.5)
     assert msg.pose.pose.orientation.w == 1.0 and msg.twist.twist.linear.y == 2.0
     assert len(serialize_message(msg)) == len(data)
-    position = data[codec.position_offset:codec.position_offset + 24]
+    position = data[codec.position_offset : codec.position_offset + 24]
     assert np.frombuffer(position, "<f8").tolist() == [0.5, -0.5, 0.0]
     assert codec.decode_position(serialize_message(msg)) == (SEC, NSEC, (0.5, -0.5, 0.0))
 
@@ -59,19 +59,24 @@ def test_float64_multi_array():
     assert [d.label for d in msg.layout.dim] == ["stamp", "eta", "theta"]
     assert [d.size for d in msg.layout.dim] == [1, 2, 3] and list(msg.data) == [1.5, 1, 2, 3, 4, 5]
     ref = Float64MultiArray(data=[0.25] * 6)
-    ref.layout.dim = [MultiArrayDimension(label=lab, size=s, stride=s)
-                      for lab, s in zip(["stamp", "eta", "theta"], [1, 2, 3])]
+    ref.layout.dim = [
+        MultiArrayDimension(label=lab, size=s, stride=s)
+        for lab, s in zip(["stamp", "eta", "theta"], [1, 2, 3])
+    ]
     assert codec.decode(serialize_message(ref)) == (0.25,) * 6
 
 
-@pytest.mark.parametrize("labels", [["eta", "stamp"], ["eta", "theta", "xi_hat", "stamp"],
-                                    ["theta_long_label", "x", "stamp"]])
+@pytest.mark.parametrize(
+    "labels",
+    [["eta", "stamp"], ["eta", "theta", "xi_hat", "stamp"], ["theta_long_label", "x", "stamp"]],
+)
 def test_array_layout_reads_what_rclpy_writes(labels):
     """The bag reader unpacks controller states by the labels the message carries."""
     sizes = list(range(2, 2 + len(labels)))
     ref = Float64MultiArray(data=[float(v) for v in range(sum(sizes))])
-    ref.layout.dim = [MultiArrayDimension(label=lab, size=s, stride=s)
-                      for lab, s in zip(labels, sizes)]
+    ref.layout.dim = [
+        MultiArrayDimension(label=lab, size=s, stride=s) for lab, s in zip(labels, sizes)
+    ]
     data = serialize_message(ref)
     got_labels, got_sizes, start = wire.array_layout(data)
     assert (got_labels, got_sizes) == (labels, sizes)
@@ -82,6 +87,6 @@ def test_array_layout_reads_what_rclpy_writes(labels):
 def test_string_message(text):
     data = wire.string_message(text)
     unpadded = serialize_message(String(data=text))
-    assert data[:len(unpadded)] == unpadded and set(data[len(unpadded):]) <= {0}
+    assert data[: len(unpadded)] == unpadded and set(data[len(unpadded) :]) <= {0}
     assert len(data) % 4 == 0 and len(data) - len(unpadded) < 4
     assert deserialize_message(data, String).data == text

@@ -19,9 +19,9 @@ import yaml
 
 from binform_sim.analysis.compare import compare_runs
 from binform_sim.analysis.figures import envelope, upper_envelope
+from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.analysis.report import analyze_run
 from binform_sim.cli import main
-from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,15 +30,28 @@ DURATION = 5.0
 
 EXPECTED = {
     "a_leader_only": {"trajectories", "switching", "velocities", "formation_error"},
-    "b_case1_constant_disturbance": {"trajectories", "switching", "velocities", "disturbance",
-                                     "formation_error"},
+    "b_case1_constant_disturbance": {
+        "trajectories",
+        "switching",
+        "velocities",
+        "disturbance",
+        "formation_error",
+    },
     "c_case2_harmonic_tree": {"trajectories", "switching", "disturbance", "formation_error"},
-    "d_sec5_observer": {"trajectories", "switching", "velocities", "disturbance",
-                        "formation_error"},
+    "d_sec5_observer": {
+        "trajectories",
+        "switching",
+        "velocities",
+        "disturbance",
+        "formation_error",
+    },
 }
-PAPER_FIGURE = {"a_leader_only": "Fig. 2 [fig:f3]", "b_case1_constant_disturbance":
-                "Fig. 5 [fig:f8]", "c_case2_harmonic_tree": "Fig. 7 [fig:f11]",
-                "d_sec5_observer": "Fig. 9 [fig:f13]"}
+PAPER_FIGURE = {
+    "a_leader_only": "Fig. 2 [fig:f3]",
+    "b_case1_constant_disturbance": "Fig. 5 [fig:f8]",
+    "c_case2_harmonic_tree": "Fig. 7 [fig:f11]",
+    "d_sec5_observer": "Fig. 9 [fig:f13]",
+}
 
 
 @pytest.fixture(scope="module")
@@ -125,8 +138,9 @@ def test_claims_follow_the_numbers(runs: dict[str, Path], name: str) -> None:
             assert c["met"] == (c["ratio"] <= metrics["thresholds"]["rel_converged"])
 
 
-def test_reanalysis_with_another_tolerance_rewrites_everything(runs: dict[str, Path],
-                                                                tmp_path: Path) -> None:
+def test_reanalysis_with_another_tolerance_rewrites_everything(
+    runs: dict[str, Path], tmp_path: Path
+) -> None:
     src = runs["a_leader_only"]
     run = tmp_path / "a"
     run.mkdir()
@@ -139,14 +153,14 @@ def test_reanalysis_with_another_tolerance_rewrites_everything(runs: dict[str, P
     assert metrics["run"] is None  # no run.json and no earlier metrics.json here
 
 
-def test_compare_has_one_row_per_run_and_an_overlay(runs: dict[str, Path],
-                                                    tmp_path: Path) -> None:
+def test_compare_has_one_row_per_run_and_an_overlay(runs: dict[str, Path], tmp_path: Path) -> None:
     dirs = list(runs.values())
     result = compare_runs(dirs, tmp_path / "cmp")
     assert [r["run"] for r in result.rows] == [d.name for d in dirs]
     for row, d in zip(result.rows, dirs):
         assert row["tail_max_z"] == pytest.approx(
-            json.loads((d / "metrics.json").read_text())["formation_error"]["tail_max"])
+            json.loads((d / "metrics.json").read_text())["formation_error"]["tail_max"]
+        )
     lines = result.markdown.strip().splitlines()
     assert len(lines) == 2 + len(dirs) and all(d.name in result.markdown for d in dirs)
     csv_lines = (tmp_path / "cmp" / "compare.csv").read_text().strip().splitlines()
@@ -155,16 +169,18 @@ def test_compare_has_one_row_per_run_and_an_overlay(runs: dict[str, Path],
     _png_ok(tmp_path / "cmp" / "formation_error_overlay.png")
 
 
-def test_cli_compare_prints_the_table(runs: dict[str, Path],
-                                      capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_compare_prints_the_table(
+    runs: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
     a, b = runs["a_leader_only"], runs["d_sec5_observer"]
     assert main(["compare", str(a), str(b)]) == 0
     out = capsys.readouterr().out
     assert "a_leader_only" in out and "d_sec5_observer" in out and "tail max" in out
 
 
-def test_cli_analyze_names_what_is_missing(tmp_path: Path,
-                                           capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_analyze_names_what_is_missing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["analyze", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "bag" in err and "trajectory.npz" in err
@@ -174,8 +190,9 @@ def test_cli_analyze_names_what_is_missing(tmp_path: Path,
     assert main(["compare", str(tmp_path / "nowhere")]) == 2
 
 
-def test_cli_analyze_writes_the_report(runs: dict[str, Path], tmp_path: Path,
-                                       capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_analyze_writes_the_report(
+    runs: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     src = runs["c_case2_harmonic_tree"]
     run = tmp_path / "c"
     run.mkdir()
@@ -188,10 +205,13 @@ def test_cli_analyze_writes_the_report(runs: dict[str, Path], tmp_path: Path,
 
 
 def test_validate_does_not_import_matplotlib() -> None:
-    code = ("import sys; from binform_sim.cli import build_parser; build_parser(); "
-            "print('matplotlib' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.strip()
+    code = (
+        "import sys; from binform_sim.cli import build_parser; build_parser(); "
+        "print('matplotlib' in sys.modules)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert out == "False"
 
 

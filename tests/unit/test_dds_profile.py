@@ -7,8 +7,13 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from binform_sim.run.dds_profile import (ANNOUNCEMENT_PERIOD_NS, HEARTBEAT_PERIOD_NS, PROFILES_ENV,
-                                     write_profiles)
+
+from binform_sim.run.dds_profile import (
+    ANNOUNCEMENT_PERIOD_NS,
+    HEARTBEAT_PERIOD_NS,
+    PROFILES_ENV,
+    write_profiles,
+)
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.launcher import stall_seconds
 from binform_sim.run.plan import RunOptions
@@ -18,7 +23,8 @@ NS = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 
 def nanoseconds(element: ET.Element) -> int:
     return int(element.findtext("p:sec", namespaces=NS)) * 10**9 + int(
-        element.findtext("p:nanosec", namespaces=NS))
+        element.findtext("p:nanosec", namespaces=NS)
+    )
 
 
 def test_profile_sets_a_short_heartbeat_on_every_writer(tmp_path: Path) -> None:
@@ -36,27 +42,36 @@ def test_profile_announces_participants_often(tmp_path: Path) -> None:
     root = ET.parse(write_profiles(tmp_path / "profiles.xml")).getroot()
     participant = root.find("p:participant", NS)
     assert participant is not None and participant.get("is_default_profile") == "true"
-    period = nanoseconds(participant.find(
-        "p:rtps/p:builtin/p:discovery_config/p:leaseAnnouncement", NS))
+    period = nanoseconds(
+        participant.find("p:rtps/p:builtin/p:discovery_config/p:leaseAnnouncement", NS)
+    )
     assert period == ANNOUNCEMENT_PERIOD_NS and period <= 1_000_000_000  # << Fast DDS's 3 s
 
 
-def test_nodes_load_the_profile_unless_the_user_has_one(tmp_path: Path,
-                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+def test_nodes_load_the_profile_unless_the_user_has_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     profiles = tmp_path / "profiles.xml"
     monkeypatch.delenv(PROFILES_ENV, raising=False)
     env = ros_environment(7, RunOptions(out=tmp_path), profiles)
     assert env[PROFILES_ENV] == str(profiles) and env["ROS_DOMAIN_ID"] == "7"
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     monkeypatch.setenv(PROFILES_ENV, "/home/me/my_profiles.xml")
-    assert ros_environment(7, RunOptions(out=tmp_path), profiles)[PROFILES_ENV] == \
-        "/home/me/my_profiles.xml"
+    assert (
+        ros_environment(7, RunOptions(out=tmp_path), profiles)[PROFILES_ENV]
+        == "/home/me/my_profiles.xml"
+    )
 
 
 def test_stall_lines_are_read_back_by_the_launcher() -> None:
     """The lockstep node's stall log line (binform_common.ros.lockstep) and the launcher's parser
     agree: run.json's stalls_s is built from these."""
     assert stall_seconds("[WARN] [1797148891.6] [agent_1]: stall: resumed after 1.97 s") == 1.97
-    assert stall_seconds("[WARN] [1797148890.6] [agent_1]: stall: no progress for 1 s, "
-                         "waiting for step 109: /edge_1/sign") is None
+    assert (
+        stall_seconds(
+            "[WARN] [1797148890.6] [agent_1]: stall: no progress for 1 s, "
+            "waiting for step 109: /edge_1/sign"
+        )
+        is None
+    )
     assert stall_seconds("progress 82 20001") is None

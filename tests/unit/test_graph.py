@@ -2,15 +2,27 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from binform_sim.scenario.graph import (components, edges_from_incidence, formation_from_offsets,
-                               fundamental_cycles, incidence_matrix, is_tree, short_cycles)
+from binform_sim.scenario.graph import (
+    components,
+    edges_from_incidence,
+    formation_from_offsets,
+    fundamental_cycles,
+    incidence_matrix,
+    is_tree,
+    short_cycles,
+)
 
 PAPER_EDGES = [(2, 1), (3, 2), (4, 2), (4, 3), (5, 3), (5, 4)]
-PAPER_B = np.array([[-1, 0, 0, 0, 0, 0],
-                    [+1, -1, -1, 0, 0, 0],
-                    [0, +1, 0, -1, -1, 0],
-                    [0, 0, +1, +1, 0, -1],
-                    [0, 0, 0, 0, +1, +1]], dtype=float)
+PAPER_B = np.array(
+    [
+        [-1, 0, 0, 0, 0, 0],
+        [+1, -1, -1, 0, 0, 0],
+        [0, +1, 0, -1, -1, 0],
+        [0, 0, +1, +1, 0, -1],
+        [0, 0, 0, 0, +1, +1],
+    ],
+    dtype=float,
+)
 
 
 def test_paper_incidence_matrix_round_trips():

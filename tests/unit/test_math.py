@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from binform_agent.controller import AgentController, AgentState
-from binform_common.discretize import ZeroOrderHold, expm
 from binform_agent.formation import formation_input
 from binform_agent.rejection import ObserverRejection
+from binform_common.discretize import ZeroOrderHold, expm
+from binform_common.exosystem import Exosystem
 from binform_common.plant_model import PlantModel
 from binform_sensor.quantizer import binary_sign, edge_signs
-from binform_common.exosystem import Exosystem
 from binform_sim.plant.dynamics import AgentPlant
 from binform_sim.scenario import load_scenario
 from conftest import PAPER
@@ -37,8 +37,7 @@ def test_formation_input_is_minus_b_times_signs():
 def test_expm_matches_rotation_and_scalar_exponential():
     w = 2.0
     rot = expm(np.array([[0.0, w], [-w, 0.0]]) * 0.7)
-    assert np.allclose(rot, [[np.cos(1.4), np.sin(1.4)], [-np.sin(1.4), np.cos(1.4)]],
-                       atol=1e-14)
+    assert np.allclose(rot, [[np.cos(1.4), np.sin(1.4)], [-np.sin(1.4), np.cos(1.4)]], atol=1e-14)
     assert np.isclose(expm(np.array([[-30.0]]))[0, 0], np.exp(-30.0), rtol=1e-12)
 
 
@@ -51,17 +50,22 @@ def test_zero_order_hold_is_exact_for_a_held_input():
 
 
 def test_linear_plant_exact_map_agrees_with_rk4_of_the_cubic_family_at_c0():
-    dist = Exosystem(phi=np.array([[0.0, 2.0], [-2.0, 0.0]]), gamma=np.array([[0.5, 0.5]]),
-                       w0=np.array([0.1, 0.1]))
+    dist = Exosystem(
+        phi=np.array([[0.0, 2.0], [-2.0, 0.0]]),
+        gamma=np.array([[0.5, 0.5]]),
+        w0=np.array([0.1, 0.1]),
+    )
     exact = AgentPlant(PlantModel("linear", a=3.0, b=2.0), p=1, dt=1e-2, disturbance=dist)
-    rk4 = AgentPlant(PlantModel("cubic", a=3.0, b=2.0, c=0.0), p=1, dt=1e-2, disturbance=dist,
-                     substeps=20)
+    rk4 = AgentPlant(
+        PlantModel("cubic", a=3.0, b=2.0, c=0.0), p=1, dt=1e-2, disturbance=dist, substeps=20
+    )
     s1 = s2 = exact.initial_state(np.array([1.0]), np.array([0.5]))
     for _ in range(100):
         s1 = exact.step(s1, np.array([1.0]), np.array([0.3]))
         s2 = rk4.step(s2, np.array([1.0]), np.array([0.3]))
-    assert np.allclose(np.concatenate([s1.x, s1.xi, s1.w]),
-                       np.concatenate([s2.x, s2.xi, s2.w]), atol=1e-10)
+    assert np.allclose(
+        np.concatenate([s1.x, s1.xi, s1.w]), np.concatenate([s2.x, s2.xi, s2.w]), atol=1e-10
+    )
 
 
 def _controller(name: str, agent: int) -> AgentController:
@@ -96,8 +100,11 @@ def test_disturbance_internal_model_uses_measured_velocity_error():
     cmd = ctrl.command(state, np.ones((3, 2)))
     assert np.array_equal(cmd.u, cmd.u_hat - np.array([1.0, 2.0]))
     y = np.array([0.5, -0.25])
-    assert np.allclose(ctrl.advance(state, y, cmd).rejection["theta"],
-                       [1.0 + 1e-3 * 0.5, 2.0 - 1e-3 * 0.25], atol=1e-15)
+    assert np.allclose(
+        ctrl.advance(state, y, cmd).rejection["theta"],
+        [1.0 + 1e-3 * 0.5, 2.0 - 1e-3 * 0.25],
+        atol=1e-15,
+    )
     assert ctrl.config.state_layout() == (("eta", 2), ("theta", 2))
 
 
@@ -115,8 +122,9 @@ def _observer_error_history(printed_erratum: bool, seconds: float = 60.0) -> lis
     for _ in range(int(seconds / s.dt)):
         cmd = ctrl.command(state, signs)
         fed = cmd.u + 2 * cmd.d_hat if printed_erratum else cmd.u
-        state = ctrl.advance(state, ps.xi, type(cmd)(u=fed, v_r=cmd.v_r, u_hat=cmd.u_hat,
-                                                     d_hat=cmd.d_hat))
+        state = ctrl.advance(
+            state, ps.xi, type(cmd)(u=fed, v_r=cmd.v_r, u_hat=cmd.u_hat, d_hat=cmd.d_hat)
+        )
         ps = plant.step(ps, cmd.u, cmd.v_r)
         xi_hat, theta = state.rejection["xi_hat"], state.rejection["theta"]
         errors.append(float(np.linalg.norm(np.concatenate([ps.xi - xi_hat, theta - ps.w]))))

@@ -24,10 +24,10 @@ from binform_sim.scenario import load_scenario, parse_scenario
 from conftest import PAPER, PAPER_RUNS
 
 CONVERGENT = {  # what each run's result proves converges (besides z~)
-    "a_leader_only": ["xi", "eta_error"],                                  # Prop. 2
-    "b_case1_constant_disturbance": ["xi", "eta_error", "theta_error"],    # Cor. 1
-    "c_case2_harmonic_tree": ["xi"],                                       # Cor. 2
-    "d_sec5_observer": ["xi", "eta_error", "theta_error", "xi_error"],     # Prop. of Sec. 5
+    "a_leader_only": ["xi", "eta_error"],  # Prop. 2
+    "b_case1_constant_disturbance": ["xi", "eta_error", "theta_error"],  # Cor. 1
+    "c_case2_harmonic_tree": ["xi"],  # Cor. 2
+    "d_sec5_observer": ["xi", "eta_error", "theta_error", "xi_error"],  # Prop. of Sec. 5
 }
 _cache: dict[str, dict] = {}
 
@@ -71,30 +71,52 @@ def test_sign_of_z1_keeps_switching_in_the_band():
 def test_formation_band_is_first_order_in_dt():
     base = load_scenario(PAPER / "a_leader_only.yaml")
     steps = [4e-3, 2e-3, 1e-3]
-    bands = [compute_metrics(run_reference(dataclasses.replace(base, dt=dt)))
-             ["formation_error"]["tail_max"] for dt in steps]
+    bands = [
+        compute_metrics(run_reference(dataclasses.replace(base, dt=dt)))["formation_error"][
+            "tail_max"
+        ]
+        for dt in steps
+    ]
     slope = np.polyfit(np.log(steps), np.log(bands), 1)[0]
     assert 0.7 <= slope <= 1.3, (bands, slope)
 
 
 def triangle_case_i(known_to: str) -> dict:
     """3 agents in R^3, constant v* and constant disturbances (Case I's data)."""
-    velocity = {"known_to": known_to, "Phi": {"zeros": [3, 3]}, "Gamma": {"eye": 3},
-                "G": {"eye": 3}, "w0": [1, 1, 0.5], "eta0": 0}
+    velocity = {
+        "known_to": known_to,
+        "Phi": {"zeros": [3, 3]},
+        "Gamma": {"eye": 3},
+        "G": {"eye": 3},
+        "w0": [1, 1, 0.5],
+        "eta0": 0,
+    }
     if known_to == "leader":
         velocity["leader"] = 1
-    return {"name": f"triangle_{known_to}", "dimension": 3, "agents": 3,
-            "graph": {"edges": [[2, 1], [3, 2], [1, 3]]},
-            "formation": {"positions": [[0, 0, 0], [2, 0, 0], [1, "sqrt(3)", 0.5]]},
-            "initial": {"x": [[0.5, -0.5, 0.2], [0.5, 1, -0.3], [1, 0.5, 0.7]], "xi": 0},
-            "plant": {"model": "linear", "a": 1, "b": 1}, "reference_velocity": velocity,
-            "disturbance": {"Phi": {"zeros": [3, 3]}, "Gamma": {"eye": 3}, "G": {"eye": 3},
-                            "theta0": 0, "per_agent": {1: {"w0": [0.5, -0.8, 0.3]},
-                                                       2: {"w0": [0.9, 0.2, -0.6]},
-                                                       3: {"w0": [-0.4, 0.7, 1.0]}}},
-            "controller": {"variant": "internal_model"},
-            "validation": {"require_guarantee": False},
-            "time": {"dt": 0.002, "duration": 40}}
+    return {
+        "name": f"triangle_{known_to}",
+        "dimension": 3,
+        "agents": 3,
+        "graph": {"edges": [[2, 1], [3, 2], [1, 3]]},
+        "formation": {"positions": [[0, 0, 0], [2, 0, 0], [1, "sqrt(3)", 0.5]]},
+        "initial": {"x": [[0.5, -0.5, 0.2], [0.5, 1, -0.3], [1, 0.5, 0.7]], "xi": 0},
+        "plant": {"model": "linear", "a": 1, "b": 1},
+        "reference_velocity": velocity,
+        "disturbance": {
+            "Phi": {"zeros": [3, 3]},
+            "Gamma": {"eye": 3},
+            "G": {"eye": 3},
+            "theta0": 0,
+            "per_agent": {
+                1: {"w0": [0.5, -0.8, 0.3]},
+                2: {"w0": [0.9, 0.2, -0.6]},
+                3: {"w0": [-0.4, 0.7, 1.0]},
+            },
+        },
+        "controller": {"variant": "internal_model"},
+        "validation": {"require_guarantee": False},
+        "time": {"dt": 0.002, "duration": 40},
+    }
 
 
 def test_case_i_needs_the_followers_velocity_model():

@@ -26,6 +26,7 @@ def _through_yaml(flat: dict, name: str) -> dict:
                 walk(f"{prefix}{key}.", value)
             else:
                 out[f"{prefix}{key}"] = value
+
     walk("", doc)
     return out
 
@@ -35,8 +36,7 @@ def test_agent_parameters_round_trip_exactly(name):
     s = load_scenario(PAPER / f"{name}.yaml")
     for i in range(1, s.n + 1):
         flat = agent_params.to_parameters(s.agent_config(i))
-        again = agent_params.to_parameters(agent_params.from_parameters(_through_yaml(flat,
-                                                                                   "a")))
+        again = agent_params.to_parameters(agent_params.from_parameters(_through_yaml(flat, "a")))
         assert again == flat
 
 
@@ -52,11 +52,13 @@ def test_agent_parameters_hold_nothing_about_others():
 
 def test_sensor_and_plant_parameters_round_trip_exactly():
     s = load_scenario(PAPER / "d_sec5_observer.yaml")
-    sensor = sensor_params.from_parameters(_through_yaml(
-        sensor_params.to_parameters(s.sensor_config()), "s"))
+    sensor = sensor_params.from_parameters(
+        _through_yaml(sensor_params.to_parameters(s.sensor_config()), "s")
+    )
     assert np.array_equal(sensor.z_star, s.z_star) and sensor.heads == (2, 3, 4, 4, 5, 5)
-    plant = plant_parameters.from_parameters(_through_yaml(
-        plant_parameters.to_parameters(s.plant_config()), "p"))
+    plant = plant_parameters.from_parameters(
+        _through_yaml(plant_parameters.to_parameters(s.plant_config()), "p")
+    )
     assert np.array_equal(plant.x0, s.x0)
     assert np.array_equal(plant.disturbances[4].phi, s.disturbances[4].exosystem.phi)
     assert plant.models[0].a == 30.0 and plant.models[0].b == 10.0
@@ -66,9 +68,11 @@ def test_nest_builds_the_ros_parameters_tree():
     assert nest({"a.b": 1, "a.c": 2, "d": 3}) == {"a": {"b": 1, "c": 2}, "d": 3}
 
 
-PLANT_KNOWS = re.compile(r"(dt|steps|agents|x0(_shape)?|xi0(_shape)?|peers|max_lead|timeout_s|"
-                         r"startup_timeout_s|recorded|use_sim_time|agent_\d+\.(family|a|b|c|"
-                         r"disturbance\.(phi|gamma|w0)(_shape)?))")
+PLANT_KNOWS = re.compile(
+    r"(dt|steps|agents|x0(_shape)?|xi0(_shape)?|peers|max_lead|timeout_s|"
+    r"startup_timeout_s|recorded|use_sim_time|agent_\d+\.(family|a|b|c|"
+    r"disturbance\.(phi|gamma|w0)(_shape)?))"
+)
 
 
 @pytest.mark.parametrize("name", PAPER_RUNS)
@@ -78,6 +82,9 @@ def test_plant_parameters_are_dynamics_initial_state_and_disturbances_only(name,
     nodes = node_parameters(load_scenario(path), RunOptions(out=tmp_path), path.read_text())
     unknown = [key for key in nodes["plant_sim"] if not PLANT_KNOWS.fullmatch(key)]
     assert not unknown, f"plant_sim must not know {unknown}"
-    z_star_keys = {node for node, params in nodes.items()
-                   if any("z_star" in key or key == "scenario_yaml" for key in params)}
+    z_star_keys = {
+        node
+        for node, params in nodes.items()
+        if any("z_star" in key or key == "scenario_yaml" for key in params)
+    }
     assert z_star_keys == {"coarse_sensor", "recorder"}  # the recorder writes it into the bag

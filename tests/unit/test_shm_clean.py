@@ -27,8 +27,12 @@ def shm_files():
 
 
 def clean(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "binform_sim.cli", "shm", "clean", *args],
-                          capture_output=True, text=True, check=False)
+    return subprocess.run(
+        [sys.executable, "-m", "binform_sim.cli", "shm", "clean", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
 
 
 def test_shm_clean_removes_only_files_nobody_holds(shm_files):

@@ -10,8 +10,8 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from binform_sim.scenario.graph import formation_from_offsets
 from binform_sim.scenario import ScenarioError, load_scenario, parse_scenario
+from binform_sim.scenario.graph import formation_from_offsets
 from conftest import PAPER, PAPER_RUNS
 
 
@@ -67,8 +67,12 @@ def test_case_ii_without_a_tree_is_refused():
 
 def test_non_skew_phi_is_refused():
     doc = paper("c_case2_harmonic_tree")
-    doc["disturbance"]["per_agent"][2]["Phi"] = [[0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1],
-                                                  [0, 0, -1, 0]]
+    doc["disturbance"]["per_agent"][2]["Phi"] = [
+        [0, 1, 0, 0],
+        [1, 0, 0, 0],
+        [0, 0, 0, 1],
+        [0, 0, -1, 0],
+    ]
     text = " ".join(problems_of(doc))
     assert "disturbance (agent 2).Phi: is not skew-symmetric" in text
 
@@ -83,8 +87,7 @@ def test_unobservable_pair_is_refused():
 def test_g_must_equal_gamma_transpose_for_prop_2():
     doc = paper("a_leader_only")
     doc["reference_velocity"]["G"] = [[2, 0], [0, 1]]
-    assert any(p.startswith("reference_velocity.G: differs from Gamma^T") for p in
-               problems_of(doc))
+    assert any(p.startswith("reference_velocity.G: differs from Gamma^T") for p in problems_of(doc))
 
 
 def test_leader_only_without_leader_is_refused():
@@ -136,14 +139,23 @@ def test_malformed_yaml_is_refused_with_line(tmp_path):
 
 
 def test_cli_validate_exit_codes(tmp_path):
-    good = subprocess.run([sys.executable, "-m", "binform_sim.cli", "validate",
-                           str(PAPER / "a_leader_only.yaml")], capture_output=True, text=True)
+    good = subprocess.run(
+        [sys.executable, "-m", "binform_sim.cli", "validate", str(PAPER / "a_leader_only.yaml")],
+        capture_output=True,
+        text=True,
+    )
     assert good.returncode == 0 and good.stdout.startswith("ok:")
-    bad = subprocess.run([sys.executable, "-m", "binform_sim.cli", "validate",
-                          str(PAPER / "printed_z_star.yaml")], capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, "-m", "binform_sim.cli", "validate", str(PAPER / "printed_z_star.yaml")],
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 2 and "cycle 2-3-4" in bad.stderr
-    missing = subprocess.run([sys.executable, "-m", "binform_sim.cli", "validate",
-                              str(tmp_path / "none.yaml")], capture_output=True, text=True)
+    missing = subprocess.run(
+        [sys.executable, "-m", "binform_sim.cli", "validate", str(tmp_path / "none.yaml")],
+        capture_output=True,
+        text=True,
+    )
     assert missing.returncode == 2 and "does not exist" in missing.stderr
 
 
@@ -160,8 +172,9 @@ def _random_graph_doc(n, edges, z_star):
 def random_formations(draw):
     n = draw(st.integers(3, 8))
     edges = [(node, draw(st.integers(1, node - 1))) for node in range(2, n + 1)]
-    for a, b in draw(st.lists(st.tuples(st.integers(1, n), st.integers(1, n)), min_size=1,
-                              max_size=6)):
+    for a, b in draw(
+        st.lists(st.tuples(st.integers(1, n), st.integers(1, n)), min_size=1, max_size=6)
+    ):
         if a != b and (a, b) not in edges and (b, a) not in edges:
             edges.append((a, b))
     seed = draw(st.integers(0, 2**32 - 1))
@@ -181,11 +194,18 @@ def test_realisable_z_star_always_passes(case):
 def test_perturbation_off_the_range_always_fails(case):
     n, edges, rng = case
     if len(edges) == n - 1:  # a tree: every z* is realisable
-        edges.append(next((a, b) for a in range(1, n + 1) for b in range(1, n + 1)
-                          if a != b and (a, b) not in edges and (b, a) not in edges))
+        edges.append(
+            next(
+                (a, b)
+                for a in range(1, n + 1)
+                for b in range(1, n + 1)
+                if a != b and (a, b) not in edges and (b, a) not in edges
+            )
+        )
     z_star = formation_from_offsets(edges, rng.uniform(-5, 5, size=(n, 2)))
     # Project a random direction onto the orthogonal complement of range(B^T): the cycle space.
     from binform_sim.scenario.graph import incidence_matrix
+
     b = incidence_matrix(n, edges)
     direction = rng.normal(size=(len(edges), 2))
     direction -= b.T @ np.linalg.lstsq(b.T, direction, rcond=None)[0]

@@ -12,8 +12,9 @@ def test_expressions_evaluate_like_python_math():
     assert values.scalar(3) == 3.0
 
 
-@pytest.mark.parametrize("text", ["__import__('os')", "open('x')", "2 +", "sqrt(-1)", "1/0",
-                                  "True"])
+@pytest.mark.parametrize(
+    "text", ["__import__('os')", "open('x')", "2 +", "sqrt(-1)", "1/0", "True"]
+)
 def test_anything_but_arithmetic_is_refused(text):
     with pytest.raises(ValueError):
         values.scalar(text)

@@ -65,8 +65,8 @@ class AgentConfig:
 class AgentState:
     """The controller states held by agent i."""
 
-    velocity: Array              # w (an exosystem copy) or eta (a follower's internal model)
-    rejection: RejectionState    # theta (and xi^) of the disturbance rejection
+    velocity: Array  # w (an exosystem copy) or eta (a follower's internal model)
+    rejection: RejectionState  # theta (and xi^) of the disturbance rejection
 
     def labelled(self, follower: bool) -> dict[str, Array]:
         """The estimates by label, as :meth:`AgentConfig.state_layout` lists them."""
@@ -107,8 +107,9 @@ class AgentController:
         u_hat = formation_input(self._incidence, signs)
         d_hat = self.config.rejection.estimate(state.rejection)
         u = u_hat - d_hat if d_hat is not None else u_hat
-        return Command(u=u, v_r=self.config.velocity.gamma @ state.velocity, u_hat=u_hat,
-                       d_hat=d_hat)
+        return Command(
+            u=u, v_r=self.config.velocity.gamma @ state.velocity, u_hat=u_hat, d_hat=d_hat
+        )
 
     def advance(self, state: AgentState, y: Array, command: Command) -> AgentState:
         """Controller state at k+1 from the state, measurement y_k and commands at k."""
@@ -116,5 +117,6 @@ class AgentController:
             velocity = self._velocity.step(state.velocity, command.u_hat)
         else:
             velocity = self._velocity.ad @ state.velocity
-        return AgentState(velocity=velocity,
-                          rejection=self._rejection_step(state.rejection, y, command.u))
+        return AgentState(
+            velocity=velocity, rejection=self._rejection_step(state.rejection, y, command.u)
+        )

@@ -37,14 +37,19 @@ class AgentNode(LockstepNode):
         self._force = self.publisher(WrenchStamped, topics.force(i), 1 + recorder)
         labels, sizes = zip(*cfg.state_layout()) if cfg.state_layout() else ((), ())
         self._follower = cfg.is_follower
-        self._state_codec = (wire.Float64ArrayCodec([*labels, "stamp"], [*sizes, 1])
-                             if labels else None)
-        self._state = (self.publisher(Float64MultiArray, topics.controller_state(i), recorder)
-                       if labels else None)
+        self._state_codec = (
+            wire.Float64ArrayCodec([*labels, "stamp"], [*sizes, 1]) if labels else None
+        )
+        self._state = (
+            self.publisher(Float64MultiArray, topics.controller_state(i), recorder)
+            if labels
+            else None
+        )
 
         def decode(data: bytes) -> tuple[int, int, Any]:
             sec, nanosec, values = vector.decode(data)
             return sec, nanosec, values[:p]
+
         for edge in cfg.edges:
             self.step_input(Vector3Stamped, topics.edge_sign(edge), decode)
         self.step_input(Vector3Stamped, topics.velocity_error(i), decode)
@@ -59,8 +64,9 @@ class AgentNode(LockstepNode):
         self._force.publish(self._twist.encode(sec, nanosec, (*cmd.u, *self._pad)))
         if self._state is not None and self._state_codec is not None:
             parts = self.state.labelled(self._follower).values()
-            self._state.publish(self._state_codec.encode(
-                (*np.concatenate(list(parts)), sec + nanosec * 1e-9)))
+            self._state.publish(
+                self._state_codec.encode((*np.concatenate(list(parts)), sec + nanosec * 1e-9))
+            )
         self.state = self.controller.advance(self.state, y, cmd)
 
 

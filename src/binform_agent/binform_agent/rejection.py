@@ -114,17 +114,20 @@ class ObserverRejection:
         p, r = self.model.gamma.shape
         g, model = self.plant.g, self.model
         a = np.block([[-self.h, g * model.gamma], [-model.g, model.phi]])
-        b = np.block([[np.eye(p), self.h, g * np.eye(p)],
-                      [np.zeros((r, p)), model.g, np.zeros((r, p))]])
+        b = np.block(
+            [[np.eye(p), self.h, g * np.eye(p)], [np.zeros((r, p)), model.g, np.zeros((r, p))]]
+        )
         return ZeroOrderHold.of(a, b, dt)
 
     def discretize(self, dt: float) -> RejectionStep:
         zoh, f, p = self.joint_map(dt), self.plant.f, self.p
 
         def step(state: RejectionState, y: Array, u: Array) -> RejectionState:
-            joint = zoh.step(np.concatenate([state["xi_hat"], state["theta"]]),
-                             np.concatenate([f(y), y, u]))
+            joint = zoh.step(
+                np.concatenate([state["xi_hat"], state["theta"]]), np.concatenate([f(y), y, u])
+            )
             return {"theta": joint[p:], "xi_hat": joint[:p]}
+
         return step
 
 

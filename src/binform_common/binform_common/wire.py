@@ -103,8 +103,9 @@ class StampedDoublesCodec:
 
     def decode(self, data: bytes | memoryview) -> tuple[int, int, tuple[float, ...]]:
         if len(data) != self._s.size:
-            raise ValueError(f"expected {self._s.size} bytes (frame_id {self.frame_id!r}), "
-                             f"got {len(data)}")
+            raise ValueError(
+                f"expected {self._s.size} bytes (frame_id {self.frame_id!r}), got {len(data)}"
+            )
         fields = self._s.unpack(data)
         return fields[1], fields[2], fields[5:]
 
@@ -132,11 +133,28 @@ class OdometryCodec:
         self._strings = _strings(frame_id, child_frame_id)
         self._position = self._s.size - 8 * (7 + 36 + 6 + 36)
 
-    def encode(self, sec: int, nanosec: int, position: Sequence[float],
-               velocity: Sequence[float]) -> bytes:
+    def encode(
+        self, sec: int, nanosec: int, position: Sequence[float], velocity: Sequence[float]
+    ) -> bytes:
         f, c = self._strings[:2], self._strings[2:]
-        return self._s.pack(ENCAPSULATION, sec, nanosec, *f, *c, *position, 0.0, 0.0, 0.0, 1.0,
-                            *self._ZERO36, *velocity, 0.0, 0.0, 0.0, *self._ZERO36)
+        return self._s.pack(
+            ENCAPSULATION,
+            sec,
+            nanosec,
+            *f,
+            *c,
+            *position,
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+            *self._ZERO36,
+            *velocity,
+            0.0,
+            0.0,
+            0.0,
+            *self._ZERO36,
+        )
 
     def decode_position(self, data: bytes | memoryview) -> tuple[int, int, tuple[float, ...]]:
         """(sec, nanosec, (x, y, z)) without unpacking the covariances."""
@@ -169,7 +187,7 @@ class Float64ArrayCodec:
         return self._s.pack(ENCAPSULATION, *self._prefix, *values)
 
     def decode(self, data: bytes | memoryview) -> tuple[float, ...]:
-        return self._s.unpack(data)[-self.count:] if self.count else ()
+        return self._s.unpack(data)[-self.count :] if self.count else ()
 
 
 def string_message(text: str) -> bytes:
@@ -192,10 +210,11 @@ def array_layout(data: bytes | memoryview) -> tuple[list[str], list[int], int]:
         (value,) = struct.unpack_from("<I", data, offset)
         offset += 4
         return int(value)
+
     labels, sizes = [], []
     for _ in range(uint32()):
         length = uint32()
-        labels.append(bytes(data[offset:offset + length - 1]).decode())
+        labels.append(bytes(data[offset : offset + length - 1]).decode())
         offset += length
         sizes.append(uint32())
         uint32()  # stride

@@ -30,8 +30,10 @@ class SensorNode(LockstepNode):
         self._tails = [t - 1 for t in cfg.tails]
         self._sign = wire.vector3_stamped(topics.WORLD_FRAME)
         self._pad = (0.0,) * (3 - cfg.p)
-        self._pubs = [self.publisher(Vector3Stamped, topics.edge_sign(k), 2 + recorder)
-                      for k in range(1, len(cfg.heads) + 1)]
+        self._pubs = [
+            self.publisher(Vector3Stamped, topics.edge_sign(k), 2 + recorder)
+            for k in range(1, len(cfg.heads) + 1)
+        ]
         p = cfg.p
         for i in range(1, cfg.n + 1):
             odom = wire.OdometryCodec(topics.WORLD_FRAME, f"agent_{i}")
@@ -39,6 +41,7 @@ class SensorNode(LockstepNode):
             def decode(data: bytes, odom: wire.OdometryCodec = odom) -> tuple[int, int, Any]:
                 sec, nanosec, position = odom.decode_position(data)
                 return sec, nanosec, position[:p]
+
             self.step_input(Odometry, topics.odom(i), decode)
         self.follow_sim_clock()
 

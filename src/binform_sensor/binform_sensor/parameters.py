@@ -26,14 +26,21 @@ class SensorConfig:
 
 
 def to_parameters(cfg: SensorConfig) -> Flat:
-    out: Flat = {"agents": cfg.n, "dt": float(cfg.dt), "heads": list(cfg.heads),
-                 "tails": list(cfg.tails)}
+    out: Flat = {
+        "agents": cfg.n,
+        "dt": float(cfg.dt),
+        "heads": list(cfg.heads),
+        "tails": list(cfg.tails),
+    }
     put_matrix(out, "z_star", cfg.z_star)
     return out
 
 
 def from_parameters(params: Flat) -> SensorConfig:
-    return SensorConfig(n=int(params["agents"]), dt=float(params["dt"]),
-                        heads=tuple(int(h) for h in params["heads"]),
-                        tails=tuple(int(t) for t in params["tails"]),
-                        z_star=get_matrix(params, "z_star"))
+    return SensorConfig(
+        n=int(params["agents"]),
+        dt=float(params["dt"]),
+        heads=tuple(int(h) for h in params["heads"]),
+        tails=tuple(int(t) for t in params["tails"]),
+        z_star=get_matrix(params, "z_star"),
+    )

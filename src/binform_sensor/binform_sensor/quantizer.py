@@ -1,7 +1,7 @@
 """The coarse sensor's law: one bit per axis of each edge's relative-position error.
 
-    z_k = x_head(k) - x_tail(k)                       (eq. a8, z = (B^T (x) I_p) x)
-    s_k = sign(z_k - z_k*),  sign(0) = +1              (eq. b1 and the sign definition below it)
+z_k = x_head(k) - x_tail(k)                       (eq. a8, z = (B^T (x) I_p) x)
+s_k = sign(z_k - z_k*),  sign(0) = +1              (eq. b1 and the sign definition below it)
 """
 
 from __future__ import annotations
@@ -24,7 +24,8 @@ def relative_positions(positions: Array, heads: Sequence[int], tails: Sequence[i
     return positions[list(heads)] - positions[list(tails)]
 
 
-def edge_signs(positions: Array, heads: Sequence[int], tails: Sequence[int],
-               z_star: Array) -> Array:
+def edge_signs(
+    positions: Array, heads: Sequence[int], tails: Sequence[int], z_star: Array
+) -> Array:
     """The binary measurement of every edge, (M, p) entries in {-1, +1}."""
     return binary_sign(relative_positions(positions, heads, tails) - z_star)

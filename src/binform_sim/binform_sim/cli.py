@@ -48,160 +48,316 @@ def positive(text: str) -> float:
 
 def _parents() -> dict[str, argparse.ArgumentParser]:
     """Options that several commands share, defined once."""
+
     def parent() -> argparse.ArgumentParser:
         return argparse.ArgumentParser(add_help=False)
+
     tolerance, quiet, domain, discovery = parent(), parent(), parent(), parent()
-    tolerance.add_argument("--tolerance", type=positive, default=0.05,
-                           help="formation error tolerance in m for the settling time and the "
-                                "formation claim (default 0.05)")
+    tolerance.add_argument(
+        "--tolerance",
+        type=positive,
+        default=0.05,
+        help="formation error tolerance in m for the settling time and the "
+        "formation claim (default 0.05)",
+    )
     quiet.add_argument("--quiet", action="store_true", help="no progress output")
-    domain.add_argument("--domain-id", type=int, default=None,
-                        help="ROS_DOMAIN_ID (default: ROS_DOMAIN_ID from the environment, "
-                             "else 0)")
-    discovery.add_argument("--timeout", type=positive, default=DEFAULT_TIMEOUT_S,
-                           help=f"seconds to wait for discovery (default {DEFAULT_TIMEOUT_S:g})")
-    discovery.add_argument("--settle", type=positive, default=DEFAULT_SETTLE_S,
-                           help="discovery is done when the answer stays the same this many "
-                                f"seconds (default {DEFAULT_SETTLE_S:g})")
+    domain.add_argument(
+        "--domain-id",
+        type=int,
+        default=None,
+        help="ROS_DOMAIN_ID (default: ROS_DOMAIN_ID from the environment, else 0)",
+    )
+    discovery.add_argument(
+        "--timeout",
+        type=positive,
+        default=DEFAULT_TIMEOUT_S,
+        help=f"seconds to wait for discovery (default {DEFAULT_TIMEOUT_S:g})",
+    )
+    discovery.add_argument(
+        "--settle",
+        type=positive,
+        default=DEFAULT_SETTLE_S,
+        help="discovery is done when the answer stays the same this many "
+        f"seconds (default {DEFAULT_SETTLE_S:g})",
+    )
     graph = argparse.ArgumentParser(add_help=False, parents=[domain, discovery])
     return {"tolerance": tolerance, "quiet": quiet, "domain": domain, "graph": graph}
 
 
-def _add(sub: argparse._SubParsersAction, name: str, help_: str, example: str,
-         parents: Sequence[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
-    return sub.add_parser(name, help=help_, description=help_[:1].upper() + help_[1:] + ".",
-                          epilog=f"example: {example}", parents=list(parents),
-                          formatter_class=argparse.RawDescriptionHelpFormatter)
+def _add(
+    sub: argparse._SubParsersAction,
+    name: str,
+    help_: str,
+    example: str,
+    parents: Sequence[argparse.ArgumentParser] = (),
+) -> argparse.ArgumentParser:
+    return sub.add_parser(
+        name,
+        help=help_,
+        description=help_[:1].upper() + help_[1:] + ".",
+        epilog=f"example: {example}",
+        parents=list(parents),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
 
 
-def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
-                  ) -> None:
-    p = _add(sub, "validate", "check scenario files without running anything",
-             "binform validate config/paper/*.yaml")
+def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    p = _add(
+        sub,
+        "validate",
+        "check scenario files without running anything",
+        "binform validate config/paper/*.yaml",
+    )
     p.add_argument("scenario", nargs="+", help="scenario YAML file(s)")
-    p = _add(sub, "reference", "centralized ROS-free reference run",
-             "binform reference config/paper/a_leader_only.yaml --out runs/a_ref",
-             [par["tolerance"], par["quiet"]])
+    p = _add(
+        sub,
+        "reference",
+        "centralized ROS-free reference run",
+        "binform reference config/paper/a_leader_only.yaml --out runs/a_ref",
+        [par["tolerance"], par["quiet"]],
+    )
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="output directory")
-    p = _add(sub, "run", "distributed run: one process per node, recorded to MCAP",
-             "binform run config/paper/a_leader_only.yaml --out runs/a",
-             [par["tolerance"], par["quiet"]])
+    p = _add(
+        sub,
+        "run",
+        "distributed run: one process per node, recorded to MCAP",
+        "binform run config/paper/a_leader_only.yaml --out runs/a",
+        [par["tolerance"], par["quiet"]],
+    )
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="output directory (bag, params, logs, metrics)")
-    p.add_argument("--domain-id", type=int, default=None,
-                   help="ROS_DOMAIN_ID (default: a free one in 1..101, locked for the run)")
-    p.add_argument("--timeout", type=positive, default=30.0,
-                   help="seconds a node may wait for a peer before the run fails (default 30)")
-    p.add_argument("--startup-timeout", type=positive, default=60.0,
-                   help="seconds the nodes may take to discover each other (default 60)")
-    p.add_argument("--transport", choices=["udp", "shm"], default="udp",
-                   help="Fast DDS builtin transports: udp (default; with localhost-only "
-                        "discovery rmw_fastrtps still adds shared memory) or shm")
-    p.add_argument("--subnet", action="store_true",
-                   help="discover peers on the subnet (default: localhost only)")
+    p.add_argument(
+        "--domain-id",
+        type=int,
+        default=None,
+        help="ROS_DOMAIN_ID (default: a free one in 1..101, locked for the run)",
+    )
+    p.add_argument(
+        "--timeout",
+        type=positive,
+        default=30.0,
+        help="seconds a node may wait for a peer before the run fails (default 30)",
+    )
+    p.add_argument(
+        "--startup-timeout",
+        type=positive,
+        default=60.0,
+        help="seconds the nodes may take to discover each other (default 60)",
+    )
+    p.add_argument(
+        "--transport",
+        choices=["udp", "shm"],
+        default="udp",
+        help="Fast DDS builtin transports: udp (default; with localhost-only "
+        "discovery rmw_fastrtps still adds shared memory) or shm",
+    )
+    p.add_argument(
+        "--subnet",
+        action="store_true",
+        help="discover peers on the subnet (default: localhost only)",
+    )
     p.add_argument("--no-record", action="store_true", help="run without the recorder")
     p.add_argument("--overwrite", action="store_true", help="replace an existing DIR/bag")
-    shm = _add(sub, "shm", "Fast DDS shared-memory files (like fastdds shm)",
-               "binform shm clean --dry-run")
+    shm = _add(
+        sub, "shm", "Fast DDS shared-memory files (like fastdds shm)", "binform shm clean --dry-run"
+    )
     ssub = shm.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
-    p = _add(ssub, "clean", "remove the /dev/shm files of Fast DDS participants that no "
-             "longer exist (no live process maps or holds them)", "binform shm clean")
+    p = _add(
+        ssub,
+        "clean",
+        "remove the /dev/shm files of Fast DDS participants that no "
+        "longer exist (no live process maps or holds them)",
+        "binform shm clean",
+    )
     p.add_argument("--dry-run", action="store_true", help="only list what would be removed")
 
 
-def _analysis_commands(sub: argparse._SubParsersAction,
-                       par: dict[str, argparse.ArgumentParser]) -> None:
-    p = _add(sub, "analyze", "report, metrics and the paper's figures of a run directory "
-             "(bag or reference)", "binform analyze runs/a", [par["tolerance"]])
-    p.add_argument("dir", help="run directory: DIR/bag (binform run) or DIR/trajectory.npz "
-                   "+ DIR/scenario.yaml (binform reference)")
-    p = _add(sub, "compare", "key metrics of several runs side by side and an overlay of their "
-             "formation errors", "binform compare runs/dt1 runs/dt2 --out runs/cmp",
-             [par["tolerance"]])
+def _analysis_commands(
+    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
+) -> None:
+    p = _add(
+        sub,
+        "analyze",
+        "report, metrics and the paper's figures of a run directory (bag or reference)",
+        "binform analyze runs/a",
+        [par["tolerance"]],
+    )
+    p.add_argument(
+        "dir",
+        help="run directory: DIR/bag (binform run) or DIR/trajectory.npz "
+        "+ DIR/scenario.yaml (binform reference)",
+    )
+    p = _add(
+        sub,
+        "compare",
+        "key metrics of several runs side by side and an overlay of their formation errors",
+        "binform compare runs/dt1 runs/dt2 --out runs/cmp",
+        [par["tolerance"]],
+    )
     p.add_argument("dirs", nargs="+", metavar="DIR", help="run directories")
-    p.add_argument("--out", default=None,
-                   help="write compare.md, compare.csv and formation_error_overlay.png here")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="write compare.md, compare.csv and formation_error_overlay.png here",
+    )
 
 
-def _graph_commands(sub: argparse._SubParsersAction,
-                    par: dict[str, argparse.ArgumentParser]) -> None:
+def _graph_commands(
+    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
+) -> None:
     graph = [par["graph"]]
-    topic = _add(sub, "topic", "inspect the live topics of a run (ros2 topic)",
-                 "binform topic list -t")
+    topic = _add(
+        sub, "topic", "inspect the live topics of a run (ros2 topic)", "binform topic list -t"
+    )
     tsub = topic.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
-    p = _add(tsub, "list", "names (and types) of the discovered topics",
-             "ROS_DOMAIN_ID=7 binform topic list -t", graph)
+    p = _add(
+        tsub,
+        "list",
+        "names (and types) of the discovered topics",
+        "ROS_DOMAIN_ID=7 binform topic list -t",
+        graph,
+    )
     p.add_argument("-t", "--show-types", action="store_true", help="also show each type")
-    p.add_argument("--include-hidden-topics", action="store_true",
-                   help="also topics with a token starting with '_'")
-    p = _add(tsub, "echo", "print the messages of a topic (YAML or CSV)",
-             "binform topic echo /edge_1/sign --count 3", graph)
+    p.add_argument(
+        "--include-hidden-topics",
+        action="store_true",
+        help="also topics with a token starting with '_'",
+    )
+    p = _add(
+        tsub,
+        "echo",
+        "print the messages of a topic (YAML or CSV)",
+        "binform topic echo /edge_1/sign --count 3",
+        graph,
+    )
     p.add_argument("topic", help="topic name, e.g. /agent_1/odom")
-    p.add_argument("type", nargs="?", default=None,
-                   help="message type, e.g. nav_msgs/msg/Odometry (default: from the graph)")
+    p.add_argument(
+        "type",
+        nargs="?",
+        default=None,
+        help="message type, e.g. nav_msgs/msg/Odometry (default: from the graph)",
+    )
     p.add_argument("--once", action="store_true", help="print one message and exit")
     p.add_argument("--count", type=int, default=None, help="exit after N messages")
-    p.add_argument("--csv", action="store_true",
-                   help="one CSV row per message, after a header of flattened field names")
-    p = _add(tsub, "hz", "receive rate of a topic", "binform topic hz /clock --duration 5",
-             graph)
+    p.add_argument(
+        "--csv",
+        action="store_true",
+        help="one CSV row per message, after a header of flattened field names",
+    )
+    p = _add(tsub, "hz", "receive rate of a topic", "binform topic hz /clock --duration 5", graph)
     p.add_argument("topic", help="topic name, e.g. /clock")
     p.add_argument("type", nargs="?", default=None, help="message type (default: from the graph)")
-    p.add_argument("--window", "-w", type=int, default=10000,
-                   help="periods the statistics cover (default 10000)")
-    p.add_argument("--duration", type=float, default=None,
-                   help="stop after S seconds of measuring and print the final statistics")
-    p.add_argument("--period", type=positive, default=1.0,
-                   help="seconds between printed statistics (default 1)")
-    p = _add(tsub, "info", "type, publishers and subscriptions of a topic",
-             "binform topic info /agent_2/cmd_vel -v", graph)
+    p.add_argument(
+        "--window",
+        "-w",
+        type=int,
+        default=10000,
+        help="periods the statistics cover (default 10000)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="stop after S seconds of measuring and print the final statistics",
+    )
+    p.add_argument(
+        "--period",
+        type=positive,
+        default=1.0,
+        help="seconds between printed statistics (default 1)",
+    )
+    p = _add(
+        tsub,
+        "info",
+        "type, publishers and subscriptions of a topic",
+        "binform topic info /agent_2/cmd_vel -v",
+        graph,
+    )
     p.add_argument("topic", help="topic name")
-    p.add_argument("-v", "--verbose", action="store_true",
-                   help="every endpoint's node, type, GID and QoS")
+    p.add_argument(
+        "-v", "--verbose", action="store_true", help="every endpoint's node, type, GID and QoS"
+    )
     node = _add(sub, "node", "inspect the live nodes of a run (ros2 node)", "binform node list")
     nsub = node.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
-    p = _add(nsub, "list", "fully qualified names of the discovered nodes",
-             "binform node list -a", graph)
+    p = _add(
+        nsub, "list", "fully qualified names of the discovered nodes", "binform node list -a", graph
+    )
     p.add_argument("-a", "--all", action="store_true", help="also hidden nodes ('_...')")
-    p = _add(nsub, "info", "what a node publishes, subscribes to and serves",
-             "binform node info /agent_2", graph)
+    p = _add(
+        nsub,
+        "info",
+        "what a node publishes, subscribes to and serves",
+        "binform node info /agent_2",
+        graph,
+    )
     p.add_argument("node", help="node name, e.g. /agent_2")
-    p.add_argument("--include-hidden", action="store_true",
-                   help="also hidden topics and services")
+    p.add_argument("--include-hidden", action="store_true", help="also hidden topics and services")
 
 
-def _bag_commands(sub: argparse._SubParsersAction,
-                  par: dict[str, argparse.ArgumentParser]) -> None:
+def _bag_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
     bag = _add(sub, "bag", "inspect and replay recorded runs (ros2 bag)", "binform bag info runs/a")
     bsub = bag.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
     p = _add(bsub, "info", "files, duration, message counts per topic", "binform bag info runs/a")
     p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
-    p = _add(bsub, "play", "republish a bag's messages with their recorded timing",
-             "binform bag play runs/a --rate 0.5", [par["domain"], par["quiet"]])
+    p = _add(
+        bsub,
+        "play",
+        "republish a bag's messages with their recorded timing",
+        "binform bag play runs/a --rate 0.5",
+        [par["domain"], par["quiet"]],
+    )
     p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
-    p.add_argument("--rate", "-r", type=float, default=1.0,
-                   help="playback speed factor (default 1: real time of the recorded "
-                        "stamps; 0: as fast as possible)")
-    p.add_argument("--topics", nargs="+", metavar="TOPIC", default=None,
-                   help="replay only these topics (and /clock unless --no-clock)")
+    p.add_argument(
+        "--rate",
+        "-r",
+        type=float,
+        default=1.0,
+        help="playback speed factor (default 1: real time of the recorded "
+        "stamps; 0: as fast as possible)",
+    )
+    p.add_argument(
+        "--topics",
+        nargs="+",
+        metavar="TOPIC",
+        default=None,
+        help="replay only these topics (and /clock unless --no-clock)",
+    )
     p.add_argument("--loop", "-l", action="store_true", help="replay until Ctrl-C")
-    p.add_argument("--clock", action=argparse.BooleanOptionalAction, default=True,
-                   help="publish /clock with the replay: the recorded one, or synthesized if "
-                        "the bag has none (default); --no-clock publishes no /clock at all")
-    p.add_argument("--wait-for-subscribers", action="store_true",
-                   help="start only when every replayed topic has a subscriber")
-    p.add_argument("--delay", type=float, default=1.0,
-                   help="seconds between creating the publishers and the first message, for "
-                        "discovery (default 1)")
-    p.add_argument("--timeout", type=float, default=10.0,
-                   help="seconds --wait-for-subscribers waits (default 10)")
+    p.add_argument(
+        "--clock",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="publish /clock with the replay: the recorded one, or synthesized if "
+        "the bag has none (default); --no-clock publishes no /clock at all",
+    )
+    p.add_argument(
+        "--wait-for-subscribers",
+        action="store_true",
+        help="start only when every replayed topic has a subscriber",
+    )
+    p.add_argument(
+        "--delay",
+        type=float,
+        default=1.0,
+        help="seconds between creating the publishers and the first message, for "
+        "discovery (default 1)",
+    )
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=10.0,
+        help="seconds --wait-for-subscribers waits (default 10)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="binform", description="Formation control with "
-                                     "binary information (Jafarian & De Persis): validate, "
-                                     "run, record and analyse.")
+    parser = argparse.ArgumentParser(
+        prog="binform",
+        description="Formation control with "
+        "binary information (Jafarian & De Persis): validate, "
+        "run, record and analyse.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     parents = _parents()
     _run_commands(sub, parents)

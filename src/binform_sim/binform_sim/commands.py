@@ -39,8 +39,10 @@ def load_or_exit(path: str) -> Scenario:
 def describe(s: Scenario) -> str:
     """One line: what the scenario runs."""
     leader = f"leader {s.leader}" if s.known_to == "leader" else "all agents"
-    return (f"{s.name}: N={s.n} agents in R^{s.p}, M={s.m} edges, v* known to {leader}, "
-            f"controller {s.variant}, dt={s.dt:g} s, T={s.duration:g} s ({s.steps} steps)")
+    return (
+        f"{s.name}: N={s.n} agents in R^{s.p}, M={s.m} edges, v* known to {leader}, "
+        f"controller {s.variant}, dt={s.dt:g} s, T={s.duration:g} s ({s.steps} steps)"
+    )
 
 
 def _seconds(value: float | None) -> str:
@@ -66,40 +68,57 @@ def cmd_reference(args: argparse.Namespace) -> int:
     trajectory.save(out / "trajectory.npz")
     (out / "scenario.yaml").write_text(Path(args.scenario).read_text())
 
-    metrics = analyze_run(out, args.tolerance, run_info={
-        "kind": "reference", "scenario": scenario.name, "dt": scenario.dt,
-        "duration": scenario.duration, "steps": scenario.steps, "wall_time_s": wall,
-        "steps_per_s": scenario.steps / wall})
+    metrics = analyze_run(
+        out,
+        args.tolerance,
+        run_info={
+            "kind": "reference",
+            "scenario": scenario.name,
+            "dt": scenario.dt,
+            "duration": scenario.duration,
+            "steps": scenario.steps,
+            "wall_time_s": wall,
+            "steps_per_s": scenario.steps / wall,
+        },
+    )
     fe = metrics["formation_error"]
-    print(f"wrote {out}/trajectory.npz, {out}/metrics.json, {out}/report.md: tail max |z~| = "
-          f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
-          f"{_seconds(fe['settling_time'])} ({scenario.steps / wall:.0f} steps/s)")
+    print(
+        f"wrote {out}/trajectory.npz, {out}/metrics.json, {out}/report.md: tail max |z~| = "
+        f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
+        f"{_seconds(fe['settling_time'])} ({scenario.steps / wall:.0f} steps/s)"
+    )
     return EXIT_OK
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-
 
     scenario = load_or_exit(args.scenario)
     out = Path(args.out)
     bag = out / "bag"
     if bag.exists():
         if not args.overwrite:
-            print(f"error: {bag} exists; choose another --out or pass --overwrite",
-                  file=sys.stderr)
+            print(f"error: {bag} exists; choose another --out or pass --overwrite", file=sys.stderr)
             return EXIT_INVALID
         shutil.rmtree(bag)
     out.mkdir(parents=True, exist_ok=True)
     text = Path(args.scenario).read_text()
     (out / "scenario.yaml").write_text(text)
-    options = RunOptions(out=out, record=not args.no_record, timeout_s=args.timeout,
-                         startup_timeout_s=args.startup_timeout,
-                         domain_id=args.domain_id, localhost_only=not args.subnet,
-                         transport=args.transport, quiet=args.quiet)
+    options = RunOptions(
+        out=out,
+        record=not args.no_record,
+        timeout_s=args.timeout,
+        startup_timeout_s=args.startup_timeout,
+        domain_id=args.domain_id,
+        localhost_only=not args.subnet,
+        transport=args.transport,
+        quiet=args.quiet,
+    )
     print(describe(scenario), file=sys.stderr)
     try:
-        with claimed_domain(args.domain_id) as domain, \
-                Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar:
+        with (
+            claimed_domain(args.domain_id) as domain,
+            Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar,
+        ):
             launcher = Launcher(scenario, text, options, on_progress=bar.update)
             summary = launcher.run(domain)
     except RuntimeError as exc:
@@ -107,40 +126,60 @@ def cmd_run(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     steps = scenario.steps + 1
     plant_wall = summary["plant_wall_s"]
-    summary.update({"kind": "distributed", "scenario": scenario.name, "dt": scenario.dt,
-                    "duration": scenario.duration, "steps": scenario.steps,
-                    "steps_per_s": steps / plant_wall if plant_wall else None})
+    summary.update(
+        {
+            "kind": "distributed",
+            "scenario": scenario.name,
+            "dt": scenario.dt,
+            "duration": scenario.duration,
+            "steps": scenario.steps,
+            "steps_per_s": steps / plant_wall if plant_wall else None,
+        }
+    )
     (out / "run.json").write_text(json.dumps(summary, indent=2) + "\n")
     if summary["failed"]:
         for name in summary["failed"]:
             tail = "\n    ".join(launcher.tail(name)[-8:])
-            print(f"error: node {name} failed (exit {summary['exit_codes'][name]}); "
-                  f"last lines of {out}/logs/{name}.log:\n    {tail}", file=sys.stderr)
+            print(
+                f"error: node {name} failed (exit {summary['exit_codes'][name]}); "
+                f"last lines of {out}/logs/{name}.log:\n    {tail}",
+                file=sys.stderr,
+            )
         return EXIT_FAILED
     if summary["interrupted"]:
-        print(f"interrupted after {summary['steps_done']} of {steps} steps; "
-              f"the bag in {bag} is closed and readable", file=sys.stderr)
+        print(
+            f"interrupted after {summary['steps_done']} of {steps} steps; "
+            f"the bag in {bag} is closed and readable",
+            file=sys.stderr,
+        )
         return EXIT_INTERRUPTED
-    print(f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) on "
-          f"ROS_DOMAIN_ID {summary['domain_id']}", file=sys.stderr)
+    print(
+        f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) on "
+        f"ROS_DOMAIN_ID {summary['domain_id']}",
+        file=sys.stderr,
+    )
     stalls = summary["stalls_s"]
     if stalls:
         longest, name = max((max(v), k) for k, v in stalls.items())
-        print(f"note: {sum(map(len, stalls.values()))} wait(s) over 1 s during the run "
-              f"(longest {longest:.1f} s, {name}); see 'stall:' in {out}/logs", file=sys.stderr)
+        print(
+            f"note: {sum(map(len, stalls.values()))} wait(s) over 1 s during the run "
+            f"(longest {longest:.1f} s, {name}); see 'stall:' in {out}/logs",
+            file=sys.stderr,
+        )
     if args.no_record:
         return EXIT_OK
     short = incomplete_topics(bag, scenario.steps + 1)
     if short:
-        print(f"error: the bag lacks steps: {short}; see {out}/logs/recorder.log",
-              file=sys.stderr)
+        print(f"error: the bag lacks steps: {short}; see {out}/logs/recorder.log", file=sys.stderr)
         return EXIT_FAILED
 
     metrics = analyze_run(out, args.tolerance, run_info=summary)
     fe = metrics["formation_error"]
-    print(f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
-          f"(tail max |z~| = {fe['tail_max']:.4g}, "
-          f"settles below {args.tolerance:g} at t = {_seconds(fe['settling_time'])})")
+    print(
+        f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
+        f"(tail max |z~| = {fe['tail_max']:.4g}, "
+        f"settles below {args.tolerance:g} at t = {_seconds(fe['settling_time'])})"
+    )
     return EXIT_OK
 
 

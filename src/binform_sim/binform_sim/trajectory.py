@@ -50,10 +50,25 @@ class Trajectory:
 
         def nan(*shape: int) -> Array:
             return np.full((samples, *shape), np.nan)
-        return cls(t=nan(), x=nan(n, p), xi=nan(n, p), z_error=nan(m, p), signs=nan(m, p),
-                   u=nan(n, p), u_hat=nan(n, p), v_r=nan(n, p), v_star=nan(p), d=nan(n, p),
-                   d_hat=nan(n, p), eta=nan(n, q), w_v=nan(q), theta=nan(n, r), w_d=nan(n, r),
-                   xi_hat=nan(n, p))
+
+        return cls(
+            t=nan(),
+            x=nan(n, p),
+            xi=nan(n, p),
+            z_error=nan(m, p),
+            signs=nan(m, p),
+            u=nan(n, p),
+            u_hat=nan(n, p),
+            v_r=nan(n, p),
+            v_star=nan(p),
+            d=nan(n, p),
+            d_hat=nan(n, p),
+            eta=nan(n, q),
+            w_v=nan(q),
+            theta=nan(n, r),
+            w_d=nan(n, r),
+            xi_hat=nan(n, p),
+        )
 
     @classmethod
     def load(cls, path: Path) -> Trajectory:

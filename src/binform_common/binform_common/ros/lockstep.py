@@ -41,23 +41,29 @@ from rclpy.duration import Duration
 from rclpy.executors import Executor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.time import Time
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.task import Future
+from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from binform_common import topics
 from binform_common.stamps import stamp_of, step_ns, step_of
 
-STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STEP_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=64,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 EXIT_OK, EXIT_FAILED, EXIT_TIMEOUT = 0, 1, 3
 _CLOCK = struct.Struct("<iI")
@@ -90,8 +96,12 @@ class LockstepNode:
         signal.signal(signal.SIGINT, self._on_signal)
         signal.signal(signal.SIGTERM, self._on_signal)
         # No rosout and no parameter services: fewer endpoints, faster discovery.
-        self.node = Node(name, automatically_declare_parameters_from_overrides=True,
-                         enable_rosout=False, start_parameter_services=False)
+        self.node = Node(
+            name,
+            automatically_declare_parameters_from_overrides=True,
+            enable_rosout=False,
+            start_parameter_services=False,
+        )
         self.executor: Executor = EventsExecutor()
         self.executor.add_node(self.node)
         # Created now so that it is discovered with everything else; published once matched.
@@ -120,28 +130,38 @@ class LockstepNode:
         if self.node.has_parameter(name):
             return self.node.get_parameter(name).value
         if default is None:
-            raise RunError(f"{self.node.get_name()}: parameter {name!r} is missing; start the "
-                           f"node with the parameters file that `binform run` writes")
+            raise RunError(
+                f"{self.node.get_name()}: parameter {name!r} is missing; start the "
+                f"node with the parameters file that `binform run` writes"
+            )
         return default
 
     # -- endpoints ----------------------------------------------------------------------
-    def publisher(self, msg_type: type, topic: str, subscribers: int,
-                  qos: QoSProfile = STEP_QOS) -> Publisher:
+    def publisher(
+        self, msg_type: type, topic: str, subscribers: int, qos: QoSProfile = STEP_QOS
+    ) -> Publisher:
         """A publisher that start-up waits on until it has ``subscribers`` subscriptions."""
         pub = self.node.create_publisher(msg_type, topic, qos)
         self._expected.append((pub, subscribers))
         return pub
 
-    def subscription(self, msg_type: type, topic: str, callback: Callable[[bytes], None],
-                     qos: QoSProfile = STEP_QOS) -> Subscription:
+    def subscription(
+        self,
+        msg_type: type,
+        topic: str,
+        callback: Callable[[bytes], None],
+        qos: QoSProfile = STEP_QOS,
+    ) -> Subscription:
         """A raw (serialized bytes) subscription that start-up waits on for a publisher."""
-        sub = self.node.create_subscription(msg_type, topic, self.notifying(callback), qos,
-                                            raw=True)
+        sub = self.node.create_subscription(
+            msg_type, topic, self.notifying(callback), qos, raw=True
+        )
         self._inputs.append(sub)
         return sub
 
-    def step_input(self, msg_type: type, topic: str,
-                   decode: Callable[[bytes], tuple[int, int, Any]]) -> None:
+    def step_input(
+        self, msg_type: type, topic: str, decode: Callable[[bytes], tuple[int, int, Any]]
+    ) -> None:
         """An input that arrives once per step, stamped t_k: ``decode(data)`` gives
         (sec, nanosec, value). Once every step input of step k is held, :meth:`on_step`."""
         slot = len(self._step_topics)
@@ -153,12 +173,16 @@ class LockstepNode:
         def receive(data: bytes) -> None:
             sec, nanosec, value = decode(data)
             if (sec, nanosec) != self.stamp:
-                raise RunError(f"{name}: {topic} stamped step {step_of(sec, nanosec, self.dt_ns)}"
-                               f" while at step {self.k}: the lockstep protocol was broken")
+                raise RunError(
+                    f"{name}: {topic} stamped step {step_of(sec, nanosec, self.dt_ns)}"
+                    f" while at step {self.k}: the lockstep protocol was broken"
+                )
             held = self._held
             if held[slot] is not None:
-                raise RunError(f"{name}: {topic} arrived twice in step {self.k}: another "
-                               f"publisher is on this topic")
+                raise RunError(
+                    f"{name}: {topic} arrived twice in step {self.k}: another "
+                    f"publisher is on this topic"
+                )
             held[slot] = value
             self._missing -= 1
             if not self._missing:
@@ -167,6 +191,7 @@ class LockstepNode:
                 self.on_step(held)
                 self.k += 1
                 self.stamp = stamp_of(self.k, self.dt_ns)
+
         self.subscription(msg_type, topic, receive)
 
     def on_step(self, values: list[Any]) -> None:
@@ -189,35 +214,46 @@ class LockstepNode:
         Clock message and a Time object for every step, which cost a quarter of the step
         rate with six followers. Parameter files therefore set use_sim_time: false."""
         clock = self.node.get_clock()
-        clock._set_ros_time_is_active(True)  # noqa: SLF001 - rclpy has no public setter
+        clock._set_ros_time_is_active(True)
         override = clock.set_ros_time_override
         unpack = _CLOCK.unpack_from
 
         def on_clock(data: bytes) -> None:
             sec, nanosec = unpack(data, 4)
             override(Time(seconds=sec, nanoseconds=nanosec))
+
         self.subscription(Clock, topics.CLOCK, on_clock)
 
     def notifying(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
         """``callback``, then end the current :meth:`spin_until` if its condition now holds."""
+
         def handle(message: Any) -> None:
             callback(message)
             until = self._until
             if until is not None and not until.done() and self._done():
                 until.set_result(True)
+
         return handle
 
     def _unmatched(self) -> list[str]:
-        missing = [f"{p.topic_name} has {p.get_subscription_count()} of {n} subscribers"
-                   for p, n in self._expected if p.get_subscription_count() < n]
-        return missing + [f"{s.topic_name} has no publisher" for s in self._inputs
-                          if s.get_publisher_count() < 1]
+        missing = [
+            f"{p.topic_name} has {p.get_subscription_count()} of {n} subscribers"
+            for p, n in self._expected
+            if p.get_subscription_count() < n
+        ]
+        return missing + [
+            f"{s.topic_name} has no publisher" for s in self._inputs if s.get_publisher_count() < 1
+        ]
 
     # -- spinning -----------------------------------------------------------------------
-    def spin_until(self, done: Callable[[], bool], timeout: float | None,
-                   waiting_for: Callable[[], str],
-                   progress: Callable[[], object] = lambda: None,
-                   stalls_count: Callable[[], bool] = lambda: False) -> None:
+    def spin_until(
+        self,
+        done: Callable[[], bool],
+        timeout: float | None,
+        waiting_for: Callable[[], str],
+        progress: Callable[[], object] = lambda: None,
+        stalls_count: Callable[[], bool] = lambda: False,
+    ) -> None:
         """Spin until ``done()``. ``progress()`` changes whenever work gets done; after
         ``timeout`` s without a change, RunError naming ``waiting_for()``. Returns early
         (done() false) when stopping. A wait longer than RESCUE_AFTER_S is logged (what it
@@ -237,12 +273,15 @@ class LockstepNode:
                 stalled = False
                 last, last_change = current, now
             elif timeout is not None and now - last_change > timeout:
-                raise PeerTimeout(f"{self.node.get_name()}: nothing for {timeout:g} s while "
-                                  f"waiting for {waiting_for()}")
+                raise PeerTimeout(
+                    f"{self.node.get_name()}: nothing for {timeout:g} s while "
+                    f"waiting for {waiting_for()}"
+                )
             elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
                 if not stalled and stalls_count():
-                    self.log.warning(f"stall: no progress for {RESCUE_AFTER_S:g} s, waiting "
-                                     f"for {waiting_for()}")
+                    self.log.warning(
+                        f"stall: no progress for {RESCUE_AFTER_S:g} s, waiting for {waiting_for()}"
+                    )
                     stalled = True
                 self.take_pending()
                 rescued_at = now
@@ -262,8 +301,13 @@ class LockstepNode:
         """Start-up barrier, then spin while the step inputs drive steps 0..K;
         ``timeout_s`` without an input fails naming :meth:`waiting_for`."""
         self.wait_for_peers()
-        self.spin_until(lambda: self.k > self.steps, self.timeout, self.waiting_for,
-                        progress=self.step_progress, stalls_count=lambda: self.k > 0)
+        self.spin_until(
+            lambda: self.k > self.steps,
+            self.timeout,
+            self.waiting_for,
+            progress=self.step_progress,
+            stalls_count=lambda: self.k > 0,
+        )
 
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event: a
@@ -287,8 +331,11 @@ class LockstepNode:
         """Start-up barrier part 1: own endpoints matched; then announce on /binform/ready."""
         timeout = float(self.parameter("startup_timeout_s", 60.0))
         started = time.monotonic()
-        self.spin_until(lambda: not self._unmatched(), timeout,
-                        lambda: "discovery: " + "; ".join(self._unmatched()))
+        self.spin_until(
+            lambda: not self._unmatched(),
+            timeout,
+            lambda: "discovery: " + "; ".join(self._unmatched()),
+        )
         if self.stopping:
             return
         self._ready.publish(String(data=self.node.get_name()))
@@ -314,8 +361,9 @@ class LockstepNode:
             if self.stopping and budget > ACK_AFTER_STOP_S:  # a signal arrived meanwhile
                 deadline = min(deadline, time.monotonic() + ACK_AFTER_STOP_S)
         if pending:
-            self.log.warning("unacknowledged messages on " + ", ".join(p.topic_name
-                                                                      for p in pending))
+            self.log.warning(
+                "unacknowledged messages on " + ", ".join(p.topic_name for p in pending)
+            )
         # rclpy's teardown has been seen to spin forever in destroy_when_not_in_use (holding
         # the GIL); faulthandler's C watchdog ends the process then.
         faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
@@ -325,8 +373,9 @@ class LockstepNode:
         faulthandler.cancel_dump_traceback_later()
 
 
-def run_node(factory: Callable[[], LockstepNode],
-             body: Callable[[Any], None] = LockstepNode.run_steps) -> int:
+def run_node(
+    factory: Callable[[], LockstepNode], body: Callable[[Any], None] = LockstepNode.run_steps
+) -> int:
     """main() of every binform node: build, run, always close; exit codes for the launcher."""
     node = None
     code = EXIT_OK

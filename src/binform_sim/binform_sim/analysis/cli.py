@@ -28,10 +28,12 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     out = Path(args.dir)
     fe = metrics["formation_error"]
-    print(f"wrote {out}/report.md, {out}/metrics.json and {len(metrics['figures'])} figures in "
-          f"{out}/figures ({time.perf_counter() - started:.1f} s): tail max |z~| = "
-          f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
-          f"{_seconds(fe['settling_time'])}")
+    print(
+        f"wrote {out}/report.md, {out}/metrics.json and {len(metrics['figures'])} figures in "
+        f"{out}/figures ({time.perf_counter() - started:.1f} s): tail max |z~| = "
+        f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
+        f"{_seconds(fe['settling_time'])}"
+    )
     for claim in metrics["claims"]:
         print(f"  {claim['verdict']:>28}: {claim['claim']} ({claim['measured']})")
     return EXIT_OK
@@ -40,8 +42,11 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
 
     try:
-        result = compare_runs([Path(d) for d in args.dirs], Path(args.out) if args.out else None,
-                              tolerance=args.tolerance)
+        result = compare_runs(
+            [Path(d) for d in args.dirs],
+            Path(args.out) if args.out else None,
+            tolerance=args.tolerance,
+        )
     except AnalysisError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID

@@ -20,12 +20,21 @@ from binform_sim.analysis.metrics import compute_metrics, formation_error
 from binform_sim.analysis.runs import load_run
 
 COLUMNS: list[tuple[str, str]] = [
-    ("run", "run"), ("scenario", "scenario"), ("variant", "controller"), ("dt", "dt (s)"),
-    ("duration", "T (s)"), ("tail_max_z", "tail max |z~| (m)"),
-    ("tail_rms_z", "tail rms |z~| (m)"), ("settling_time", "settles (s)"),
-    ("tail_max_xi", "tail max |xi| (m/s)"), ("tail_max_vr", "tail max |v^r - v*| (m/s)"),
-    ("tail_max_theta", "tail max |theta~|"), ("switches_per_s", "tail switches/edge/s"),
-    ("wall_time_s", "wall (s)"), ("steps_per_s", "steps/s")]
+    ("run", "run"),
+    ("scenario", "scenario"),
+    ("variant", "controller"),
+    ("dt", "dt (s)"),
+    ("duration", "T (s)"),
+    ("tail_max_z", "tail max |z~| (m)"),
+    ("tail_rms_z", "tail rms |z~| (m)"),
+    ("settling_time", "settles (s)"),
+    ("tail_max_xi", "tail max |xi| (m/s)"),
+    ("tail_max_vr", "tail max |v^r - v*| (m/s)"),
+    ("tail_max_theta", "tail max |theta~|"),
+    ("switches_per_s", "tail switches/edge/s"),
+    ("wall_time_s", "wall (s)"),
+    ("steps_per_s", "steps/s"),
+]
 
 
 @dataclass
@@ -73,8 +82,9 @@ def to_csv(rows: list[dict[str, Any]]) -> str:
     return buf.getvalue()
 
 
-def _overlay(curves: list[tuple[str, np.ndarray, np.ndarray]], tolerance: float,
-             path: Path) -> Path:
+def _overlay(
+    curves: list[tuple[str, np.ndarray, np.ndarray]], tolerance: float, path: Path
+) -> Path:
     """The formation error norm of every run on one log-scale plot (per-bucket maxima)."""
 
     fig = Figure(figsize=(11, 5))
@@ -87,16 +97,17 @@ def _overlay(curves: list[tuple[str, np.ndarray, np.ndarray]], tolerance: float,
     ax.set_ylabel(r"$\max_k |\tilde z_k|$ (m)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title("Formation error norm of each run (log scale; upper envelope of the "
-                 "sampled band)", fontsize=10)
+    ax.set_title(
+        "Formation error norm of each run (log scale; upper envelope of the sampled band)",
+        fontsize=10,
+    )
     fig.subplots_adjust(left=0.08, right=0.97, bottom=0.11, top=0.91)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
     return path
 
 
-def compare_runs(dirs: list[Path], out: Path | None = None,
-                 tolerance: float = 0.05) -> Comparison:
+def compare_runs(dirs: list[Path], out: Path | None = None, tolerance: float = 0.05) -> Comparison:
     """Key metrics of each run (one row per directory, in the given order) and, with
     ``out``, compare.md, compare.csv and formation_error_overlay.png in ``out``."""
     rows: list[dict[str, Any]] = []
@@ -108,15 +119,24 @@ def compare_runs(dirs: list[Path], out: Path | None = None,
         m = compute_metrics(traj, tolerance=tolerance)
         label = _label(run_dir, taken)
         sw = m["sign_switches"]["tail_per_edge_per_second"]
-        rows.append({
-            "run": label, "scenario": s.name, "variant": s.variant, "dt": s.dt,
-            "duration": s.duration, "tail_max_z": m["formation_error"]["tail_max"],
-            "tail_rms_z": m["formation_error"]["tail_rms"],
-            "settling_time": m["formation_error"]["settling_time"],
-            "tail_max_xi": _tail(m["xi"]), "tail_max_vr": _tail(m["reference_velocity_error"]),
-            "tail_max_theta": _tail(m["theta_error"]) if any(s.disturbances) else None,
-            "switches_per_s": float(np.mean(sw)) if sw else None,
-            "wall_time_s": info.get("wall_time_s"), "steps_per_s": info.get("steps_per_s")})
+        rows.append(
+            {
+                "run": label,
+                "scenario": s.name,
+                "variant": s.variant,
+                "dt": s.dt,
+                "duration": s.duration,
+                "tail_max_z": m["formation_error"]["tail_max"],
+                "tail_rms_z": m["formation_error"]["tail_rms"],
+                "settling_time": m["formation_error"]["settling_time"],
+                "tail_max_xi": _tail(m["xi"]),
+                "tail_max_vr": _tail(m["reference_velocity_error"]),
+                "tail_max_theta": _tail(m["theta_error"]) if any(s.disturbances) else None,
+                "switches_per_s": float(np.mean(sw)) if sw else None,
+                "wall_time_s": info.get("wall_time_s"),
+                "steps_per_s": info.get("steps_per_s"),
+            }
+        )
         curves.append((f"{label} (dt = {s.dt:g} s)", traj.t, formation_error(traj.z_error)))
         del loaded, traj  # one full trajectory in memory at a time
     result = Comparison(rows, to_markdown(rows))
@@ -125,6 +145,9 @@ def compare_runs(dirs: list[Path], out: Path | None = None,
         out.mkdir(parents=True, exist_ok=True)
         (out / "compare.md").write_text(result.markdown)
         (out / "compare.csv").write_text(to_csv(rows))
-        result.files = [out / "compare.md", out / "compare.csv",
-                        _overlay(curves, tolerance, out / "formation_error_overlay.png")]
+        result.files = [
+            out / "compare.md",
+            out / "compare.csv",
+            _overlay(curves, tolerance, out / "formation_error_overlay.png"),
+        ]
     return result

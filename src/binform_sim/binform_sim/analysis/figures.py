@@ -26,28 +26,28 @@ import matplotlib
 
 matplotlib.use("Agg")  # before anything imports pyplot: no display here
 
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from numpy.typing import NDArray
 
-from binform_sim.analysis.metrics import (  # noqa: E402
+from binform_sim.analysis.metrics import (
     TAIL_FRACTION,
     formation_error,
     tail_start,
     time_to_tolerance,
 )
-from binform_sim.scenario import Scenario  # noqa: E402
-from binform_sim.scenario.paper_results import covering  # noqa: E402
-from binform_sim.trajectory import Trajectory  # noqa: E402
+from binform_sim.scenario import Scenario
+from binform_sim.scenario.paper_results import covering
+from binform_sim.trajectory import Trajectory
 
 Array = NDArray[np.float64]
 
-BUCKETS = 2000          # envelope buckets per curve: ~2 per pixel column of a 10 in figure
+BUCKETS = 2000  # envelope buckets per curve: ~2 per pixel column of a 10 in figure
 MAX_PATH_POINTS = 5000  # stride-decimated points per position trace
 DPI = 110
-ZOOM_SECONDS = 1.0      # the zoom column of the switching figure: the last second
+ZOOM_SECONDS = 1.0  # the zoom column of the switching figure: the last second
 AXES = "xyz"
 STYLES = ("-", "--", ":", "-.")
 
@@ -71,6 +71,7 @@ def _title(s: Scenario, name: str, what: str, like: str) -> str:
 
 
 # ----------------------------------------------------------------------------- decimation
+
 
 def envelope(t: Array, y: Array, buckets: int = BUCKETS) -> tuple[Array, Array]:
     """Min/max decimation of one signal: per bucket of consecutive samples, its minimum and
@@ -100,8 +101,8 @@ def upper_envelope(t: Array, y: Array, buckets: int = BUCKETS) -> tuple[Array, A
         return t, y
     size = -(-n // buckets)
     count = n // size
-    yb = y[:count * size].reshape(count, size)
-    tb = t[:count * size].reshape(count, size)
+    yb = y[: count * size].reshape(count, size)
+    tb = t[: count * size].reshape(count, size)
     peak = np.where(np.isfinite(yb), yb, -np.inf).argmax(axis=1)
     rows = np.arange(count)
     return tb[rows, peak], yb[rows, peak]
@@ -145,6 +146,7 @@ def _edge_label(s: Scenario, k: int) -> str:
 
 # ----------------------------------------------------------------------------- Fig. 1
 
+
 def desired_positions(s: Scenario) -> Array:
     """One x* with (B^T (x) I) x* = z*, centroid 0 (least squares; exact for a feasible z*)."""
     bt = s.incidence.T
@@ -182,16 +184,23 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
     final = x[-1, :, :2]
     for i in range(s.n):
         c = _agent_color(i)
-        ax.plot(x[idx, i, 0], x[idx, i, 1], color=c, lw=1.2, label=f"agent {i + 1}"
-                + (" (leader)" if s.leader == i + 1 else ""))
+        ax.plot(
+            x[idx, i, 0],
+            x[idx, i, 1],
+            color=c,
+            lw=1.2,
+            label=f"agent {i + 1}" + (" (leader)" if s.leader == i + 1 else ""),
+        )
         ax.plot(*x[0, i, :2], "o", mfc="white", color=c, ms=7)
         ax.plot(*final[i], "s", color=c, ms=6)
     _draw_formation(ax, s, x[0, :, :2], color="0.6", lw=0.8, ls=":")
     _draw_formation(ax, s, final, color="k", lw=1.2)
     handles, _ = ax.get_legend_handles_labels()
-    handles += [Line2D([], [], marker="o", mfc="white", color="0.3", ls="", label="start"),
-                Line2D([], [], marker="s", color="0.3", ls="", label=f"t = {traj.t[-1]:g} s"),
-                Line2D([], [], color="k", lw=1.2, label="final formation (edges)")]
+    handles += [
+        Line2D([], [], marker="o", mfc="white", color="0.3", ls="", label="start"),
+        Line2D([], [], marker="s", color="0.3", ls="", label=f"t = {traj.t[-1]:g} s"),
+        Line2D([], [], color="k", lw=1.2, label="final formation (edges)"),
+    ]
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax.set_xlabel(r"$x_{i,1}$ (m)")
@@ -204,14 +213,14 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
     _draw_formation(inset, s, final, color="k", lw=1.0)
     for i in range(s.n):
         inset.plot(*final[i], "s", color=_agent_color(i), ms=5)
-        inset.annotate(str(i + 1), final[i], textcoords="offset points", xytext=(4, 4),
-                       fontsize=8)
+        inset.annotate(str(i + 1), final[i], textcoords="offset points", xytext=(4, 4), fontsize=8)
     inset.set_aspect("equal", adjustable="datalim")
     inset.margins(0.25)
     inset.tick_params(labelsize=7)
     inset.set_title(f"final formation at t = {traj.t[-1]:g} s (m)", fontsize=8)
-    handles.append(Line2D([], [], color="tab:red", lw=2.5, alpha=0.35,
-                          label="desired shape z* (inset)"))
+    handles.append(
+        Line2D([], [], color="tab:red", lw=2.5, alpha=0.35, label="desired shape z* (inset)")
+    )
     ax.legend(handles=handles, loc="upper left", fontsize=8)
     fig.subplots_adjust(left=0.09, right=0.97, bottom=0.07, top=0.92)
     return _save(fig, path)
@@ -219,16 +228,20 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
 
 # ----------------------------------------------------------------------------- Figs. 2/5/7/9
 
-def figure_switching(traj: Trajectory, scenario: Scenario, path: Path, edge: int = 1,
-                     agent: int = 1, axis: int = 0) -> Path:
+
+def figure_switching(
+    traj: Trajectory, scenario: Scenario, path: Path, edge: int = 1, agent: int = 1, axis: int = 0
+) -> Path:
     """Paper Figs. 2, 5, 7, 9 (labels f3, f8, f11, f13): the x-component of z~_1, sign(z~_1)
     and agent 1's formation input u~_1 = u^_1 over the run, with the last second zoomed in to
     show the switching between +1 and -1."""
     s, t = scenario, traj.t
     c = AXES[axis]
-    rows = [(traj.z_error[:, edge - 1, axis], rf"$\tilde z_{{{edge},{c}}}$ (m)", "C0"),
-            (traj.signs[:, edge - 1, axis], rf"sign $\tilde z_{{{edge},{c}}}$ (-)", "C3"),
-            (traj.u_hat[:, agent - 1, axis], rf"$\tilde u_{{{agent},{c}}}$ (-)", "C2")]
+    rows = [
+        (traj.z_error[:, edge - 1, axis], rf"$\tilde z_{{{edge},{c}}}$ (m)", "C0"),
+        (traj.signs[:, edge - 1, axis], rf"sign $\tilde z_{{{edge},{c}}}$ (-)", "C3"),
+        (traj.u_hat[:, agent - 1, axis], rf"$\tilde u_{{{agent},{c}}}$ (-)", "C2"),
+    ]
     fig = Figure(figsize=(12, 8))
     grid = fig.add_gridspec(3, 2, width_ratios=[3, 1.2])
     zoom = _tail_window(t)
@@ -251,20 +264,27 @@ def figure_switching(traj: Trajectory, scenario: Scenario, path: Path, edge: int
         zax.tick_params(labelsize=8)
         if r == 0:
             zax.set_title(f"zoom: last {ZOOM_SECONDS:g} s", fontsize=9)
-            ax.set_title(_title(s, "switching", rf"x-component of $\tilde z_{{{edge}}}$, "
-                                rf"sign $\tilde z_{{{edge}}}$ and $\tilde u_{{{agent}}}$",
-                                "Fig. 2"), fontsize=10)
+            ax.set_title(
+                _title(
+                    s,
+                    "switching",
+                    rf"x-component of $\tilde z_{{{edge}}}$, "
+                    rf"sign $\tilde z_{{{edge}}}$ and $\tilde u_{{{agent}}}$",
+                    "Fig. 2",
+                ),
+                fontsize=10,
+            )
         if r == 2:
             ax.set_xlabel("t (s)")
             zax.set_xlabel("t (s)")
         else:
             ax.tick_params(labelbottom=False)
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.91, wspace=0.15,
-                        hspace=0.22)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.91, wspace=0.15, hspace=0.22)
     return _save(fig, path)
 
 
 # ----------------------------------------------------------------------------- Fig. 3
+
 
 def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
     """Paper Fig. 3 (label f5): every agent's reference velocity v^r_i (the leader's is v*,
@@ -277,24 +297,31 @@ def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
         first = first or ax
         for i in range(s.n):
             tag = " (leader)" if s.leader == i + 1 else ""
-            _band(ax, t, traj.v_r[:, i, a], color=_agent_color(i),
-                  label=rf"$v^r_{{{i + 1}}}${tag}")
-        ax.plot(t[stride(t.size)], traj.v_star[stride(t.size), a], "k--", lw=1.5,
-                label=r"$v^*$")
+            _band(ax, t, traj.v_r[:, i, a], color=_agent_color(i), label=rf"$v^r_{{{i + 1}}}${tag}")
+        ax.plot(t[stride(t.size)], traj.v_star[stride(t.size), a], "k--", lw=1.5, label=r"$v^*$")
         ax.set_ylabel(rf"$v^r_{{i,{AXES[a]}}}$ (m/s)")
         ax.grid(alpha=0.3)
         if a < s.p - 1:
             ax.tick_params(labelbottom=False)
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
         if a == 0:
-            ax.set_title(_title(s, "velocities", r"estimated reference velocities $v^r_i$ "
-                                r"and $v^*$ (x: top, y: bottom)", "Fig. 3"), fontsize=10)
+            ax.set_title(
+                _title(
+                    s,
+                    "velocities",
+                    r"estimated reference velocities $v^r_i$ "
+                    r"and $v^*$ (x: top, y: bottom)",
+                    "Fig. 3",
+                ),
+                fontsize=10,
+            )
     first.figure.axes[-1].set_xlabel("t (s)")
     fig.subplots_adjust(left=0.08, right=0.86, bottom=0.08, top=0.9, hspace=0.15)
     return _save(fig, path)
 
 
 # ----------------------------------------------------------------------------- Figs. 4/6/8
+
 
 def _x_components(gamma: Array, axis: int = 0) -> list[int]:
     """Exosystem components that drive the given output axis (nonzero entries of Gamma)."""
@@ -307,30 +334,38 @@ def _agent_lines(ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbo
     comps = sorted({j for _, j, _ in series})
     agents = sorted({i for i, _, _ in series})
     if len(agents) == 1 and len(comps) > 1:
-        for i, j, y in series:
+        for _, j, y in series:
             _band(ax, t, y, color=f"C{comps.index(j) % 10}")
-        ax.legend(handles=[Line2D([], [], color=f"C{n % 10}", label=f"{symbol} comp. {j + 1}")
-                           for n, j in enumerate(comps)],
-                  loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
+        ax.legend(
+            handles=[
+                Line2D([], [], color=f"C{n % 10}", label=f"{symbol} comp. {j + 1}")
+                for n, j in enumerate(comps)
+            ],
+            loc="center left",
+            bbox_to_anchor=(1.01, 0.5),
+            fontsize=7,
+        )
         return
     for i, j, y in series:
         style = STYLES[comps.index(j) % len(STYLES)]
         _band(ax, t, y, color=_agent_color(i), ls=style)
     handles = [Line2D([], [], color=_agent_color(i), label=f"agent {i + 1}") for i in agents]
     if len(comps) > 1:
-        handles += [Line2D([], [], color="0.3", ls=STYLES[n % len(STYLES)],
-                           label=f"{symbol} comp. {j + 1}") for n, j in enumerate(comps)]
+        handles += [
+            Line2D([], [], color="0.3", ls=STYLES[n % len(STYLES)], label=f"{symbol} comp. {j + 1}")
+            for n, j in enumerate(comps)
+        ]
     ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
 
 
-def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callable[[Axes],
-                                                                                    None]]]:
+def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callable[[Axes], None]]]:
     """(y-label, draw) per panel, in the order of the paper's captions."""
     t = traj.t
     agents = [i for i, d in enumerate(s.disturbances) if d is not None]
     comps = {i: _x_components(s.disturbances[i].exosystem.gamma) for i in agents}
-    identical = all(np.array_equal(traj.w_d[:, i], traj.w_d[:, agents[0]], equal_nan=True)
-                    for i in agents)
+    identical = all(
+        np.array_equal(traj.w_d[:, i], traj.w_d[:, agents[0]], equal_nan=True) for i in agents
+    )
     panels: list[tuple[str, Callable[[Axes], None]]] = []
     if identical:
         r = s.disturbances[agents[0]].exosystem.w0.shape[0]
@@ -344,26 +379,44 @@ def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callab
     if with_theta:
         err = traj.theta - traj.w_d
         th = [(i, j, err[:, i, j]) for i in with_theta for j in comps[i]]
-        panels.append((r"$\tilde\theta_i$ (-), x comp.",
-                       lambda ax: _agent_lines(ax, t, th, "θ")))
+        panels.append((r"$\tilde\theta_i$ (-), x comp.", lambda ax: _agent_lines(ax, t, th, "θ")))
     if s.variant == "observer":
         xe = traj.xi - traj.xi_hat
-        panels.append((r"$\tilde\xi_{i,x}$ (m/s)", lambda ax: _agent_lines(
-            ax, t, [(i, 0, xe[:, i, 0]) for i in range(s.n)
-                    if not np.all(np.isnan(xe[:, i, 0]))], "ξ")))
-    panels.append((r"$\xi_{i,x}$ (m/s)", lambda ax: _agent_lines(
-        ax, t, [(i, 0, traj.xi[:, i, 0]) for i in range(s.n)], "ξ")))
+        panels.append(
+            (
+                r"$\tilde\xi_{i,x}$ (m/s)",
+                lambda ax: _agent_lines(
+                    ax,
+                    t,
+                    [(i, 0, xe[:, i, 0]) for i in range(s.n) if not np.all(np.isnan(xe[:, i, 0]))],
+                    "ξ",
+                ),
+            )
+        )
+    panels.append(
+        (
+            r"$\xi_{i,x}$ (m/s)",
+            lambda ax: _agent_lines(ax, t, [(i, 0, traj.xi[:, i, 0]) for i in range(s.n)], "ξ"),
+        )
+    )
     followers = [i for i in range(s.n) if not np.all(np.isnan(traj.eta[:, i]))]
     if followers:
         ee = traj.eta - traj.w_v[:, None, :]
         vc = _x_components(s.velocity.gamma)
-        panels.append((r"$\tilde\eta_i$ (m/s), x comp.", lambda ax: _agent_lines(
-            ax, t, [(i, j, ee[:, i, j]) for i in followers for j in vc], "η")))
+        panels.append(
+            (
+                r"$\tilde\eta_i$ (m/s), x comp.",
+                lambda ax: _agent_lines(
+                    ax, t, [(i, j, ee[:, i, j]) for i in followers for j in vc], "η"
+                ),
+            )
+        )
 
     def edges(ax: Axes) -> None:
         for k in range(s.m):
             _band(ax, t, traj.z_error[:, k, 0], color=_edge_color(k), label=_edge_label(s, k))
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
+
     panels.append((r"$\tilde z_{k,x}$ (m)", edges))
     return panels
 
@@ -389,15 +442,22 @@ def figure_disturbance(traj: Trajectory, scenario: Scenario, path: Path) -> Path
             names = [lbl.split(" (")[0] for lbl, _ in panels]
             ax.set_title(_title(s, "disturbance", ", ".join(names), "Fig. 4"), fontsize=10)
     fig.axes[-1].set_xlabel("t (s)")
-    fig.subplots_adjust(left=0.08, right=0.85, bottom=0.6 / fig.get_figheight(),
-                        top=1 - 0.75 / fig.get_figheight(), hspace=0.22)
+    fig.subplots_adjust(
+        left=0.08,
+        right=0.85,
+        bottom=0.6 / fig.get_figheight(),
+        top=1 - 0.75 / fig.get_figheight(),
+        hspace=0.22,
+    )
     return _save(fig, path)
 
 
 # ----------------------------------------------------------------------------- error norm
 
-def figure_formation_error(traj: Trajectory, scenario: Scenario, path: Path,
-                           tolerance: float = 0.05) -> Path:
+
+def figure_formation_error(
+    traj: Trajectory, scenario: Scenario, path: Path, tolerance: float = 0.05
+) -> Path:
     """The formation error e(t) = max_k |z~_k(t)| on a log scale with the tolerance line and
     the settling time (not a paper figure: Props. 1-3 claim e -> 0)."""
     s, t = scenario, traj.t
@@ -409,8 +469,13 @@ def figure_formation_error(traj: Trajectory, scenario: Scenario, path: Path,
     ax.semilogy(te, ye, color="C0", lw=0.8, label=r"$\max_k |\tilde z_k(t)|$")
     ax.axhline(tolerance, color="C3", ls="--", label=f"tolerance {tolerance:g} m")
     tail_from = t[tail_start(t.size)]
-    ax.axvspan(tail_from, t[-1], color="0.88", zorder=0,
-               label=f"tail (last {TAIL_FRACTION:.0%}) of the metrics")
+    ax.axvspan(
+        tail_from,
+        t[-1],
+        color="0.88",
+        zorder=0,
+        label=f"tail (last {TAIL_FRACTION:.0%}) of the metrics",
+    )
     if settle is not None:
         ax.axvline(settle, color="C2", ls=":", label=f"stays below from t = {settle:.2f} s")
     positive = e[e > 0]
@@ -420,20 +485,27 @@ def figure_formation_error(traj: Trajectory, scenario: Scenario, path: Path,
     ax.set_ylabel(r"$\max_k |\tilde z_k|$ (m)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(f"Formation error norm (log scale); the paper proves it tends to 0\n{s.name} "
-                 f"(dt = {s.dt:g} s, T = {s.duration:g} s)", fontsize=10)
+    ax.set_title(
+        f"Formation error norm (log scale); the paper proves it tends to 0\n{s.name} "
+        f"(dt = {s.dt:g} s, T = {s.duration:g} s)",
+        fontsize=10,
+    )
     fig.subplots_adjust(left=0.08, right=0.97, bottom=0.12, top=0.87)
     return _save(fig, path)
 
 
 FIGURES: dict[str, Callable[..., Path]] = {
-    "trajectories": figure_trajectories, "switching": figure_switching,
-    "velocities": figure_velocities, "disturbance": figure_disturbance,
-    "formation_error": figure_formation_error}
+    "trajectories": figure_trajectories,
+    "switching": figure_switching,
+    "velocities": figure_velocities,
+    "disturbance": figure_disturbance,
+    "formation_error": figure_formation_error,
+}
 
 
-def write_figures(traj: Trajectory, scenario: Scenario, out_dir: Path,
-                  tolerance: float = 0.05) -> dict[str, Path]:
+def write_figures(
+    traj: Trajectory, scenario: Scenario, out_dir: Path, tolerance: float = 0.05
+) -> dict[str, Path]:
     """Every applicable figure as ``out_dir/<name>.png``; returns name -> path."""
     out: dict[str, Path] = {}
     for name in applicable_figures(scenario):

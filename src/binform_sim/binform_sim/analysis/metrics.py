@@ -43,8 +43,9 @@ def formation_error(z_error: Array) -> Array:
     return np.max(_norms(z_error), axis=1)
 
 
-def time_to_tolerance(t: Array, error: Array, tolerance: float) -> tuple[float | None,
-                                                                        float | None]:
+def time_to_tolerance(
+    t: Array, error: Array, tolerance: float
+) -> tuple[float | None, float | None]:
     """(first time e <= tol, time from which e stays <= tol), None where never."""
     below = error <= tolerance
     if not below.any():
@@ -60,12 +61,16 @@ def time_to_tolerance(t: Array, error: Array, tolerance: float) -> tuple[float |
 def _summary(signal: Array, tail: slice) -> dict[str, float] | None:
     if np.all(np.isnan(signal)):
         return None
-    return {"peak": float(np.nanmax(signal)), "tail_max": float(np.nanmax(signal[tail])),
-            "final": float(signal[-1])}
+    return {
+        "peak": float(np.nanmax(signal)),
+        "tail_max": float(np.nanmax(signal[tail])),
+        "final": float(signal[-1]),
+    }
 
 
-def compute_metrics(traj: Trajectory, tolerance: float = 0.05,
-                    tail_fraction: float = TAIL_FRACTION) -> dict[str, Any]:
+def compute_metrics(
+    traj: Trajectory, tolerance: float = 0.05, tail_fraction: float = TAIL_FRACTION
+) -> dict[str, Any]:
     """All metrics of one run as a JSON-ready dict."""
     samples = traj.t.size
     tail = slice(tail_start(samples, tail_fraction), samples)
@@ -76,7 +81,7 @@ def compute_metrics(traj: Trajectory, tolerance: float = 0.05,
     flips = np.any(np.diff(traj.signs, axis=0) != 0, axis=2)
     switches = flips.sum(axis=0)
     tail_seconds = float(traj.t[-1] - traj.t[tail.start])
-    tail_switches = flips[tail.start:].sum(axis=0)
+    tail_switches = flips[tail.start :].sum(axis=0)
     velocity_error = _worst(traj.xi + traj.v_r - traj.v_star[:, None, :])
     return {
         "tolerance": tolerance,
@@ -87,8 +92,9 @@ def compute_metrics(traj: Trajectory, tolerance: float = 0.05,
             "tail_max": float(error[tail].max()),
             "tail_rms": float(np.sqrt(np.mean(error[tail] ** 2))),
             "per_edge_tail_max": [float(v) for v in edge_norms[tail].max(axis=0)],
-            "per_edge_tail_rms": [float(v) for v in np.sqrt(np.mean(edge_norms[tail] ** 2,
-                                                                     axis=0))],
+            "per_edge_tail_rms": [
+                float(v) for v in np.sqrt(np.mean(edge_norms[tail] ** 2, axis=0))
+            ],
             "time_to_tolerance": first,
             "settling_time": settle,
         },
@@ -102,7 +108,8 @@ def compute_metrics(traj: Trajectory, tolerance: float = 0.05,
         "sign_switches": {
             "per_edge": [int(v) for v in switches],
             "per_edge_per_second": [float(v / duration) if duration else 0.0 for v in switches],
-            "tail_per_edge_per_second": [float(v / tail_seconds) if tail_seconds else 0.0
-                                         for v in tail_switches],
+            "tail_per_edge_per_second": [
+                float(v / tail_seconds) if tail_seconds else 0.0 for v in tail_switches
+            ],
         },
     }

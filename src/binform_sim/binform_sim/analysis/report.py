@@ -22,19 +22,21 @@ from binform_sim.analysis.runs import load_run
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.paper_results import covering
 
+SOURCES = {"bag": "DIR/bag, read back from the bag alone", "reference": "DIR/trajectory.npz"}
 FIGURE_CAPTIONS = {
     "trajectories": "agents in the plane from their start markers, final formation drawn "
-                    "(inset: final formation over the desired shape z*)",
+    "(inset: final formation over the desired shape z*)",
     "switching": "x-component of z~_1, sign(z~_1) and u~_1 over the run; right: the last "
-                 "second, switching between +1 and -1",
+    "second, switching between +1 and -1",
     "velocities": "estimated reference velocities v^r_i of every agent against v* (x, y)",
     "disturbance": "w^d, theta~ = theta - w^d, (xi~ = xi - xi^), xi, (eta~ = eta - w^v) and "
-                   "z~, x components",
+    "z~, x components",
     "formation_error": "max_k |z~_k(t)| on a log scale with the tolerance line",
 }
 
 
 # ----------------------------------------------------------------------------- report
+
 
 def _fmt(value: Any, digits: int = 4) -> str:
     if value is None:
@@ -46,20 +48,34 @@ def _fmt(value: Any, digits: int = 4) -> str:
 
 def _scenario_block(s: Scenario) -> dict[str, Any]:
     kind = covering(s)
-    return {"name": s.name, "description": s.description, "n": s.n, "p": s.p, "m": s.m,
-            "known_to": s.known_to, "leader": s.leader, "variant": s.variant, "dt": s.dt,
-            "duration": s.duration, "steps": s.steps, "kind": kind.key,
-            "result": kind.result, "paper_run": kind.paper_run,
-            "disturbed_agents": [i + 1 for i, d in enumerate(s.disturbances) if d]}
+    return {
+        "name": s.name,
+        "description": s.description,
+        "n": s.n,
+        "p": s.p,
+        "m": s.m,
+        "known_to": s.known_to,
+        "leader": s.leader,
+        "variant": s.variant,
+        "dt": s.dt,
+        "duration": s.duration,
+        "steps": s.steps,
+        "kind": kind.key,
+        "result": kind.result,
+        "paper_run": kind.paper_run,
+        "disturbed_agents": [i + 1 for i, d in enumerate(s.disturbances) if d],
+    }
 
 
-SIGNALS = [("velocity_tracking_error", "max_i |xi_i + v^r_i - v*| (m/s)"),
-           ("reference_velocity_error", "max_i |v^r_i - v*| (m/s)"),
-           ("xi", "max_i |xi_i| (m/s)"),
-           ("eta_error", "max_i |eta_i - w^v| (followers)"),
-           ("theta_error", "max_i |theta_i - w^d_i|"),
-           ("disturbance_error", "max_i |d^_i - d_i|"),
-           ("xi_error", "max_i |xi_i - xi^_i| (m/s)")]
+SIGNALS = [
+    ("velocity_tracking_error", "max_i |xi_i + v^r_i - v*| (m/s)"),
+    ("reference_velocity_error", "max_i |v^r_i - v*| (m/s)"),
+    ("xi", "max_i |xi_i| (m/s)"),
+    ("eta_error", "max_i |eta_i - w^v| (followers)"),
+    ("theta_error", "max_i |theta_i - w^d_i|"),
+    ("disturbance_error", "max_i |d^_i - d_i|"),
+    ("xi_error", "max_i |xi_i - xi^_i| (m/s)"),
+]
 
 
 def _disturbance_caption(s: dict[str, Any]) -> str:
@@ -77,75 +93,105 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
     """report.md from the metrics dict written by :func:`analyze_run`."""
     s, fe, run = metrics["scenario"], metrics["formation_error"], metrics.get("run") or {}
     who = f"agent {s['leader']} (leader)" if s["known_to"] == "leader" else "every agent"
-    lines = [f"# Run report: {s['name']}", "", "## What ran", "",
-             s["description"] or "(no description)", "",
-             "| | |", "| --- | --- |",
-             f"| source | {metrics['source']} ({'DIR/bag, read back from the bag alone' if metrics['source'] == 'bag' else 'DIR/trajectory.npz'}) |",
-             f"| agents N, dimension p, edges M | {s['n']}, {s['p']}, {s['m']} |",
-             f"| v* known to | {who} |",
-             f"| controller variant | {s['variant']} |",
-             f"| disturbed agents | {', '.join(map(str, s['disturbed_agents'])) or 'none'} |",
-             f"| paper result | {s['result']}"
-             + (f"; Sec. 6 run {s['paper_run']}" if s["paper_run"] else "") + " |",
-             f"| dt, T, steps | {s['dt']:g} s, {s['duration']:g} s, {s['steps']} |"]
+    lines = [
+        f"# Run report: {s['name']}",
+        "",
+        "## What ran",
+        "",
+        s["description"] or "(no description)",
+        "",
+        "| | |",
+        "| --- | --- |",
+        f"| source | {metrics['source']} ({SOURCES[metrics['source']]}) |",
+        f"| agents N, dimension p, edges M | {s['n']}, {s['p']}, {s['m']} |",
+        f"| v* known to | {who} |",
+        f"| controller variant | {s['variant']} |",
+        f"| disturbed agents | {', '.join(map(str, s['disturbed_agents'])) or 'none'} |",
+        f"| paper result | {s['result']}"
+        + (f"; Sec. 6 run {s['paper_run']}" if s["paper_run"] else "")
+        + " |",
+        f"| dt, T, steps | {s['dt']:g} s, {s['duration']:g} s, {s['steps']} |",
+    ]
     if run.get("wall_time_s") is not None:
         lines.append(f"| wall time | {run['wall_time_s']:.1f} s ({run.get('kind', '?')} run) |")
     if run.get("steps_per_s") is not None:
         lines.append(f"| steps/s | {run['steps_per_s']:.0f} |")
     tail = f"last {metrics['tail_fraction']:.0%} of the samples, t >= {metrics['tail_start']:g} s"
-    lines += ["", "## Metrics", "", f"Norms are Euclidean per agent or edge; tail = {tail}.",
-              "", "| formation error max_k \\|z~_k\\| | value |", "| --- | --- |",
-              f"| initial | {_fmt(fe['initial'])} m |",
-              f"| tail max | {_fmt(fe['tail_max'])} m |",
-              f"| tail rms | {_fmt(fe['tail_rms'])} m |",
-              f"| first below {metrics['tolerance']:g} m | {secs(fe['time_to_tolerance'])} |",
-              f"| stays below {metrics['tolerance']:g} m from | {secs(fe['settling_time'])} |",
-              f"| per-edge tail max (m) | {', '.join(_fmt(v, 3) for v in fe['per_edge_tail_max'])} |",
-              "", "| signal | peak | tail max | final |", "| --- | --- | --- | --- |"]
+    lines += [
+        "",
+        "## Metrics",
+        "",
+        f"Norms are Euclidean per agent or edge; tail = {tail}.",
+        "",
+        "| formation error max_k \\|z~_k\\| | value |",
+        "| --- | --- |",
+        f"| initial | {_fmt(fe['initial'])} m |",
+        f"| tail max | {_fmt(fe['tail_max'])} m |",
+        f"| tail rms | {_fmt(fe['tail_rms'])} m |",
+        f"| first below {metrics['tolerance']:g} m | {secs(fe['time_to_tolerance'])} |",
+        f"| stays below {metrics['tolerance']:g} m from | {secs(fe['settling_time'])} |",
+        f"| per-edge tail max (m) | {', '.join(_fmt(v, 3) for v in fe['per_edge_tail_max'])} |",
+        "",
+        "| signal | peak | tail max | final |",
+        "| --- | --- | --- | --- |",
+    ]
     for key, label in SIGNALS:
         v = metrics.get(key)
         if key == "theta_error" and not s["disturbed_agents"]:
             v = None  # compute_metrics reports 0 for an empty theta (no disturbance model)
         if v is not None:
-            lines.append(f"| {label.replace('|', chr(92) + '|')} | {_fmt(v['peak'])} | "
-                         f"{_fmt(v['tail_max'])} | {_fmt(v['final'])} |")
+            lines.append(
+                f"| {label.replace('|', chr(92) + '|')} | {_fmt(v['peak'])} | "
+                f"{_fmt(v['tail_max'])} | {_fmt(v['final'])} |"
+            )
     sw = metrics["sign_switches"]["tail_per_edge_per_second"]
-    lines += ["", f"Sign switches in the tail, per edge per second: "
-              f"{', '.join(f'{v:.0f}' for v in sw)}.", "", "## Paper claims", "",
-              "| claim | paper | criterion | measured | verdict |",
-              "| --- | --- | --- | --- | --- |"]
+    lines += [
+        "",
+        f"Sign switches in the tail, per edge per second: {', '.join(f'{v:.0f}' for v in sw)}.",
+        "",
+        "## Paper claims",
+        "",
+        "| claim | paper | criterion | measured | verdict |",
+        "| --- | --- | --- | --- | --- |",
+    ]
     for c in metrics["claims"]:
         cells = [c["claim"], c["paper"], c["criterion"], c["measured"], f"**{c['verdict']}**"]
         lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
     th = metrics["thresholds"]
-    lines += ["", "Thresholds: formation converged when the tail max of max_k |z~_k| is below "
-              f"the tolerance {metrics['tolerance']:g} m; a signal the paper proves tends to 0 "
-              f"converged to its band when its tail max is at most {th['rel_converged']:g} of "
-              f"its peak, and is shrinking (not settled at T) when at most "
-              f"{th['rel_shrinking']:g}. A sampled loop holds each sign for dt, so errors "
-              "settle in a band that shrinks with dt instead of reaching 0.", "",
-              "## Figures", ""]
+    lines += [
+        "",
+        "Thresholds: formation converged when the tail max of max_k |z~_k| is below "
+        f"the tolerance {metrics['tolerance']:g} m; a signal the paper proves tends to 0 "
+        f"converged to its band when its tail max is at most {th['rel_converged']:g} of "
+        f"its peak, and is shrinking (not settled at T) when at most "
+        f"{th['rel_shrinking']:g}. A sampled loop holds each sign for dt, so errors "
+        "settle in a band that shrinks with dt instead of reaching 0.",
+        "",
+        "## Figures",
+        "",
+    ]
     paper_figs = metrics.get("paper_figures", {})
     for name, rel in figures.items():
-        ref = f"paper {paper_figs[name]}" if name in paper_figs else "not a paper figure " \
-            "for this run"
+        ref = (
+            f"paper {paper_figs[name]}" if name in paper_figs else "not a paper figure for this run"
+        )
         caption = _disturbance_caption(s) if name == "disturbance" else FIGURE_CAPTIONS[name]
-        lines += [f"### {name} ({ref})", "", caption + ".", "",
-                  f"![{name}]({rel})", ""]
+        lines += [f"### {name} ({ref})", "", caption + ".", "", f"![{name}]({rel})", ""]
     topics = metrics.get("bag_topics")
     if topics:
         total_m = sum(v["messages"] for v in topics.values())
         total_b = sum(v["bytes"] for v in topics.values())
-        lines += ["## Bag", "", "| topic | type | messages | bytes |",
-                  "| --- | --- | --- | --- |"]
-        lines += [f"| {t} | {v['type']} | {v['messages']} | {v['bytes']} |"
-                  for t, v in topics.items()]
+        lines += ["## Bag", "", "| topic | type | messages | bytes |", "| --- | --- | --- | --- |"]
+        lines += [
+            f"| {t} | {v['type']} | {v['messages']} | {v['bytes']} |" for t, v in topics.items()
+        ]
         lines += [f"| total | | {total_m} | {total_b} |", ""]
     return "\n".join(lines).rstrip() + "\n"
 
 
-def analyze_run(run_dir: Path, tolerance: float = 0.05, *,
-                run_info: dict[str, Any] | None = None) -> dict[str, Any]:
+def analyze_run(
+    run_dir: Path, tolerance: float = 0.05, *, run_info: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """Analyse one run directory; writes metrics.json, figures/*.png and report.md there and
     returns the metrics dict. ``run_info`` (wall time, ...) overrides DIR/run.json."""
 
@@ -155,8 +201,11 @@ def analyze_run(run_dir: Path, tolerance: float = 0.05, *,
     metrics["run"] = run_info if run_info is not None else loaded.run_info
     metrics["source"] = loaded.source
     metrics["scenario"] = _scenario_block(s)
-    metrics["thresholds"] = {"tolerance": tolerance, "rel_converged": REL_CONVERGED,
-                             "rel_shrinking": REL_SHRINKING}
+    metrics["thresholds"] = {
+        "tolerance": tolerance,
+        "rel_converged": REL_CONVERGED,
+        "rel_shrinking": REL_SHRINKING,
+    }
     metrics["claims"] = paper_claims(s, metrics)
     metrics["paper_figures"] = covering(s).paper_figures
     if loaded.topics is not None:

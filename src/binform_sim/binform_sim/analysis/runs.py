@@ -24,10 +24,10 @@ class LoadedRun:
     """A run read back from its directory."""
 
     run_dir: Path
-    source: str                                 # "bag" | "reference"
+    source: str  # "bag" | "reference"
     scenario: Scenario
     trajectory: Trajectory
-    topics: dict[str, dict[str, Any]] | None    # bag runs: topic -> type, messages, bytes
+    topics: dict[str, dict[str, Any]] | None  # bag runs: topic -> type, messages, bytes
     run_info: dict[str, Any] | None
 
 
@@ -55,26 +55,27 @@ def load_run(run_dir: Path) -> LoadedRun:
     bag = run_dir / "bag"
     if bag.exists():
         # rosbags only for bag runs: reference runs analyse without it.
-        from binform_sim.bag.reader import (  # noqa: PLC0415
-            BagError, read_raw, topic_stats, trajectory_from_raw)
+        from binform_sim.bag.reader import BagError, read_raw, topic_stats, trajectory_from_raw  # noqa: PLC0415
 
         try:
             raw = read_raw(bag)
             scenario, traj = trajectory_from_raw(raw, bag)
         except (BagError, ScenarioError) as exc:
             raise AnalysisError(str(exc)) from exc
-        return LoadedRun(run_dir, "bag", scenario, traj, topic_stats(raw, bag),
-                         _run_info(run_dir))
+        return LoadedRun(run_dir, "bag", scenario, traj, topic_stats(raw, bag), _run_info(run_dir))
     npz, yaml_path = run_dir / "trajectory.npz", run_dir / "scenario.yaml"
     if not npz.is_file():
-        raise AnalysisError(f"{run_dir} has neither bag/ (a `binform run` recording) nor "
-                            f"trajectory.npz (a `binform reference` run)")
+        raise AnalysisError(
+            f"{run_dir} has neither bag/ (a `binform run` recording) nor "
+            f"trajectory.npz (a `binform reference` run)"
+        )
     if not yaml_path.is_file():
-        raise AnalysisError(f"{run_dir} has trajectory.npz but no scenario.yaml: copy the "
-                            f"scenario file that made it to {yaml_path}")
+        raise AnalysisError(
+            f"{run_dir} has trajectory.npz but no scenario.yaml: copy the "
+            f"scenario file that made it to {yaml_path}"
+        )
     try:
         scenario = load_scenario(yaml_path)
     except ScenarioError as exc:
         raise AnalysisError(str(exc)) from exc
-    return LoadedRun(run_dir, "reference", scenario, Trajectory.load(npz), None,
-                     _run_info(run_dir))
+    return LoadedRun(run_dir, "reference", scenario, Trajectory.load(npz), None, _run_info(run_dir))

@@ -30,11 +30,15 @@ def resolve_bag(path: str | Path) -> Path:
         if (candidate / "metadata.yaml").is_file():
             return candidate
     if not path.exists():
-        raise NotABag(f"{path} does not exist; pass a run directory (binform run --out DIR) "
-                         f"or its bag directory DIR/bag")
-    raise NotABag(f"{path} is neither a rosbag2 directory (no metadata.yaml) nor a run "
-                     f"directory (no bag/metadata.yaml); a recording that was killed before "
-                     f"closing its bag has no metadata and cannot be read")
+        raise NotABag(
+            f"{path} does not exist; pass a run directory (binform run --out DIR) "
+            f"or its bag directory DIR/bag"
+        )
+    raise NotABag(
+        f"{path} is neither a rosbag2 directory (no metadata.yaml) nor a run "
+        f"directory (no bag/metadata.yaml); a recording that was killed before "
+        f"closing its bag has no metadata and cannot be read"
+    )
 
 
 def open_reader(bag: Path) -> Any:
@@ -66,27 +70,35 @@ def info_text(bag: Path) -> str:
     """``ros2 bag info``'s summary of a bag, from its metadata."""
     reader = open_reader(bag)
     try:
-        files = [f["path"] for f in getattr(reader.storage, "files", [])] or \
-            sorted(p.name for p in bag.iterdir() if p.name != "metadata.yaml")
+        files = [f["path"] for f in getattr(reader.storage, "files", [])] or sorted(
+            p.name for p in bag.iterdir() if p.name != "metadata.yaml"
+        )
         size = sum(p.stat().st_size for p in bag.iterdir() if p.is_file())
         count = reader.message_count
         # rosbags reports end = last + 1 ns and duration = last - first + 1 ns
         start = reader.start_time if count else 0
         end = reader.end_time - 1 if count else 0
         storage_id = _storage_id(bag)
-        rows = [f"Topic: {c.topic} | Type: {c.msgtype} | Count: {c.msgcount} | "
-                f"Serialization Format: {c.ext.serialization_format}"
-                for c in reader.connections]
+        rows = [
+            f"Topic: {c.topic} | Type: {c.msgtype} | Count: {c.msgcount} | "
+            f"Serialization Format: {c.ext.serialization_format}"
+            for c in reader.connections
+        ]
         distro = reader.ros_distro or "unknown"
     finally:
         reader.close()
     pad = " " * len("Topic information: ")
-    lines = [f"Files:             {', '.join(files)}", f"Bag size:          {_size(size)}",
-             f"Storage id:        {storage_id}", f"ROS Distro:        {distro}",
-             f"Duration:          {(end - start) / 1e9:.9f}s",
-             f"Start:             {_stamp(start)}", f"End:               {_stamp(end)}",
-             f"Messages:          {count}",
-             "Topic information: " + f"\n{pad}".join(rows) if rows else "Topic information:"]
+    lines = [
+        f"Files:             {', '.join(files)}",
+        f"Bag size:          {_size(size)}",
+        f"Storage id:        {storage_id}",
+        f"ROS Distro:        {distro}",
+        f"Duration:          {(end - start) / 1e9:.9f}s",
+        f"Start:             {_stamp(start)}",
+        f"End:               {_stamp(end)}",
+        f"Messages:          {count}",
+        "Topic information: " + f"\n{pad}".join(rows) if rows else "Topic information:",
+    ]
     return "\n".join([f"Path:              {bag}", *lines])
 
 
@@ -99,8 +111,11 @@ def incomplete_topics(bag: Path, steps: int) -> dict[str, int]:
     """Topics of a finished run's bag that hold fewer than ``steps`` messages (the scenario:
     fewer than one)."""
     with Reader(bag) as reader:
-        return {c.topic: c.msgcount for c in reader.connections
-                if c.msgcount < (1 if c.topic == topics.SCENARIO else steps)}
+        return {
+            c.topic: c.msgcount
+            for c in reader.connections
+            if c.msgcount < (1 if c.topic == topics.SCENARIO else steps)
+        }
 
 
 def cmd_bag_info(args: argparse.Namespace) -> int:

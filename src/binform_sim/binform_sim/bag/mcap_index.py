@@ -35,8 +35,16 @@ MESSAGE_HEADER = 1 + 8 + 2 + 4 + 8 + 8
 MESSAGE_FIELDS = MESSAGE_HEADER - 9  # record length = MESSAGE_FIELDS + payload length
 
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
-_HEADER = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel", "<u2"),
-                    ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])
+_HEADER = np.dtype(
+    [
+        ("opcode", "u1"),
+        ("length", "<u8"),
+        ("channel", "<u2"),
+        ("sequence", "<u4"),
+        ("log_time", "<u8"),
+        ("publish_time", "<u8"),
+    ]
+)
 assert _HEADER.itemsize == MESSAGE_HEADER
 
 
@@ -71,7 +79,7 @@ class _Cursor:
     def take(self, size: int) -> bytes:
         if self.pos + size > self.end:
             raise Unsupported(f"truncated record at {self.pos}")
-        out = self.data[self.pos:self.pos + size]
+        out = self.data[self.pos : self.pos + size]
         self.pos += size
         return out
 
@@ -130,7 +138,7 @@ def read_summary(mm: NDArray[np.uint8]) -> Summary:
     if bytes(mm[:8]) != MAGIC or bytes(mm[-8:]) != MAGIC:
         raise Unsupported("not an MCAP file (magic)")
     footer_start = size - FOOTER_SIZE
-    footer = _Cursor(bytes(mm[footer_start:size - 8]))
+    footer = _Cursor(bytes(mm[footer_start : size - 8]))
     if footer.take(1)[0] != OP_FOOTER or footer.u64() != 20:
         raise Unsupported("no MCAP footer")
     summary_start = footer.u64()
@@ -161,14 +169,27 @@ def read_summary(mm: NDArray[np.uint8]) -> Summary:
             index_length = rec.u64()
             compression = rec.string()
             compressed, uncompressed = rec.u64(), rec.u64()
-            chunks.append(_ChunkIndex(start, end, offset, chunk_length, offsets, index_length,
-                                      compression, compressed, uncompressed))
+            chunks.append(
+                _ChunkIndex(
+                    start,
+                    end,
+                    offset,
+                    chunk_length,
+                    offsets,
+                    index_length,
+                    compression,
+                    compressed,
+                    uncompressed,
+                )
+            )
         elif op == OP_STATISTICS:
             rec.take(8 + 2 + 4 * 4 + 8 + 8)
             raw = rec.take(rec.u32())
             counts = dict(struct.iter_unpack("<HQ", raw))
-    channels = {key: Channel(key, topic, schemas.get(schema_id, ""), encoding, meta)
-                for key, schema_id, topic, encoding, meta in channel_records}
+    channels = {
+        key: Channel(key, topic, schemas.get(schema_id, ""), encoding, meta)
+        for key, schema_id, topic, encoding, meta in channel_records
+    }
     chunks.sort(key=lambda c: c.offset)
     return Summary(channels, chunks, counts)
 
@@ -176,8 +197,9 @@ def read_summary(mm: NDArray[np.uint8]) -> Summary:
 def _records(mm: NDArray[np.uint8], dtype: np.dtype) -> NDArray:
     """One ``dtype`` item starting at every byte of the file (a view: item k starts at byte
     k), so that fancy indexing with file offsets gathers whole records with one copy each."""
-    return np.ndarray(shape=(mm.shape[0] - dtype.itemsize + 1,), dtype=dtype, buffer=mm,
-                      strides=(1,))
+    return np.ndarray(
+        shape=(mm.shape[0] - dtype.itemsize + 1,), dtype=dtype, buffer=mm, strides=(1,)
+    )
 
 
 @dataclass
@@ -208,18 +230,26 @@ def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Locat
             continue
         if chunk.offset + chunk.length > size:
             raise Unsupported(f"chunk at {chunk.offset} runs past the end of the file")
-        head = _Cursor(bytes(mm[chunk.offset:chunk.offset + min(chunk.length, 1024)]))
+        head = _Cursor(bytes(mm[chunk.offset : chunk.offset + min(chunk.length, 1024)]))
         if head.take(1)[0] != OP_CHUNK or head.u64() != chunk.length - 9:
             raise Unsupported(f"no chunk record at {chunk.offset}")
         start, end, uncompressed, crc = head.u64(), head.u64(), head.u64(), head.u32()
         compression, compressed = head.string(), head.u64()
         records = chunk.offset + head.pos
-        if ((start, end, uncompressed, compression, compressed) != (
-                chunk.start_time, chunk.end_time, chunk.uncompressed_size, chunk.compression,
-                chunk.compressed_size) or records + compressed > chunk.offset + chunk.length
-                or end >= 2**63):
+        if (
+            (start, end, uncompressed, compression, compressed)
+            != (
+                chunk.start_time,
+                chunk.end_time,
+                chunk.uncompressed_size,
+                chunk.compression,
+                chunk.compressed_size,
+            )
+            or records + compressed > chunk.offset + chunk.length
+            or end >= 2**63
+        ):
             raise Unsupported(f"chunk at {chunk.offset} disagrees with its index")
-        if crc and zlib.crc32(mm[records:records + uncompressed]) != crc:
+        if crc and zlib.crc32(mm[records : records + uncompressed]) != crc:
             raise Unsupported(f"chunk at {chunk.offset} fails its CRC")
         number = len(records_end)
         records_end.append(records + uncompressed)
@@ -227,13 +257,13 @@ def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Locat
         end_times.append(end)
         for cid in present:
             at = chunk.message_index_offsets[cid]
-            rec = _Cursor(bytes(mm[at:at + 15]))
+            rec = _Cursor(bytes(mm[at : at + 15]))
             if rec.take(1)[0] != OP_MESSAGE_INDEX:
                 raise Unsupported(f"no message index at {at}")
             length, channel, count = rec.u64(), rec.u16(), rec.u32()
             if channel != cid or length != 6 + count or count % 16 or at + 9 + length > size:
                 raise Unsupported(f"bad message index at {at}")
-            within = mm[at + 15:at + 15 + count].view("<u8")[1::2]
+            within = mm[at + 15 : at + 15 + count].view("<u8")[1::2]
             if within.size and int(within.max()) + MESSAGE_HEADER > uncompressed:
                 raise Unsupported(f"message index at {at} points past its chunk")
             offsets.append(within.astype(np.int64) + records)
@@ -244,12 +274,15 @@ def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Locat
         np.concatenate(offsets) if offsets else np.zeros(0, dtype=np.int64),
         np.repeat(np.array([c for c, _ in channels], dtype=np.int64), counts),
         np.repeat(np.array([c for c, _ in chunk_of], dtype=np.intp), counts),
-        np.array(records_end, dtype=np.int64), np.array(start_times, dtype=np.int64),
-        np.array(end_times, dtype=np.int64))
+        np.array(records_end, dtype=np.int64),
+        np.array(start_times, dtype=np.int64),
+        np.array(end_times, dtype=np.int64),
+    )
 
 
-def read_topics(path: Path, select: Callable[[Channel], bool] | None = None
-                ) -> dict[str, TopicMessages]:
+def read_topics(
+    path: Path, select: Callable[[Channel], bool] | None = None
+) -> dict[str, TopicMessages]:
     """Per topic with messages (on the channels ``select`` accepts, default all) its
     payloads in log-time order, ties in file order (channels of one topic merged), from the
     indexes; topics in the order of their first message.
@@ -261,8 +294,7 @@ def read_topics(path: Path, select: Callable[[Channel], bool] | None = None
         raise Unsupported(f"{path}: {exc}") from exc
 
 
-def _read_topics(path: Path, select: Callable[[Channel], bool] | None
-                 ) -> dict[str, TopicMessages]:
+def _read_topics(path: Path, select: Callable[[Channel], bool] | None) -> dict[str, TopicMessages]:
     mm = _memmap(path)
     summary = read_summary(mm)
     if not summary.chunks:
@@ -281,8 +313,10 @@ def _read_topics(path: Path, select: Callable[[Channel], bool] | None
     indexed = np.bincount(located.channel, minlength=max(topic_of, default=0) + 1)
     for cid in topic_of:
         if indexed[cid] != summary.message_counts.get(cid, 0):
-            raise Unsupported(f"channel {cid}: the indexes hold {indexed[cid]} of "
-                              f"{summary.message_counts.get(cid, 0)} messages")
+            raise Unsupported(
+                f"channel {cid}: the indexes hold {indexed[cid]} of "
+                f"{summary.message_counts.get(cid, 0)} messages"
+            )
     # The Message records' headers, gathered chunk by chunk (cache-friendly), and checked.
     pos = located.position
     head = _records(mm, _HEADER)[pos]
@@ -291,12 +325,14 @@ def _read_topics(path: Path, select: Callable[[Channel], bool] | None
     length = head["length"].astype(np.int64)
     log_time = head["log_time"].astype(np.int64)
     chunk = located.chunk
-    if (np.any(head["opcode"] != OP_MESSAGE) or np.any(head["channel"] != located.channel)
-            or np.any(pos + 9 + length > located.records_end[chunk])):
+    if (
+        np.any(head["opcode"] != OP_MESSAGE)
+        or np.any(head["channel"] != located.channel)
+        or np.any(pos + 9 + length > located.records_end[chunk])
+    ):
         raise Unsupported("the message indexes do not point at their messages")
     # rosbags reads a chunk's messages logged within the chunk's range only
-    if (np.any(log_time < located.start_time[chunk])
-            or np.any(log_time > located.end_time[chunk])):
+    if np.any(log_time < located.start_time[chunk]) or np.any(log_time > located.end_time[chunk]):
         raise Unsupported("a message's log time lies outside its chunk's range")
     del head, chunk
     lookup = np.full(max(topic_of, default=0) + 1, -1, dtype=np.int64)
@@ -308,7 +344,7 @@ def _read_topics(path: Path, select: Callable[[Channel], bool] | None
     out: dict[str, TopicMessages] = {}
     first: dict[str, tuple[int, int]] = {}
     for number, topic in enumerate(topic_names):
-        members = by_topic[bounds[number]:bounds[number + 1]]
+        members = by_topic[bounds[number] : bounds[number + 1]]
         if members.size == 0:
             continue
         sizes = length[members]
@@ -323,9 +359,13 @@ def _read_topics(path: Path, select: Callable[[Channel], bool] | None
             topic_pos, topic_time = topic_pos[order], topic_time[order]
             if np.any((np.diff(topic_pos) == 0) & (np.diff(topic_time) == 0)):
                 raise Unsupported(f"{topic}: the index lists a message twice")
-        data = (_records(mm, np.dtype((np.void, size)))[topic_pos + MESSAGE_HEADER]
-                .view(np.uint8).reshape(topic_pos.size, size) if size
-                else np.zeros((topic_pos.size, 0), dtype=np.uint8))
+        data = (
+            _records(mm, np.dtype((np.void, size)))[topic_pos + MESSAGE_HEADER]
+            .view(np.uint8)
+            .reshape(topic_pos.size, size)
+            if size
+            else np.zeros((topic_pos.size, 0), dtype=np.uint8)
+        )
         out[topic] = TopicMessages(data, topic_time)
         first[topic] = (int(topic_time[0]), int(topic_pos[0]))
     return {topic: out[topic] for topic in sorted(out, key=first.__getitem__)}

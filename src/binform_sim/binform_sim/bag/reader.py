@@ -29,6 +29,7 @@ from binform_common.wire import OdometryCodec, array_layout, vector3_stamped
 from binform_sim.bag import mcap_index
 from binform_sim.scenario import Scenario, parse_scenario
 from binform_sim.trajectory import Trajectory
+
 # A topic's messages: (messages x size) bytes when all have one size, else a list of bytes.
 # Both support len(), indexing and slicing; .nbytes / sum(map(len, ...)) give the bytes.
 Messages = NDArray[np.uint8] | list[bytes]
@@ -43,8 +44,10 @@ def read_raw(bag: Path, wanted: set[str] | None = None) -> dict[str, Messages]:
     their first message; every fixed-size topic as a (messages x size) uint8 array."""
     bag = Path(bag)
     if not (bag / "metadata.yaml").is_file():
-        raise BagError(f"{bag} is not a rosbag2 directory (no metadata.yaml); an interrupted "
-                       f"recording that was killed cannot be read")
+        raise BagError(
+            f"{bag} is not a rosbag2 directory (no metadata.yaml); an interrupted "
+            f"recording that was killed cannot be read"
+        )
     try:
         return read_raw_indexed(bag, wanted)
     except mcap_index.Unsupported:
@@ -58,8 +61,10 @@ def read_raw_rosbags(bag: Path, wanted: set[str] | None = None) -> dict[str, Mes
         connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
         for connection, _, data in reader.messages(connections=connections):
             out.setdefault(connection.topic, []).append(data)
-    return {topic: _block(msgs) if len({len(m) for m in msgs}) == 1 else msgs
-            for topic, msgs in out.items()}
+    return {
+        topic: _block(msgs) if len({len(m) for m in msgs}) == 1 else msgs
+        for topic, msgs in out.items()
+    }
 
 
 def _block(messages: Messages) -> NDArray[np.uint8]:
@@ -76,20 +81,30 @@ def read_raw_indexed(bag: Path, wanted: set[str] | None = None) -> dict[str, Mes
     :class:`mcap_index.Unsupported` for a bag it cannot read exactly as rosbags reads it."""
 
     try:
-        info: Any = yaml.load((bag / "metadata.yaml").read_text(),
-                              Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        info: Any = yaml.load(
+            (bag / "metadata.yaml").read_text(),
+            Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader),
+        )
         info = info["rosbag2_bagfile_information"]
         files = list(info["relative_file_paths"])
         mode = str(info.get("compression_mode", "") or "").lower()
         storage, version = info["storage_identifier"], int(info["version"])
         entries = [x["topic_metadata"] for x in info["topics_with_message_count"]]
-        connections = [(x["name"], x["type"], x["serialization_format"],
-                        parse_qos(x.get("offered_qos_profiles", []))) for x in entries]
+        connections = [
+            (
+                x["name"],
+                x["type"],
+                x["serialization_format"],
+                parse_qos(x.get("offered_qos_profiles", [])),
+            )
+            for x in entries
+        ]
     except Exception as exc:  # rosbags' reader reports what is wrong with it
         raise mcap_index.Unsupported(f"metadata.yaml: {exc}") from exc
     if storage != "mcap" or len(files) != 1 or mode not in ("", "none") or version > 9:
-        raise mcap_index.Unsupported(f"{storage} bag of {len(files)} files, compression "
-                                     f"{mode!r}, version {version}")
+        raise mcap_index.Unsupported(
+            f"{storage} bag of {len(files)} files, compression {mode!r}, version {version}"
+        )
     if any(fmt != "cdr" for _, _, fmt, _ in connections):
         raise mcap_index.Unsupported("a serialization format other than cdr")
     path = bag / PurePath(files[0]).name
@@ -102,10 +117,13 @@ def read_raw_indexed(bag: Path, wanted: set[str] | None = None) -> dict[str, Mes
         """The channels rosbags' directory reader yields for the chosen connections."""
         schema = channel.schema or "__schemaless__"
         qos = channel.metadata.get("offered_qos_profiles")
-        return any(channel.topic == topic and schema == msgtype
-                   and channel.message_encoding == fmt
-                   and (parse_qos(qos) if qos is not None else []) == offered
-                   for topic, msgtype, fmt, offered in chosen)
+        return any(
+            channel.topic == topic
+            and schema == msgtype
+            and channel.message_encoding == fmt
+            and (parse_qos(qos) if qos is not None else []) == offered
+            for topic, msgtype, fmt, offered in chosen
+        )
 
     return {topic: m.data for topic, m in mcap_index.read_topics(path, select).items()}
 
@@ -114,9 +132,14 @@ def topic_stats(raw: dict[str, Messages], bag: Path) -> dict[str, dict[str, Any]
     """Messages and serialized bytes per recorded topic (types from the bag's connections)."""
     with Reader(bag) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
-    return {topic: {"type": types.get(topic, "?"), "messages": len(msgs),
-                    "bytes": int(getattr(msgs, "nbytes", None) or sum(map(len, msgs)))}
-            for topic, msgs in sorted(raw.items())}
+    return {
+        topic: {
+            "type": types.get(topic, "?"),
+            "messages": len(msgs),
+            "bytes": int(getattr(msgs, "nbytes", None) or sum(map(len, msgs))),
+        }
+        for topic, msgs in sorted(raw.items())
+    }
 
 
 def scenario_of(raw: dict[str, Messages], bag: Path) -> Scenario:
@@ -124,7 +147,7 @@ def scenario_of(raw: dict[str, Messages], bag: Path) -> Scenario:
         raise BagError(f"{bag} has no {topics.SCENARIO} message: not a binform run")
     data = bytes(raw[topics.SCENARIO][0])
     (length,) = np.frombuffer(data[4:8], dtype="<u4")
-    text = data[8:8 + int(length) - 1].decode()
+    text = data[8 : 8 + int(length) - 1].decode()
     return parse_scenario(yaml.safe_load(text), f"{bag} ({topics.SCENARIO})")
 
 
@@ -133,7 +156,7 @@ def _doubles(messages: Messages, offset: int, count: int) -> Array:
     if len(messages) == 0:
         return np.zeros((0, count))
     block = _block(messages)
-    return block[:, offset:offset + 8 * count].copy().view("<f8")
+    return block[:, offset : offset + 8 * count].copy().view("<f8")
 
 
 def _stamps_ns(messages: Messages) -> Array:
@@ -190,7 +213,7 @@ def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, 
         rejection = s.agent_config(i).rejection
         if isinstance(rejection, (InternalModelRejection, ObserverRejection)):
             model = rejection.model  # d^_i = Gamma^d_i theta_i, every sample at once
-            traj.d_hat[:, i - 1] = traj.theta[:, i - 1, :model.size] @ model.gamma.T
+            traj.d_hat[:, i - 1] = traj.theta[:, i - 1, : model.size] @ model.gamma.T
     traj.u_hat = np.where(np.isnan(traj.d_hat), u, u + np.nan_to_num(traj.d_hat))
     return s, traj
 
@@ -204,7 +227,9 @@ def _fill_states(traj: Trajectory, agent: int, msgs: Messages) -> None:
     column = 0
     for label, size in zip(labels, sizes):
         if label != "stamp":
-            getattr(traj, label)[:values.shape[0], agent - 1, :size] = values[:, column:column + size]
+            getattr(traj, label)[: values.shape[0], agent - 1, :size] = values[
+                :, column : column + size
+            ]
         column += size
 
 
@@ -216,7 +241,7 @@ def orbit(ad: Array, w0: Array, samples: int) -> Array:
     filled, power = 1, ad
     while filled < samples:
         count = min(filled, samples - filled)
-        out[filled:filled + count] = out[:count] @ power.T
+        out[filled : filled + count] = out[:count] @ power.T
         filled += count
         power = power @ power
     return out
@@ -233,6 +258,6 @@ def _recomputed(s: Scenario, samples: int) -> Trajectory:
         if dist is None:
             continue
         exo = dist.exosystem
-        traj.w_d[:, i, :exo.size] = orbit(expm(exo.phi * s.dt), exo.w0, samples)
-        traj.d[:, i] = traj.w_d[:, i, :exo.size] @ exo.gamma.T
+        traj.w_d[:, i, : exo.size] = orbit(expm(exo.phi * s.dt), exo.w0, samples)
+        traj.d[:, i] = traj.w_d[:, i, : exo.size] @ exo.gamma.T
     return traj

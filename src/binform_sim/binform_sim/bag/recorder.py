@@ -5,8 +5,9 @@ logged at its own simulation stamp (the header stamp; the clock value for /clock
 element, the stamp, of a controller state), so a bag is the same on every run and replays on
 sim time. The recorder writes the scenario itself into the bag, as one /binform/scenario
 message (std_msgs/String) at t = 0, so that a bag explains itself: no node of the loop
-publishes it (the plant sim must not know z*). It reports on /binform/recorded how many steps it holds on every
-step topic, which the plant sim's flow control waits on, and closes the bag (MCAP summary,
+publishes it (the plant sim must not know z*). It reports on /binform/recorded how many
+steps it holds on every step topic, which the plant sim's flow control waits on, and closes
+the bag (MCAP summary,
 metadata.yaml) when every topic holds every step, or on SIGINT/SIGTERM after draining what
 is still in flight.
 """
@@ -57,8 +58,9 @@ class RecorderNode(LockstepNode):
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
-        scenario = self.writer.add_connection(topics.SCENARIO, topics.STRING_TYPE,
-                                              typestore=typestore)
+        scenario = self.writer.add_connection(
+            topics.SCENARIO, topics.STRING_TYPE, typestore=typestore
+        )
         self.writer.write(scenario, 0, wire.string_message(str(self.parameter("scenario_yaml"))))
         self.counts: dict[str, int] = {}
         self.total = 0
@@ -72,14 +74,16 @@ class RecorderNode(LockstepNode):
         self._reported = -1
         self.node.create_timer(REPORT_PERIOD_S, self._report)
 
-    def _writer_for(self, topic: str, connection: object,
-                    stamp: Callable[[bytes], int]) -> Callable[[bytes], None]:
+    def _writer_for(
+        self, topic: str, connection: object, stamp: Callable[[bytes], int]
+    ) -> Callable[[bytes], None]:
         write, counts = self.writer.write, self.counts
 
         def record(data: bytes) -> None:
             write(connection, stamp(data), data)
             counts[topic] += 1
             self.total += 1
+
         return record
 
     def _short(self) -> dict[str, int]:
@@ -88,8 +92,12 @@ class RecorderNode(LockstepNode):
 
     def _missing(self) -> str:
         short = list(self._short())
-        return (f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
-                f"{self.counts[short[0]]})" if short else "nothing")
+        return (
+            f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
+            f"{self.counts[short[0]]})"
+            if short
+            else "nothing"
+        )
 
     def recorded_steps(self) -> int:
         return min(self.counts.values())
@@ -116,16 +124,23 @@ class RecorderNode(LockstepNode):
     def run(self) -> None:
         try:
             self.wait_for_peers()
-            self.spin_until(self.complete, self.timeout, self._missing,
-                            progress=lambda: self.total,
-                            stalls_count=lambda: self.recorded_steps() > 0)
+            self.spin_until(
+                self.complete,
+                self.timeout,
+                self._missing,
+                progress=lambda: self.total,
+                stalls_count=lambda: self.recorded_steps() > 0,
+            )
             if not self.complete():
                 self._drain()
         finally:
             self.writer.close()
         short = self._short()
-        print(f"recorded {sum(self.counts.values()) + 1} messages"
-              + (f"; incomplete topics {short}" if short else ""), flush=True)
+        print(
+            f"recorded {sum(self.counts.values()) + 1} messages"
+            + (f"; incomplete topics {short}" if short else ""),
+            flush=True,
+        )
 
 
 def main(argv: list[str] | None = None) -> None:

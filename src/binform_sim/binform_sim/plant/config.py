@@ -31,8 +31,10 @@ class PlantSimConfig:
         return int(self.x0.shape[1])
 
     def plants(self) -> list[AgentPlant]:
-        return [AgentPlant(model=m, p=self.p, dt=self.dt, disturbance=d)
-                for m, d in zip(self.models, self.disturbances)]
+        return [
+            AgentPlant(model=m, p=self.p, dt=self.dt, disturbance=d)
+            for m, d in zip(self.models, self.disturbances)
+        ]
 
 
 def to_parameters(cfg: PlantSimConfig) -> Flat:
@@ -41,8 +43,14 @@ def to_parameters(cfg: PlantSimConfig) -> Flat:
     put_matrix(out, "xi0", cfg.xi0)
     for i, (model, dist) in enumerate(zip(cfg.models, cfg.disturbances), start=1):
         key = f"agent_{i}"
-        out.update({f"{key}.family": model.family, f"{key}.a": float(model.a),
-                    f"{key}.b": float(model.b), f"{key}.c": float(model.c)})
+        out.update(
+            {
+                f"{key}.family": model.family,
+                f"{key}.a": float(model.a),
+                f"{key}.b": float(model.b),
+                f"{key}.c": float(model.c),
+            }
+        )
         if dist is not None:
             for name in ("phi", "gamma", "w0"):
                 put_matrix(out, f"{key}.disturbance.{name}", getattr(dist, name))
@@ -54,11 +62,29 @@ def from_parameters(params: Flat) -> PlantSimConfig:
     models, disturbances = [], []
     for i in range(1, n + 1):
         key = f"agent_{i}"
-        models.append(PlantModel(family=params[f"{key}.family"], a=float(params[f"{key}.a"]),
-                                 b=float(params[f"{key}.b"]), c=float(params[f"{key}.c"])))
-        disturbances.append(Exosystem(**{name: get_matrix(params, f"{key}.disturbance.{name}")
-                                           for name in ("phi", "gamma", "w0")})
-                            if f"{key}.disturbance.phi" in params else None)
-    return PlantSimConfig(dt=float(params["dt"]), steps=int(params["steps"]),
-                          x0=get_matrix(params, "x0"), xi0=get_matrix(params, "xi0"),
-                          models=tuple(models), disturbances=tuple(disturbances))
+        models.append(
+            PlantModel(
+                family=params[f"{key}.family"],
+                a=float(params[f"{key}.a"]),
+                b=float(params[f"{key}.b"]),
+                c=float(params[f"{key}.c"]),
+            )
+        )
+        disturbances.append(
+            Exosystem(
+                **{
+                    name: get_matrix(params, f"{key}.disturbance.{name}")
+                    for name in ("phi", "gamma", "w0")
+                }
+            )
+            if f"{key}.disturbance.phi" in params
+            else None
+        )
+    return PlantSimConfig(
+        dt=float(params["dt"]),
+        steps=int(params["steps"]),
+        x0=get_matrix(params, "x0"),
+        xi0=get_matrix(params, "xi0"),
+        models=tuple(models),
+        disturbances=tuple(disturbances),
+    )

@@ -44,12 +44,12 @@ class AgentPlant:
         if self.model.family == "linear":
             n = 2 * p + r
             a = np.zeros((n, n))
-            a[:p, p:2 * p] = np.eye(p)
-            a[p:2 * p, p:2 * p] = -self.model.a * np.eye(p)
-            a[p:2 * p, 2 * p:] = self.model.b * self._gamma
-            a[2 * p:, 2 * p:] = self._phi
+            a[:p, p : 2 * p] = np.eye(p)
+            a[p : 2 * p, p : 2 * p] = -self.model.a * np.eye(p)
+            a[p : 2 * p, 2 * p :] = self.model.b * self._gamma
+            a[2 * p :, 2 * p :] = self._phi
             b = np.zeros((n, 2 * p))
-            b[p:2 * p, :p] = self.model.b * np.eye(p)
+            b[p : 2 * p, :p] = self.model.b * np.eye(p)
             b[:p, p:] = np.eye(p)
             self._zoh = ZeroOrderHold.of(a, b, self.dt)
 
@@ -67,9 +67,10 @@ class AgentPlant:
 
     def _derivative(self, s: Array, u: Array, v_r: Array) -> Array:
         p = self.p
-        xi, w = s[p:2 * p], s[2 * p:]
-        return np.concatenate([xi + v_r, self.model.f(xi) + self.model.g * (u + self._gamma @ w),
-                               self._phi @ w])
+        xi, w = s[p : 2 * p], s[2 * p :]
+        return np.concatenate(
+            [xi + v_r, self.model.f(xi) + self.model.g * (u + self._gamma @ w), self._phi @ w]
+        )
 
     def step(self, state: PlantState, u: Array, v_r: Array) -> PlantState:
         """State at t_k + dt from the state at t_k with u, v^r held."""
@@ -85,4 +86,4 @@ class AgentPlant:
                 k3 = self._derivative(s + 0.5 * h * k2, u, v_r)
                 k4 = self._derivative(s + h * k3, u, v_r)
                 s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        return PlantState(x=s[:p], xi=s[p:2 * p], w=s[2 * p:])
+        return PlantState(x=s[:p], xi=s[p : 2 * p], w=s[2 * p :])

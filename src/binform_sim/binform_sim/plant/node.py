@@ -38,35 +38,42 @@ class PlantSimNode(LockstepNode):
         recorder = 1 if self.recorded else 0
         n, p = cfg.n, cfg.p
         self.plants = cfg.plants()
-        self.states = [pl.initial_state(cfg.x0[i], cfg.xi0[i])
-                       for i, pl in enumerate(self.plants)]
+        self.states = [pl.initial_state(cfg.x0[i], cfg.xi0[i]) for i, pl in enumerate(self.plants)]
         self._last_v_r = [np.zeros(p) for _ in range(n)]
         self._clock_codec = wire.ClockCodec()
-        self._odom = [wire.OdometryCodec(topics.WORLD_FRAME, f"agent_{i}")
-                      for i in range(1, n + 1)]
+        self._odom = [wire.OdometryCodec(topics.WORLD_FRAME, f"agent_{i}") for i in range(1, n + 1)]
         self._vector = wire.vector3_stamped(topics.WORLD_FRAME)
         self._pad = (0.0,) * (3 - p)
         # N agents and the sensor follow /clock (LockstepNode.follow_sim_clock).
         self._clock = self.publisher(Clock, topics.CLOCK, n + 1 + recorder)
-        self._odom_pubs = [self.publisher(Odometry, topics.odom(i), 1 + recorder)
-                           for i in range(1, n + 1)]
-        self._y_pubs = [self.publisher(Vector3Stamped, topics.velocity_error(i), 1 + recorder)
-                        for i in range(1, n + 1)]
+        self._odom_pubs = [
+            self.publisher(Odometry, topics.odom(i), 1 + recorder) for i in range(1, n + 1)
+        ]
+        self._y_pubs = [
+            self.publisher(Vector3Stamped, topics.velocity_error(i), 1 + recorder)
+            for i in range(1, n + 1)
+        ]
         twist = wire.twist_stamped(topics.WORLD_FRAME)
 
         def decode(data: bytes) -> tuple[int, int, Any]:
             sec, nanosec, values = twist.decode(data)
             return sec, nanosec, values[:p]
+
         for i in range(1, n + 1):
             self.step_input(TwistStamped, topics.cmd_vel(i), decode)
             self.step_input(WrenchStamped, topics.force(i), decode)
         self._announced: set[str] = set()
-        self.node.create_subscription(String, topics.READY, self.notifying(
-            lambda msg: self._announced.add(msg.data)), LATCHED_QOS)
+        self.node.create_subscription(
+            String,
+            topics.READY,
+            self.notifying(lambda msg: self._announced.add(msg.data)),
+            LATCHED_QOS,
+        )
         self._recorder_done = -1
         if self.recorded:
-            self.node.create_subscription(UInt64, topics.RECORDED,
-                                          self.notifying(self._on_recorded), LATCHED_QOS)
+            self.node.create_subscription(
+                UInt64, topics.RECORDED, self.notifying(self._on_recorded), LATCHED_QOS
+            )
 
     def _on_recorded(self, msg: UInt64) -> None:
         self._recorder_done = int(msg.data) - 1  # last step fully recorded
@@ -76,8 +83,9 @@ class PlantSimNode(LockstepNode):
         pad = self._pad
         for i, state in enumerate(self.states):
             velocity = state.xi + self._last_v_r[i]
-            self._odom_pubs[i].publish(self._odom[i].encode(sec, nanosec, (*state.x, *pad),
-                                                            (*velocity, *pad)))
+            self._odom_pubs[i].publish(
+                self._odom[i].encode(sec, nanosec, (*state.x, *pad), (*velocity, *pad))
+            )
             y = self.plants[i].model.h(state.xi)
             self._y_pubs[i].publish(self._vector.encode(sec, nanosec, (*y, *pad)))
         self._clock.publish(self._clock_codec.encode(sec, nanosec))
@@ -93,23 +101,37 @@ class PlantSimNode(LockstepNode):
 
     def run(self) -> None:
         self.wait_for_peers()
-        self.spin_until(lambda: self.peers <= self._announced,
-                        float(self.parameter("startup_timeout_s", 60.0)),
-                        lambda: "nodes to announce themselves on /binform/ready: "
-                        + ", ".join(sorted(self.peers - self._announced)))
+        self.spin_until(
+            lambda: self.peers <= self._announced,
+            float(self.parameter("startup_timeout_s", 60.0)),
+            lambda: (
+                "nodes to announce themselves on /binform/ready: "
+                + ", ".join(sorted(self.peers - self._announced))
+            ),
+        )
         started = last_report = time.monotonic()
         print(f"started {self.steps}", flush=True)
         while self.k <= self.steps and not self.stopping:
             if self.recorded and self.k - self._recorder_done > self.max_lead:
-                self.spin_until(lambda: self.k - self._recorder_done <= self.max_lead,
-                                self.timeout, lambda: f"the recorder (at step "
-                                f"{self._recorder_done}) to catch up with step {self.k}",
-                                progress=lambda: self._recorder_done,
-                                stalls_count=lambda: True)
+                self.spin_until(
+                    lambda: self.k - self._recorder_done <= self.max_lead,
+                    self.timeout,
+                    lambda: (
+                        f"the recorder (at step "
+                        f"{self._recorder_done}) to catch up with step {self.k}"
+                    ),
+                    progress=lambda: self._recorder_done,
+                    stalls_count=lambda: True,
+                )
             step = self.k
             self._publish_step()
-            self.spin_until(lambda: self.k > step, self.timeout, self.waiting_for,
-                            progress=self.step_progress, stalls_count=lambda: True)
+            self.spin_until(
+                lambda step=step: self.k > step,
+                self.timeout,
+                self.waiting_for,
+                progress=self.step_progress,
+                stalls_count=lambda: True,
+            )
             now = time.monotonic()
             if now - last_report >= PROGRESS_PERIOD_S:
                 print(f"progress {self.k} {self.steps + 1}", flush=True)

@@ -32,8 +32,9 @@ def _duration(ns: int) -> str:
     return f"<sec>{ns // 1_000_000_000}</sec><nanosec>{ns % 1_000_000_000}</nanosec>"
 
 
-def lockstep_profiles(heartbeat_ns: int = HEARTBEAT_PERIOD_NS,
-                      announcement_ns: int = ANNOUNCEMENT_PERIOD_NS) -> str:
+def lockstep_profiles(
+    heartbeat_ns: int = HEARTBEAT_PERIOD_NS, announcement_ns: int = ANNOUNCEMENT_PERIOD_NS
+) -> str:
     """The XML text: default participant, data writer and data reader profiles."""
     return f"""<?xml version="1.0" encoding="UTF-8" ?>
 <!-- Written by binform run: reliable-protocol timing for the lockstep loop

@@ -14,8 +14,13 @@ def ros_environment(domain: int, options: RunOptions, profiles: Path) -> dict[st
     lockstep Fast DDS profile (unless the user set a profiles file of their own)."""
     env = dict(os.environ)
     env.setdefault(PROFILES_ENV, str(profiles))
-    env.update({"ROS_DOMAIN_ID": str(domain), "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
-                "PYTHONUNBUFFERED": "1"})
+    env.update(
+        {
+            "ROS_DOMAIN_ID": str(domain),
+            "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
+            "PYTHONUNBUFFERED": "1",
+        }
+    )
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST" if options.localhost_only else "SUBNET"
     if options.transport == "udp":
         env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"

@@ -10,6 +10,7 @@ after the last step; on Ctrl-C, a failed node or a timeout it sends SIGINT to ev
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import signal
@@ -69,8 +70,13 @@ def _background() -> None:
 class Launcher:
     """Starts, follows and stops the nodes of one run."""
 
-    def __init__(self, scenario: Scenario, scenario_text: str, options: RunOptions,
-                 on_progress: Callable[[int, int], None] | None = None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        scenario_text: str,
+        options: RunOptions,
+        on_progress: Callable[[int, int], None] | None = None,
+    ) -> None:
         self.scenario = scenario
         self.options = options
         self.on_progress = on_progress
@@ -83,8 +89,9 @@ class Launcher:
         for name, params in node_parameters(scenario, options, scenario_text).items():
             path = out / "params" / f"{name}.yaml"
             path.write_text(yaml.safe_dump(parameters_file(name, params), sort_keys=False))
-            self.nodes.append(NodeProcess(name, module_of(name), path,
-                                          out / "logs" / f"{name}.log"))
+            self.nodes.append(
+                NodeProcess(name, module_of(name), path, out / "logs" / f"{name}.log")
+            )
         self.started = self.finished = 0.0
         self.plant_wall_s: float | None = None
         self.steps_done = 0
@@ -92,14 +99,26 @@ class Launcher:
         self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
 
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
-        command = [sys.executable, "-m", node.module, "--ros-args", "-r", f"__node:={node.name}",
-                   "--params-file", str(node.params)]
+        command = [
+            sys.executable,
+            "-m",
+            node.module,
+            "--ros-args",
+            "-r",
+            f"__node:={node.name}",
+            "--params-file",
+            str(node.params),
+        ]
         log: IO[str] = open(node.log, "w")  # noqa: SIM115 - closed by the reader thread
-        node.process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE,
-                                        stderr=subprocess.STDOUT, text=True,
-                                        start_new_session=True,
-                                        preexec_fn=_background if node.name == RECORDER
-                                        else _die_with_parent)
+        node.process = subprocess.Popen(
+            command,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+            preexec_fn=_background if node.name == RECORDER else _die_with_parent,
+        )
         threading.Thread(target=self._follow, args=(node, log), daemon=True).start()
 
     def _follow(self, node: NodeProcess, log: IO[str]) -> None:
@@ -128,10 +147,8 @@ class Launcher:
     def _signal_all(self, sig: int) -> None:
         for node in self.nodes:
             if node.process is not None and node.process.poll() is None:
-                try:
+                with contextlib.suppress(ProcessLookupError):
                     os.killpg(node.process.pid, sig)
-                except ProcessLookupError:
-                    pass
 
     def _alive(self) -> list[NodeProcess]:
         return [n for n in self.nodes if n.process is not None and n.process.poll() is None]
@@ -144,8 +161,7 @@ class Launcher:
 
     def stop(self) -> None:
         """SIGINT (nodes finish their step, the recorder drains), then SIGTERM, SIGKILL."""
-        for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0),
-                          (signal.SIGKILL, 2.0)):
+        for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0)):
             if not self._alive():
                 return
             self._signal_all(sig)
@@ -166,15 +182,20 @@ class Launcher:
             for node in order:
                 self._start(node, env)
             while not self.interrupted:
-                failed = [n.name for n in self.nodes
-                          if n.process is not None and n.process.poll() not in (None, 0)]
+                failed = [
+                    n.name
+                    for n in self.nodes
+                    if n.process is not None and n.process.poll() not in (None, 0)
+                ]
                 if failed or not self._alive():
                     break
                 if plant_done_at is None and plant.process.poll() == 0:
                     plant_done_at = time.monotonic()
                 # After the last step every node has timeout_s to deliver and exit.
-                if plant_done_at is not None and \
-                        time.monotonic() - plant_done_at > self.options.timeout_s + GRACE_S:
+                if (
+                    plant_done_at is not None
+                    and time.monotonic() - plant_done_at > self.options.timeout_s + GRACE_S
+                ):
                     failed = [n.name for n in self._alive()]
                     break
                 time.sleep(0.05)
@@ -185,12 +206,18 @@ class Launcher:
             signal.signal(signal.SIGTERM, previous_term)
         self.finished = time.monotonic()
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
-        return {"domain_id": domain, "exit_codes": codes, "interrupted": self.interrupted,
-                "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
-                "wall_time_s": self.finished - self.started, "plant_wall_s": self.plant_wall_s,
-                "steps_done": self.steps_done, "cpu_s": dict(sorted(self.cpu_s.items())),
-                "removed_shm_segments": len(self.removed_segments),
-                "stalls_s": dict(sorted(self.stalls_s.items()))}
+        return {
+            "domain_id": domain,
+            "exit_codes": codes,
+            "interrupted": self.interrupted,
+            "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
+            "wall_time_s": self.finished - self.started,
+            "plant_wall_s": self.plant_wall_s,
+            "steps_done": self.steps_done,
+            "cpu_s": dict(sorted(self.cpu_s.items())),
+            "removed_shm_segments": len(self.removed_segments),
+            "stalls_s": dict(sorted(self.stalls_s.items())),
+        }
 
     def _on_interrupt(self, signum: int, frame: object) -> None:
         self.interrupted = True

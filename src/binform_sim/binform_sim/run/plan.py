@@ -19,8 +19,11 @@ from binform_sim.plant.config import to_parameters as plant_parameters
 from binform_sim.scenario.model import Scenario
 
 PLANT, SENSOR, RECORDER = "plant_sim", "coarse_sensor", "recorder"
-MODULES = {PLANT: "binform_sim.plant.node", SENSOR: "binform_sensor.node",
-           RECORDER: "binform_sim.bag.recorder"}
+MODULES = {
+    PLANT: "binform_sim.plant.node",
+    SENSOR: "binform_sensor.node",
+    RECORDER: "binform_sim.bag.recorder",
+}
 AGENT_MODULE = "binform_agent.node"
 
 
@@ -42,8 +45,12 @@ def step_topics(s: Scenario) -> list[tuple[str, str]]:
     """Every topic that carries one message per step, with its type, in a stable order."""
     out = [(topics.CLOCK, topics.CLOCK_TYPE)]
     for i in range(1, s.n + 1):
-        out += [(topics.odom(i), topics.ODOM_TYPE), (topics.velocity_error(i), topics.VECTOR_TYPE),
-                (topics.cmd_vel(i), topics.TWIST_TYPE), (topics.force(i), topics.WRENCH_TYPE)]
+        out += [
+            (topics.odom(i), topics.ODOM_TYPE),
+            (topics.velocity_error(i), topics.VECTOR_TYPE),
+            (topics.cmd_vel(i), topics.TWIST_TYPE),
+            (topics.force(i), topics.WRENCH_TYPE),
+        ]
         if s.agent_config(i).state_layout():
             out.append((topics.controller_state(i), topics.ARRAY_TYPE))
     out += [(topics.edge_sign(k), topics.VECTOR_TYPE) for k in range(1, s.m + 1)]
@@ -62,18 +69,32 @@ def module_of(node: str) -> str:
 
 def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dict[str, Flat]:
     """The parameters of every node, keyed by node name."""
-    runtime: Flat = {"steps": s.steps, "dt": float(s.dt), "timeout_s": float(options.timeout_s),
-                     "startup_timeout_s": float(options.startup_timeout_s),
-                     "recorded": options.record, "use_sim_time": False}
+    runtime: Flat = {
+        "steps": s.steps,
+        "dt": float(s.dt),
+        "timeout_s": float(options.timeout_s),
+        "startup_timeout_s": float(options.startup_timeout_s),
+        "recorded": options.record,
+        "use_sim_time": False,
+    }
     nodes: dict[str, Flat] = {}
     for i in range(1, s.n + 1):
         nodes[topics.node_name("agent", i)] = {**agent_parameters(s.agent_config(i)), **runtime}
     nodes[SENSOR] = {**sensor_parameters(s.sensor_config()), **runtime}
     peers = [*nodes, *([RECORDER] if options.record else [])]
-    nodes[PLANT] = {**plant_parameters(s.plant_config()), **runtime, "peers": peers,
-                    "max_lead": options.max_lead}
+    nodes[PLANT] = {
+        **plant_parameters(s.plant_config()),
+        **runtime,
+        "peers": peers,
+        "max_lead": options.max_lead,
+    }
     if options.record:
         names, types = zip(*step_topics(s))
-        nodes[RECORDER] = {**runtime, "topics": list(names), "types": list(types),
-                           "bag": str(options.out / "bag"), "scenario_yaml": scenario_text}
+        nodes[RECORDER] = {
+            **runtime,
+            "topics": list(names),
+            "types": list(types),
+            "bag": str(options.out / "bag"),
+            "scenario_yaml": scenario_text,
+        }
     return nodes

@@ -13,8 +13,15 @@ class Progress:
 
     def __init__(self, steps: int, dt: float, quiet: bool = False, label: str = "sim") -> None:
         self._dt = dt
-        self._bar = tqdm(total=steps, unit="step", desc=label, file=sys.stderr,
-                         disable=quiet or None, dynamic_ncols=True, mininterval=0.5)
+        self._bar = tqdm(
+            total=steps,
+            unit="step",
+            desc=label,
+            file=sys.stderr,
+            disable=quiet or None,
+            dynamic_ncols=True,
+            mininterval=0.5,
+        )
 
     def update(self, k: int, total: int) -> None:
         self._bar.update(k - self._bar.n)
@@ -23,6 +30,7 @@ class Progress:
     def __enter__(self) -> Progress:
         return self
 
-    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         self._bar.close()

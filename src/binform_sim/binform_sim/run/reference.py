@@ -45,15 +45,19 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
         for i, (ctrl, state, ps) in enumerate(zip(controllers, agent_states, plant_states)):
             cmd = ctrl.command(state, signs[edge_index[i]])
             commands.append(cmd)
-            out.xi[k, i], out.u[k, i], out.u_hat[k, i], out.v_r[k, i] = ps.xi, cmd.u, \
-                cmd.u_hat, cmd.v_r
+            out.xi[k, i], out.u[k, i], out.u_hat[k, i], out.v_r[k, i] = (
+                ps.xi,
+                cmd.u,
+                cmd.u_hat,
+                cmd.v_r,
+            )
             out.d[k, i] = plants[i].disturbance_value(ps)
             if cmd.d_hat is not None:
                 out.d_hat[k, i] = cmd.d_hat
             for label, value in state.labelled(followers[i]).items():  # eta, theta, xi_hat
-                getattr(out, label)[k, i, :value.shape[0]] = value
+                getattr(out, label)[k, i, : value.shape[0]] = value
             if ps.w.shape[0]:
-                out.w_d[k, i, :ps.w.shape[0]] = ps.w
+                out.w_d[k, i, : ps.w.shape[0]] = ps.w
         if k == steps:
             break
         for i, ctrl in enumerate(controllers):

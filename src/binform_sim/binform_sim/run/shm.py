@@ -27,8 +27,10 @@ def _mapped_shm() -> set[str]:
         try:
             with open(f"/proc/{pid}/maps") as maps:
                 used.update(line.rsplit("/", 1)[-1].strip() for line in maps if "/dev/shm/" in line)
-            used.update(os.path.basename(os.readlink(f"/proc/{pid}/fd/{fd}"))
-                        for fd in os.listdir(f"/proc/{pid}/fd"))
+            used.update(
+                os.path.basename(os.readlink(f"/proc/{pid}/fd/{fd}"))
+                for fd in os.listdir(f"/proc/{pid}/fd")
+            )
         except OSError:
             continue
     return used

@@ -21,16 +21,24 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
-           ast.Div: operator.truediv, ast.Pow: operator.pow}
+_BINARY = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.Pow: operator.pow,
+}
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 _FUNCTIONS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "exp": math.exp}
 _CONSTANTS = {"pi": math.pi, "e": math.e}
 
 
 def _evaluate(node: ast.AST) -> float:
-    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
-            and not isinstance(node.value, bool):
+    if (
+        isinstance(node, ast.Constant)
+        and isinstance(node.value, (int, float))
+        and not isinstance(node.value, bool)
+    ):
         return float(node.value)
     if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
         return _BINARY[type(node.op)](_evaluate(node.left), _evaluate(node.right))
@@ -38,8 +46,13 @@ def _evaluate(node: ast.AST) -> float:
         return _UNARY[type(node.op)](_evaluate(node.operand))
     if isinstance(node, ast.Name) and node.id in _CONSTANTS:
         return _CONSTANTS[node.id]
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
-            and node.func.id in _FUNCTIONS and len(node.args) == 1 and not node.keywords:
+    if (
+        isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id in _FUNCTIONS
+        and len(node.args) == 1
+        and not node.keywords
+    ):
         return _FUNCTIONS[node.func.id](_evaluate(node.args[0]))
     raise ValueError("only numbers, + - * / **, pi, e, sqrt, sin, cos, exp are allowed")
 
@@ -83,7 +96,7 @@ def array(value: Any) -> Array:
 def _constructor(value: dict[str, Any]) -> Array:
     if len(value) != 1:
         raise ValueError(f"a matrix constructor has exactly one key, got {sorted(value)}")
-    (name, arg), = value.items()
+    ((name, arg),) = value.items()
     if name == "eye":
         return np.eye(_count(arg))
     if name == "zeros":
@@ -103,14 +116,16 @@ def _constructor(value: dict[str, Any]) -> Array:
         out = np.zeros((sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)))
         r = c = 0
         for block in blocks:
-            out[r:r + block.shape[0], c:c + block.shape[1]] = block
+            out[r : r + block.shape[0], c : c + block.shape[1]] = block
             r, c = r + block.shape[0], c + block.shape[1]
         return out
     if name == "scale":
         factor, matrix = _pair(arg, name)
         return scalar(factor) * array(matrix)
-    raise ValueError(f"unknown matrix constructor {name!r}; use one of "
-                     "eye, zeros, diag, kron, block_diag, scale, transpose")
+    raise ValueError(
+        f"unknown matrix constructor {name!r}; use one of "
+        "eye, zeros, diag, kron, block_diag, scale, transpose"
+    )
 
 
 def _pair(arg: list[Any], name: str) -> tuple[Any, Any]:

@@ -91,8 +91,9 @@ def _adjacency(n_agents: int, edges: list[Edge]) -> dict[int, list[tuple[int, in
     return adjacency
 
 
-def _shortest_path(adjacency: dict[int, list[tuple[int, int]]], src: int, dst: int,
-                   allowed: set[int]) -> list[tuple[int, int]] | None:
+def _shortest_path(
+    adjacency: dict[int, list[tuple[int, int]]], src: int, dst: int, allowed: set[int]
+) -> list[tuple[int, int]] | None:
     """BFS path src -> dst using only ``allowed`` edges, as (node left, 0-based edge) steps."""
     previous: dict[int, tuple[int, int] | None] = {src: None}
     queue = deque([src])

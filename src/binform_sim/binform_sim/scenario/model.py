@@ -14,8 +14,13 @@ from typing import Any, Literal
 import numpy as np
 
 from binform_agent.controller import AgentConfig
-from binform_agent.rejection import (InternalModelRejection, NoRejection, ObserverRejection,
-                                     Rejection, Variant)
+from binform_agent.rejection import (
+    InternalModelRejection,
+    NoRejection,
+    ObserverRejection,
+    Rejection,
+    Variant,
+)
 from binform_agent.velocity import VelocitySource
 from binform_common.discretize import Array
 from binform_common.exosystem import Exosystem, InternalModel
@@ -46,8 +51,10 @@ class ScenarioError(ValueError):
         self.source = source
         self.problems = problems
         lines = "\n".join(f"  - {p}" for p in problems)
-        super().__init__(f"{source}: invalid scenario ({len(problems)} problem"
-                         f"{'s' if len(problems) != 1 else ''}):\n{lines}")
+        super().__init__(
+            f"{source}: invalid scenario ({len(problems)} problem"
+            f"{'s' if len(problems) != 1 else ''}):\n{lines}"
+        )
 
 
 @dataclass(frozen=True)
@@ -110,11 +117,19 @@ class Scenario:
         """Exactly what agent ``agent`` (1-based) may know, and nothing more."""
         b = self.incidence[agent - 1]
         own = tuple(int(k) for k in np.flatnonzero(b))
-        source: VelocitySource = self.velocity if self.knows_velocity(agent) else \
-            InternalModel.of(self.velocity, self.follower_g, self.eta0[agent])
-        return AgentConfig(index=agent, dt=self.dt, edges=tuple(k + 1 for k in own),
-                           incidence=tuple(float(b[k]) for k in own), velocity=source,
-                           rejection=self.rejection(agent))
+        source: VelocitySource = (
+            self.velocity
+            if self.knows_velocity(agent)
+            else InternalModel.of(self.velocity, self.follower_g, self.eta0[agent])
+        )
+        return AgentConfig(
+            index=agent,
+            dt=self.dt,
+            edges=tuple(k + 1 for k in own),
+            incidence=tuple(float(b[k]) for k in own),
+            velocity=source,
+            rejection=self.rejection(agent),
+        )
 
     def rejection(self, agent: int) -> Rejection:
         """Agent ``agent``'s disturbance-rejection strategy (controller.variant)."""
@@ -123,18 +138,31 @@ class Scenario:
             return NoRejection()
         if self.variant == "internal_model":
             return InternalModelRejection(dist.internal_model())
-        return ObserverRejection(model=dist.internal_model(), h=self.observer_gain[agent - 1],
-                                 plant=self.plants[agent - 1], xi_hat0=self.xi_hat0[agent - 1])
+        return ObserverRejection(
+            model=dist.internal_model(),
+            h=self.observer_gain[agent - 1],
+            plant=self.plants[agent - 1],
+            xi_hat0=self.xi_hat0[agent - 1],
+        )
 
     def sensor_config(self) -> SensorConfig:
         """What the coarse sensor knows: the edges and z*."""
-        return SensorConfig(n=self.n, dt=self.dt, heads=tuple(h for h, _ in self.edges),
-                            tails=tuple(t for _, t in self.edges), z_star=self.z_star)
+        return SensorConfig(
+            n=self.n,
+            dt=self.dt,
+            heads=tuple(h for h, _ in self.edges),
+            tails=tuple(t for _, t in self.edges),
+            z_star=self.z_star,
+        )
 
     def plant_config(self) -> PlantSimConfig:
         """What the plant simulator knows: every plant, initial state and disturbance (no
         graph, no z*, no controller)."""
-        return PlantSimConfig(dt=self.dt, steps=self.steps, x0=self.x0, xi0=self.xi0,
-                              models=self.plants,
-                              disturbances=tuple(d.exosystem if d else None
-                                                 for d in self.disturbances))
+        return PlantSimConfig(
+            dt=self.dt,
+            steps=self.steps,
+            x0=self.x0,
+            xi0=self.xi0,
+            models=self.plants,
+            disturbances=tuple(d.exosystem if d else None for d in self.disturbances),
+        )

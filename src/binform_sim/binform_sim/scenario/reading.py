@@ -46,12 +46,22 @@ class _Reader:
             return {}
         for key in doc:
             if key not in allowed:
-                self.problem(f"{where}.{key}", "is not a known field.",
-                             f"use one of: {', '.join(sorted(allowed))}")
+                self.problem(
+                    f"{where}.{key}",
+                    "is not a known field.",
+                    f"use one of: {', '.join(sorted(allowed))}",
+                )
         return doc
 
-    def value(self, doc: dict, key: str, where: str, convert: Callable[[Any], T],
-              default: Any = ..., fix: str = "") -> T | None:
+    def value(
+        self,
+        doc: dict,
+        key: str,
+        where: str,
+        convert: Callable[[Any], T],
+        default: Any = ...,
+        fix: str = "",
+    ) -> T | None:
         path = f"{where}.{key}" if where else key
         if key not in doc or doc[key] is None:
             if default is ...:
@@ -88,6 +98,7 @@ def _whole(low: int, high: int | None = None) -> Callable[[Any], int]:
             bound = f"from {low} to {high}" if high is not None else f"at least {low}"
             raise ValueError(f"must be a whole number {bound}, got {value!r}")
         return int(number)
+
     return convert
 
 
@@ -96,6 +107,7 @@ def _choice(options: tuple[str, ...]) -> Callable[[Any], str]:
         if value not in options:
             raise ValueError(f"must be one of {', '.join(options)}, got {value!r}")
         return str(value)
+
     return convert
 
 
@@ -108,8 +120,11 @@ def _agent_overrides(r: _Reader, doc: dict, where: str, n: int, allowed: set[str
     result = {}
     for key, override in raw.items():
         if not isinstance(key, int) or not 1 <= key <= n:
-            r.problem(f"{where}.per_agent.{key}", f"names no agent (agents are 1..{n}).",
-                      f"use agent numbers from 1 to {n}")
+            r.problem(
+                f"{where}.per_agent.{key}",
+                f"names no agent (agents are 1..{n}).",
+                f"use agent numbers from 1 to {n}",
+            )
             continue
         result[key] = r.section(override, f"{where}.per_agent.{key}", allowed)
     return result
@@ -118,10 +133,26 @@ def _agent_overrides(r: _Reader, doc: dict, where: str, n: int, allowed: set[str
 def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     """Build a :class:`Scenario` from a parsed YAML document and validate it."""
     r = _Reader()
-    top = r.section(doc, "scenario", {"name", "description", "dimension", "agents", "graph",
-                                      "formation", "initial", "plant", "reference_velocity",
-                                      "disturbance", "controller", "time", "validation"},
-                    required=True)
+    top = r.section(
+        doc,
+        "scenario",
+        {
+            "name",
+            "description",
+            "dimension",
+            "agents",
+            "graph",
+            "formation",
+            "initial",
+            "plant",
+            "reference_velocity",
+            "disturbance",
+            "controller",
+            "time",
+            "validation",
+        },
+        required=True,
+    )
     if not top:
         raise ScenarioError(source, r.problems or [Problem("scenario", "is empty.")])
     name = str(top.get("name") or Path(source).stem)
@@ -134,51 +165,66 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     edges = _read_edges(r, graph, n)
     m = len(edges)
 
-    formation = r.section(top.get("formation"), "formation", {"z_star", "positions"},
-                          required=True)
+    formation = r.section(top.get("formation"), "formation", {"z_star", "positions"}, required=True)
     z_star = None
     if "z_star" in formation and "positions" in formation:
         r.problem("formation", "gives both z_star and positions.", "keep one of them")
     elif "positions" in formation:
-        x_star = r.value(formation, "positions", "formation",
-                         lambda v: arrays.matrix(v, n, p))
+        x_star = r.value(formation, "positions", "formation", lambda v: arrays.matrix(v, n, p))
         z_star = formation_from_offsets(edges, x_star) if x_star is not None and edges else None
     else:
-        z_star = r.value(formation, "z_star", "formation", lambda v: arrays.matrix(v, m, p),
-                         fix=f"give one [{', '.join(['dx', 'dy', 'dz'][:p])}] per edge, "
-                             f"{m} in all, in edge order")
+        z_star = r.value(
+            formation,
+            "z_star",
+            "formation",
+            lambda v: arrays.matrix(v, m, p),
+            fix=f"give one [{', '.join(['dx', 'dy', 'dz'][:p])}] per edge, "
+            f"{m} in all, in edge order",
+        )
 
     initial = r.section(top.get("initial"), "initial", {"x", "xi"}, required=True)
-    x0 = r.value(initial, "x", "initial", lambda v: arrays.matrix(v, n, p),
-                 fix=f"give one position per agent: {n} rows of {p}")
+    x0 = r.value(
+        initial,
+        "x",
+        "initial",
+        lambda v: arrays.matrix(v, n, p),
+        fix=f"give one position per agent: {n} rows of {p}",
+    )
     xi0 = r.value(initial, "xi", "initial", lambda v: _rows(v, n, p), default=0.0)
 
     plants = _read_plants(r, top.get("plant"), n)
     velocity = _read_velocity(r, top.get("reference_velocity"), n, p)
     disturbances = _read_disturbances(r, top.get("disturbance"), n, p)
 
-    controller = r.section(top.get("controller"), "controller",
-                           {"variant", "observer_gain", "xi_hat0"})
+    controller = r.section(
+        top.get("controller"), "controller", {"variant", "observer_gain", "xi_hat0"}
+    )
     variant = r.value(controller, "variant", "controller", _choice(VARIANTS), default="plain")
     gains = _per_agent_matrix(r, controller, "observer_gain", "controller", n, p, default=50.0)
-    xi_hat0 = r.value(controller, "xi_hat0", "controller", lambda v: _rows(v, n, p),
-                      default=0.0)
+    xi_hat0 = r.value(controller, "xi_hat0", "controller", lambda v: _rows(v, n, p), default=0.0)
 
     timing = r.section(top.get("time"), "time", {"dt", "duration"}, required=True)
     dt = r.value(timing, "dt", "time", _positive, fix="set time.dt, e.g. 0.001 (seconds)")
-    duration = r.value(timing, "duration", "time", _positive,
-                       fix="set time.duration in seconds, e.g. 30")
+    duration = r.value(
+        timing, "duration", "time", _positive, fix="set time.duration in seconds, e.g. 30"
+    )
     if dt is not None:
         try:
             step_ns(dt)
         except ValueError as exc:
-            r.problem("time.dt", f"{exc}; stamps carry whole nanoseconds.",
-                      "use a dt such as 0.001 or 2.5e-4")
+            r.problem(
+                "time.dt",
+                f"{exc}; stamps carry whole nanoseconds.",
+                "use a dt such as 0.001 or 2.5e-4",
+            )
     if dt is not None and duration is not None:
         steps = duration / dt
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
-            r.problem("time.duration", f"is not a whole number of steps of dt={dt} "
-                      f"({steps:.6g} steps).", "make duration a multiple of dt")
+            r.problem(
+                "time.duration",
+                f"is not a whole number of steps of dt={dt} ({steps:.6g} steps).",
+                "make duration a multiple of dt",
+            )
     checks = r.section(top.get("validation"), "validation", {"require_guarantee"})
     require = checks.get("require_guarantee", True)
     if not isinstance(require, bool):
@@ -188,12 +234,29 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(source, r.problems)
     assert velocity is not None and variant is not None
     scenario = Scenario(
-        name=name, description=str(top.get("description") or "").strip(), p=p, n=n,
-        edges=edges, z_star=z_star, x0=x0, xi0=xi0, plants=plants,
-        known_to=velocity["known_to"], leader=velocity["leader"], velocity=velocity["exo"],
-        follower_g=velocity["g"], eta0=velocity["eta0"], disturbances=disturbances,
-        variant=variant, observer_gain=gains, xi_hat0=xi_hat0, dt=dt, duration=duration,
-        require_guarantee=bool(require), document=doc)
+        name=name,
+        description=str(top.get("description") or "").strip(),
+        p=p,
+        n=n,
+        edges=edges,
+        z_star=z_star,
+        x0=x0,
+        xi0=xi0,
+        plants=plants,
+        known_to=velocity["known_to"],
+        leader=velocity["leader"],
+        velocity=velocity["exo"],
+        follower_g=velocity["g"],
+        eta0=velocity["eta0"],
+        disturbances=disturbances,
+        variant=variant,
+        observer_gain=gains,
+        xi_hat0=xi_hat0,
+        dt=dt,
+        duration=duration,
+        require_guarantee=bool(require),
+        document=doc,
+    )
     problems = validate(scenario)
     if problems:
         raise ScenarioError(source, problems)
@@ -208,8 +271,10 @@ def _rows(value: Any, n: int, p: int) -> Array:
     if a.shape == (p,):
         return np.tile(a, (n, 1))
     if a.shape != (n, p):
-        raise ValueError(f"expected {n} rows of {p} numbers (or one number), got shape "
-                         f"{'x'.join(map(str, a.shape))}")
+        raise ValueError(
+            f"expected {n} rows of {p} numbers (or one number), got shape "
+            f"{'x'.join(map(str, a.shape))}"
+        )
     return a
 
 
@@ -228,26 +293,34 @@ def _read_edges(r: _Reader, graph: dict, n: int) -> list[Edge]:
             return []
     raw = graph.get("edges")
     if not isinstance(raw, list) or not raw:
-        r.problem("graph.edges", "is missing or empty.",
-                  "list edges as [head, tail] pairs of agent numbers: z_k = x_head - x_tail")
+        r.problem(
+            "graph.edges",
+            "is missing or empty.",
+            "list edges as [head, tail] pairs of agent numbers: z_k = x_head - x_tail",
+        )
         return []
     edges: list[Edge] = []
     for k, pair in enumerate(raw, start=1):
         where = f"graph.edges[{k}]"
-        if not (isinstance(pair, list) and len(pair) == 2 and all(isinstance(a, int)
-                                                                   for a in pair)):
+        if not (
+            isinstance(pair, list) and len(pair) == 2 and all(isinstance(a, int) for a in pair)
+        ):
             r.problem(where, f"must be [head, tail], got {pair!r}.")
             continue
         head, tail = pair
         bad = [a for a in pair if not 1 <= a <= n]
         if bad:
-            r.problem(where, f"names agent {bad[0]}, which does not exist (agents are 1..{n}).",
-                      f"use agent numbers 1..{n} or raise 'agents'")
+            r.problem(
+                where,
+                f"names agent {bad[0]}, which does not exist (agents are 1..{n}).",
+                f"use agent numbers 1..{n} or raise 'agents'",
+            )
         elif head == tail:
             r.problem(where, f"joins agent {head} to itself.", "remove the self-loop")
         elif (head, tail) in edges or (tail, head) in edges:
-            r.problem(where, f"repeats the edge between agents {head} and {tail}.",
-                      "list each pair once")
+            r.problem(
+                where, f"repeats the edge between agents {head} and {tail}.", "list each pair once"
+            )
         else:
             edges.append((head, tail))
     return edges
@@ -273,15 +346,17 @@ def _read_plants(r: _Reader, doc: Any, n: int) -> tuple[PlantModel, ...]:
 
 def _read_velocity(r: _Reader, doc: Any, n: int, p: int) -> dict | None:
     where = "reference_velocity"
-    v = r.section(doc, where, {"known_to", "leader", "Phi", "Gamma", "w0", "G", "eta0"},
-                  required=True)
+    v = r.section(
+        doc, where, {"known_to", "leader", "Phi", "Gamma", "w0", "G", "eta0"}, required=True
+    )
     if not v:
         return None
     known_to = r.value(v, "known_to", where, _choice(("leader", "all")), default="leader")
     leader = None
     if known_to == "leader":
-        leader = r.value(v, "leader", where, _whole(1, n),
-                         fix="name the agent that knows v*, e.g. leader: 1")
+        leader = r.value(
+            v, "leader", where, _whole(1, n), fix="name the agent that knows v*, e.g. leader: 1"
+        )
     exo = _read_exosystem(r, v, where, p, "w^v(0)")
     if exo is None:
         return None
@@ -289,12 +364,18 @@ def _read_velocity(r: _Reader, doc: Any, n: int, p: int) -> dict | None:
     eta0 = _per_agent_vector(r, v, "eta0", where, n, w0.shape[0])
     if eta0 is None:
         return None
-    return {"known_to": known_to, "leader": leader, "g": g, "eta0": eta0,
-            "exo": Exosystem(phi=phi, gamma=gamma, w0=w0)}
+    return {
+        "known_to": known_to,
+        "leader": leader,
+        "g": g,
+        "eta0": eta0,
+        "exo": Exosystem(phi=phi, gamma=gamma, w0=w0),
+    }
 
 
-def _read_exosystem(r: _Reader, doc: dict, where: str, p: int,
-                    state: str) -> tuple[Array, Array, Array, Array] | None:
+def _read_exosystem(
+    r: _Reader, doc: dict, where: str, p: int, state: str
+) -> tuple[Array, Array, Array, Array] | None:
     """(w0, Phi, Gamma, G) of an exosystem w' = Phi w, output Gamma w, with its internal
     model's gain G (default Gamma^T); None (problems recorded) if any is unusable."""
     w0 = r.value(doc, "w0", where, arrays.array, fix=f"give the exosystem's initial state {state}")
@@ -304,17 +385,28 @@ def _read_exosystem(r: _Reader, doc: dict, where: str, p: int,
         return None
     q = w0.shape[0]
     phi = r.value(doc, "Phi", where, lambda x: arrays.matrix(x, q, q), default=0.0)
-    gamma = r.value(doc, "Gamma", where, lambda x: arrays.matrix(x, p, q),
-                    default=np.eye(p).tolist() if q == p else ...)
-    g = r.value(doc, "G", where, lambda x: arrays.matrix(x, q, p),
-                default=gamma.T.tolist() if gamma is not None else 0.0)
+    gamma = r.value(
+        doc,
+        "Gamma",
+        where,
+        lambda x: arrays.matrix(x, p, q),
+        default=np.eye(p).tolist() if q == p else ...,
+    )
+    g = r.value(
+        doc,
+        "G",
+        where,
+        lambda x: arrays.matrix(x, q, p),
+        default=gamma.T.tolist() if gamma is not None else 0.0,
+    )
     if phi is None or gamma is None or g is None:
         return None
     return w0, phi, gamma, g
 
 
-def _per_agent_vector(r: _Reader, doc: dict, key: str, where: str, n: int,
-                      size: int) -> dict[int, Array] | None:
+def _per_agent_vector(
+    r: _Reader, doc: dict, key: str, where: str, n: int, size: int
+) -> dict[int, Array] | None:
     """A vector for every agent: one vector (or scalar) for all, or a list of N vectors."""
     raw = doc.get(key, 0.0)
     try:
@@ -330,8 +422,9 @@ def _per_agent_vector(r: _Reader, doc: dict, key: str, where: str, n: int,
         return None
 
 
-def _per_agent_matrix(r: _Reader, doc: dict, key: str, where: str, n: int, p: int,
-                      default: float) -> tuple[Array, ...]:
+def _per_agent_matrix(
+    r: _Reader, doc: dict, key: str, where: str, n: int, p: int, default: float
+) -> tuple[Array, ...]:
     raw = doc.get(key, default)
     try:
         return tuple(arrays.matrix(raw, p, p) for _ in range(n))
@@ -343,8 +436,7 @@ def _per_agent_matrix(r: _Reader, doc: dict, key: str, where: str, n: int, p: in
 _DISTURBANCE_KEYS = {"Phi", "Gamma", "w0", "G", "theta0"}
 
 
-def _read_disturbances(r: _Reader, doc: Any, n: int, p: int) -> tuple[AgentDisturbance | None,
-                                                                       ...]:
+def _read_disturbances(r: _Reader, doc: Any, n: int, p: int) -> tuple[AgentDisturbance | None, ...]:
     if doc is None:
         return tuple(None for _ in range(n))
     base = r.section(doc, "disturbance", _DISTURBANCE_KEYS | {"per_agent"})
@@ -354,9 +446,13 @@ def _read_disturbances(r: _Reader, doc: Any, n: int, p: int) -> tuple[AgentDistu
         merged = {**{k: v for k, v in base.items() if k != "per_agent"}, **overrides.get(i, {})}
         where = f"disturbance.per_agent.{i}" if i in overrides else "disturbance"
         exo = _read_exosystem(r, merged, where, p, "w^d_i(0)")
-        theta0 = r.value(merged, "theta0", where,
-                         lambda x: arrays.vector(x, exo[0].shape[0]) if exo else None,
-                         default=0.0)
+        theta0 = r.value(
+            merged,
+            "theta0",
+            where,
+            lambda x, exo=exo: arrays.vector(x, exo[0].shape[0]) if exo else None,
+            default=0.0,
+        )
         if exo is None or theta0 is None:
             result.append(None)
             continue
@@ -369,14 +465,17 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read, parse and validate a scenario file; raises ScenarioError naming every problem."""
     path = Path(path)
     if not path.is_file():
-        raise ScenarioError(str(path), [Problem("file", "does not exist.",
-                                                "pass the path of a scenario YAML file")])
+        raise ScenarioError(
+            str(path), [Problem("file", "does not exist.", "pass the path of a scenario YAML file")]
+        )
     try:
         doc = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "file"
         reason = getattr(exc, "problem", None) or str(exc)
-        raise ScenarioError(str(path), [Problem(where, f"is not valid YAML: {reason}.",
-                                                "fix the YAML syntax there")]) from exc
+        raise ScenarioError(
+            str(path),
+            [Problem(where, f"is not valid YAML: {reason}.", "fix the YAML syntax there")],
+        ) from exc
     return parse_scenario(doc, str(path))

@@ -25,8 +25,9 @@ from binform_sim.scenario.paper_results import TOLERANCE, covering
 
 
 def is_skew(a: Array) -> bool:
-    return bool(np.max(np.abs(a + a.T), initial=0.0) <= TOLERANCE * max(1.0, np.abs(a).max(
-        initial=0.0)))
+    return bool(
+        np.max(np.abs(a + a.T), initial=0.0) <= TOLERANCE * max(1.0, np.abs(a).max(initial=0.0))
+    )
 
 
 def observability_rank(c: Array, a: Array) -> int:
@@ -55,46 +56,73 @@ def _graph_problems(s: Scenario) -> list[Problem]:
     parts = components(s.n, s.edges)
     if len(parts) > 1:
         listed = "; ".join("{" + ", ".join(map(str, part)) + "}" for part in parts)
-        return [Problem("graph", f"is not connected: {len(parts)} components {listed}.",
-                        "add edges that join the components (the paper needs a connected "
-                        "graph)")]
+        return [
+            Problem(
+                "graph",
+                f"is not connected: {len(parts)} components {listed}.",
+                "add edges that join the components (the paper needs a connected graph)",
+            )
+        ]
     scale = TOLERANCE * max(1.0, float(np.abs(s.z_star).max()))
 
     def is_open(cycle: Cycle) -> bool:
         return float(np.max(np.abs(cycle.closure(s.z_star)))) > scale
 
     # The short cycles name what a person would check; the basis makes the test complete.
-    open_cycles = [c for c in short_cycles(s.n, s.edges) if is_open(c)] or \
-        [c for c in fundamental_cycles(s.n, s.edges) if is_open(c)]
-    return [Problem("formation.z_star",
-                    f"is not in range(B^T): {cycle.describe()} does not close, the sum is "
-                    f"[{', '.join(f'{g:.6g}' for g in cycle.closure(s.z_star))}] instead of 0.",
-                    "choose z* as differences of one set of positions (formation.positions "
-                    "does that for you); check the sign of each edge's entries around this "
-                    "cycle") for cycle in open_cycles]
+    open_cycles = [c for c in short_cycles(s.n, s.edges) if is_open(c)] or [
+        c for c in fundamental_cycles(s.n, s.edges) if is_open(c)
+    ]
+    return [
+        Problem(
+            "formation.z_star",
+            f"is not in range(B^T): {cycle.describe()} does not close, the sum is "
+            f"[{', '.join(f'{g:.6g}' for g in cycle.closure(s.z_star))}] instead of 0.",
+            "choose z* as differences of one set of positions (formation.positions "
+            "does that for you); check the sign of each edge's entries around this "
+            "cycle",
+        )
+        for cycle in open_cycles
+    ]
 
 
 def _velocity_problems(s: Scenario) -> list[Problem]:
     problems = []
     v = s.velocity
     if not is_skew(v.phi):
-        problems.append(Problem("reference_velocity.Phi", "is not skew-symmetric "
-                                f"(max |Phi + Phi^T| = {np.abs(v.phi + v.phi.T).max():.3g}).",
-                                "use Phi with Phi^T = -Phi (eq. Phi of Prop. 2)"))
+        problems.append(
+            Problem(
+                "reference_velocity.Phi",
+                f"is not skew-symmetric (max |Phi + Phi^T| = {np.abs(v.phi + v.phi.T).max():.3g}).",
+                "use Phi with Phi^T = -Phi (eq. Phi of Prop. 2)",
+            )
+        )
     if s.known_to == "leader":
         if s.leader is None:
-            problems.append(Problem("reference_velocity.leader", "is missing: v* is known to "
-                                    "the leader only, but no leader is named.",
-                                    "set leader: <agent number>, or known_to: all"))
+            problems.append(
+                Problem(
+                    "reference_velocity.leader",
+                    "is missing: v* is known to the leader only, but no leader is named.",
+                    "set leader: <agent number>, or known_to: all",
+                )
+            )
         if observability_rank(v.gamma, v.phi) < v.phi.shape[0]:
-            problems.append(Problem("reference_velocity", "(Gamma, Phi) is not observable "
-                                    f"(rank {observability_rank(v.gamma, v.phi)} < "
-                                    f"{v.phi.shape[0]}); followers cannot recover v*.",
-                                    "choose Gamma so that (Gamma, Phi) is observable (Prop. 2)"))
+            problems.append(
+                Problem(
+                    "reference_velocity",
+                    "(Gamma, Phi) is not observable "
+                    f"(rank {observability_rank(v.gamma, v.phi)} < "
+                    f"{v.phi.shape[0]}); followers cannot recover v*.",
+                    "choose Gamma so that (Gamma, Phi) is observable (Prop. 2)",
+                )
+            )
         if not np.allclose(s.follower_g, v.gamma.T, atol=TOLERANCE):
-            problems.append(Problem("reference_velocity.G", "differs from Gamma^T; Prop. 2 "
-                                    "needs G = Gamma^v^T (eq. breve.G).",
-                                    "remove G (it defaults to Gamma^T) or set it to Gamma^T"))
+            problems.append(
+                Problem(
+                    "reference_velocity.G",
+                    "differs from Gamma^T; Prop. 2 needs G = Gamma^v^T (eq. breve.G).",
+                    "remove G (it defaults to Gamma^T) or set it to Gamma^T",
+                )
+            )
     return problems
 
 
@@ -102,29 +130,47 @@ def _disturbance_problems(s: Scenario) -> list[Problem]:
     problems = []
     has_any = any(d is not None for d in s.disturbances)
     if s.variant in ("internal_model", "observer") and not has_any:
-        problems.append(Problem("controller.variant", f"is {s.variant}, but the scenario has "
-                                "no disturbance for it to reject.",
-                                "add a disturbance section or use variant: plain"))
+        problems.append(
+            Problem(
+                "controller.variant",
+                f"is {s.variant}, but the scenario has no disturbance for it to reject.",
+                "add a disturbance section or use variant: plain",
+            )
+        )
     for i, d in enumerate(s.disturbances, start=1):
         if d is None:
             continue
         where = f"disturbance (agent {i})"
         e = d.exosystem
         if not is_skew(e.phi):
-            problems.append(Problem(f"{where}.Phi", "is not skew-symmetric (max |Phi + Phi^T| "
-                                    f"= {np.abs(e.phi + e.phi.T).max():.3g}).",
-                                    "use Phi^d_i with Phi^T = -Phi (Prop. 3)"))
+            problems.append(
+                Problem(
+                    f"{where}.Phi",
+                    "is not skew-symmetric (max |Phi + Phi^T| "
+                    f"= {np.abs(e.phi + e.phi.T).max():.3g}).",
+                    "use Phi^d_i with Phi^T = -Phi (Prop. 3)",
+                )
+            )
         if s.variant == "internal_model" and not np.allclose(d.g, e.gamma.T, atol=TOLERANCE):
-            problems.append(Problem(f"{where}.G", "differs from Gamma^T; Prop. 3 needs "
-                                    "G^d_i = Gamma^d_i^T (eq. choice.d).",
-                                    "remove G (it defaults to Gamma^T) or set it to Gamma^T"))
+            problems.append(
+                Problem(
+                    f"{where}.G",
+                    "differs from Gamma^T; Prop. 3 needs G^d_i = Gamma^d_i^T (eq. choice.d).",
+                    "remove G (it defaults to Gamma^T) or set it to Gamma^T",
+                )
+            )
         if s.variant == "observer":
             rank = observability_rank(e.gamma, e.phi)
             if rank < e.phi.shape[0]:
-                problems.append(Problem(where, f"(Gamma^d, Phi^d) is not observable (rank "
-                                        f"{rank} < {e.phi.shape[0]}); the Sec. 5 observer "
-                                        "cannot estimate the disturbance.",
-                                        "choose Gamma^d so that the pair is observable"))
+                problems.append(
+                    Problem(
+                        where,
+                        f"(Gamma^d, Phi^d) is not observable (rank "
+                        f"{rank} < {e.phi.shape[0]}); the Sec. 5 observer "
+                        "cannot estimate the disturbance.",
+                        "choose Gamma^d so that the pair is observable",
+                    )
+                )
             else:
                 problems += _observer_problems(s, i)
     return problems
@@ -136,10 +182,14 @@ def _observer_problems(s: Scenario, agent: int) -> list[Problem]:
     worst = float(np.max(np.linalg.eigvals(observer.error_matrix()).real))
     if worst < -TOLERANCE:
         return []
-    return [Problem(f"controller.observer_gain (agent {agent})",
-                    f"leaves the estimation error system (eq. est.err.var) not Hurwitz "
-                    f"(largest real part of an eigenvalue {worst:.3g}).",
-                    "use H_i > 0 and G^d_i = Gamma^d_i^T (the default)")]
+    return [
+        Problem(
+            f"controller.observer_gain (agent {agent})",
+            f"leaves the estimation error system (eq. est.err.var) not Hurwitz "
+            f"(largest real part of an eigenvalue {worst:.3g}).",
+            "use H_i > 0 and G^d_i = Gamma^d_i^T (the default)",
+        )
+    ]
 
 
 def _guarantee_problems(s: Scenario) -> list[Problem]:

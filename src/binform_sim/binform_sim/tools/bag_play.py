@@ -1,9 +1,10 @@
 """``binform bag play``: ros2 bag play on rosbags + rclpy.
 
-``bag play`` republishes the recorded CDR bytes untouched (``publisher.publish(bytes)``) on the recorded topics and types,
-paced by the recorded timestamps (which are simulation time in a binform bag) scaled by
-``--rate`` (0: as fast as possible), and keeps /clock advancing with the replay: the recorded
-/clock if the bag has one, else a synthesized one at every new timestamp.
+``bag play`` republishes the recorded CDR bytes untouched (``publisher.publish(bytes)``) on
+the recorded topics and types, paced by the recorded timestamps (which are simulation time
+in a binform bag) scaled by ``--rate`` (0: as fast as possible), and keeps /clock advancing
+with the replay: the recorded /clock if the bag has one, else a synthesized one at every new
+timestamp.
 
 Exit codes: 0 success, 1 playback failed (no subscriber in time, a publisher error), 2 invalid
 input (not a bag, bad arguments), 130 interrupted (Ctrl-C, no traceback).
@@ -16,7 +17,6 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from rclpy.duration import Duration
@@ -47,10 +47,17 @@ def replay_qos(connection: Any) -> Any:
         latched = all(q.durability.name == "TRANSIENT_LOCAL" for q in offered)
     reliability = ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT
     if latched:
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, connection.msgcount),
-                          reliability=reliability, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=reliability,
-                      durability=DurabilityPolicy.VOLATILE)
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=max(1, connection.msgcount),
+            reliability=reliability,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL,
+        reliability=reliability,
+        durability=DurabilityPolicy.VOLATILE,
+    )
 
 
 @dataclass
@@ -72,8 +79,9 @@ def plan(reader: Any, topics: Sequence[str] | None, clock: bool) -> PlayPlan:
         wanted = {t if t.startswith("/") else "/" + t for t in topics}
         missing = sorted(wanted - set(available))
         if missing:
-            raise UsageError(f"the bag has no topic {', '.join(missing)}; it has "
-                             f"{', '.join(available)}")
+            raise UsageError(
+                f"the bag has no topic {', '.join(missing)}; it has {', '.join(available)}"
+            )
         if clock:
             wanted.add(CLOCK_TOPIC)
         connections = [c for c in connections if c.topic in wanted]
@@ -81,8 +89,12 @@ def plan(reader: Any, topics: Sequence[str] | None, clock: bool) -> PlayPlan:
         connections = [c for c in connections if c.topic != CLOCK_TOPIC]
     has_clock = any(c.topic == CLOCK_TOPIC for c in connections)
     count = reader.message_count
-    return PlayPlan(connections, clock and not has_clock,
-                    reader.start_time if count else 0, reader.end_time - 1 if count else 0)
+    return PlayPlan(
+        connections,
+        clock and not has_clock,
+        reader.start_time if count else 0,
+        reader.end_time - 1 if count else 0,
+    )
 
 
 class Player:
@@ -97,16 +109,23 @@ class Player:
             try:
                 msg_class = message_class(c.msgtype)
             except ValueError:
-                raise InspectError(f"message type {c.msgtype} of {c.topic} is not installed "
-                                   f"in this Python environment; install its package or "
-                                   f"leave the topic out with --topics") from None
+                raise InspectError(
+                    f"message type {c.msgtype} of {c.topic} is not installed "
+                    f"in this Python environment; install its package or "
+                    f"leave the topic out with --topics"
+                ) from None
             self.publishers[c.id] = node.create_publisher(msg_class, c.topic, replay_qos(c))
         self.clock = None
         if play.synthesize_clock:
             self.clock = node.create_publisher(
-                message_class(CLOCK_TYPE), CLOCK_TOPIC,
-                QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.VOLATILE))
+                message_class(CLOCK_TYPE),
+                CLOCK_TOPIC,
+                QoSProfile(
+                    history=HistoryPolicy.KEEP_ALL,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE,
+                ),
+            )
         self._clock_codec = ClockCodec()
         self.sent = 0
 
@@ -117,18 +136,21 @@ class Player:
         """Until every replayed topic has a subscription; InspectError after ``timeout``."""
         deadline = time.monotonic() + timeout
         while True:
-            lonely = sorted(p.topic_name for p in self.all_publishers()
-                            if p.get_subscription_count() < 1)
+            lonely = sorted(
+                p.topic_name for p in self.all_publishers() if p.get_subscription_count() < 1
+            )
             if not lonely:
                 # Data sent before the subscriber has matched us too would only arrive with
                 # the writer's next heartbeat (Fast DDS: 3 s), so give it a moment.
                 time.sleep(MATCH_GRACE_S)
                 return
             if time.monotonic() > deadline:
-                raise InspectError(f"no subscriber within {timeout:g} s on "
-                                   f"{', '.join(lonely[:5])}{' ...' if len(lonely) > 5 else ''}; "
-                                   f"start the subscribers first, narrow --topics, or drop "
-                                   f"--wait-for-subscribers")
+                raise InspectError(
+                    f"no subscriber within {timeout:g} s on "
+                    f"{', '.join(lonely[:5])}{' ...' if len(lonely) > 5 else ''}; "
+                    f"start the subscribers first, narrow --topics, or drop "
+                    f"--wait-for-subscribers"
+                )
             time.sleep(0.05)
 
     def play_once(self) -> int:
@@ -151,9 +173,12 @@ class Player:
             sent += 1
             if not self.quiet and sent % 256 == 0 and time.monotonic() >= next_report:
                 next_report = time.monotonic() + PROGRESS_PERIOD_S
-                print(f"played {sent}/{total} messages, bag time "
-                      f"{(stamp - t0) * 1e-9:.3f}/{(self.play.end - t0) * 1e-9:.3f} s",
-                      file=sys.stderr, flush=True)
+                print(
+                    f"played {sent}/{total} messages, bag time "
+                    f"{(stamp - t0) * 1e-9:.3f}/{(self.play.end - t0) * 1e-9:.3f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
         self.sent += sent
         return sent
 
@@ -172,8 +197,9 @@ class Player:
 @guarded
 def cmd_bag_play(args: argparse.Namespace) -> int:
     if args.rate < 0:
-        raise UsageError(f"--rate {args.rate:g}: give a positive factor, or 0 for as fast as "
-                         f"possible")
+        raise UsageError(
+            f"--rate {args.rate:g}: give a positive factor, or 0 for as fast as possible"
+        )
     if args.delay < 0:
         raise UsageError(f"--delay {args.delay:g}: give 0 or more seconds")
     try:
@@ -203,9 +229,11 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
     finally:
         reader.close()
     topics = len(play.connections) + (1 if play.synthesize_clock else 0)
-    print(f"played {player.sent} messages on {topics} topics of {bag} in {wall:.2f} s "
-          f"({player.sent / wall if wall > 0 else 0:.0f} msg/s"
-          f"{', /clock synthesized' if play.synthesize_clock else ''}"
-          f"{f'; {acks:.1f} s more until subscribers acknowledged' if acks > 0.1 else ''})",
-          file=sys.stderr)
+    print(
+        f"played {player.sent} messages on {topics} topics of {bag} in {wall:.2f} s "
+        f"({player.sent / wall if wall > 0 else 0:.0f} msg/s"
+        f"{', /clock synthesized' if play.synthesize_clock else ''}"
+        f"{f'; {acks:.1f} s more until subscribers acknowledged' if acks > 0.1 else ''})",
+        file=sys.stderr,
+    )
     return EXIT_OK

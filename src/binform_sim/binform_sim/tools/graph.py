@@ -58,6 +58,7 @@ class UsageError(ValueError):
 
 def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
     """Errors to stderr with the exit code of their kind (1 nothing found, 2 bad arguments)."""
+
     def run(args: argparse.Namespace) -> int:
         try:
             return func(args)
@@ -71,6 +72,7 @@ def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Nam
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
             return EXIT_OK
+
     return run
 
 
@@ -89,8 +91,10 @@ def domain_of(domain_id: int | None) -> int:
     try:
         return int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
     except ValueError:
-        raise UsageError(f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']!r} is not a number; "
-                         f"set it to 0..232 or pass --domain-id") from None
+        raise UsageError(
+            f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']!r} is not a number; "
+            f"set it to 0..232 or pass --domain-id"
+        ) from None
 
 
 TEARDOWN_S = 10.0
@@ -110,10 +114,13 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
     rclpy.init(context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        node = Node(f"_binform_{role}_{os.getpid()}", context=context, enable_rosout=False,
-                    start_parameter_services=False,
-                    parameter_overrides=[Parameter("start_type_description_service",
-                                                   value=False)])
+        node = Node(
+            f"_binform_{role}_{os.getpid()}",
+            context=context,
+            enable_rosout=False,
+            start_parameter_services=False,
+            parameter_overrides=[Parameter("start_type_description_service", value=False)],
+        )
         yield node
     finally:
         # rclpy's teardown has been seen to spin forever (holding the GIL) in
@@ -125,8 +132,9 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
         faulthandler.cancel_dump_traceback_later()
 
 
-def settled(fetch: Callable[[], T], timeout: float, settle: float,
-            ready: Callable[[T], bool] = bool) -> T | None:
+def settled(
+    fetch: Callable[[], T], timeout: float, settle: float, ready: Callable[[T], bool] = bool
+) -> T | None:
     """Poll ``fetch()`` until it is ``ready`` and unchanged for ``settle`` s. At ``timeout``:
     the last ready answer (discovery may still be trickling in), or None if none was."""
     deadline = time.monotonic() + timeout
@@ -148,10 +156,12 @@ def settled(fetch: Callable[[], T], timeout: float, settle: float,
 
 def nothing_found(what: str, timeout: float) -> InspectError:
     domain = os.environ.get("ROS_DOMAIN_ID", "0")
-    return InspectError(f"{what} on ROS_DOMAIN_ID {domain} within {timeout:g} s. Is a run "
-                        f"active there (binform run SCENARIO --out DIR --domain-id {domain})? "
-                        f"Check ROS_DOMAIN_ID (or --domain-id) and ROS_AUTOMATIC_DISCOVERY_RANGE, "
-                        f"or wait longer with --timeout")
+    return InspectError(
+        f"{what} on ROS_DOMAIN_ID {domain} within {timeout:g} s. Is a run "
+        f"active there (binform run SCENARIO --out DIR --domain-id {domain})? "
+        f"Check ROS_DOMAIN_ID (or --domain-id) and ROS_AUTOMATIC_DISCOVERY_RANGE, "
+        f"or wait longer with --timeout"
+    )
 
 
 def full_topic(name: str) -> str:
@@ -184,8 +194,9 @@ def tool_only_topics(node: Node) -> set[str]:
     """Topics that only hidden nodes (this command, other binform/ros2 tools: '_...') use,
     e.g. the /parameter_events every rclpy node publishes."""
 
-    tools = {(name, ns) for name, ns in node.get_node_names_and_namespaces()
-             if name.startswith("_")} | {own(node)}
+    tools = {
+        (name, ns) for name, ns in node.get_node_names_and_namespaces() if name.startswith("_")
+    } | {own(node)}
     candidates: set[str] = set()
     for name, ns in tools:
         try:
@@ -193,17 +204,27 @@ def tool_only_topics(node: Node) -> set[str]:
             candidates |= {t for t, _ in node.get_subscriber_names_and_types_by_node(name, ns)}
         except NodeNameNonExistentError:
             continue
-    return {t for t in candidates
-            if all((e.node_name, e.node_namespace) in tools
-                   for e in [*node.get_publishers_info_by_topic(t),
-                             *node.get_subscriptions_info_by_topic(t)])}
+    return {
+        t
+        for t in candidates
+        if all(
+            (e.node_name, e.node_namespace) in tools
+            for e in [
+                *node.get_publishers_info_by_topic(t),
+                *node.get_subscriptions_info_by_topic(t),
+            ]
+        )
+    }
 
 
 def topics_and_types(node: Node, include_hidden: bool) -> list[tuple[str, list[str]]]:
     """Discovered topics and their types, without those only tools use."""
     tools_only = tool_only_topics(node)
-    return sorted((name, sorted(types)) for name, types in node.get_topic_names_and_types()
-                  if (include_hidden or not hidden(name)) and name not in tools_only)
+    return sorted(
+        (name, sorted(types))
+        for name, types in node.get_topic_names_and_types()
+        if (include_hidden or not hidden(name)) and name not in tools_only
+    )
 
 
 def graph_nodes(node: Node) -> list[tuple[str, str]]:
@@ -214,9 +235,12 @@ def graph_nodes(node: Node) -> list[tuple[str, str]]:
 @guarded
 def cmd_topic_list(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "topic_list") as node:
-        found = settled(lambda: (topics_and_types(node, args.include_hidden_topics),
-                                 graph_nodes(node)),
-                        args.timeout, args.settle, ready=lambda v: bool(v[0]))
+        found = settled(
+            lambda: (topics_and_types(node, args.include_hidden_topics), graph_nodes(node)),
+            args.timeout,
+            args.settle,
+            ready=lambda v: bool(v[0]),
+        )
     if not found:
         raise nothing_found("no topics discovered", args.timeout)
     for name, types in found[0]:
@@ -226,46 +250,74 @@ def cmd_topic_list(args: argparse.Namespace) -> int:
 
 def _qos_lines(qos: Any) -> list[str]:
 
-    history = (f"{qos.history.name} ({qos.depth})" if qos.history == HistoryPolicy.KEEP_LAST
-               else qos.history.name)
-    return ["QoS profile:", f"  Reliability: {qos.reliability.name}",
-            f"  History (Depth): {history}", f"  Durability: {qos.durability.name}",
-            f"  Lifespan: {qos.lifespan}", f"  Deadline: {qos.deadline}",
-            f"  Liveliness: {qos.liveliness.name}",
-            f"  Liveliness lease duration: {qos.liveliness_lease_duration}"]
+    history = (
+        f"{qos.history.name} ({qos.depth})"
+        if qos.history == HistoryPolicy.KEEP_LAST
+        else qos.history.name
+    )
+    return [
+        "QoS profile:",
+        f"  Reliability: {qos.reliability.name}",
+        f"  History (Depth): {history}",
+        f"  Durability: {qos.durability.name}",
+        f"  Lifespan: {qos.lifespan}",
+        f"  Deadline: {qos.deadline}",
+        f"  Liveliness: {qos.liveliness.name}",
+        f"  Liveliness lease duration: {qos.liveliness_lease_duration}",
+    ]
 
 
 def endpoint_text(info: Any) -> str:
     """One endpoint as ``ros2 topic info -v`` prints it."""
     gid = ".".join(f"{b:02x}" for b in info.endpoint_gid)
-    return "\n".join([f"Node name: {info.node_name}", f"Node namespace: {info.node_namespace}",
-                      f"Topic type: {info.topic_type}",
-                      f"Topic type hash: {info.topic_type_hash}",
-                      f"Endpoint type: {info.endpoint_type.name}", f"GID: {gid}",
-                      *_qos_lines(info.qos_profile)])
+    return "\n".join(
+        [
+            f"Node name: {info.node_name}",
+            f"Node namespace: {info.node_namespace}",
+            f"Topic type: {info.topic_type}",
+            f"Topic type hash: {info.topic_type_hash}",
+            f"Endpoint type: {info.endpoint_type.name}",
+            f"GID: {gid}",
+            *_qos_lines(info.qos_profile),
+        ]
+    )
 
 
 def _endpoint_key(info: Any) -> tuple:
-    return (info.endpoint_type.name, info.node_namespace, info.node_name, info.topic_type,
-            tuple(info.endpoint_gid))
+    return (
+        info.endpoint_type.name,
+        info.node_namespace,
+        info.node_name,
+        info.topic_type,
+        tuple(info.endpoint_gid),
+    )
 
 
 @guarded
 def cmd_topic_info(args: argparse.Namespace) -> int:
     topic = full_topic(args.topic)
     with ros_session(args.domain_id, "topic_info") as node:
-        found = settled(lambda: (sorted(foreign(node, node.get_publishers_info_by_topic(topic)),
-                                        key=_endpoint_key),
-                                 sorted(foreign(node, node.get_subscriptions_info_by_topic(topic)),
-                                        key=_endpoint_key), graph_nodes(node)),
-                        args.timeout, args.settle, ready=lambda v: bool(v[0] or v[1]))
+        found = settled(
+            lambda: (
+                sorted(foreign(node, node.get_publishers_info_by_topic(topic)), key=_endpoint_key),
+                sorted(
+                    foreign(node, node.get_subscriptions_info_by_topic(topic)), key=_endpoint_key
+                ),
+                graph_nodes(node),
+            ),
+            args.timeout,
+            args.settle,
+            ready=lambda v: bool(v[0] or v[1]),
+        )
     if found is None:
         raise nothing_found(f"no publisher or subscription of {topic} discovered", args.timeout)
     pubs, subs, _ = found
     types = sorted({i.topic_type for i in [*pubs, *subs]})
     if not args.verbose:
-        print(f"Type: {', '.join(types)}\nPublisher count: {len(pubs)}\n"
-              f"Subscription count: {len(subs)}")
+        print(
+            f"Type: {', '.join(types)}\nPublisher count: {len(pubs)}\n"
+            f"Subscription count: {len(subs)}"
+        )
         return EXIT_OK
     print(f"Type: {', '.join(types)}\n\nPublisher count: {len(pubs)}\n")
     for info in pubs:
@@ -282,28 +334,40 @@ def adapted_qos(publishers: Sequence[Any], depth: int) -> QoSProfile:
     offers it, else best effort (volatile); a warning when the publishers disagree."""
 
     reliable = sum(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
-    latched = sum(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                  for p in publishers)
+    latched = sum(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
     n = len(publishers)
     if 0 < reliable < n:
-        print("warning: some, but not all, publishers offer RELIABLE reliability; falling "
-              "back to BEST_EFFORT: messages may be lost", file=sys.stderr)
+        print(
+            "warning: some, but not all, publishers offer RELIABLE reliability; falling "
+            "back to BEST_EFFORT: messages may be lost",
+            file=sys.stderr,
+        )
     if 0 < latched < n:
-        print("warning: some, but not all, publishers offer TRANSIENT_LOCAL durability; "
-              "falling back to VOLATILE: latched messages may be missed", file=sys.stderr)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=(ReliabilityPolicy.RELIABLE if n and reliable == n
-                                   else ReliabilityPolicy.BEST_EFFORT),
-                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if n and latched == n
-                                  else DurabilityPolicy.VOLATILE))
+        print(
+            "warning: some, but not all, publishers offer TRANSIENT_LOCAL durability; "
+            "falling back to VOLATILE: latched messages may be missed",
+            file=sys.stderr,
+        )
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=(
+            ReliabilityPolicy.RELIABLE if n and reliable == n else ReliabilityPolicy.BEST_EFFORT
+        ),
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL if n and latched == n else DurabilityPolicy.VOLATILE
+        ),
+    )
 
 
-def wait_for_publishers(node: Node, topic: str, timeout: float,
-                        settle: float) -> list[Any]:
+def wait_for_publishers(node: Node, topic: str, timeout: float, settle: float) -> list[Any]:
     """The publishers of ``topic`` once at least one is discovered (and the set settled a
     little); InspectError after ``timeout``."""
-    found = settled(lambda: sorted(node.get_publishers_info_by_topic(topic), key=_endpoint_key),
-                    timeout, min(settle, 0.3))
+    found = settled(
+        lambda: sorted(node.get_publishers_info_by_topic(topic), key=_endpoint_key),
+        timeout,
+        min(settle, 0.3),
+    )
     if not found:
         raise nothing_found(f"no publisher of {topic} discovered", timeout)
     return found
@@ -314,21 +378,24 @@ def resolve_type(topic: str, publishers: Sequence[Any], given: str | None) -> ty
 
     types = sorted({p.topic_type for p in publishers})
     if given is None and len(types) != 1:
-        raise InspectError(f"{topic} is published with {len(types)} types ({', '.join(types)}); "
-                           f"name the one to use: binform topic echo {topic} TYPE")
+        raise InspectError(
+            f"{topic} is published with {len(types)} types ({', '.join(types)}); "
+            f"name the one to use: binform topic echo {topic} TYPE"
+        )
     msgtype = given or types[0]
     try:
         return message_class(msgtype)
     except ValueError:
-        raise InspectError(f"message type {msgtype!r} of {topic} is not installed in this "
-                           f"Python environment; install its message package") from None
+        raise InspectError(
+            f"message type {msgtype!r} of {topic} is not installed in this "
+            f"Python environment; install its message package"
+        ) from None
 
 
 def to_plain(value: Any) -> Any:
     """A message as nested dicts/lists of Python scalars, fields in definition order."""
     if hasattr(value, "get_fields_and_field_types"):
-        return {name: to_plain(getattr(value, name))
-                for name in value.get_fields_and_field_types()}
+        return {name: to_plain(getattr(value, name)) for name in value.get_fields_and_field_types()}
     if hasattr(value, "tolist"):  # numpy arrays and scalars, array.array
         return value.tolist()
     if isinstance(value, (list, tuple)):
@@ -341,15 +408,19 @@ def to_plain(value: Any) -> Any:
 def message_yaml(msg: Any) -> str:
     """``ros2 topic echo``'s block YAML of one message (without the ``---``)."""
 
-    return yaml.safe_dump(to_plain(msg), sort_keys=False, default_flow_style=False,
-                          allow_unicode=True, width=math.inf)
+    return yaml.safe_dump(
+        to_plain(msg), sort_keys=False, default_flow_style=False, allow_unicode=True, width=math.inf
+    )
 
 
 def flatten(value: Any, prefix: str = "") -> list[tuple[str, Any]]:
     """(dotted.name[index], scalar) pairs of a plain message, in field order."""
     if isinstance(value, dict):
-        return [pair for key, v in value.items()
-                for pair in flatten(v, f"{prefix}.{key}" if prefix else key)]
+        return [
+            pair
+            for key, v in value.items()
+            for pair in flatten(v, f"{prefix}.{key}" if prefix else key)
+        ]
     if isinstance(value, list):
         return [pair for i, v in enumerate(value) for pair in flatten(v, f"{prefix}[{i}]")]
     return [(prefix, value)]
@@ -396,8 +467,12 @@ def cmd_topic_echo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def spin_until(node: Node, done: Callable[[], bool], duration: float | None = None,
-               tick: Callable[[], None] = lambda: None) -> None:
+def spin_until(
+    node: Node,
+    done: Callable[[], bool],
+    duration: float | None = None,
+    tick: Callable[[], None] = lambda: None,
+) -> None:
     """Spin ``node`` on its own executor until ``done()`` or ``duration`` s have passed,
     calling ``tick()`` after every wake-up."""
 
@@ -431,14 +506,15 @@ class RateMeter:
         periods = [(b - a) * 1e-9 for a, b in zip(stamps, stamps[1:])]
         mean = sum(periods) / len(periods)
         std = math.sqrt(sum((p - mean) ** 2 for p in periods) / len(periods))
-        return (1.0 / mean if mean > 0 else math.inf, min(periods), max(periods), std,
-                len(periods))
+        return (1.0 / mean if mean > 0 else math.inf, min(periods), max(periods), std, len(periods))
 
 
 def format_rate(stats: tuple[float, float, float, float, int]) -> str:
     rate, low, high, std, window = stats
-    return (f"average rate: {rate:.3f}\n\tmin: {low:.3f}s max: {high:.3f}s "
-            f"std dev: {std:.5f}s window: {window}")
+    return (
+        f"average rate: {rate:.3f}\n\tmin: {low:.3f}s max: {high:.3f}s "
+        f"std dev: {std:.5f}s window: {window}"
+    )
 
 
 @guarded
@@ -452,8 +528,9 @@ def cmd_topic_hz(args: argparse.Namespace) -> int:
         publishers = wait_for_publishers(node, topic, args.timeout, args.settle)
         msg_class = resolve_type(topic, publishers, args.type)
         meter = RateMeter(args.window)
-        node.create_subscription(msg_class, topic, meter, adapted_qos(publishers, ECHO_DEPTH),
-                                 raw=True)
+        node.create_subscription(
+            msg_class, topic, meter, adapted_qos(publishers, ECHO_DEPTH), raw=True
+        )
         progress = {"at": time.monotonic(), "printed": 0}
 
         def report() -> None:
@@ -466,11 +543,14 @@ def cmd_topic_hz(args: argparse.Namespace) -> int:
             elif stats is not None:
                 print(format_rate(stats), flush=True)
             progress["printed"] = meter.total
+
         spin_until(node, lambda: False, args.duration, report)
     stats = meter.stats()
     if stats is None:
-        raise InspectError(f"{meter.total} message(s) on {topic} in {args.duration:g} s: "
-                           f"no rate (is the run stepping?)")
+        raise InspectError(
+            f"{meter.total} message(s) on {topic} in {args.duration:g} s: "
+            f"no rate (is the run stepping?)"
+        )
     print(format_rate(stats), flush=True)
     return EXIT_OK
 
@@ -482,8 +562,13 @@ def full_node_name(namespace: str, name: str) -> str:
 
 def visible_nodes(node: Node, include_hidden: bool) -> list[str]:
     own = full_node_name(node.get_namespace(), node.get_name())
-    return sorted({full_node_name(ns, name) for name, ns in node.get_node_names_and_namespaces()
-                   if full_node_name(ns, name) != own and (include_hidden or not hidden(name))})
+    return sorted(
+        {
+            full_node_name(ns, name)
+            for name, ns in node.get_node_names_and_namespaces()
+            if full_node_name(ns, name) != own and (include_hidden or not hidden(name))
+        }
+    )
 
 
 @guarded
@@ -511,18 +596,26 @@ def split_node_name(text: str) -> tuple[str, str]:
     return namespace, name
 
 
-def node_interfaces(node: Node, name: str, namespace: str,
-                    include_hidden: bool) -> dict[str, list[tuple[str, list[str]]]] | None:
+def node_interfaces(
+    node: Node, name: str, namespace: str, include_hidden: bool
+) -> dict[str, list[tuple[str, list[str]]]] | None:
     """Subscribers, publishers, service servers and clients of a node; None if unknown."""
 
-    queries = {"Subscribers": node.get_subscriber_names_and_types_by_node,
-               "Publishers": node.get_publisher_names_and_types_by_node,
-               "Service Servers": node.get_service_names_and_types_by_node,
-               "Service Clients": node.get_client_names_and_types_by_node}
+    queries = {
+        "Subscribers": node.get_subscriber_names_and_types_by_node,
+        "Publishers": node.get_publisher_names_and_types_by_node,
+        "Service Servers": node.get_service_names_and_types_by_node,
+        "Service Clients": node.get_client_names_and_types_by_node,
+    }
     try:
-        return {title: sorted((topic, sorted(types)) for topic, types in query(name, namespace)
-                              if include_hidden or not hidden(topic))
-                for title, query in queries.items()}
+        return {
+            title: sorted(
+                (topic, sorted(types))
+                for topic, types in query(name, namespace)
+                if include_hidden or not hidden(topic)
+            )
+            for title, query in queries.items()
+        }
     except NodeNameNonExistentError:
         return None
 
@@ -532,18 +625,25 @@ def cmd_node_info(args: argparse.Namespace) -> int:
     namespace, name = split_node_name(args.node)
     full = full_node_name(namespace, name)
     with ros_session(args.domain_id, "node_info") as node:
-        found = settled(lambda: node_interfaces(node, name, namespace, args.include_hidden),
-                        args.timeout, args.settle, ready=lambda v: v is not None)
+        found = settled(
+            lambda: node_interfaces(node, name, namespace, args.include_hidden),
+            args.timeout,
+            args.settle,
+            ready=lambda v: v is not None,
+        )
         if found is None:
             others = visible_nodes(node, False)
-            raise InspectError(f"node {full} not found within {args.timeout:g} s on "
-                               f"ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')}; "
-                               f"nodes seen: {', '.join(others) or 'none'} (binform node list)")
-        twins = sum(full_node_name(ns, n) == full
-                    for n, ns in node.get_node_names_and_namespaces())
+            raise InspectError(
+                f"node {full} not found within {args.timeout:g} s on "
+                f"ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')}; "
+                f"nodes seen: {', '.join(others) or 'none'} (binform node list)"
+            )
+        twins = sum(full_node_name(ns, n) == full for n, ns in node.get_node_names_and_namespaces())
     if twins > 1:
-        print(f"warning: {twins} nodes are named {full}; this is the union of their "
-              f"interfaces", file=sys.stderr)
+        print(
+            f"warning: {twins} nodes are named {full}; this is the union of their interfaces",
+            file=sys.stderr,
+        )
     print(full)
     for title, entries in found.items():
         print(f"  {title}:")
