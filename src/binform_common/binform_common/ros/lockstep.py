@@ -117,14 +117,15 @@ class LockstepNode:
         self.dt_ns = step_ns(float(self.parameter("dt")))
         self._step_topics: list[str] = []
         self._held: list[Any] = []
-        self._missing = 0
+        self._pending = 0
         self.k = 0
         self.stamp = stamp_of(0, self.dt_ns)
 
     # -- parameters ---------------------------------------------------------------------
     def parameters(self) -> dict[str, Any]:
         """All parameters as a flat {dotted.name: value} dict."""
-        return {name: p.value for name, p in self.node.get_parameters_by_prefix("").items()}
+        by_name: dict[str, Any] = self.node.get_parameters_by_prefix("")
+        return {name: p.value for name, p in by_name.items()}
 
     def parameter(self, name: str, default: Any = None) -> Any:
         if self.node.has_parameter(name):
@@ -167,7 +168,7 @@ class LockstepNode:
         slot = len(self._step_topics)
         self._step_topics.append(topic)
         self._held.append(None)
-        self._missing += 1
+        self._pending += 1
         name = self.node.get_name()
 
         def receive(data: bytes) -> None:
@@ -184,10 +185,10 @@ class LockstepNode:
                     f"publisher is on this topic"
                 )
             held[slot] = value
-            self._missing -= 1
-            if not self._missing:
+            self._pending -= 1
+            if not self._pending:
                 self._held = [None] * len(held)
-                self._missing = len(held)
+                self._pending = len(held)
                 self.on_step(held)
                 self.k += 1
                 self.stamp = stamp_of(self.k, self.dt_ns)
@@ -205,7 +206,7 @@ class LockstepNode:
 
     def step_progress(self) -> tuple[int, int]:
         """Changes with every step input taken: (k, inputs still missing)."""
-        return self.k, self._missing
+        return self.k, self._pending
 
     def follow_sim_clock(self) -> None:
         """Subscribe to /clock and drive this node's ROS clock from it (sim time).
@@ -213,7 +214,7 @@ class LockstepNode:
         This is what use_sim_time does, with a raw subscription: rclpy's TimeSource builds a
         Clock message and a Time object for every step, which cost a quarter of the step
         rate with six followers. Parameter files therefore set use_sim_time: false."""
-        clock = self.node.get_clock()
+        clock: Any = self.node.get_clock()  # rclpy's Clock; its ROS-time setters are untyped
         clock._set_ros_time_is_active(True)
         override = clock.set_ros_time_override
         unpack = _CLOCK.unpack_from

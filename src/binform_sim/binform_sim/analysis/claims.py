@@ -74,7 +74,7 @@ def paper_claims(scenario: Scenario, metrics: dict[str, Any]) -> list[dict[str, 
     fe = metrics["formation_error"]
     tol = metrics["tolerance"]
     where = kind.result if covered else "no result covers this run (measured only)"
-    claims = [
+    claims: list[dict[str, Any]] = [
         {
             "claim": "formation reached (z~ -> 0)",
             "paper": where,

@@ -207,7 +207,7 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
     ax.set_ylabel(r"$x_{i,2}$ (m)")
     what = "agents in the plane" + (" (projection on axes 1, 2)" if s.p == 3 else "")
     ax.set_title(_title(s, "trajectories", what, "Fig. 1"), fontsize=10)
-    inset = ax.inset_axes([0.56, 0.04, 0.42, 0.42])
+    inset = ax.inset_axes((0.56, 0.04, 0.42, 0.42))
     desired = desired_positions(s)[:, :2] + final.mean(axis=0)
     _draw_formation(inset, s, desired, color="tab:red", lw=2.5, alpha=0.35)
     _draw_formation(inset, s, final, color="k", lw=1.0)
@@ -245,7 +245,7 @@ def figure_switching(
     fig = Figure(figsize=(12, 8))
     grid = fig.add_gridspec(3, 2, width_ratios=[3, 1.2])
     zoom = _tail_window(t)
-    first = None
+    first: Axes | None = None
     for r, (y, label, color) in enumerate(rows):
         ax = fig.add_subplot(grid[r, 0], sharex=first)
         first = first or ax
@@ -291,7 +291,7 @@ def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
     the followers' their internal-model estimate Gamma^v eta_i) against v*, per component."""
     s, t = scenario, traj.t
     fig = Figure(figsize=(11, 3.2 * s.p + 0.8))
-    first = None
+    first: Axes | None = None
     for a in range(s.p):
         ax = fig.add_subplot(s.p, 1, a + 1, sharex=first)
         first = first or ax
@@ -315,7 +315,7 @@ def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
                 ),
                 fontsize=10,
             )
-    first.figure.axes[-1].set_xlabel("t (s)")
+    fig.axes[-1].set_xlabel("t (s)")
     fig.subplots_adjust(left=0.08, right=0.86, bottom=0.08, top=0.9, hspace=0.15)
     return _save(fig, path)
 
@@ -361,14 +361,15 @@ def _agent_lines(ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbo
 def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callable[[Axes], None]]]:
     """(y-label, draw) per panel, in the order of the paper's captions."""
     t = traj.t
-    agents = [i for i, d in enumerate(s.disturbances) if d is not None]
-    comps = {i: _x_components(s.disturbances[i].exosystem.gamma) for i in agents}
+    exosystems = {i: d.exosystem for i, d in enumerate(s.disturbances) if d is not None}
+    agents = list(exosystems)
+    comps = {i: _x_components(exosystems[i].gamma) for i in agents}
     identical = all(
         np.array_equal(traj.w_d[:, i], traj.w_d[:, agents[0]], equal_nan=True) for i in agents
     )
     panels: list[tuple[str, Callable[[Axes], None]]] = []
     if identical:
-        r = s.disturbances[agents[0]].exosystem.w0.shape[0]
+        r = exosystems[agents[0]].size
         w_series = [(agents[0], j, traj.w_d[:, agents[0], j]) for j in range(r)]
         w_label = r"$w^d_i$ (-), same for all $i$"
     else:
@@ -428,7 +429,7 @@ def figure_disturbance(traj: Trajectory, scenario: Scenario, path: Path) -> Path
     s = scenario
     panels = _disturbance_panels(traj, s)
     fig = Figure(figsize=(12, 2.1 * len(panels) + 1.0))
-    first = None
+    first: Axes | None = None
     for r, (label, draw) in enumerate(panels):
         ax = fig.add_subplot(len(panels), 1, r + 1, sharex=first)
         first = first or ax

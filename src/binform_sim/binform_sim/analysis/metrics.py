@@ -24,7 +24,7 @@ def tail_start(samples: int, tail_fraction: float = TAIL_FRACTION) -> int:
 
 def _norms(a: Array) -> Array:
     """|.| over the last axis, NaN where the entry does not exist."""
-    return np.sqrt(np.sum(a**2, axis=-1))
+    return np.asarray(np.sqrt(np.sum(a**2, axis=-1)), dtype=float)
 
 
 def _worst(a: Array) -> Array:
@@ -35,12 +35,12 @@ def _worst(a: Array) -> Array:
     present = ~np.all(np.isnan(norms), axis=0)
     if not present.any():
         return np.full(a.shape[0], np.nan)
-    return np.max(norms[:, present], axis=1)
+    return np.asarray(np.max(norms[:, present], axis=1), dtype=float)
 
 
 def formation_error(z_error: Array) -> Array:
     """e(t) = max_k |z~_k(t)|, shape (K+1,)."""
-    return np.max(_norms(z_error), axis=1)
+    return np.asarray(np.max(_norms(z_error), axis=1), dtype=float)
 
 
 def time_to_tolerance(

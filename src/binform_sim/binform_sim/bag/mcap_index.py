@@ -220,8 +220,12 @@ def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Locat
     """File offsets of the wanted channels' Message records, from the MessageIndex records
     (one numpy read per chunk and channel)."""
     size = mm.shape[0]
-    offsets, channels, chunk_of = [], [], []
-    records_end, start_times, end_times = [], [], []
+    offsets: list[NDArray[np.int64]] = []
+    channels: list[tuple[int, int]] = []  # (channel id, messages) per chunk and channel
+    chunk_of: list[tuple[int, int]] = []  # (chunk number, messages)
+    records_end: list[int] = []
+    start_times: list[int] = []
+    end_times: list[int] = []
     for chunk in summary.chunks:
         if chunk.compression != "" or chunk.compressed_size != chunk.uncompressed_size:
             raise Unsupported(f"compressed chunk ({chunk.compression!r}) at {chunk.offset}")
@@ -249,7 +253,7 @@ def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Locat
             or end >= 2**63
         ):
             raise Unsupported(f"chunk at {chunk.offset} disagrees with its index")
-        if crc and zlib.crc32(mm[records : records + uncompressed]) != crc:
+        if crc and zlib.crc32(mm[records : records + uncompressed].data) != crc:
             raise Unsupported(f"chunk at {chunk.offset} fails its CRC")
         number = len(records_end)
         records_end.append(records + uncompressed)

@@ -159,7 +159,7 @@ def _doubles(messages: Messages, offset: int, count: int) -> Array:
     return block[:, offset : offset + 8 * count].copy().view("<f8")
 
 
-def _stamps_ns(messages: Messages) -> Array:
+def _stamps_ns(messages: Messages) -> NDArray[np.int64]:
     block = _block(messages)
     sec = block[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
     nanosec = block[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
@@ -197,7 +197,7 @@ def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, 
     v_r = per(topics.cmd_vel, 6, vec_offset, n)  # same header as Vector3Stamped, 6 doubles
     u = per(topics.force, 6, vec_offset, n)
     signs = per(topics.edge_sign, 3, vec_offset, m)
-    t = _stamps_ns(raw[topics.CLOCK][:samples]) * 1e-9
+    t: Array = (_stamps_ns(raw[topics.CLOCK][:samples]) * 1e-9).astype(np.float64)
     heads = [h - 1 for h, _ in s.edges]
     tails = [tl - 1 for _, tl in s.edges]
     traj = _recomputed(s, samples)

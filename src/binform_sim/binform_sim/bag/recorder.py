@@ -20,6 +20,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from rosbags.interfaces import Connection
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import UInt64
@@ -75,7 +76,7 @@ class RecorderNode(LockstepNode):
         self.node.create_timer(REPORT_PERIOD_S, self._report)
 
     def _writer_for(
-        self, topic: str, connection: object, stamp: Callable[[bytes], int]
+        self, topic: str, connection: Connection, stamp: Callable[[bytes], int]
     ) -> Callable[[bytes], None]:
         write, counts = self.writer.write, self.counts
 
@@ -90,7 +91,7 @@ class RecorderNode(LockstepNode):
         """Topics that do not yet hold every step, with their counts."""
         return {t: c for t, c in self.counts.items() if c < self.steps + 1}
 
-    def _missing(self) -> str:
+    def _short_text(self) -> str:
         short = list(self._short())
         return (
             f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
@@ -127,7 +128,7 @@ class RecorderNode(LockstepNode):
             self.spin_until(
                 self.complete,
                 self.timeout,
-                self._missing,
+                self._short_text,
                 progress=lambda: self.total,
                 stalls_count=lambda: self.recorded_steps() > 0,
             )

@@ -70,6 +70,7 @@ class PlantSimNode(LockstepNode):
             LATCHED_QOS,
         )
         self._recorder_done = -1
+        self._published = -1
         if self.recorded:
             self.node.create_subscription(
                 UInt64, topics.RECORDED, self.notifying(self._on_recorded), LATCHED_QOS
@@ -89,6 +90,10 @@ class PlantSimNode(LockstepNode):
             y = self.plants[i].model.h(state.xi)
             self._y_pubs[i].publish(self._vector.encode(sec, nanosec, (*y, *pad)))
         self._clock.publish(self._clock_codec.encode(sec, nanosec))
+
+    def _step_done(self) -> bool:
+        """The commands of the published step have all arrived (on_step ran)."""
+        return self.k > self._published
 
     def on_step(self, values: list[Any]) -> None:
         """values: v^r_i and u_i of every agent; integrate over [t_k, t_k + dt)."""
@@ -123,10 +128,10 @@ class PlantSimNode(LockstepNode):
                     progress=lambda: self._recorder_done,
                     stalls_count=lambda: True,
                 )
-            step = self.k
+            self._published = self.k
             self._publish_step()
             self.spin_until(
-                lambda step=step: self.k > step,
+                self._step_done,
                 self.timeout,
                 self.waiting_for,
                 progress=self.step_progress,

@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import yaml
 
@@ -167,7 +167,7 @@ class Launcher:
             self._signal_all(sig)
             self._wait_all(wait)
 
-    def run(self, domain: int) -> dict[str, object]:
+    def run(self, domain: int) -> dict[str, Any]:
         """Run to the end (or to the first failure or Ctrl-C); a summary of what happened."""
         env = ros_environment(domain, self.options, self.profiles)
         previous = signal.signal(signal.SIGINT, self._on_interrupt)
@@ -189,7 +189,7 @@ class Launcher:
                 ]
                 if failed or not self._alive():
                     break
-                if plant_done_at is None and plant.process.poll() == 0:
+                if plant_done_at is None and plant.process and plant.process.poll() == 0:
                     plant_done_at = time.monotonic()
                 # After the last step every node has timeout_s to deliver and exit.
                 if (

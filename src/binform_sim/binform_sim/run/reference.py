@@ -30,7 +30,7 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     edge_index = [[k - 1 for k in c.config.edges] for c in controllers]
     followers = [c.config.is_follower for c in controllers]
     out = Trajectory.blank(s, steps + 1)
-    out.t = np.arange(steps + 1) * s.dt
+    out.t = np.arange(steps + 1, dtype=float) * s.dt
     exo = s.velocity
     w_v = exo.w0.copy()
     w_v_step = exo.discretize(s.dt).ad  # ground truth v*(t_k), for analysis only

@@ -8,6 +8,7 @@ behind. ``binform run`` removes those its own nodes left, ``binform shm clean`` 
 from __future__ import annotations
 
 import os
+from collections.abc import Set
 from pathlib import Path
 
 SHM = Path("/dev/shm")
@@ -36,13 +37,13 @@ def _mapped_shm() -> set[str]:
     return used
 
 
-def stale_segments(before: set[str] = frozenset()) -> list[str]:
+def stale_segments(before: Set[str] = frozenset()) -> list[str]:
     """Fast DDS shared-memory files in /dev/shm, other than ``before``, that no live process
     maps or holds open: what a killed participant leaves behind."""
     return sorted(fastdds_segments() - before - _mapped_shm())
 
 
-def remove_stale_segments(before: set[str] = frozenset()) -> list[str]:
+def remove_stale_segments(before: Set[str] = frozenset()) -> list[str]:
     """Remove :func:`stale_segments` (normal exits remove their own); the names removed."""
     removed = []
     for name in stale_segments(before):

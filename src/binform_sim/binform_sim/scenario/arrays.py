@@ -14,6 +14,7 @@ from __future__ import annotations
 import ast
 import math
 import operator
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -21,15 +22,23 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
-_BINARY = {
+_BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
     ast.Add: operator.add,
     ast.Sub: operator.sub,
     ast.Mult: operator.mul,
     ast.Div: operator.truediv,
     ast.Pow: operator.pow,
 }
-_UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
-_FUNCTIONS = {"sqrt": math.sqrt, "sin": math.sin, "cos": math.cos, "exp": math.exp}
+_UNARY: dict[type[ast.unaryop], Callable[[float], float]] = {
+    ast.UAdd: operator.pos,
+    ast.USub: operator.neg,
+}
+_FUNCTIONS: dict[str, Callable[[float], float]] = {
+    "sqrt": math.sqrt,
+    "sin": math.sin,
+    "cos": math.cos,
+    "exp": math.exp,
+}
 _CONSTANTS = {"pi": math.pi, "e": math.e}
 
 
@@ -110,7 +119,7 @@ def _constructor(value: dict[str, Any]) -> Array:
         raise ValueError(f"{name} takes a list")
     if name == "kron":
         first, second = (np.atleast_2d(array(a)) for a in _pair(arg, name))
-        return np.kron(first, second)
+        return np.asarray(np.kron(first, second), dtype=float)
     if name == "block_diag":
         blocks = [np.atleast_2d(array(a)) for a in arg]
         out = np.zeros((sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)))

@@ -65,7 +65,7 @@ def is_harmonic_case_ii(phi: Array, gamma: Array) -> bool:
 
 
 def _nonsingular(a: Array) -> bool:
-    return a.shape[0] == a.shape[1] and np.linalg.matrix_rank(a) == a.shape[0]
+    return bool(a.shape[0] == a.shape[1] and np.linalg.matrix_rank(a) == a.shape[0])
 
 
 def _figures(s: Scenario, result: PaperResult) -> PaperResult:

@@ -8,6 +8,7 @@ checks what the paper's results need. Either step raises :class:`ScenarioError`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -25,6 +26,7 @@ from binform_sim.scenario.model import AgentDisturbance, Problem, Scenario, Scen
 from binform_sim.scenario.validation import validate
 
 T = TypeVar("T")
+C = TypeVar("C", bound=str)
 
 
 class _Reader:
@@ -36,7 +38,9 @@ class _Reader:
     def problem(self, where: str, message: str, fix: str = "") -> None:
         self.problems.append(Problem(where, message, fix))
 
-    def section(self, doc: Any, where: str, allowed: set[str], required: bool = False) -> dict:
+    def section(
+        self, doc: Any, where: str, allowed: set[str], required: bool = False
+    ) -> dict[str, Any]:
         if doc is None:
             if required:
                 self.problem(where, "is missing.", f"add a '{where}:' section")
@@ -55,7 +59,7 @@ class _Reader:
 
     def value(
         self,
-        doc: dict,
+        doc: dict[str, Any],
         key: str,
         where: str,
         convert: Callable[[Any], T],
@@ -102,16 +106,18 @@ def _whole(low: int, high: int | None = None) -> Callable[[Any], int]:
     return convert
 
 
-def _choice(options: tuple[str, ...]) -> Callable[[Any], str]:
-    def convert(value: Any) -> str:
+def _choice(options: tuple[C, ...]) -> Callable[[Any], C]:
+    def convert(value: Any) -> C:
         if value not in options:
             raise ValueError(f"must be one of {', '.join(options)}, got {value!r}")
-        return str(value)
+        return options[options.index(value)]
 
     return convert
 
 
-def _agent_overrides(r: _Reader, doc: dict, where: str, n: int, allowed: set[str]) -> dict:
+def _agent_overrides(
+    r: _Reader, doc: dict[str, Any], where: str, n: int, allowed: set[str]
+) -> dict[int, dict[str, Any]]:
     """The ``per_agent: {i: {...}}`` block: 1-based agent keys, each a partial section."""
     raw = doc.get("per_agent") or {}
     if not isinstance(raw, dict):
@@ -232,7 +238,10 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
 
     if r.problems:
         raise ScenarioError(source, r.problems)
-    assert velocity is not None and variant is not None
+    # No problem recorded: every value was read.
+    assert velocity is not None and variant is not None and z_star is not None
+    assert x0 is not None and xi0 is not None and xi_hat0 is not None
+    assert dt is not None and duration is not None
     scenario = Scenario(
         name=name,
         description=str(top.get("description") or "").strip(),
@@ -278,7 +287,7 @@ def _rows(value: Any, n: int, p: int) -> Array:
     return a
 
 
-def _read_edges(r: _Reader, graph: dict, n: int) -> list[Edge]:
+def _read_edges(r: _Reader, graph: dict[str, Any], n: int) -> list[Edge]:
     if "edges" in graph and "incidence" in graph:
         r.problem("graph", "gives both edges and incidence.", "keep one of them")
         return []
@@ -344,7 +353,7 @@ def _read_plants(r: _Reader, doc: Any, n: int) -> tuple[PlantModel, ...]:
     return tuple(plants)
 
 
-def _read_velocity(r: _Reader, doc: Any, n: int, p: int) -> dict | None:
+def _read_velocity(r: _Reader, doc: Any, n: int, p: int) -> dict[str, Any] | None:
     where = "reference_velocity"
     v = r.section(
         doc, where, {"known_to", "leader", "Phi", "Gamma", "w0", "G", "eta0"}, required=True
@@ -374,7 +383,7 @@ def _read_velocity(r: _Reader, doc: Any, n: int, p: int) -> dict | None:
 
 
 def _read_exosystem(
-    r: _Reader, doc: dict, where: str, p: int, state: str
+    r: _Reader, doc: dict[str, Any], where: str, p: int, state: str
 ) -> tuple[Array, Array, Array, Array] | None:
     """(w0, Phi, Gamma, G) of an exosystem w' = Phi w, output Gamma w, with its internal
     model's gain G (default Gamma^T); None (problems recorded) if any is unusable."""
@@ -405,7 +414,7 @@ def _read_exosystem(
 
 
 def _per_agent_vector(
-    r: _Reader, doc: dict, key: str, where: str, n: int, size: int
+    r: _Reader, doc: dict[str, Any], key: str, where: str, n: int, size: int
 ) -> dict[int, Array] | None:
     """A vector for every agent: one vector (or scalar) for all, or a list of N vectors."""
     raw = doc.get(key, 0.0)
@@ -423,7 +432,7 @@ def _per_agent_vector(
 
 
 def _per_agent_matrix(
-    r: _Reader, doc: dict, key: str, where: str, n: int, p: int, default: float
+    r: _Reader, doc: dict[str, Any], key: str, where: str, n: int, p: int, default: float
 ) -> tuple[Array, ...]:
     raw = doc.get(key, default)
     try:
@@ -446,12 +455,10 @@ def _read_disturbances(r: _Reader, doc: Any, n: int, p: int) -> tuple[AgentDistu
         merged = {**{k: v for k, v in base.items() if k != "per_agent"}, **overrides.get(i, {})}
         where = f"disturbance.per_agent.{i}" if i in overrides else "disturbance"
         exo = _read_exosystem(r, merged, where, p, "w^d_i(0)")
-        theta0 = r.value(
-            merged,
-            "theta0",
-            where,
-            lambda x, exo=exo: arrays.vector(x, exo[0].shape[0]) if exo else None,
-            default=0.0,
+        theta0 = (
+            r.value(merged, "theta0", where, partial(arrays.vector, size=exo[0].size), default=0.0)
+            if exo
+            else None
         )
         if exo is None or theta0 is None:
             result.append(None)
