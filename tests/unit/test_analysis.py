@@ -10,7 +10,6 @@ import json
 import subprocess
 import sys
 from pathlib import Path
-from typing import Any
 
 import matplotlib.image as mpimg
 import numpy as np
@@ -19,7 +18,6 @@ import yaml
 
 from binform_sim.analysis.compare import compare_runs
 from binform_sim.analysis.figures import envelope, upper_envelope
-from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.analysis.report import analyze_run
 from binform_sim.cli import main
 from binform_sim.trajectory import Trajectory
@@ -100,26 +98,31 @@ def test_report_mentions_every_figure_and_the_paper(runs: dict[str, Path], name:
     assert f"{DURATION:g} s" in report
 
 
-def _assert_close(a: Any, b: Any, where: str = "") -> None:
-    if isinstance(b, dict):
-        assert isinstance(a, dict) and set(b) <= set(a), where
-        for key in b:
-            _assert_close(a[key], b[key], f"{where}.{key}")
-    elif isinstance(b, list):
-        assert isinstance(a, list) and len(a) == len(b), where
-        for n, (x, y) in enumerate(zip(a, b)):
-            _assert_close(x, y, f"{where}[{n}]")
-    elif isinstance(b, float):
-        assert a == pytest.approx(b, abs=1e-9, rel=0), where
-    else:
-        assert a == b, where
-
-
 @pytest.mark.parametrize("name", list(EXPECTED))
-def test_metrics_json_agrees_with_compute_metrics(runs: dict[str, Path], name: str) -> None:
+def test_metrics_json_matches_an_independent_computation(runs: dict[str, Path], name: str) -> None:
+    """metrics.json against the definitions, computed here from the trajectory with plain numpy:
+    e(t) = max_k |z~_k(t)|, the tail = the last 10 % of the samples, settling = the sample
+    after the last one above the tolerance, sign switches = samples where a sign changed."""
     written = json.loads((runs[name] / "metrics.json").read_text())
-    expected = compute_metrics(Trajectory.load(runs[name] / "trajectory.npz"), tolerance=0.05)
-    _assert_close(written, expected)
+    traj = Trajectory.load(runs[name] / "trajectory.npz")
+    e = np.sqrt((traj.z_error**2).sum(axis=2)).max(axis=1)
+    tail = slice(e.size - int(np.ceil(0.1 * e.size)), None)
+    fe = written["formation_error"]
+    assert fe["initial"] == pytest.approx(e[0], rel=1e-12)
+    assert fe["tail_max"] == pytest.approx(e[tail].max(), rel=1e-12)
+    assert fe["tail_rms"] == pytest.approx(np.sqrt(np.mean(e[tail] ** 2)), rel=1e-12)
+    last_above = np.flatnonzero(e > 0.05)[-1]  # 5 s runs start far from the formation
+    settles = traj.t[last_above + 1] if last_above + 1 < e.size else None
+    assert fe["settling_time"] == pytest.approx(settles, abs=1e-12)
+    assert fe["time_to_tolerance"] == (traj.t[np.argmax(e <= 0.05)] if (e <= 0.05).any() else None)
+    xi = np.sqrt((traj.xi**2).sum(axis=2)).max(axis=1)
+    assert written["xi"]["peak"] == pytest.approx(xi.max(), rel=1e-12)
+    assert written["xi"]["tail_max"] == pytest.approx(xi[tail].max(), rel=1e-12)
+    flips = [
+        int(np.any(np.diff(traj.signs[:, k], axis=0) != 0, axis=1).sum())
+        for k in range(traj.signs.shape[1])
+    ]
+    assert written["sign_switches"]["per_edge"] == flips
     assert written["run"]["kind"] == "reference" and written["run"]["steps_per_s"] > 0
 
 

@@ -8,12 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from binform_sim.run.dds_profile import (
-    ANNOUNCEMENT_PERIOD_NS,
-    HEARTBEAT_PERIOD_NS,
-    PROFILES_ENV,
-    write_profiles,
-)
+from binform_sim.run.dds_profile import PROFILES_ENV, write_profiles
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.launcher import stall_seconds
 from binform_sim.run.plan import RunOptions
@@ -34,7 +29,7 @@ def test_profile_sets_a_short_heartbeat_on_every_writer(tmp_path: Path) -> None:
     assert writer is not None and reader is not None
     assert writer.get("is_default_profile") == "true" == reader.get("is_default_profile")
     period = nanoseconds(writer.find("p:times/p:heartbeatPeriod", NS))
-    assert period == HEARTBEAT_PERIOD_NS and 0 < period <= 100_000_000  # << Fast DDS's 3 s
+    assert period == 50_000_000  # as README states (Fast DDS's default: 3 s)
     assert nanoseconds(reader.find("p:times/p:heartbeatResponseDelay", NS)) == 0
 
 
@@ -45,7 +40,7 @@ def test_profile_announces_participants_often(tmp_path: Path) -> None:
     period = nanoseconds(
         participant.find("p:rtps/p:builtin/p:discovery_config/p:leaseAnnouncement", NS)
     )
-    assert period == ANNOUNCEMENT_PERIOD_NS and period <= 1_000_000_000  # << Fast DDS's 3 s
+    assert period == 500_000_000  # as README states (Fast DDS's default: 3 s)
 
 
 def test_nodes_load_the_profile_unless_the_user_has_one(

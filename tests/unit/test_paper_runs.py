@@ -7,8 +7,11 @@ a band instead of at zero. Thresholds, for dt = 1e-3 and T = 30 s:
   the band, and 0.05 = 50 dt leaves the band (~30 dt measured) a margin of more than 1.5x;
 - signals the paper proves convergent (xi, eta~, theta~, xi~): in the sampled loop they end in
   a chattering band whose size is set by g |u| dt times the length of the sign limit cycle,
-  not by dt alone, so we ask that their tail stays below 40 % of their peak, i.e. that the
-  transient has died out, and separately that they shrink with dt.
+  not by dt alone. The report's thresholds apply (binform_sim.analysis.claims, one place for
+  both): "converged" when the tail max is at most REL_CONVERGED of the peak, "shrinking" when
+  at most REL_SHRINKING. Run D's observer errors are shrinking at T = 30 s, not converged: the
+  error system's slowest mode is about -0.05 1/s (test_math), so 30 s shrink it by about
+  e^-1.5 = 0.22, and the report says so.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from binform_sim.analysis.claims import REL_CONVERGED, REL_SHRINKING
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario, parse_scenario
@@ -27,8 +31,9 @@ CONVERGENT = {  # what each run's result proves converges (besides z~)
     "a_leader_only": ["xi", "eta_error"],  # Prop. 2
     "b_case1_constant_disturbance": ["xi", "eta_error", "theta_error"],  # Cor. 1
     "c_case2_harmonic_tree": ["xi"],  # Cor. 2
-    "d_sec5_observer": ["xi", "eta_error", "theta_error", "xi_error"],  # Prop. of Sec. 5
+    "d_sec5_observer": ["xi", "eta_error"],  # Sec. 5
 }
+SHRINKING = {"d_sec5_observer": ["theta_error", "xi_error"]}  # Sec. 5: slow observer mode
 _cache: dict[str, dict] = {}
 
 
@@ -52,7 +57,10 @@ def test_proven_convergent_signals_end_well_below_their_peak(name):
     for signal in CONVERGENT[name]:
         summary = m[signal]
         assert summary is not None, f"{signal} missing in {name}"
-        assert summary["tail_max"] < 0.4 * summary["peak"], (signal, summary)
+        assert summary["tail_max"] <= REL_CONVERGED * summary["peak"], (signal, summary)
+    for signal in SHRINKING.get(name, []):
+        ratio = m[signal]["tail_max"] / m[signal]["peak"]
+        assert REL_CONVERGED < ratio <= REL_SHRINKING, (signal, ratio)
 
 
 def test_case_ii_has_no_velocity_model_and_keeps_disturbance_state():

@@ -16,10 +16,10 @@ from collections.abc import Callable, Sequence
 EXIT_INTERRUPTED = 130
 
 COMMANDS = {  # (command, subcommand) -> "module:function"
-    ("validate",): "binform_sim.commands:cmd_validate",
-    ("reference",): "binform_sim.commands:cmd_reference",
-    ("run",): "binform_sim.commands:cmd_run",
-    ("shm", "clean"): "binform_sim.commands:cmd_shm_clean",
+    ("validate",): "binform_sim.commands.validate:cmd_validate",
+    ("reference",): "binform_sim.commands.reference:cmd_reference",
+    ("run",): "binform_sim.commands.run:cmd_run",
+    ("shm", "clean"): "binform_sim.commands.shm:cmd_shm_clean",
     ("analyze",): "binform_sim.analysis.cli:cmd_analyze",
     ("compare",): "binform_sim.analysis.cli:cmd_compare",
     ("topic", "list"): "binform_sim.tools.graph:cmd_topic_list",

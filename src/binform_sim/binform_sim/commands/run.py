@@ -1,9 +1,4 @@
-"""The commands that go through several rooms: validate, reference, run, shm clean.
-
-``binform reference`` and ``binform run`` take a scenario (:mod:`binform_sim.scenario`),
-run it (:mod:`binform_sim.run`), check the recording (:mod:`binform_sim.bag`) and analyse it
-(:mod:`binform_sim.analysis`). The other commands live in their own rooms.
-"""
+"""``binform run``: the distributed run, its bag checked, then its analysis."""
 
 from __future__ import annotations
 
@@ -11,83 +6,23 @@ import argparse
 import json
 import shutil
 import sys
-import time
 from pathlib import Path
 
 from binform_sim.analysis.report import analyze_run
 from binform_sim.bag.info import incomplete_topics
+from binform_sim.commands.scenario_input import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_INVALID,
+    EXIT_OK,
+    describe,
+    load_or_exit,
+    seconds,
+)
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.launcher import Launcher
 from binform_sim.run.plan import RunOptions
 from binform_sim.run.progress import Progress
-from binform_sim.run.reference import run_reference
-from binform_sim.run.shm import remove_stale_segments, stale_segments
-from binform_sim.scenario import Scenario, ScenarioError, load_scenario
-
-EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
-
-
-def load_or_exit(path: str) -> Scenario:
-    """Load a scenario or exit 2 with every problem listed on stderr."""
-    try:
-        return load_scenario(path)
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        raise SystemExit(EXIT_INVALID) from None
-
-
-def describe(s: Scenario) -> str:
-    """One line: what the scenario runs."""
-    leader = f"leader {s.leader}" if s.known_to == "leader" else "all agents"
-    return (
-        f"{s.name}: N={s.n} agents in R^{s.p}, M={s.m} edges, v* known to {leader}, "
-        f"controller {s.variant}, dt={s.dt:g} s, T={s.duration:g} s ({s.steps} steps)"
-    )
-
-
-def _seconds(value: float | None) -> str:
-    return "never" if value is None else f"{value:.3f} s"
-
-
-def cmd_validate(args: argparse.Namespace) -> int:
-    for path in args.scenario:
-        print(f"ok: {path}: {describe(load_or_exit(path))}")
-    return EXIT_OK
-
-
-def cmd_reference(args: argparse.Namespace) -> int:
-
-    scenario = load_or_exit(args.scenario)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    print(describe(scenario), file=sys.stderr)
-    started = time.perf_counter()
-    with Progress(scenario.steps, scenario.dt, quiet=args.quiet) as bar:
-        trajectory = run_reference(scenario, progress=bar.update)
-    wall = time.perf_counter() - started
-    trajectory.save(out / "trajectory.npz")
-    (out / "scenario.yaml").write_text(Path(args.scenario).read_text())
-
-    metrics = analyze_run(
-        out,
-        args.tolerance,
-        run_info={
-            "kind": "reference",
-            "scenario": scenario.name,
-            "dt": scenario.dt,
-            "duration": scenario.duration,
-            "steps": scenario.steps,
-            "wall_time_s": wall,
-            "steps_per_s": scenario.steps / wall,
-        },
-    )
-    fe = metrics["formation_error"]
-    print(
-        f"wrote {out}/trajectory.npz, {out}/metrics.json, {out}/report.md: tail max |z~| = "
-        f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
-        f"{_seconds(fe['settling_time'])} ({scenario.steps / wall:.0f} steps/s)"
-    )
-    return EXIT_OK
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -178,17 +113,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(
         f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
         f"(tail max |z~| = {fe['tail_max']:.4g}, "
-        f"settles below {args.tolerance:g} at t = {_seconds(fe['settling_time'])})"
+        f"settles below {args.tolerance:g} at t = {seconds(fe['settling_time'])})"
     )
-    return EXIT_OK
-
-
-def cmd_shm_clean(args: argparse.Namespace) -> int:
-
-    stale = stale_segments() if args.dry_run else remove_stale_segments()
-    verb = "would remove" if args.dry_run else "removed"
-    if stale:
-        print(f"{verb} {len(stale)} stale Fast DDS file(s) from /dev/shm: " + ", ".join(stale))
-    else:
-        print("no stale Fast DDS files in /dev/shm")
     return EXIT_OK

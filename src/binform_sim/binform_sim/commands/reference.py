@@ -1,0 +1,48 @@
+"""``binform reference``: the centralized ROS-free reference run, then its analysis."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from binform_sim.analysis.report import analyze_run
+from binform_sim.commands.scenario_input import EXIT_OK, describe, load_or_exit, seconds
+from binform_sim.run.progress import Progress
+from binform_sim.run.reference import run_reference
+
+
+def cmd_reference(args: argparse.Namespace) -> int:
+
+    scenario = load_or_exit(args.scenario)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(describe(scenario), file=sys.stderr)
+    started = time.perf_counter()
+    with Progress(scenario.steps, scenario.dt, quiet=args.quiet) as bar:
+        trajectory = run_reference(scenario, progress=bar.update)
+    wall = time.perf_counter() - started
+    trajectory.save(out / "trajectory.npz")
+    (out / "scenario.yaml").write_text(Path(args.scenario).read_text())
+
+    metrics = analyze_run(
+        out,
+        args.tolerance,
+        run_info={
+            "kind": "reference",
+            "scenario": scenario.name,
+            "dt": scenario.dt,
+            "duration": scenario.duration,
+            "steps": scenario.steps,
+            "wall_time_s": wall,
+            "steps_per_s": scenario.steps / wall,
+        },
+    )
+    fe = metrics["formation_error"]
+    print(
+        f"wrote {out}/trajectory.npz, {out}/metrics.json, {out}/report.md: tail max |z~| = "
+        f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
+        f"{seconds(fe['settling_time'])} ({scenario.steps / wall:.0f} steps/s)"
+    )
+    return EXIT_OK
