@@ -1,6 +1,7 @@
 """Node parameters carry exactly what each node may know, and round-trip bit for bit."""
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from binform_sensor import parameters as sensor_params
 from binform_sim.plant import config as plant_parameters
 from binform_sim.run.plan import RunOptions, node_parameters
 from binform_sim.scenario import load_scenario
-from conftest import PAPER, PAPER_RUNS
+from conftest import PAPER, PAPER_RUNS, ROOT
 
 
 def _through_yaml(flat: dict, name: str) -> dict:
@@ -88,3 +89,23 @@ def test_plant_parameters_are_dynamics_initial_state_and_disturbances_only(name,
         if any("z_star" in key or key == "scenario_yaml" for key in params)
     }
     assert z_star_keys == {"coarse_sensor", "recorder"}  # the recorder writes it into the bag
+
+
+@pytest.mark.parametrize(
+    ("node", "package"),
+    [
+        ("agent_2", "binform_agent"),
+        ("coarse_sensor", "binform_sensor"),
+        ("plant_sim", "binform_sim"),
+        ("recorder", "binform_sim"),
+    ],
+)
+def test_example_parameter_files_are_what_binform_run_writes(node, package):
+    """src/*/config/*.example.yaml: the files `binform run` writes for paper run A."""
+    path = PAPER / "a_leader_only.yaml"
+    nodes = node_parameters(
+        load_scenario(path), RunOptions(out=Path("runs/a_leader_only")), path.read_text()
+    )
+    example = ROOT / "src" / package / "config" / f"{node}.example.yaml"
+    written = yaml.safe_load(yaml.safe_dump(parameters_file(node, nodes[node])))
+    assert yaml.safe_load(example.read_text()) == written

@@ -72,4 +72,3 @@ plant_sim:
     - coarse_sensor
     - recorder
     max_lead: 200
-    scenario_yaml: (the scenario file's text)

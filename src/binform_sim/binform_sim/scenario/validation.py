@@ -3,11 +3,11 @@
 - the graph is connected (Sec. 2) and z* lies in range(B^T (x) I_p) (eq. a8): every cycle closes;
 - Phi and every Phi^d_i are skew-symmetric (eq. Phi, Prop. 3);
 - a follower internal model needs (Gamma^v, Phi) observable and G = Gamma^v^T (Prop. 2);
-- the Prop. 3 internal model needs G^d_i = Gamma^d_i^T (eq. choice.d), and z~ -> 0 only in
-  Case I (constant signals, nonsingular Gammas; Cor. 1) or Case II (v* known to all,
-  harmonic disturbances of the corollary's form, a tree; Cor. 2);
+- the Prop. 3 internal model needs G^d_i = Gamma^d_i^T (eq. choice.d);
 - the Sec. 5 observer needs (Gamma^d_i, Phi^d_i) observable and a Hurwitz error system
-  (eq. est.err.var).
+  (eq. est.err.var);
+- some result of the paper covers the scenario (:mod:`binform_sim.scenario.paper_results`
+  decides which: for the internal model, Case I of Cor. 1 or Case II of Cor. 2).
 
 With ``validation.require_guarantee: false`` a run outside these results is allowed (for
 experiments); the structural checks (shapes, connectivity, feasibility) always apply.
