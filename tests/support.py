@@ -8,6 +8,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 from conftest import PAPER
 
@@ -114,3 +115,28 @@ class SpinningNode:
         self.executor.shutdown(timeout_sec=0)
         self.node.destroy_node()
         self.context.try_shutdown()
+
+
+def background_run(
+    scenario: Path,
+    out: Path,
+    domain: int,
+    *options: str,
+    stdout: Any = subprocess.PIPE,
+    stderr: Any = subprocess.PIPE,
+) -> subprocess.Popen:
+    """``binform run`` of ``scenario`` into ``out`` on ``domain``, not waited for."""
+    command = [
+        sys.executable,
+        "-m",
+        "binform_sim.cli",
+        "run",
+        str(scenario),
+        "--out",
+        str(out),
+        "--domain-id",
+        str(domain),
+        "--quiet",
+        *options,
+    ]
+    return subprocess.Popen(command, stdout=stdout, stderr=stderr, text=True, env=dict(os.environ))

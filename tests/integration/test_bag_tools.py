@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 from binform_sim.run.domains import claimed_domain
-from support import SpinningNode, bag_messages, binform, shortened
+from support import SpinningNode, background_run, bag_messages, binform, shortened
 
 pytestmark = pytest.mark.integration
 STEPS = 1001
@@ -42,23 +42,7 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     scenario = shortened("a_leader_only", tmp, 1.0)
     out = tmp / "run"
     with claimed_domain() as domain:
-        run = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "binform_sim.cli",
-                "run",
-                str(scenario),
-                "--out",
-                str(out),
-                "--domain-id",
-                str(domain),
-                "--quiet",
-            ],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
+        run = background_run(scenario, out, domain, stderr=subprocess.STDOUT)
         try:
             output, _ = run.communicate(timeout=120)
         finally:

@@ -27,7 +27,7 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.plan import bag_topics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
-from support import binform, processes_of, shortened, wait_until_stepping
+from support import background_run, binform, processes_of, shortened, wait_until_stepping
 
 pytestmark = pytest.mark.integration
 PAPER_RUNS = [
@@ -44,28 +44,6 @@ def shm_files() -> set[str]:
     return {
         f for f in os.listdir("/dev/shm") if ("fastrtps" in f or "fastdds" in f) and "port" not in f
     }
-
-
-def background_run(scenario: Path, out: Path, domain: int, *options: str) -> subprocess.Popen:
-    """``binform run`` of ``scenario`` into ``out`` on ``domain``, not waited for."""
-    return subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "binform_sim.cli",
-            "run",
-            str(scenario),
-            "--out",
-            str(out),
-            "--domain-id",
-            str(domain),
-            "--quiet",
-            *options,
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
 
 
 def pid_of(out: Path, node: str) -> int:

@@ -27,7 +27,14 @@ import yaml
 
 from binform_sim.run.plan import step_topics
 from binform_sim.scenario import load_scenario
-from support import SpinningNode, binform, processes_of, shortened, wait_until_stepping
+from support import (
+    SpinningNode,
+    background_run,
+    binform,
+    processes_of,
+    shortened,
+    wait_until_stepping,
+)
 
 pytestmark = pytest.mark.integration
 STARTUP_S = 90.0
@@ -232,23 +239,7 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     scenario = shortened("a_leader_only", tmp_path, 20.0)
     out = tmp_path / "run"
     log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
-    run = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "binform_sim.cli",
-            "run",
-            str(scenario),
-            "--out",
-            str(out),
-            "--domain-id",
-            str(ros_domain),
-            "--quiet",
-        ],
-        stdout=log,
-        stderr=subprocess.STDOUT,
-        env=dict(os.environ),
-    )
+    run = background_run(scenario, out, ros_domain, stdout=log, stderr=subprocess.STDOUT)
     try:
         wait_until_stepping(out, run, STARTUP_S)
         check_topic_list(scenario)
