@@ -12,10 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from binform_sim.bag import mcap_index
+from binform_sim.bag.compression import set_chunk_compression
 from binform_sim.bag.reader import read_raw, read_raw_indexed, read_raw_rosbags
 from support import bag_messages
 
@@ -35,16 +36,16 @@ def write_bag(
     *,
     variable: str | None = None,
     late: bool = True,
-    compression: bool = False,
+    compression: str = "",
 ) -> Path:
     """Every topic once a step, in a shuffled order and with some messages logged late (out of
     log-time order, as the recorder logs what arrives at the message's own stamp), ties within
     a step; a latched-style single message at t = 0 written after the first steps."""
     rng = random.Random(7)
     writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
-    if compression:
-        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     with writer:
+        if compression:
+            set_chunk_compression(writer, compression)
         conns = {
             t: writer.add_connection(t, msgtype, typestore=TYPESTORE)
             for t, (msgtype, _) in TOPICS.items()
@@ -140,17 +141,32 @@ def test_a_variable_size_topic_falls_back_to_rosbags(tmp_path: Path) -> None:
     np.testing.assert_array_equal(fast["/clock"], raw["/clock"])
 
 
-def test_a_compressed_bag_falls_back_to_rosbags(tmp_path: Path) -> None:
-    bag = write_bag(tmp_path / "zstd", 300, compression=True)
-    with pytest.raises(mcap_index.Unsupported):
-        read_raw_indexed(bag)
+@pytest.mark.parametrize("compression", ["zstd", "lz4"])
+def test_a_compressed_bag_reads_from_its_indexes_as_rosbags_reads_it(
+    tmp_path: Path, compression: str
+) -> None:
+    bag = write_bag(tmp_path / compression, 2500, compression=compression)
     mcap = next(bag.glob("*.mcap"))
-    with pytest.raises(mcap_index.Unsupported, match="compressed"):
+    chunks = mcap_index.read_summary(np.memmap(mcap, dtype=np.uint8, mode="r")).chunks
+    assert len(chunks) >= 3 and {c.compression for c in chunks} == {compression}
+    assert all(c.compressed_size < c.uncompressed_size for c in chunks)
+    fast, slow = read_raw_indexed(bag), read_raw_rosbags(bag)
+    assert list(fast) == list(slow)
+    for topic in slow:
+        np.testing.assert_array_equal(fast[topic], slow[topic])
+    plain = read_raw_indexed(write_bag(tmp_path / "plain", 2500))
+    assert list(plain) == list(fast)
+    for topic in plain:
+        np.testing.assert_array_equal(plain[topic], fast[topic])
+
+
+def test_an_unknown_chunk_compression_falls_back_to_rosbags(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "zstd", 300, compression="zstd")
+    mcap = next(bag.glob("*.mcap"))
+    data = mcap.read_bytes().replace(b"\x04\x00\x00\x00zstd", b"\x04\x00\x00\x00brot")
+    mcap.write_bytes(data)
+    with pytest.raises(mcap_index.Unsupported, match="brot"):
         mcap_index.read_topics(mcap)
-    raw, expected = read_raw(bag), bag_messages(bag)
-    assert {t: m.tobytes() for t, m in raw.items()} == {
-        t: b"".join(d for _, d in msgs) for t, msgs in expected.items()
-    }
 
 
 def test_a_file_without_its_summary_is_not_read_from_indexes(bag: Path, tmp_path: Path) -> None:

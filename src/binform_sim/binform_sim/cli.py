@@ -31,6 +31,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("bag", "info"): "binform_sim.bag.info:cmd_bag_info",
     ("bag", "play"): "binform_sim.tools.bag_play:cmd_bag_play",
 }
+COMPRESSIONS = ("zstd", "lz4", "none")  # binform_sim.bag.compression.COMPRESSIONS
 DEFAULT_TIMEOUT_S = 10.0
 DEFAULT_SETTLE_S = 2.0
 
@@ -158,6 +159,12 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         help="discover peers on the subnet (default: localhost only)",
     )
     p.add_argument("--no-record", action="store_true", help="run without the recorder")
+    p.add_argument(
+        "--compression",
+        choices=COMPRESSIONS,
+        default="zstd",
+        help="MCAP chunk compression of the bag (default zstd; every MCAP reader reads all three)",
+    )
     p.add_argument("--overwrite", action="store_true", help="replace an existing DIR/bag")
     shm = _add(
         sub, "shm", "Fast DDS shared-memory files (like fastdds shm)", "binform shm clean --dry-run"

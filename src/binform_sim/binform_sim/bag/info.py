@@ -14,6 +14,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
 
 from binform_common import topics
+from binform_sim.bag import mcap_index
 
 EXIT_OK, EXIT_INVALID = 0, 2
 
@@ -95,6 +96,7 @@ def info_text(bag: Path) -> str:
         f"Files:             {', '.join(files)}",
         f"Bag size:          {_size(size)}",
         f"Storage id:        {storage_id}",
+        f"Compression:       {compression_text(bag)}",
         f"ROS Distro:        {distro}",
         f"Duration:          {(end - start) / 1e9:.9f}s",
         f"Start:             {_stamp(start)}",
@@ -103,6 +105,25 @@ def info_text(bag: Path) -> str:
         "Topic information: " + f"\n{pad}".join(rows) if rows else "Topic information:",
     ]
     return "\n".join([f"Path:              {bag}", *lines])
+
+
+def compression_text(bag: Path) -> str:
+    """How the bag's MCAP chunks are compressed and by how much, from the chunk indexes."""
+    chunks = []
+    for path in sorted(bag.glob("*.mcap")):
+        try:
+            chunks += mcap_index.read_summary(mcap_index.memmap(path)).chunks
+        except mcap_index.Unsupported as exc:
+            return f"unknown ({path.name}: {exc})"
+    kinds = sorted({c.compression or "none" for c in chunks})
+    stored = sum(c.compressed_size for c in chunks)
+    records = sum(c.uncompressed_size for c in chunks)
+    if not chunks or kinds == ["none"]:
+        return "none"
+    return (
+        f"{', '.join(kinds)} chunks, {records / max(stored, 1):.1f}x "
+        f"({_size(stored)} for {_size(records)} of records)"
+    )
 
 
 def _storage_id(bag: Path) -> str:

@@ -1,16 +1,19 @@
 """Every message of an indexed MCAP file, per topic, without a per-message Python loop.
 
-A bag written by rosbags' MCAP writer has uncompressed chunks, a MessageIndex record per
-channel after each chunk (the record offset of each of the channel's messages inside the
-chunk's records) and a summary section whose ChunkIndex records say where each chunk and
-its MessageIndex records are (https://mcap.dev/spec). With that the file position of every
-Message record is known from the indexes alone (one small Python step per chunk and channel),
-the records' headers are checked and their payloads gathered with numpy from a memory map.
+A bag written by rosbags' MCAP writer has a MessageIndex record per channel after each chunk
+(the record offset of each of the channel's messages inside the chunk's uncompressed records)
+and a summary section whose ChunkIndex records say where each chunk and its MessageIndex
+records are (https://mcap.dev/spec). With that the position of every Message record is known
+from the indexes alone (one small Python step per chunk and channel), the records' headers
+are checked and their payloads gathered with numpy: from a memory map of the file for
+uncompressed chunks, from each chunk decompressed in turn for zstd or lz4 chunks (one chunk
+in memory at a time besides what is gathered).
 
 Only what can be read *exactly* as rosbags' reader reads it is read here: anything else
-(no summary, compressed chunks, a topic whose messages differ in size, an index that does not
-account for every message, ...) raises :class:`Unsupported`, and the caller reads the file
-with rosbags instead. Order within a topic is rosbags' order: by log time, ties in file order.
+(no summary, another compression, a topic whose messages differ in size, an index that does
+not account for every message, ...) raises :class:`Unsupported`, and the caller reads the
+file with rosbags instead. Order within a topic is rosbags' order: by log time, ties in file
+order.
 """
 
 from __future__ import annotations
@@ -18,11 +21,14 @@ from __future__ import annotations
 import mmap
 import struct
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+import lz4.frame
 import numpy as np
+from backports import zstd
 from numpy.typing import NDArray
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -46,6 +52,13 @@ _HEADER = np.dtype(
     ]
 )
 assert _HEADER.itemsize == MESSAGE_HEADER
+
+
+DECOMPRESS: dict[str, Callable[[bytes], bytes]] = {
+    "": lambda data: data,
+    "zstd": zstd.decompress,
+    "lz4": lz4.frame.decompress,
+}
 
 
 class Unsupported(Exception):
@@ -124,7 +137,7 @@ class Summary:
     message_counts: dict[int, int] | None  # per channel, from the Statistics record
 
 
-def _memmap(path: Path) -> NDArray[np.uint8]:
+def memmap(path: Path) -> NDArray[np.uint8]:
     """The file as a read-only uint8 array over a memory map (no copy)."""
     with path.open("rb") as f:
         if path.stat().st_size < len(MAGIC) + FOOTER_SIZE:
@@ -203,12 +216,30 @@ def _records(mm: NDArray[np.uint8], dtype: np.dtype) -> NDArray:
 
 
 @dataclass
+class _Chunk:
+    """One chunk with messages of the wanted channels: where its records are, and for each
+    such channel the offsets of its Message records within the (uncompressed) records."""
+
+    number: int  # the chunk's place in file order
+    records: int  # file offset of the records (compressed or not)
+    compressed_size: int
+    uncompressed_size: int
+    compression: str
+    crc: int
+    start_time: int
+    end_time: int
+    within: dict[int, NDArray[np.int64]]  # channel id -> record offsets within the records
+
+
+@dataclass
 class _Located:
-    """Every indexed message of the wanted channels, chunk by chunk (the file's order of
-    chunks, each chunk's channels in turn): its Message record's file offset, channel and
-    chunk; per chunk the end of its records and its log-time range."""
+    """Indexed messages of the wanted channels in one buffer (the file's memory map, or one
+    decompressed chunk), chunk by chunk, each chunk's channels in turn: each Message record's
+    offset in the buffer, its ordering key (chunk number, offset within the chunk), channel
+    and chunk; per chunk the end of its records and its log-time range."""
 
     position: NDArray[np.int64]
+    key: NDArray[np.int64]
     channel: NDArray[np.int64]
     chunk: NDArray[np.intp]
     records_end: NDArray[np.int64]
@@ -216,19 +247,18 @@ class _Located:
     end_time: NDArray[np.int64]
 
 
-def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Located:
-    """File offsets of the wanted channels' Message records, from the MessageIndex records
-    (one numpy read per chunk and channel)."""
+KEY_STRIDE = 2**40  # ordering key = chunk number * KEY_STRIDE + offset within the chunk
+
+
+def _chunks(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> list[_Chunk]:
+    """The chunks holding wanted channels, checked against their index, with the record
+    offsets of those channels' messages from the MessageIndex records (one numpy read per
+    chunk and channel)."""
     size = mm.shape[0]
-    offsets: list[NDArray[np.int64]] = []
-    channels: list[tuple[int, int]] = []  # (channel id, messages) per chunk and channel
-    chunk_of: list[tuple[int, int]] = []  # (chunk number, messages)
-    records_end: list[int] = []
-    start_times: list[int] = []
-    end_times: list[int] = []
-    for chunk in summary.chunks:
-        if chunk.compression != "" or chunk.compressed_size != chunk.uncompressed_size:
-            raise Unsupported(f"compressed chunk ({chunk.compression!r}) at {chunk.offset}")
+    found: list[_Chunk] = []
+    for number, chunk in enumerate(summary.chunks):
+        if chunk.compression not in DECOMPRESS:
+            raise Unsupported(f"chunk compression {chunk.compression!r} at {chunk.offset}")
         present = sorted(wanted & chunk.message_index_offsets.keys())
         if not present:
             continue
@@ -251,14 +281,11 @@ def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Locat
             )
             or records + compressed > chunk.offset + chunk.length
             or end >= 2**63
+            or (compression == "" and compressed != uncompressed)
+            or uncompressed >= KEY_STRIDE
         ):
             raise Unsupported(f"chunk at {chunk.offset} disagrees with its index")
-        if crc and zlib.crc32(mm[records : records + uncompressed].data) != crc:
-            raise Unsupported(f"chunk at {chunk.offset} fails its CRC")
-        number = len(records_end)
-        records_end.append(records + uncompressed)
-        start_times.append(start)
-        end_times.append(end)
+        within: dict[int, NDArray[np.int64]] = {}
         for cid in present:
             at = chunk.message_index_offsets[cid]
             rec = _Cursor(bytes(mm[at : at + 15]))
@@ -267,21 +294,69 @@ def _locate(mm: NDArray[np.uint8], summary: Summary, wanted: set[int]) -> _Locat
             length, channel, count = rec.u64(), rec.u16(), rec.u32()
             if channel != cid or length != 6 + count or count % 16 or at + 9 + length > size:
                 raise Unsupported(f"bad message index at {at}")
-            within = mm[at + 15 : at + 15 + count].view("<u8")[1::2]
-            if within.size and int(within.max()) + MESSAGE_HEADER > uncompressed:
+            offsets = mm[at + 15 : at + 15 + count].view("<u8")[1::2]
+            if offsets.size and int(offsets.max()) + MESSAGE_HEADER > uncompressed:
                 raise Unsupported(f"message index at {at} points past its chunk")
-            offsets.append(within.astype(np.int64) + records)
-            channels.append((cid, within.size))
-            chunk_of.append((number, within.size))
-    counts = [n for _, n in channels]
+            within[cid] = offsets.astype(np.int64)
+        found.append(
+            _Chunk(number, records, compressed, uncompressed, compression, crc, start, end, within)
+        )
+    return found
+
+
+def _records_of(mm: NDArray[np.uint8], chunk: _Chunk) -> NDArray[np.uint8]:
+    """A chunk's records: a view of the file, or the chunk decompressed (CRC checked)."""
+    stored = mm[chunk.records : chunk.records + chunk.compressed_size]
+    if chunk.compression == "":
+        records = stored
+    else:
+        try:
+            data = DECOMPRESS[chunk.compression](stored.tobytes())
+        except Exception as exc:  # each library raises its own error type
+            raise Unsupported(f"chunk at {chunk.records} does not decompress: {exc}") from exc
+        if len(data) != chunk.uncompressed_size:
+            raise Unsupported(f"chunk at {chunk.records} decompresses to the wrong size")
+        records = np.frombuffer(data, dtype=np.uint8)
+    if chunk.crc and zlib.crc32(records.data) != chunk.crc:
+        raise Unsupported(f"chunk at {chunk.records} fails its CRC")
+    return records
+
+
+def _locate(chunks: list[_Chunk], base: list[int]) -> _Located:
+    """:class:`_Located` of ``chunks`` whose records start at ``base`` in their buffer."""
+    position, key, channel, chunk_of = [], [], [], []
+    for n, (chunk, start) in enumerate(zip(chunks, base)):
+        for cid, within in chunk.within.items():
+            position.append(within + start)
+            key.append(within + chunk.number * KEY_STRIDE)
+            channel.append(np.full(within.size, cid, dtype=np.int64))
+            chunk_of.append(np.full(within.size, n, dtype=np.intp))
+
+    def join(parts: list[NDArray[Any]], dtype: type) -> NDArray[Any]:
+        return np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
+
     return _Located(
-        np.concatenate(offsets) if offsets else np.zeros(0, dtype=np.int64),
-        np.repeat(np.array([c for c, _ in channels], dtype=np.int64), counts),
-        np.repeat(np.array([c for c, _ in chunk_of], dtype=np.intp), counts),
-        np.array(records_end, dtype=np.int64),
-        np.array(start_times, dtype=np.int64),
-        np.array(end_times, dtype=np.int64),
+        join(position, np.int64),
+        join(key, np.int64),
+        join(channel, np.int64),
+        join(chunk_of, np.intp),
+        np.array([b + c.uncompressed_size for c, b in zip(chunks, base)], dtype=np.int64),
+        np.array([c.start_time for c in chunks], dtype=np.int64),
+        np.array([c.end_time for c in chunks], dtype=np.int64),
     )
+
+
+def _batches(
+    mm: NDArray[np.uint8], chunks: list[_Chunk]
+) -> Iterator[tuple[NDArray[np.uint8], _Located]]:
+    """(buffer, located messages): every uncompressed chunk at once over the memory map, then
+    each compressed chunk on its own, decompressed (one chunk in memory at a time)."""
+    plain = [c for c in chunks if c.compression == ""]
+    if plain:
+        yield mm, _locate(plain, [c.records for c in plain])
+    for chunk in chunks:
+        if chunk.compression != "":
+            yield _records_of(mm, chunk), _locate([chunk], [0])
 
 
 def read_topics(
@@ -299,7 +374,7 @@ def read_topics(
 
 
 def _read_topics(path: Path, select: Callable[[Channel], bool] | None) -> dict[str, TopicMessages]:
-    mm = _memmap(path)
+    mm = memmap(path)
     summary = read_summary(mm)
     if not summary.chunks:
         raise Unsupported("no chunk index")
@@ -312,18 +387,54 @@ def _read_topics(path: Path, select: Callable[[Channel], bool] | None) -> dict[s
             if channel.topic not in topic_names:
                 topic_names.append(channel.topic)
             topic_of[cid] = topic_names.index(channel.topic)
-    located = _locate(mm, summary, set(topic_of))
+    chunks = _chunks(mm, summary, set(topic_of))
     # Every wanted channel's messages are all indexed (rosbags reads the chunks' records).
-    indexed = np.bincount(located.channel, minlength=max(topic_of, default=0) + 1)
     for cid in topic_of:
-        if indexed[cid] != summary.message_counts.get(cid, 0):
+        indexed = sum(c.within[cid].size for c in chunks if cid in c.within)
+        if indexed != summary.message_counts.get(cid, 0):
             raise Unsupported(
-                f"channel {cid}: the indexes hold {indexed[cid]} of "
+                f"channel {cid}: the indexes hold {indexed} of "
                 f"{summary.message_counts.get(cid, 0)} messages"
             )
-    # The Message records' headers, gathered chunk by chunk (cache-friendly), and checked.
+    lookup = np.full(max(topic_of, default=0) + 1, -1, dtype=np.int64)
+    for cid, number in topic_of.items():
+        lookup[cid] = number
+    parts: list[list[tuple[NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]]] = [
+        [] for _ in topic_names
+    ]
+    sizes: list[set[int]] = [set() for _ in topic_names]
+    for buffer, located in _batches(mm, chunks):
+        for number, data, log_time, key in _gather(buffer, located, lookup, topic_names):
+            parts[number].append((data, log_time, key))
+            sizes[number].add(data.shape[1])
+    out: dict[str, TopicMessages] = {}
+    first: dict[str, tuple[int, int]] = {}
+    for number, topic in enumerate(topic_names):
+        if not parts[number]:
+            continue
+        if len(sizes[number]) != 1:
+            raise Unsupported(f"{topic}: messages of different sizes")
+        data = np.concatenate([d for d, _, _ in parts[number]])
+        topic_time = np.concatenate([t for _, t, _ in parts[number]])
+        topic_key = np.concatenate([k for _, _, k in parts[number]])
+        parts[number] = []
+        if np.any(np.diff(topic_time) < 0) or np.any(np.diff(topic_key) <= 0):
+            order = np.lexsort((topic_key, topic_time))
+            data, topic_time, topic_key = data[order], topic_time[order], topic_key[order]
+            if np.any((np.diff(topic_key) == 0) & (np.diff(topic_time) == 0)):
+                raise Unsupported(f"{topic}: the index lists a message twice")
+        out[topic] = TopicMessages(data, topic_time)
+        first[topic] = (int(topic_time[0]), int(topic_key[0]))
+    return {topic: out[topic] for topic in sorted(out, key=first.__getitem__)}
+
+
+def _gather(
+    buffer: NDArray[np.uint8], located: _Located, lookup: NDArray[np.int64], topics: list[str]
+) -> Iterator[tuple[int, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]]:
+    """Per topic with messages in this buffer: (topic number, payloads (messages x size), log
+    times, ordering keys), after checking the Message records' headers."""
     pos = located.position
-    head = _records(mm, _HEADER)[pos]
+    head = _records(buffer, _HEADER)[pos]
     if np.any(head["length"] >= np.uint64(2**62)) or np.any(head["log_time"] >= np.uint64(2**63)):
         raise Unsupported("a message record length or log time out of range")
     length = head["length"].astype(np.int64)
@@ -339,15 +450,10 @@ def _read_topics(path: Path, select: Callable[[Channel], bool] | None) -> dict[s
     if np.any(log_time < located.start_time[chunk]) or np.any(log_time > located.end_time[chunk]):
         raise Unsupported("a message's log time lies outside its chunk's range")
     del head, chunk
-    lookup = np.full(max(topic_of, default=0) + 1, -1, dtype=np.int64)
-    for cid, number in topic_of.items():
-        lookup[cid] = number
     topic_key = lookup[located.channel]
     by_topic = np.argsort(topic_key, kind="stable")
-    bounds = np.searchsorted(topic_key[by_topic], np.arange(len(topic_names) + 1))
-    out: dict[str, TopicMessages] = {}
-    first: dict[str, tuple[int, int]] = {}
-    for number, topic in enumerate(topic_names):
+    bounds = np.searchsorted(topic_key[by_topic], np.arange(len(topics) + 1))
+    for number, topic in enumerate(topics):
         members = by_topic[bounds[number] : bounds[number + 1]]
         if members.size == 0:
             continue
@@ -357,19 +463,12 @@ def _read_topics(path: Path, select: Callable[[Channel], bool] | None) -> dict[s
         size = int(sizes[0]) - MESSAGE_FIELDS
         if size < 0:
             raise Unsupported(f"{topic}: message record shorter than its header")
-        topic_pos, topic_time = pos[members], log_time[members]
-        if np.any(np.diff(topic_time) < 0) or np.any(np.diff(topic_pos) <= 0):
-            order = np.lexsort((topic_pos, topic_time))
-            topic_pos, topic_time = topic_pos[order], topic_time[order]
-            if np.any((np.diff(topic_pos) == 0) & (np.diff(topic_time) == 0)):
-                raise Unsupported(f"{topic}: the index lists a message twice")
+        at = pos[members]
         data = (
-            _records(mm, np.dtype((np.void, size)))[topic_pos + MESSAGE_HEADER]
+            _records(buffer, np.dtype((np.void, size)))[at + MESSAGE_HEADER]
             .view(np.uint8)
-            .reshape(topic_pos.size, size)
+            .reshape(at.size, size)
             if size
-            else np.zeros((topic_pos.size, 0), dtype=np.uint8)
+            else np.zeros((at.size, 0), dtype=np.uint8)
         )
-        out[topic] = TopicMessages(data, topic_time)
-        first[topic] = (int(topic_time[0]), int(topic_pos[0]))
-    return {topic: out[topic] for topic in sorted(out, key=first.__getitem__)}
+        yield number, data, log_time[members], located.key[members]

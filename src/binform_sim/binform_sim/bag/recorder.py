@@ -28,6 +28,7 @@ from std_msgs.msg import UInt64
 from binform_common import topics, wire
 from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS, LockstepNode, run_node
 from binform_common.ros.message_types import message_class
+from binform_sim.bag.compression import DEFAULT, set_chunk_compression
 
 DRAIN_IDLE_S = 0.5
 REPORT_PERIOD_S = 0.01
@@ -59,6 +60,7 @@ class RecorderNode(LockstepNode):
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
+        set_chunk_compression(self.writer, str(self.parameter("compression", DEFAULT)))
         scenario = self.writer.add_connection(
             topics.SCENARIO, topics.STRING_TYPE, typestore=typestore
         )

@@ -47,6 +47,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         localhost_only=not args.subnet,
         transport=args.transport,
         quiet=args.quiet,
+        compression=args.compression,
     )
     print(describe(scenario), file=sys.stderr)
     try:

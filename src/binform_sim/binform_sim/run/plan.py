@@ -39,6 +39,7 @@ class RunOptions:
     transport: str = "udp"  # FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (see README: rmw still adds
     # shared memory under localhost-only discovery); shm: Fast DDS's default
     quiet: bool = False
+    compression: str = "zstd"  # MCAP chunk compression of the bag: zstd, lz4 or none
 
 
 def step_topics(s: Scenario) -> list[tuple[str, str]]:
@@ -96,5 +97,6 @@ def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dic
             "types": list(types),
             "bag": str(options.out / "bag"),
             "scenario_yaml": scenario_text,
+            "compression": options.compression,
         }
     return nodes
