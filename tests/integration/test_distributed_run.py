@@ -63,12 +63,24 @@ def bag_counts(bag: Path) -> dict[str, int]:
         return {c.topic: c.msgcount for c in reader.connections}
 
 
-@pytest.mark.parametrize("name", PAPER_RUNS)
-def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_domain):
+def check_run_equals_reference(
+    name: str, tmp_path: Path, ros_domain: int, *options: str
+) -> dict[str, list[str]]:
+    """A 0.8 s distributed run of paper run ``name``: its bag holds every step of every
+    topic and equals the reference run; nothing is left behind. Returns its placement."""
     scenario_file = shortened(name, tmp_path, duration=0.8)
     out = tmp_path / "run"
     before = shm_files()
-    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet")
+    binform(
+        "run",
+        str(scenario_file),
+        "--out",
+        str(out),
+        "--domain-id",
+        str(ros_domain),
+        "--quiet",
+        *options,
+    )
     scenario = load_scenario(scenario_file)
     steps = scenario.steps + 1
 
@@ -92,6 +104,25 @@ def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_
     assert metrics["run"]["steps_per_s"] > 0 and metrics["run"]["failed"] == []
     assert processes_of(out) == []
     assert shm_files() <= before
+    return metrics["run"]["placement"]
+
+
+@pytest.mark.parametrize("name", PAPER_RUNS)
+def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_domain):
+    placement = check_run_equals_reference(name, tmp_path, ros_domain)
+    assert all(hosted == [process] for process, hosted in placement.items())  # per node
+
+
+@pytest.mark.parametrize(("placement", "processes"), [("single", 1), ("2", 2)])
+def test_grouped_runs_equal_reference(placement, processes, tmp_path, ros_domain):
+    """Nodes hosted together in component containers: the same run, bit for bit."""
+    placed = check_run_equals_reference(
+        "d_sec5_observer", tmp_path, ros_domain, "--placement", placement
+    )
+    assert len(placed) == processes and all(p.startswith("container_") for p in placed)
+    assert sorted(n for hosted in placed.values() for n in hosted) == sorted(
+        [f"agent_{i}" for i in range(1, 6)] + ["coarse_sensor", "plant_sim", "recorder"]
+    )
 
 
 def _graph_probe(domain: int, seconds: float) -> dict:
@@ -153,10 +184,13 @@ node.destroy_node(); rclpy.shutdown()
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
-def test_information_boundary_on_the_live_graph(tmp_path, ros_domain):
+@pytest.mark.parametrize("placement", ["per-node", "single"])
+def test_information_boundary_on_the_live_graph(placement, tmp_path, ros_domain):
+    """Each agent subscribes to its own edges' signs, velocity error and /clock only, whether
+    it runs in its own process or shares a container with every other node."""
     scenario_file = shortened("d_sec5_observer", tmp_path, duration=10.0)
     out = tmp_path / "run"
-    run = background_run(scenario_file, out, ros_domain)
+    run = background_run(scenario_file, out, ros_domain, "--placement", placement)
     try:
         probe = _graph_probe(ros_domain, seconds=40.0)
     finally:

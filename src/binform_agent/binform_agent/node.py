@@ -18,12 +18,12 @@ from std_msgs.msg import Float64MultiArray
 from binform_agent.controller import AgentController
 from binform_agent.parameters import from_parameters
 from binform_common import topics, wire
-from binform_common.ros.lockstep import LockstepNode, run_node
+from binform_common.ros.lockstep import Host, LockstepNode, run_node
 
 
 class AgentNode(LockstepNode):
-    def __init__(self, argv: list[str] | None = None) -> None:
-        super().__init__("agent", argv)
+    def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
+        super().__init__(host, "agent", cli_args)
         cfg = from_parameters(self.parameters())
         self.controller = AgentController(cfg)
         self.state = self.controller.initial_state()
@@ -71,7 +71,7 @@ class AgentNode(LockstepNode):
 
 
 def main(argv: list[str] | None = None) -> None:
-    sys.exit(run_node(lambda: AgentNode(argv)))
+    sys.exit(run_node(AgentNode, argv))
 
 
 if __name__ == "__main__":

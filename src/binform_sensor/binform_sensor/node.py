@@ -16,14 +16,14 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 
 from binform_common import topics, wire
-from binform_common.ros.lockstep import LockstepNode, run_node
+from binform_common.ros.lockstep import Host, LockstepNode, run_node
 from binform_sensor.parameters import from_parameters
 from binform_sensor.quantizer import edge_signs
 
 
 class SensorNode(LockstepNode):
-    def __init__(self, argv: list[str] | None = None) -> None:
-        super().__init__("coarse_sensor", argv)
+    def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
+        super().__init__(host, "coarse_sensor", cli_args)
         self.cfg = cfg = from_parameters(self.parameters())
         recorder = 1 if self.parameter("recorded", False) else 0
         self._heads = [h - 1 for h in cfg.heads]
@@ -54,7 +54,7 @@ class SensorNode(LockstepNode):
 
 
 def main(argv: list[str] | None = None) -> None:
-    sys.exit(run_node(lambda: SensorNode(argv)))
+    sys.exit(run_node(SensorNode, argv))
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("reference",): "binform_sim.commands.reference:cmd_reference",
     ("run",): "binform_sim.commands.run:cmd_run",
     ("shm", "clean"): "binform_sim.commands.shm:cmd_shm_clean",
+    ("scenario", "generate"): "binform_sim.commands.generate:cmd_generate",
     ("analyze",): "binform_sim.analysis.cli:cmd_analyze",
     ("compare",): "binform_sim.analysis.cli:cmd_compare",
     ("topic", "list"): "binform_sim.tools.graph:cmd_topic_list",
@@ -45,6 +46,13 @@ def positive(text: str) -> float:
     if not value > 0:
         raise argparse.ArgumentTypeError(f"{text!r}: give a positive number")
     return value
+
+
+def placement(text: str) -> str:
+    """argparse type: auto, per-node, single or a number of containers >= 1."""
+    if text in ("auto", "per-node", "single") or (text.isdigit() and int(text) >= 1):
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r}: use auto, per-node, single or a number >= 1")
 
 
 def _parents() -> dict[str, argparse.ArgumentParser]:
@@ -160,12 +168,55 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
     )
     p.add_argument("--no-record", action="store_true", help="run without the recorder")
     p.add_argument(
+        "--placement",
+        type=placement,
+        default="auto",
+        help="processes of the run: per-node (every node its own process), single (one "
+        "component container), K (K containers, the agents dealt over them), or auto "
+        "(default: per-node up to 10 agents, else 2 containers)",
+    )
+    p.add_argument(
         "--compression",
         choices=COMPRESSIONS,
         default="zstd",
         help="MCAP chunk compression of the bag (default zstd; every MCAP reader reads all three)",
     )
     p.add_argument("--overwrite", action="store_true", help="replace an existing DIR/bag")
+    scenario = _add(sub, "scenario", "make scenario files", "binform scenario generate --help")
+    gsub = scenario.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    p = _add(
+        gsub,
+        "generate",
+        "a valid, commented scenario for a team of N agents: a connected "
+        "graph, a random formation and z* from it",
+        "binform scenario generate --agents 50 --dim 3 --graph random --seed 1 --out big.yaml",
+    )
+    p.add_argument("--agents", type=int, required=True, help="N")
+    p.add_argument("--dim", type=int, default=2, help="p: 1, 2 or 3 (default 2)")
+    p.add_argument(
+        "--graph",
+        choices=["ring", "grid", "random", "complete"],
+        default="ring",
+        help="the formation graph (default ring)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    who = p.add_mutually_exclusive_group()
+    who.add_argument(
+        "--leader-only",
+        action="store_true",
+        default=True,
+        help="v* known to agent 1 only (default; Prop. 2)",
+    )
+    who.add_argument("--all", action="store_true", help="v* known to every agent (Prop. 1)")
+    p.add_argument(
+        "--disturbance",
+        choices=["none", "constant", "harmonic"],
+        default="none",
+        help="none (default), constant (Prop. 3, Case I) or harmonic (Sec. 5 observer)",
+    )
+    p.add_argument("--dt", type=positive, default=0.001, help="step in s (default 0.001)")
+    p.add_argument("--duration", type=positive, default=10.0, help="T in s (default 10)")
+    p.add_argument("--out", default=None, help="file to write (default: standard output)")
     shm = _add(
         sub, "shm", "Fast DDS shared-memory files (like fastdds shm)", "binform shm clean --dry-run"
     )

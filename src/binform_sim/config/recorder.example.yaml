@@ -95,3 +95,4 @@ recorder:
       \ [2, 2]}\n  Gamma: {eye: 2}\n  G: {eye: 2}\n  w0: [1, 1]\n  eta0: 0       \
       \                               # eta_i(0) = 0, i = 2..5\ncontroller: {variant:\
       \ plain}\ntime: {dt: 0.001, duration: 30}\n"
+    compression: zstd

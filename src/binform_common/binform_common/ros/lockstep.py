@@ -6,19 +6,24 @@ Protocol (one step k, t_k = k dt):
 2. the coarse sensor, once it holds all odometry stamped t_k, publishes every /edge_k/sign;
 3. agent i, once it holds its edges' signs and its velocity error stamped t_k, publishes
    /agent_i/cmd_vel, /agent_i/force (and /agent_i/controller_state) stamped t_k;
-4. the plant sim, once it holds every agent's commands stamped t_k, integrates to t_{k+1}.
+4. the plant sim, once it holds every agent's commands stamped t_k, integrates to t_{k+1}
+   and publishes step k+1.
 
 Start-up: every node waits until each of its publishers has its expected subscribers and
 each of its subscriptions has a publisher, then announces itself on /binform/ready
 (transient local); the plant sim starts step 0 only when every expected node has announced.
 A node whose inputs stop arriving for ``timeout_s`` ends the run with an error that names
-what it was waiting for. Each node exits by itself after step K.
+what it was waiting for. Each node is done by itself after step K.
 
 Template method (after ChoiRbot's layering): a node declares its per-step inputs with
 :meth:`LockstepNode.step_input`; the base decodes each message, checks that it is stamped with
 the current step t_k, holds its value, and once every input of step k is held calls the
 node's :meth:`LockstepNode.on_step` with the values in declaration order, then advances k.
-A node writes only what it computes from them.
+A node writes only what it computes from them. Every node is driven by its callbacks.
+
+Placement: a :class:`Host` is one process's rclpy context and EventsExecutor. It holds one
+node (a node started as its own executable) or several (a component container, as in ROS 2
+composition: each node keeps its own name, parameters file and topics).
 
 Everything here is reliable and volatile with KEEP_ALL history: in lockstep at most one
 sample per topic is in flight between loop nodes, and the recorder (outside the loop) must
@@ -32,13 +37,14 @@ import signal
 import struct
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from types import FrameType
 from typing import Any
 
 import rclpy
+import rclpy.logging
+from rclpy.context import Context
 from rclpy.duration import Duration
-from rclpy.executors import Executor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
@@ -70,6 +76,7 @@ _CLOCK = struct.Struct("<iI")
 RESCUE_AFTER_S = 1.0
 ACK_AFTER_STOP_S = 2.0
 TEARDOWN_S = 10.0
+STALL_RESUMED = "stall: resumed after "  # the launcher reads these lines back
 
 
 class RunError(RuntimeError):
@@ -80,8 +87,8 @@ class PeerTimeout(RunError):
     """A peer stopped answering (or never appeared) within the configured timeout."""
 
 
-class LockstepNode:
-    """Owns the rclpy context, one node and an EventsExecutor.
+class Host:
+    """One process's rclpy context and EventsExecutor, spinning the nodes it holds.
 
     rclpy's own signal handler shuts the context down at once, which would lose the
     messages in flight; instead SIGINT/SIGTERM set ``stopping`` and the spin loops end
@@ -91,29 +98,195 @@ class LockstepNode:
     POLL = 0.05
 
     def __init__(self, name: str, argv: list[str] | None = None) -> None:
+        self.name = name
         self.stopping = False
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+        self.context = Context()
+        rclpy.init(args=argv, context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         signal.signal(signal.SIGINT, self._on_signal)
         signal.signal(signal.SIGTERM, self._on_signal)
+        self.executor = EventsExecutor(context=self.context)
+        self.nodes: list[LockstepNode] = []
+        self.rescued = 0
+        self.log = rclpy.logging.get_logger(name)
+        self._until: Future | None = None
+        self._done: Callable[[], bool] = lambda: False
+
+    def add(self, node: LockstepNode) -> None:
+        self.nodes.append(node)
+        self.executor.add_node(node.node)
+
+    def notify(self) -> None:
+        """After a callback: end the current :meth:`spin_until` if its condition now holds."""
+        until = self._until
+        if until is not None and not until.done() and self._done():
+            until.set_result(True)
+
+    # -- spinning -----------------------------------------------------------------------
+    def spin_until(
+        self,
+        done: Callable[[], bool],
+        timeout: float | None,
+        waiting_for: Callable[[], str],
+        progress: Callable[[], object] = lambda: None,
+        stalls_count: Callable[[], bool] = lambda: False,
+    ) -> None:
+        """Spin until ``done()``. ``progress()`` changes whenever work gets done; after
+        ``timeout`` s without a change, PeerTimeout naming ``waiting_for()``. Returns early
+        (done() false) when stopping. A wait longer than RESCUE_AFTER_S is logged (what it
+        waited for, how long it lasted) if ``stalls_count()`` says it is one (not start-up)."""
+        last, last_change = progress(), time.monotonic()
+        rescued_at = last_change
+        stalled = False
+        self._done = done
+        while not done():
+            if self.stopping:
+                return
+            now = time.monotonic()
+            current = progress()
+            if current != last:
+                if stalled:
+                    self._log_resumed(now - last_change)
+                stalled = False
+                last, last_change = current, now
+            elif timeout is not None and now - last_change > timeout:
+                raise PeerTimeout(f"nothing for {timeout:g} s while waiting for {waiting_for()}")
+            elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
+                if not stalled and stalls_count():
+                    self.log.warning(
+                        f"stall: no progress for {RESCUE_AFTER_S:g} s, waiting for {waiting_for()}"
+                    )
+                    stalled = True
+                self.take_pending()
+                rescued_at = now
+            # Callbacks run inside the executor's C++ loop until a callback finds done()
+            # true (see notify()), instead of one Python iteration per message.
+            self._until = Future()
+            if not done():
+                self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
+            self._until = None
+        if stalled and not self.stopping:
+            self._log_resumed(time.monotonic() - last_change)
+
+    def _log_resumed(self, seconds: float) -> None:
+        self.log.warning(f"{STALL_RESUMED}{seconds:.2f} s")
+
+    def take_pending(self) -> int:
+        """Take and handle what waits in the input queues without an executor event: a
+        safety net for an executor event that never comes, used only after the host has
+        made no progress for RESCUE_AFTER_S."""
+        rescued = sum(node.take_pending() for node in self.nodes)
+        if rescued:
+            self.rescued += rescued
+            self.log.warning(f"took {rescued} message(s) the executor had not announced")
+        return rescued
+
+    def _waiting_for(self, nodes: Sequence[LockstepNode]) -> str:
+        return "; ".join(f"{n.name}: {n.waiting_for()}" for n in nodes)
+
+    def run(self) -> None:
+        """Start-up barrier, each node's start, then spin until every node is done."""
+        nodes = self.nodes
+        startup = max(n.startup_timeout for n in nodes)
+        started = time.monotonic()
+        self.spin_until(
+            lambda: not any(n.unmatched() for n in nodes),
+            startup,
+            lambda: (
+                "discovery: "
+                + "; ".join(
+                    f"{n.name}: " + "; ".join(n.unmatched()) for n in nodes if n.unmatched()
+                )
+            ),
+        )
+        if self.stopping:
+            return
+        for node in nodes:
+            node.announce()
+        self.log.info(f"matched after {time.monotonic() - started:.2f} s")
+        for node in nodes:
+            node.begin()
+            if self.stopping:
+                return
+
+        def unfinished() -> list[LockstepNode]:
+            return [n for n in nodes if not n.finished()]
+
+        self.spin_until(
+            lambda: all(n.finished() for n in nodes),
+            min(n.timeout for n in nodes),
+            lambda: self._waiting_for(unfinished()),
+            progress=lambda: tuple(n.progress() for n in nodes),
+            stalls_count=lambda: any(n.stalls_count() for n in unfinished()),
+        )
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        if self.stopping:  # a second Ctrl-C: stop waiting for anything
+            raise KeyboardInterrupt
+        self.stopping = True
+
+    # -- exit ---------------------------------------------------------------------------
+    def close(self) -> None:
+        """Let every subscriber (the recorder may lag by up to the plant's lead) acknowledge
+        what the nodes sent, let each node finish (the recorder closes its bag), then tear
+        down. The wait is bounded by ``timeout_s`` after a normal end and by
+        ACK_AFTER_STOP_S after a stop signal, and checked in short slices so that a signal
+        still ends it."""
+        for node in self.nodes:
+            node.end()
+        budget = (
+            ACK_AFTER_STOP_S
+            if self.stopping
+            else min((n.timeout for n in self.nodes), default=ACK_AFTER_STOP_S)
+        )
+        deadline = time.monotonic() + budget
+        slice_ = Duration(nanoseconds=int(0.1 * 1e9))
+        pending = [pub for node in self.nodes for pub, _ in node.expected]
+        while pending and time.monotonic() < deadline:
+            pending = [pub for pub in pending if not pub.wait_for_all_acked(slice_)]
+            if self.stopping and budget > ACK_AFTER_STOP_S:  # a signal arrived meanwhile
+                deadline = min(deadline, time.monotonic() + ACK_AFTER_STOP_S)
+        if pending:
+            self.log.warning(
+                "unacknowledged messages on " + ", ".join(p.topic_name for p in pending)
+            )
+        # rclpy's teardown has been seen to spin forever in destroy_when_not_in_use (holding
+        # the GIL); faulthandler's C watchdog ends the process then.
+        faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.node.destroy_node()
+        self.context.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
+
+
+class LockstepNode:
+    """One binform node on a :class:`Host`: its parameters, endpoints and step inputs.
+
+    ``cli_args`` (``--ros-args -r __node:=NAME --params-file FILE``) give a node hosted with
+    others its own name and parameters; a node alone in its process takes them from the
+    process's command line instead."""
+
+    def __init__(self, host: Host, name: str, cli_args: list[str] | None = None) -> None:
+        self.host = host
         # No rosout and no parameter services: fewer endpoints, faster discovery.
         self.node = Node(
             name,
+            context=host.context,
+            cli_args=cli_args,
+            use_global_arguments=cli_args is None,
             automatically_declare_parameters_from_overrides=True,
             enable_rosout=False,
             start_parameter_services=False,
         )
-        self.executor: Executor = EventsExecutor()
-        self.executor.add_node(self.node)
+        self.name = self.node.get_name()
         # Created now so that it is discovered with everything else; published once matched.
         self._ready = self.node.create_publisher(String, topics.READY, LATCHED_QOS)
-        self._expected: list[tuple[Publisher, int]] = []
+        self.expected: list[tuple[Publisher, int]] = []
         self._inputs: list[Subscription] = []
-        self.rescued = 0
-        self._until: Future | None = None
-        self._done: Callable[[], bool] = lambda: False
         self.log = self.node.get_logger()
         self.steps = int(self.parameter("steps"))
         self.timeout = float(self.parameter("timeout_s"))
+        self.startup_timeout = float(self.parameter("startup_timeout_s", 60.0))
         self.dt_ns = step_ns(float(self.parameter("dt")))
         self._step_topics: list[str] = []
         self._held: list[Any] = []
@@ -143,7 +316,7 @@ class LockstepNode:
     ) -> Publisher:
         """A publisher that start-up waits on until it has ``subscribers`` subscriptions."""
         pub = self.node.create_publisher(msg_type, topic, qos)
-        self._expected.append((pub, subscribers))
+        self.expected.append((pub, subscribers))
         return pub
 
     def subscription(
@@ -160,6 +333,16 @@ class LockstepNode:
         self._inputs.append(sub)
         return sub
 
+    def notifying(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
+        """``callback``, then let the host end its current wait if its condition holds."""
+        notify = self.host.notify
+
+        def handle(message: Any) -> None:
+            callback(message)
+            notify()
+
+        return handle
+
     def step_input(
         self, msg_type: type, topic: str, decode: Callable[[bytes], tuple[int, int, Any]]
     ) -> None:
@@ -169,7 +352,7 @@ class LockstepNode:
         self._step_topics.append(topic)
         self._held.append(None)
         self._pending += 1
-        name = self.node.get_name()
+        name = self.name
 
         def receive(data: bytes) -> None:
             sec, nanosec, value = decode(data)
@@ -192,21 +375,9 @@ class LockstepNode:
                 self.on_step(held)
                 self.k += 1
                 self.stamp = stamp_of(self.k, self.dt_ns)
+                self.stepped()
 
         self.subscription(msg_type, topic, receive)
-
-    def on_step(self, values: list[Any]) -> None:
-        """What the node computes at step k from its step inputs (declaration order)."""
-        raise NotImplementedError
-
-    def waiting_for(self) -> str:
-        """The step inputs of step k not yet held (for timeouts and stall logs)."""
-        missing = [t for t, v in zip(self._step_topics, self._held) if v is None]
-        return f"step {self.k}: " + ", ".join(missing)
-
-    def step_progress(self) -> tuple[int, int]:
-        """Changes with every step input taken: (k, inputs still missing)."""
-        return self.k, self._pending
 
     def follow_sim_clock(self) -> None:
         """Subscribe to /clock and drive this node's ROS clock from it (sim time).
@@ -225,95 +396,23 @@ class LockstepNode:
 
         self.subscription(Clock, topics.CLOCK, on_clock)
 
-    def notifying(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
-        """``callback``, then end the current :meth:`spin_until` if its condition now holds."""
-
-        def handle(message: Any) -> None:
-            callback(message)
-            until = self._until
-            if until is not None and not until.done() and self._done():
-                until.set_result(True)
-
-        return handle
-
-    def _unmatched(self) -> list[str]:
+    def unmatched(self) -> list[str]:
+        """The endpoints that start-up still waits on."""
         missing = [
             f"{p.topic_name} has {p.get_subscription_count()} of {n} subscribers"
-            for p, n in self._expected
+            for p, n in self.expected
             if p.get_subscription_count() < n
         ]
         return missing + [
             f"{s.topic_name} has no publisher" for s in self._inputs if s.get_publisher_count() < 1
         ]
 
-    # -- spinning -----------------------------------------------------------------------
-    def spin_until(
-        self,
-        done: Callable[[], bool],
-        timeout: float | None,
-        waiting_for: Callable[[], str],
-        progress: Callable[[], object] = lambda: None,
-        stalls_count: Callable[[], bool] = lambda: False,
-    ) -> None:
-        """Spin until ``done()``. ``progress()`` changes whenever work gets done; after
-        ``timeout`` s without a change, RunError naming ``waiting_for()``. Returns early
-        (done() false) when stopping. A wait longer than RESCUE_AFTER_S is logged (what it
-        waited for, how long it lasted) if ``stalls_count()`` says it is one (not start-up)."""
-        last, last_change = progress(), time.monotonic()
-        rescued_at = last_change
-        stalled = False
-        self._done = done
-        while not done():
-            if self.stopping:
-                return
-            now = time.monotonic()
-            current = progress()
-            if current != last:
-                if stalled:
-                    self._log_resumed(now - last_change)
-                stalled = False
-                last, last_change = current, now
-            elif timeout is not None and now - last_change > timeout:
-                raise PeerTimeout(
-                    f"{self.node.get_name()}: nothing for {timeout:g} s while "
-                    f"waiting for {waiting_for()}"
-                )
-            elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
-                if not stalled and stalls_count():
-                    self.log.warning(
-                        f"stall: no progress for {RESCUE_AFTER_S:g} s, waiting for {waiting_for()}"
-                    )
-                    stalled = True
-                self.take_pending()
-                rescued_at = now
-            # Callbacks run inside the executor's C++ loop until a callback finds done()
-            # true (see subscription()), instead of one Python iteration per message.
-            self._until = Future()
-            if not done():
-                self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
-            self._until = None
-        if stalled and not self.stopping:
-            self._log_resumed(time.monotonic() - last_change)
-
-    def _log_resumed(self, seconds: float) -> None:
-        self.log.warning(f"stall: resumed after {seconds:.2f} s")  # the launcher counts these
-
-    def run_steps(self) -> None:
-        """Start-up barrier, then spin while the step inputs drive steps 0..K;
-        ``timeout_s`` without an input fails naming :meth:`waiting_for`."""
-        self.wait_for_peers()
-        self.spin_until(
-            lambda: self.k > self.steps,
-            self.timeout,
-            self.waiting_for,
-            progress=self.step_progress,
-            stalls_count=lambda: self.k > 0,
-        )
+    def announce(self) -> None:
+        """Start-up barrier: this node's endpoints are matched."""
+        self._ready.publish(String(data=self.name))
 
     def take_pending(self) -> int:
-        """Take and handle what waits in the input queues without an executor event: a
-        safety net for an executor event that never comes, used only after a node has made
-        no progress for RESCUE_AFTER_S."""
+        """Take and handle what waits in the input queues without an executor event."""
         rescued = 0
         for sub in self._inputs:
             while True:
@@ -323,75 +422,67 @@ class LockstepNode:
                     break
                 rescued += 1
                 sub.callback(taken[0])
-        if rescued:
-            self.rescued += rescued
-            self.log.warning(f"took {rescued} message(s) the executor had not announced")
         return rescued
 
-    def wait_for_peers(self) -> None:
-        """Start-up barrier part 1: own endpoints matched; then announce on /binform/ready."""
-        timeout = float(self.parameter("startup_timeout_s", 60.0))
-        started = time.monotonic()
-        self.spin_until(
-            lambda: not self._unmatched(),
-            timeout,
-            lambda: "discovery: " + "; ".join(self._unmatched()),
-        )
-        if self.stopping:
-            return
-        self._ready.publish(String(data=self.node.get_name()))
-        self.log.info(f"matched after {time.monotonic() - started:.2f} s")
+    # -- what a node may override ---------------------------------------------------------
+    def on_step(self, values: list[Any]) -> None:
+        """What the node computes at step k from its step inputs (declaration order)."""
+        raise NotImplementedError
 
-    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
-        if self.stopping:  # a second Ctrl-C: stop waiting for anything
-            raise KeyboardInterrupt
-        self.stopping = True
+    def stepped(self) -> None:
+        """After step k - 1 was handled and k advanced (the plant sim publishes step k)."""
 
-    # -- exit ---------------------------------------------------------------------------
-    def close(self) -> None:
-        """Let every subscriber (the recorder may lag by up to the plant's lead) acknowledge
-        what we sent, then tear down. The wait is bounded by ``timeout_s`` after a normal
-        end and by ACK_AFTER_STOP_S after a stop signal, and checked in short slices so
-        that a signal still ends it."""
-        budget = ACK_AFTER_STOP_S if self.stopping else self.timeout
-        deadline = time.monotonic() + budget
-        slice_ = Duration(nanoseconds=int(0.1 * 1e9))
-        pending = [pub for pub, _ in self._expected]
-        while pending and time.monotonic() < deadline:
-            pending = [pub for pub in pending if not pub.wait_for_all_acked(slice_)]
-            if self.stopping and budget > ACK_AFTER_STOP_S:  # a signal arrived meanwhile
-                deadline = min(deadline, time.monotonic() + ACK_AFTER_STOP_S)
-        if pending:
-            self.log.warning(
-                "unacknowledged messages on " + ", ".join(p.topic_name for p in pending)
-            )
-        # rclpy's teardown has been seen to spin forever in destroy_when_not_in_use (holding
-        # the GIL); faulthandler's C watchdog ends the process then.
-        faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown()
-        faulthandler.cancel_dump_traceback_later()
+    def begin(self) -> None:
+        """After the start-up barrier, before the steps (the plant sim publishes step 0)."""
+
+    def finished(self) -> bool:
+        """Done with the run: every step handled."""
+        return self.k > self.steps
+
+    def progress(self) -> object:
+        """Changes with every input taken."""
+        return self.k, self._pending
+
+    def stalls_count(self) -> bool:
+        """A wait now is a stall (not start-up)."""
+        return self.k > 0
+
+    def waiting_for(self) -> str:
+        """The step inputs of step k not yet held (for timeouts and stall logs)."""
+        missing = [t for t, v in zip(self._step_topics, self._held) if v is None]
+        return f"step {self.k}: " + ", ".join(missing)
+
+    def end(self) -> None:
+        """After spinning, before the acknowledgement wait and teardown (always called)."""
 
 
-def run_node(
-    factory: Callable[[], LockstepNode], body: Callable[[Any], None] = LockstepNode.run_steps
-) -> int:
-    """main() of every binform node: build, run, always close; exit codes for the launcher."""
-    node = None
+NodeFactory = Callable[[Host], Sequence[LockstepNode]]
+
+
+def run_host(name: str, build: NodeFactory, argv: list[str] | None = None) -> int:
+    """main() of every binform process: host the nodes ``build`` makes, run them, always
+    close; exit codes for the launcher (0, 1 failed, 3 a peer timed out, 130 interrupted)."""
+    host = None
     code = EXIT_OK
     try:
-        node = factory()
-        body(node)
-        if node.stopping:
-            node.log.info("stopped by signal")
+        host = Host(name, argv)
+        for node in build(host):
+            host.add(node)
+        host.run()
+        if host.stopping:
+            host.log.info("stopped by signal")
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         code = EXIT_TIMEOUT if isinstance(exc, PeerTimeout) else EXIT_FAILED
     except KeyboardInterrupt:
         code = 130
     finally:
-        if node is not None:
-            node.close()
+        if host is not None:
+            host.close()
         print(f"cpu_s {time.process_time():.3f}", flush=True)
     return code
+
+
+def run_node(kind: Callable[[Host], LockstepNode], argv: list[str] | None = None) -> int:
+    """main() of a node started as its own executable (``--ros-args`` from ``argv``)."""
+    return run_host("binform", lambda host: [kind(host)], sys.argv[1:] if argv is None else argv)

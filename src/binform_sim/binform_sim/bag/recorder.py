@@ -26,7 +26,7 @@ from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import UInt64
 
 from binform_common import topics, wire
-from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS, LockstepNode, run_node
+from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS, Host, LockstepNode, run_node
 from binform_common.ros.message_types import message_class
 from binform_sim.bag.compression import DEFAULT, set_chunk_compression
 
@@ -53,8 +53,8 @@ def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
 
 
 class RecorderNode(LockstepNode):
-    def __init__(self, argv: list[str] | None = None) -> None:
-        super().__init__("recorder", argv)
+    def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
+        super().__init__(host, "recorder", cli_args)
         names, types = self.parameter("topics"), self.parameter("types")
         self.path = Path(self.parameter("bag"))
         typestore = get_typestore(Stores.ROS2_JAZZY)
@@ -93,7 +93,7 @@ class RecorderNode(LockstepNode):
         """Topics that do not yet hold every step, with their counts."""
         return {t: c for t, c in self.counts.items() if c < self.steps + 1}
 
-    def _short_text(self) -> str:
+    def waiting_for(self) -> str:
         short = list(self._short())
         return (
             f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
@@ -111,30 +111,30 @@ class RecorderNode(LockstepNode):
             self._reported = done
             self._progress.publish(UInt64(data=done))
 
-    def complete(self) -> bool:
+    def finished(self) -> bool:
+        """Every topic holds every step."""
         return self.total >= self._expected_total
 
+    def progress(self) -> object:
+        return self.total
+
+    def stalls_count(self) -> bool:
+        return self.recorded_steps() > 0
+
     def _drain(self) -> None:
-        """After a stop signal: keep taking messages until none came for DRAIN_IDLE_S."""
-        self.stopping = False
+        """After a stop or a failure: keep taking messages until none came for DRAIN_IDLE_S."""
         last_total, last_change = self.total, time.monotonic()
-        while not self.complete() and time.monotonic() - last_change < DRAIN_IDLE_S:
-            self.executor.spin_once(timeout_sec=self.POLL)
+        executor = self.host.executor
+        while not self.finished() and time.monotonic() - last_change < DRAIN_IDLE_S:
+            executor.spin_once(timeout_sec=self.host.POLL)
             if self.total != last_total:
                 last_total, last_change = self.total, time.monotonic()
         self.take_pending()  # whatever the executor has not dispatched yet
 
-    def run(self) -> None:
+    def end(self) -> None:
+        """Drain what is still in flight if the run ended early, then close the bag."""
         try:
-            self.wait_for_peers()
-            self.spin_until(
-                self.complete,
-                self.timeout,
-                self._short_text,
-                progress=lambda: self.total,
-                stalls_count=lambda: self.recorded_steps() > 0,
-            )
-            if not self.complete():
+            if not self.finished():
                 self._drain()
         finally:
             self.writer.close()
@@ -147,7 +147,7 @@ class RecorderNode(LockstepNode):
 
 
 def main(argv: list[str] | None = None) -> None:
-    sys.exit(run_node(lambda: RecorderNode(argv), RecorderNode.run))
+    sys.exit(run_node(RecorderNode, argv))
 
 
 if __name__ == "__main__":

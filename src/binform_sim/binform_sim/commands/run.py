@@ -6,6 +6,7 @@ import argparse
 import json
 import shutil
 import sys
+import time
 from pathlib import Path
 
 from binform_sim.analysis.report import analyze_run
@@ -21,8 +22,23 @@ from binform_sim.commands.scenario_input import (
 )
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.launcher import Launcher
-from binform_sim.run.plan import RunOptions
+from binform_sim.run.plan import AUTO_PER_NODE_MAX, RunOptions
 from binform_sim.run.progress import Progress
+
+
+def placement_text(placement: dict[str, list[str]], asked: str) -> str:
+    """One line: how the run's nodes are placed in processes, and why."""
+    nodes = sum(len(hosted) for hosted in placement.values())
+    if all(len(hosted) == 1 for hosted in placement.values()):
+        return f"placement: {nodes} nodes, each its own process"
+    why = (
+        f" (auto: more than {AUTO_PER_NODE_MAX} agents; --placement per-node for one "
+        "process per node)"
+        if asked == "auto"
+        else ""
+    )
+    count = len(placement)
+    return f"placement: {nodes} nodes in {count} component container{'s' if count > 1 else ''}{why}"
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -48,6 +64,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         transport=args.transport,
         quiet=args.quiet,
         compression=args.compression,
+        placement=args.placement,
     )
     print(describe(scenario), file=sys.stderr)
     try:
@@ -56,6 +73,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar,
         ):
             launcher = Launcher(scenario, text, options, on_progress=bar.update)
+            print(placement_text(launcher.placement, args.placement), file=sys.stderr)
             summary = launcher.run(domain)
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -77,7 +95,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         for name in summary["failed"]:
             tail = "\n    ".join(launcher.tail(name)[-8:])
             print(
-                f"error: node {name} failed (exit {summary['exit_codes'][name]}); "
+                f"error: {launcher.label(name)} failed (exit {summary['exit_codes'][name]}); "
                 f"last lines of {out}/logs/{name}.log:\n    {tail}",
                 file=sys.stderr,
             )
@@ -90,7 +108,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
         return EXIT_INTERRUPTED
     print(
-        f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) on "
+        f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) after a "
+        f"start-up of {summary['startup_s']:.1f} s (spawn, discovery, every node ready), on "
         f"ROS_DOMAIN_ID {summary['domain_id']}",
         file=sys.stderr,
     )
@@ -106,14 +125,19 @@ def cmd_run(args: argparse.Namespace) -> int:
         return EXIT_OK
     short = incomplete_topics(bag, scenario.steps + 1)
     if short:
-        print(f"error: the bag lacks steps: {short}; see {out}/logs/recorder.log", file=sys.stderr)
+        log = next(p for p, hosted in summary["placement"].items() if "recorder" in hosted)
+        print(f"error: the bag lacks steps: {short}; see {out}/logs/{log}.log", file=sys.stderr)
         return EXIT_FAILED
 
+    started = time.monotonic()
     metrics = analyze_run(out, args.tolerance, run_info=summary)
+    summary["analysis_s"] = time.monotonic() - started
+    (out / "run.json").write_text(json.dumps(summary, indent=2) + "\n")
     fe = metrics["formation_error"]
     print(
         f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
         f"(tail max |z~| = {fe['tail_max']:.4g}, "
-        f"settles below {args.tolerance:g} at t = {seconds(fe['settling_time'])})"
+        f"settles below {args.tolerance:g} at t = {seconds(fe['settling_time'])}; "
+        f"analysis {summary['analysis_s']:.1f} s)"
     )
     return EXIT_OK

@@ -1,10 +1,10 @@
 """The plant simulator node: drives the lockstep loop and publishes the simulation clock.
 
 Step k: publish every /agent_i/odom (pose x_i, twist x_i' over the last step), every
-/agent_i/velocity_error (y_i = xi_i) and /clock = t_k; wait for every agent's
-/agent_i/cmd_vel and /agent_i/force stamped t_k; integrate each plant over
-[t_k, t_k + dt) with them held (binform_sim.plant.dynamics). Before step 0 it waits until
-every expected node has announced itself on /binform/ready, and it never runs more than
+/agent_i/velocity_error (y_i = xi_i) and /clock = t_k; once every agent's /agent_i/cmd_vel
+and /agent_i/force stamped t_k are in, integrate each plant over [t_k, t_k + dt) with them
+held (binform_sim.plant.dynamics) and publish step k+1. Before step 0 it waits until every
+expected node has announced itself on /binform/ready, and it never runs more than
 ``max_lead`` steps ahead of the recorder. It prints ``progress K_DONE K`` lines on stdout
 for the launcher.
 """
@@ -22,15 +22,15 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String, UInt64
 
 from binform_common import topics, wire
-from binform_common.ros.lockstep import LATCHED_QOS, LockstepNode, run_node
+from binform_common.ros.lockstep import LATCHED_QOS, Host, LockstepNode, run_node
 from binform_sim.plant.config import from_parameters
 
 PROGRESS_PERIOD_S = 0.25
 
 
 class PlantSimNode(LockstepNode):
-    def __init__(self, argv: list[str] | None = None) -> None:
-        super().__init__("plant_sim", argv)
+    def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
+        super().__init__(host, "plant_sim", cli_args)
         self.cfg = cfg = from_parameters(self.parameters())
         self.max_lead = int(self.parameter("max_lead", 200))
         self.peers = set(self.parameter("peers"))
@@ -70,16 +70,39 @@ class PlantSimNode(LockstepNode):
             LATCHED_QOS,
         )
         self._recorder_done = -1
-        self._published = -1
+        self._published = -1  # the last step published
         if self.recorded:
             self.node.create_subscription(
                 UInt64, topics.RECORDED, self.notifying(self._on_recorded), LATCHED_QOS
             )
+        self._started = self._last_report = 0.0
 
     def _on_recorded(self, msg: UInt64) -> None:
         self._recorder_done = int(msg.data) - 1  # last step fully recorded
+        self._publish_if_due()
 
-    def _publish_step(self) -> None:
+    def begin(self) -> None:
+        """Wait until every expected node has announced itself, then publish step 0."""
+        self.host.spin_until(
+            lambda: self.peers <= self._announced,
+            self.startup_timeout,
+            lambda: (
+                "plant_sim: nodes to announce themselves on /binform/ready: "
+                + ", ".join(sorted(self.peers - self._announced))
+            ),
+        )
+        if self.host.stopping:
+            return
+        self._started = self._last_report = time.monotonic()
+        print(f"started {self.steps}", flush=True)
+        self._publish_if_due()
+
+    def _publish_if_due(self) -> None:
+        """Publish step k once the last one is answered and the recorder is close enough."""
+        if self._published == self.k or self.k > self.steps or self._started == 0.0:
+            return
+        if self.recorded and self.k - self._recorder_done > self.max_lead:
+            return  # the recorder's next report (_on_recorded) publishes it
         sec, nanosec = self.stamp
         pad = self._pad
         for i, state in enumerate(self.states):
@@ -90,10 +113,7 @@ class PlantSimNode(LockstepNode):
             y = self.plants[i].model.h(state.xi)
             self._y_pubs[i].publish(self._vector.encode(sec, nanosec, (*y, *pad)))
         self._clock.publish(self._clock_codec.encode(sec, nanosec))
-
-    def _step_done(self) -> bool:
-        """The commands of the published step have all arrived (on_step ran)."""
-        return self.k > self._published
+        self._published = self.k
 
     def on_step(self, values: list[Any]) -> None:
         """values: v^r_i and u_i of every agent; integrate over [t_k, t_k + dt)."""
@@ -104,50 +124,36 @@ class PlantSimNode(LockstepNode):
             self.states[i] = self.plants[i].step(self.states[i], u, v_r)
             self._last_v_r[i] = v_r
 
-    def run(self) -> None:
-        self.wait_for_peers()
-        self.spin_until(
-            lambda: self.peers <= self._announced,
-            float(self.parameter("startup_timeout_s", 60.0)),
-            lambda: (
-                "nodes to announce themselves on /binform/ready: "
-                + ", ".join(sorted(self.peers - self._announced))
-            ),
-        )
-        started = last_report = time.monotonic()
-        print(f"started {self.steps}", flush=True)
-        while self.k <= self.steps and not self.stopping:
-            if self.recorded and self.k - self._recorder_done > self.max_lead:
-                self.spin_until(
-                    lambda: self.k - self._recorder_done <= self.max_lead,
-                    self.timeout,
-                    lambda: (
-                        f"the recorder (at step "
-                        f"{self._recorder_done}) to catch up with step {self.k}"
-                    ),
-                    progress=lambda: self._recorder_done,
-                    stalls_count=lambda: True,
-                )
-            self._published = self.k
-            self._publish_step()
-            self.spin_until(
-                self._step_done,
-                self.timeout,
-                self.waiting_for,
-                progress=self.step_progress,
-                stalls_count=lambda: True,
-            )
-            now = time.monotonic()
-            if now - last_report >= PROGRESS_PERIOD_S:
-                print(f"progress {self.k} {self.steps + 1}", flush=True)
-                last_report = now
-        wall = time.monotonic() - started
-        print(f"progress {self.k} {self.steps + 1}", flush=True)
-        print(f"finished {self.k} {wall:.6f}", flush=True)
+    def stepped(self) -> None:
+        now = time.monotonic()
+        if self.k > self.steps:
+            print(f"progress {self.k} {self.steps + 1}", flush=True)
+            print(f"finished {self.k} {now - self._started:.6f}", flush=True)
+            return
+        if now - self._last_report >= PROGRESS_PERIOD_S:
+            print(f"progress {self.k} {self.steps + 1}", flush=True)
+            self._last_report = now
+        self._publish_if_due()
+
+    def progress(self) -> object:
+        return self.k, self._pending, self._recorder_done
+
+    def stalls_count(self) -> bool:
+        return self._started > 0.0
+
+    def waiting_for(self) -> str:
+        if self.recorded and self.k - self._recorder_done > self.max_lead:
+            return f"the recorder (at step {self._recorder_done}) to catch up with step {self.k}"
+        return "commands of " + super().waiting_for()
+
+    def end(self) -> None:
+        if self.host.stopping and self._started:
+            print(f"progress {self.k} {self.steps + 1}", flush=True)
+            print(f"finished {self.k} {time.monotonic() - self._started:.6f}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> None:
-    sys.exit(run_node(lambda: PlantSimNode(argv), PlantSimNode.run))
+    sys.exit(run_node(PlantSimNode, argv))
 
 
 if __name__ == "__main__":

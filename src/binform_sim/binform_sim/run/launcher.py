@@ -28,24 +28,57 @@ import yaml
 from binform_common.parameters import parameters_file
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.environment import ros_environment
-from binform_sim.run.plan import PLANT, RECORDER, RunOptions, module_of, node_parameters
+from binform_sim.run.plan import (
+    CONTAINER_MODULE,
+    PLANT,
+    RECORDER,
+    RunOptions,
+    class_of,
+    module_of,
+    node_parameters,
+    processes,
+)
 from binform_sim.run.shm import fastdds_segments, remove_stale_segments
 from binform_sim.scenario.model import Scenario
 
 GRACE_S = 10.0
-STALL_RESUMED = "stall: resumed after "  # what binform_common.ros.lockstep logs
+STALL_RESUMED = "stall: resumed after "  # what binform_common.ros.lockstep logs (ROS-free here)
 RECORDER_NICENESS = 10
 PR_SET_PDEATHSIG = 1
 
 
 @dataclass
 class NodeProcess:
+    """One process of a run: a node on its own, or a container hosting several."""
+
     name: str
-    module: str
-    params: Path
+    nodes: list[str]
+    command: list[str]
     log: Path
     process: subprocess.Popen | None = None
     lines: list[str] = field(default_factory=list)
+
+    @property
+    def label(self) -> str:
+        """How messages name it: the node, or the container and what it hosts."""
+        return self.name if self.nodes == [self.name] else f"{self.name} ({', '.join(self.nodes)})"
+
+
+def process_command(name: str, nodes: list[str], params: dict[str, Path]) -> list[str]:
+    """A node as its own executable, or a component container hosting ``nodes``."""
+    if nodes == [name]:
+        return [
+            sys.executable,
+            "-m",
+            module_of(name),
+            "--ros-args",
+            "-r",
+            f"__node:={name}",
+            "--params-file",
+            str(params[name]),
+        ]
+    hosted = [arg for node in nodes for arg in ("--node", class_of(node), node, str(params[node]))]
+    return [sys.executable, "-m", CONTAINER_MODULE, "--name", name, *hosted]
 
 
 def stall_seconds(line: str) -> float | None:
@@ -86,29 +119,23 @@ class Launcher:
         (out / "params").mkdir(parents=True, exist_ok=True)
         (out / "logs").mkdir(parents=True, exist_ok=True)
         self.profiles = write_profiles(out / "params" / "fastdds_profiles.xml")
+        files: dict[str, Path] = {}
         for name, params in node_parameters(scenario, options, scenario_text).items():
-            path = out / "params" / f"{name}.yaml"
-            path.write_text(yaml.safe_dump(parameters_file(name, params), sort_keys=False))
-            self.nodes.append(
-                NodeProcess(name, module_of(name), path, out / "logs" / f"{name}.log")
-            )
+            files[name] = out / "params" / f"{name}.yaml"
+            files[name].write_text(yaml.safe_dump(parameters_file(name, params), sort_keys=False))
+        self.placement = processes(list(files), options.placement, scenario.n)
+        for name, hosted in self.placement.items():
+            command = process_command(name, hosted, files)
+            self.nodes.append(NodeProcess(name, hosted, command, out / "logs" / f"{name}.log"))
         self.started = self.finished = 0.0
         self.plant_wall_s: float | None = None
+        self.startup_s: float | None = None
         self.steps_done = 0
         self.cpu_s: dict[str, float] = {}
         self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
 
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
-        command = [
-            sys.executable,
-            "-m",
-            node.module,
-            "--ros-args",
-            "-r",
-            f"__node:={node.name}",
-            "--params-file",
-            str(node.params),
-        ]
+        command = node.command
         log: IO[str] = open(node.log, "w")  # noqa: SIM115 - closed by the reader thread
         node.process = subprocess.Popen(
             command,
@@ -117,7 +144,7 @@ class Launcher:
             stderr=subprocess.STDOUT,
             text=True,
             start_new_session=True,
-            preexec_fn=_background if node.name == RECORDER else _die_with_parent,
+            preexec_fn=_background if node.nodes == [RECORDER] else _die_with_parent,
         )
         threading.Thread(target=self._follow, args=(node, log), daemon=True).start()
 
@@ -132,7 +159,7 @@ class Launcher:
                     self.cpu_s[node.name] = float(line.split()[1])
                 elif (seconds := stall_seconds(line)) is not None:
                     self.stalls_s.setdefault(node.name, []).append(seconds)
-                elif node.name == PLANT:
+                elif PLANT in node.nodes:
                     self._parse_plant(line)
 
     def _parse_plant(self, line: str) -> None:
@@ -143,6 +170,8 @@ class Launcher:
                 self.on_progress(int(words[1]), int(words[2]))
         elif len(words) == 3 and words[0] == "finished":
             self.plant_wall_s = float(words[2])
+        elif len(words) == 2 and words[0] == "started":
+            self.startup_s = time.monotonic() - self.started  # spawn, discover, all ready
 
     def _signal_all(self, sig: int) -> None:
         for node in self.nodes:
@@ -174,12 +203,11 @@ class Launcher:
         previous_term = signal.signal(signal.SIGTERM, self._on_interrupt)
         self.started = time.monotonic()
         failed: list[str] = []
-        plant = next(n for n in self.nodes if n.name == PLANT)
+        plant = next(n for n in self.nodes if PLANT in n.nodes)
         segments_before = fastdds_segments()
         plant_done_at: float | None = None
         try:
-            order = sorted(self.nodes, key=lambda n: n.name == PLANT)  # plant last
-            for node in order:
+            for node in self.nodes:  # the plant sim's process last (run.plan.processes)
                 self._start(node, env)
             while not self.interrupted:
                 failed = [
@@ -208,10 +236,12 @@ class Launcher:
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
         return {
             "domain_id": domain,
+            "placement": self.placement,
             "exit_codes": codes,
             "interrupted": self.interrupted,
             "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
             "wall_time_s": self.finished - self.started,
+            "startup_s": self.startup_s,
             "plant_wall_s": self.plant_wall_s,
             "steps_done": self.steps_done,
             "cpu_s": dict(sorted(self.cpu_s.items())),
@@ -224,3 +254,6 @@ class Launcher:
 
     def tail(self, name: str) -> list[str]:
         return next((n.lines for n in self.nodes if n.name == name), [])
+
+    def label(self, name: str) -> str:
+        return next((n.label for n in self.nodes if n.name == name), name)

@@ -25,6 +25,14 @@ MODULES = {
     RECORDER: "binform_sim.bag.recorder",
 }
 AGENT_MODULE = "binform_agent.node"
+CLASSES = {PLANT: "PlantSimNode", SENSOR: "SensorNode", RECORDER: "RecorderNode"}
+AGENT_CLASS = "AgentNode"
+CONTAINER_MODULE = "binform_common.ros.container"
+# Placement: "per-node" (every node its own process), "single" (one container), or a number
+# K of containers; "auto" is per-node up to AUTO_PER_NODE_MAX agents, else AUTO_CONTAINERS.
+PLACEMENTS = ("auto", "per-node", "single")
+AUTO_PER_NODE_MAX = 10
+AUTO_CONTAINERS = 2
 
 
 @dataclass(frozen=True)
@@ -39,6 +47,7 @@ class RunOptions:
     transport: str = "udp"  # FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (see README: rmw still adds
     # shared memory under localhost-only discovery); shm: Fast DDS's default
     quiet: bool = False
+    placement: str = "auto"  # see PLACEMENTS; or a number of containers
     compression: str = "zstd"  # MCAP chunk compression of the bag: zstd, lz4 or none
 
 
@@ -66,6 +75,43 @@ def bag_topics(s: Scenario) -> list[tuple[str, str]]:
 def module_of(node: str) -> str:
     """The Python module whose main() runs ``node``."""
     return MODULES.get(node, AGENT_MODULE)
+
+
+def class_of(node: str) -> str:
+    """``module:Class`` of ``node``, as a component container loads it."""
+    return f"{module_of(node)}:{CLASSES.get(node, AGENT_CLASS)}"
+
+
+def containers(placement: str, agents: int) -> int | None:
+    """How many containers a placement asks for (None: every node its own process)."""
+    if placement == "auto":
+        return None if agents <= AUTO_PER_NODE_MAX else AUTO_CONTAINERS
+    if placement == "per-node":
+        return None
+    if placement == "single":
+        return 1
+    if placement.isdigit() and int(placement) >= 1:
+        return int(placement)
+    raise ValueError(f"placement {placement!r}: use auto, per-node, single or a number >= 1")
+
+
+def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[str]]:
+    """Process name -> the nodes it hosts, in start order (the plant sim's process last).
+
+    With K containers the agents are dealt round-robin over them; the plant sim and the
+    coarse sensor share the first, the recorder joins the last (with K = 1 everything is in
+    one process: messages between its nodes never cross a process boundary)."""
+    count = containers(placement, agents)
+    if count is None:
+        return {node: [node] for node in sorted(nodes, key=lambda n: n == PLANT)}
+    groups: list[list[str]] = [[] for _ in range(max(1, min(count, agents)))]
+    agent_names = [n for n in nodes if n not in (PLANT, SENSOR, RECORDER)]
+    for i, name in enumerate(agent_names):
+        groups[i % count].append(name)
+    groups[-1] += [n for n in nodes if n == RECORDER]
+    groups[0] += [SENSOR, PLANT]
+    named = {f"container_{k + 1}": group for k, group in enumerate(groups) if group}
+    return dict(sorted(named.items(), key=lambda item: PLANT in item[1]))
 
 
 def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dict[str, Flat]:

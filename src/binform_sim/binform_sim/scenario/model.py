@@ -49,7 +49,7 @@ class ScenarioError(ValueError):
 
     def __init__(self, source: str, problems: list[Problem]):
         self.source = source
-        self.problems = problems
+        self.problems = problems = list(dict.fromkeys(problems))  # each problem once
         lines = "\n".join(f"  - {p}" for p in problems)
         super().__init__(
             f"{source}: invalid scenario ({len(problems)} problem"

@@ -1,0 +1,63 @@
+"""A component container: several binform nodes in one process, on one executor.
+
+As in ROS 2 composition, each hosted node keeps its own name, parameters file, topics and
+place on the graph; only the process (one rclpy context, one EventsExecutor, one DDS
+participant) is shared, so messages between hosted nodes skip the shared-memory transport.
+Node classes are named ``module:Class`` and loaded when the container starts, the way a
+component container loads components:
+
+    python -m binform_common.ros.container --name group_1 \\
+        --node binform_agent.node:AgentNode agent_1 DIR/params/agent_1.yaml \\
+        --node binform_agent.node:AgentNode agent_2 DIR/params/agent_2.yaml
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Callable, Sequence
+from typing import cast
+
+from binform_common.ros.lockstep import Host, LockstepNode, run_host
+
+
+def node_args(name: str, params: str) -> list[str]:
+    """The node-level ROS arguments of a hosted node: its name and parameters file."""
+    return ["--ros-args", "-r", f"__node:={name}", "--params-file", params]
+
+
+NodeClass = Callable[[Host, list[str]], LockstepNode]  # a LockstepNode subclass: (host, cli_args)
+
+
+def load(spec: str) -> NodeClass:
+    """The node class named ``module:Class``."""
+    module, _, cls = spec.partition(":")
+    kind = getattr(importlib.import_module(module), cls, None)
+    if not (isinstance(kind, type) and issubclass(kind, LockstepNode)):
+        raise SystemExit(f"error: {spec!r} names no binform node class (module:Class)")
+    return cast(NodeClass, kind)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--name", required=True, help="the container's name (its logs)")
+    parser.add_argument(
+        "--node",
+        nargs=3,
+        action="append",
+        required=True,
+        metavar=("CLASS", "NAME", "PARAMS"),
+        help="a node to host",
+    )
+    args = parser.parse_args(argv)
+    kinds = [(load(spec), name, params) for spec, name, params in args.node]
+
+    def build(host: Host) -> list[LockstepNode]:
+        return [kind(host, node_args(name, params)) for kind, name, params in kinds]
+
+    sys.exit(run_host(args.name, build, argv=[]))
+
+
+if __name__ == "__main__":
+    main()

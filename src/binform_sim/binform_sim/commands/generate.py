@@ -1,0 +1,38 @@
+"""``binform scenario generate``: a valid, commented scenario for a large team."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from binform_sim.scenario import ScenarioError, parse_scenario
+from binform_sim.scenario.generate import GeneratorOptions, generate, to_yaml
+
+EXIT_OK, EXIT_INVALID = 0, 2
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    opts = GeneratorOptions(
+        agents=args.agents,
+        dim=args.dim,
+        graph=args.graph,
+        seed=args.seed,
+        leader_only=not args.all,
+        disturbance=args.disturbance,
+        dt=args.dt,
+        duration=args.duration,
+    )
+    try:
+        doc = generate(opts)
+        parse_scenario(doc, "generated scenario")  # what binform validate checks
+    except (ValueError, ScenarioError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    text = to_yaml(doc, opts)
+    if args.out in (None, "-"):
+        sys.stdout.write(text)
+    else:
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out}: {doc['description']}", file=sys.stderr)
+    return EXIT_OK
