@@ -211,8 +211,15 @@ class Host:
         def unfinished() -> list[LockstepNode]:
             return [n for n in nodes if not n.finished()]
 
+        waiting = list(nodes)
+
+        def all_finished() -> bool:  # checked after every callback: O(1), not O(nodes)
+            while waiting and waiting[-1].finished():
+                waiting.pop()
+            return not waiting
+
         self.spin_until(
-            lambda: all(n.finished() for n in nodes),
+            all_finished,
             min(n.timeout for n in nodes),
             lambda: self._waiting_for(unfinished()),
             progress=lambda: tuple(n.progress() for n in nodes),
