@@ -31,7 +31,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 # -- one process of the pattern ----------------------------------------------------------
-def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
+def serve(roles: list[str], scenario_path: Path, steps: int, record: bool) -> None:
+    """The pattern's nodes ``roles`` in one process (one context, one EventsExecutor), as
+    binform places them: one role per process, or several (a component container)."""
     import rclpy
     from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
     from nav_msgs.msg import Odometry
@@ -50,113 +52,124 @@ def serve(role: str, scenario_path: Path, steps: int, record: bool) -> None:
 
     s = load_scenario(scenario_path)
     rclpy.init()
-    node = Node(role, enable_rosout=False, start_parameter_services=False)
     executor = EventsExecutor()
-    executor.add_node(node)
     vector = wire.vector3_stamped(topics.WORLD_FRAME).encode(1, 0, (1.0, -1.0, 0.0))
     twist = wire.twist_stamped(topics.WORLD_FRAME).encode(1, 0, (0.0,) * 6)
     odom = wire.OdometryCodec(topics.WORLD_FRAME, "agent_1").encode(1, 0, (0.0,) * 3, (0.0,) * 3)
     state = wire.Float64ArrayCodec(["eta", "stamp"], [s.p, 1]).encode((0.0,) * (s.p + 1))
     clock = wire.ClockCodec().encode(1, 0)
     recorders = 1 if record else 0
-    count = {"got": 0, "k": 0}
     expected: list[tuple] = []
-
-    def publisher(msg_type: type, topic: str, subscribers: int):
-        pub = node.create_publisher(msg_type, topic, STEP_QOS)
-        expected.append((pub, subscribers))
-        return pub
-
-    def subscribe(msg_type: type, topic: str, on_message) -> None:
-        node.create_subscription(msg_type, topic, on_message, STEP_QOS, raw=True)
-
-    def every(needed: int, act) -> callable:
-        """A callback that calls act() once ``needed`` messages of the step are in."""
-
-        def on_message(_data: bytes) -> None:
-            count["got"] += 1
-            if count["got"] == needed:
-                count["got"] = 0
-                act()
-                count["k"] += 1
-
-        return on_message
-
-    if role == "plant_sim":
-        clock_pub = publisher(Clock, topics.CLOCK, s.n + 1 + recorders)
-        odoms = [publisher(Odometry, topics.odom(i), 1 + recorders) for i in range(1, s.n + 1)]
-        ys = [
-            publisher(Vector3Stamped, topics.velocity_error(i), 1 + recorders)
-            for i in range(1, s.n + 1)
-        ]
-
-        def publish_step() -> None:
-            for pub in odoms:
-                pub.publish(odom)
-            for pub in ys:
-                pub.publish(vector)
-            clock_pub.publish(clock)
-
-        def next_step() -> None:
-            if count["k"] + 1 < steps:
-                publish_step()
-            else:
-                finished.set_result(True)
-
-        on_command = every(2 * s.n, next_step)
-        for i in range(1, s.n + 1):
-            subscribe(TwistStamped, topics.cmd_vel(i), on_command)
-            subscribe(WrenchStamped, topics.force(i), on_command)
-    elif role == "coarse_sensor":
-        signs = [
-            publisher(Vector3Stamped, topics.edge_sign(k), 2 + recorders) for k in range(1, s.m + 1)
-        ]
-        on_odom = every(s.n, lambda: [pub.publish(vector) for pub in signs])
-        for i in range(1, s.n + 1):
-            subscribe(Odometry, topics.odom(i), on_odom)
-        subscribe(Clock, topics.CLOCK, lambda _d: None)
-    elif role == "recorder":
-        for topic, type_name in step_topics(s):  # as binform's recorder subscribes
-            subscribe(message_class(type_name), topic, lambda _d: None)
-    else:
-        i = int(role.split("_")[1])
-        edges = [k for k, (head, tail) in enumerate(s.edges, 1) if i in (head, tail)]
-        cmd = publisher(TwistStamped, topics.cmd_vel(i), 1 + recorders)
-        force = publisher(WrenchStamped, topics.force(i), 1 + recorders)
-        extra = (
-            [publisher(Float64MultiArray, topics.controller_state(i), recorders)]
-            if s.agent_config(i).state_layout() and record
-            else []
-        )
-
-        def command() -> None:
-            cmd.publish(twist)
-            force.publish(twist)
-            for pub in extra:
-                pub.publish(state)
-
-        on_input = every(len(edges) + 2, command)
-        for k in edges:
-            subscribe(Vector3Stamped, topics.edge_sign(k), on_input)
-        subscribe(Vector3Stamped, topics.velocity_error(i), on_input)
-        subscribe(Clock, topics.CLOCK, on_input)
-
-    ready = node.create_publisher(String, "/floor/ready", LATCHED_QOS)
     finished = Future()  # as binform's nodes do, callbacks run inside the executor's loop
+    plant: dict[str, object] = {}
+
+    def setup(role: str) -> Node:
+        node = Node(role, enable_rosout=False, start_parameter_services=False)
+        executor.add_node(node)
+        count = {"got": 0, "k": 0}
+
+        def publisher(msg_type: type, topic: str, subscribers: int):
+            pub = node.create_publisher(msg_type, topic, STEP_QOS)
+            expected.append((pub, subscribers))
+            return pub
+
+        def subscribe(msg_type: type, topic: str, on_message) -> None:
+            node.create_subscription(msg_type, topic, on_message, STEP_QOS, raw=True)
+
+        def every(needed: int, act) -> callable:
+            """A callback that calls act() once ``needed`` messages of the step are in."""
+
+            def on_message(_data: bytes) -> None:
+                count["got"] += 1
+                if count["got"] == needed:
+                    count["got"] = 0
+                    act()
+                    count["k"] += 1
+
+            return on_message
+
+        if role == "plant_sim":
+            clock_pub = publisher(Clock, topics.CLOCK, s.n + 1 + recorders)
+            odoms = [publisher(Odometry, topics.odom(i), 1 + recorders) for i in range(1, s.n + 1)]
+            ys = [
+                publisher(Vector3Stamped, topics.velocity_error(i), 1 + recorders)
+                for i in range(1, s.n + 1)
+            ]
+
+            def publish_step() -> None:
+                for pub in odoms:
+                    pub.publish(odom)
+                for pub in ys:
+                    pub.publish(vector)
+                clock_pub.publish(clock)
+
+            def next_step() -> None:
+                if count["k"] + 1 < steps:
+                    publish_step()
+                else:
+                    finished.set_result(True)
+
+            on_command = every(2 * s.n, next_step)
+            for i in range(1, s.n + 1):
+                subscribe(TwistStamped, topics.cmd_vel(i), on_command)
+                subscribe(WrenchStamped, topics.force(i), on_command)
+            plant.update(count=count, publish_step=publish_step, node=node)
+        elif role == "coarse_sensor":
+            signs = [
+                publisher(Vector3Stamped, topics.edge_sign(k), 2 + recorders)
+                for k in range(1, s.m + 1)
+            ]
+            on_odom = every(s.n, lambda: [pub.publish(vector) for pub in signs])
+            for i in range(1, s.n + 1):
+                subscribe(Odometry, topics.odom(i), on_odom)
+            subscribe(Clock, topics.CLOCK, lambda _d: None)
+        elif role == "recorder":
+            for topic, type_name in step_topics(s):  # as binform's recorder subscribes
+                subscribe(message_class(type_name), topic, lambda _d: None)
+        else:
+            i = int(role.split("_")[1])
+            edges = [k for k, (head, tail) in enumerate(s.edges, 1) if i in (head, tail)]
+            cmd = publisher(TwistStamped, topics.cmd_vel(i), 1 + recorders)
+            force = publisher(WrenchStamped, topics.force(i), 1 + recorders)
+            extra = (
+                [publisher(Float64MultiArray, topics.controller_state(i), recorders)]
+                if s.agent_config(i).state_layout() and record
+                else []
+            )
+
+            def command() -> None:
+                cmd.publish(twist)
+                force.publish(twist)
+                for pub in extra:
+                    pub.publish(state)
+
+            on_input = every(len(edges) + 2, command)
+            for k in edges:
+                subscribe(Vector3Stamped, topics.edge_sign(k), on_input)
+            subscribe(Vector3Stamped, topics.velocity_error(i), on_input)
+            subscribe(Clock, topics.CLOCK, on_input)
+        return node
+
+    nodes = [setup(role) for role in roles]
+    readies = [node.create_publisher(String, "/floor/ready", LATCHED_QOS) for node in nodes]
     try:
         while any(p.get_subscription_count() < n for p, n in expected):
             executor.spin_once(timeout_sec=0.05)
-        ready.publish(String(data=role))
-        if role != "plant_sim":
+        for role, ready in zip(roles, readies):
+            ready.publish(String(data=role))
+        if not plant:
             while True:  # until the benchmark terminates this process
                 executor.spin_until_future_complete(finished, timeout_sec=0.5)
         peers: set[str] = set()
-        node.create_subscription(String, "/floor/ready", lambda m: peers.add(m.data), LATCHED_QOS)
-        while len(peers) < s.n + 2 + recorders:  # every process matched, the plant too
+        plant["node"].create_subscription(  # type: ignore[attr-defined]
+            String, "/floor/ready", lambda m: peers.add(m.data), LATCHED_QOS
+        )
+        while len(peers) < s.n + 2 + recorders:  # every node matched, the plant too
             executor.spin_once(timeout_sec=0.05)
         started = time.monotonic()
-        publish_step()
-        while count["k"] < steps:
+        plant["publish_step"]()  # type: ignore[operator]
+        count = plant["count"]
+        while count["k"] < steps:  # type: ignore[index]
             executor.spin_until_future_complete(finished, timeout_sec=0.5)
         print(
             f"rate {steps / (time.monotonic() - started):.1f} cpu_s {time.process_time():.3f}",
@@ -183,42 +196,52 @@ def print_cpu(what: str, cpu_s: dict[str, float], steps: int) -> None:
 
 
 def floor_rate(
-    scenario: Path, steps: int, record: bool, env: dict[str, str], per_process: bool
+    scenario: Path,
+    steps: int,
+    record: bool,
+    env: dict[str, str],
+    per_process: bool,
+    placement: str = "per-node",
 ) -> tuple[float, float]:
-    """(steps/s, CPU ms per step summed over the processes) of the bare pattern."""
+    """(steps/s, CPU ms per step summed over the processes) of the bare pattern, its nodes
+    placed in processes as `binform run --placement` places them."""
+    from binform_sim.run.plan import PLANT, processes
     from binform_sim.scenario import load_scenario
 
     s = load_scenario(scenario)
-    roles = [f"agent_{i}" for i in range(1, s.n + 1)] + ["coarse_sensor"]
-    roles += ["recorder"] if record else []
+    names = [f"agent_{i}" for i in range(1, s.n + 1)] + ["coarse_sensor", PLANT]
+    names += ["recorder"] if record else []
+    placed = processes(names, placement, s.n)
     base = [sys.executable, __file__, "--serve", "--steps", str(steps), str(scenario)]
     base += ["--record"] if record else []
-    procs = [
-        subprocess.Popen([*base, "--role", r], env=env, stdout=subprocess.DEVNULL) for r in roles
-    ]
+    others = {p: roles for p, roles in placed.items() if PLANT not in roles}
+    (plant_roles,) = [roles for roles in placed.values() if PLANT in roles]
+    procs = {
+        p: subprocess.Popen([*base, "--role", ",".join(roles)], env=env, stdout=subprocess.DEVNULL)
+        for p, roles in others.items()
+    }
     try:
         plant = subprocess.run(
-            [*base, "--role", "plant_sim"],
+            [*base, "--role", ",".join(plant_roles)],
             env=env,
             capture_output=True,
             text=True,
             timeout=600,
             check=False,
         )
-        per_role = {role: cpu_seconds(proc.pid) for role, proc in zip(roles, procs)}
-        cpu = sum(per_role.values())
+        per_process_cpu = {p: cpu_seconds(proc.pid) for p, proc in procs.items()}
     finally:
-        for proc in procs:
+        for proc in procs.values():
             proc.terminate()
-        for proc in procs:
+        for proc in procs.values():
             proc.wait(timeout=10)
     words = plant.stdout.split()
     if not words or words[0] != "rate":
         raise RuntimeError(f"the floor's plant printed no rate:\n{plant.stdout}{plant.stderr}")
-    per_role["plant_sim"] = float(words[3])
+    per_process_cpu[",".join(plant_roles)] = float(words[3])
     if per_process:
-        print_cpu("floor", per_role, steps)
-    return float(words[1]), 1e3 * (cpu + per_role["plant_sim"]) / steps
+        print_cpu("floor", per_process_cpu, steps)
+    return float(words[1]), 1e3 * sum(per_process_cpu.values()) / steps
 
 
 def binform_rate(
@@ -265,7 +288,7 @@ def main() -> None:
     parser.add_argument("--record", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.serve:
-        serve(args.role, Path(args.scenario), args.steps, args.record)
+        serve(args.role.split(","), Path(args.scenario), args.steps, args.record)
         return
 
     from binform_sim.run.dds_profile import write_profiles

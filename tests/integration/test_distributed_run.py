@@ -298,3 +298,38 @@ def test_bag_reads_with_independent_readers(tmp_path, ros_domain):
             if connection.topic == "/edge_1/sign":
                 assert {msg.vector.x, msg.vector.y} <= {-1.0, 1.0}
     assert read == expected
+
+
+def test_a_large_team_is_grouped_by_default_and_equals_reference(tmp_path, ros_domain):
+    """Beyond AUTO_PER_NODE_MAX agents the default command hosts the nodes in containers,
+    says so, and the run is the reference run bit for bit."""
+    scenario_file = tmp_path / "team.yaml"
+    binform(
+        "scenario",
+        "generate",
+        "--agents",
+        "12",
+        "--dim",
+        "3",
+        "--graph",
+        "random",
+        "--seed",
+        "4",
+        "--duration",
+        "0.3",
+        "--out",
+        str(scenario_file),
+    )
+    out = tmp_path / "run"
+    result = binform(
+        "run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet"
+    )
+    assert "in 2 component containers (auto: more than 10 agents" in result.stderr
+    scenario = load_scenario(scenario_file)
+    _, distributed = read_trajectory(out / "bag")
+    reference = run_reference(scenario)
+    for field in ("x", "xi", "u", "v_r", "signs"):
+        assert np.array_equal(getattr(distributed, field), getattr(reference, field))
+    summary = json.loads((out / "run.json").read_text())
+    assert len(summary["placement"]) == 2 and summary["startup_s"] > 0
+    assert summary["analysis_s"] > 0 and processes_of(out) == []

@@ -33,6 +33,7 @@ never lose one; the plant sim bounds how far it runs ahead of the recorder.
 from __future__ import annotations
 
 import faulthandler
+import resource
 import signal
 import struct
 import sys
@@ -487,6 +488,7 @@ def run_host(name: str, build: NodeFactory, argv: list[str] | None = None) -> in
         if host is not None:
             host.close()
         print(f"cpu_s {time.process_time():.3f}", flush=True)
+        print(f"maxrss_kb {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}", flush=True)
     return code
 
 

@@ -132,6 +132,7 @@ class Launcher:
         self.startup_s: float | None = None
         self.steps_done = 0
         self.cpu_s: dict[str, float] = {}
+        self.rss_mb: dict[str, float] = {}  # peak resident memory per process
         self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
 
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
@@ -157,6 +158,8 @@ class Launcher:
                 node.lines = (node.lines + [line.rstrip()])[-30:]
                 if line.startswith("cpu_s "):
                     self.cpu_s[node.name] = float(line.split()[1])
+                elif line.startswith("maxrss_kb "):
+                    self.rss_mb[node.name] = int(line.split()[1]) / 1024
                 elif (seconds := stall_seconds(line)) is not None:
                     self.stalls_s.setdefault(node.name, []).append(seconds)
                 elif PLANT in node.nodes:
@@ -245,6 +248,7 @@ class Launcher:
             "plant_wall_s": self.plant_wall_s,
             "steps_done": self.steps_done,
             "cpu_s": dict(sorted(self.cpu_s.items())),
+            "peak_rss_mb": dict(sorted(self.rss_mb.items())),
             "removed_shm_segments": len(self.removed_segments),
             "stalls_s": dict(sorted(self.stalls_s.items())),
         }

@@ -1,0 +1,163 @@
+"""Benchmark: speed and scale of the distributed run, every placement, in one invocation.
+
+For N = 5 (the paper's run A), 10, 20 and 50 agents (generated: random graph, p = 3,
+leader-only, seed 1) it measures the reference run, `binform run` in each placement
+(per-node up to 20 agents, single, 2 containers), recorded and not, and the no-math floor
+of the same placement (benchmarks/transport_floor.py): steps/s, the ratio to the floor,
+CPU ms per step (every process, start-up included), peak RSS per process, start-up time,
+messages per second. Prints a table and, with --json, writes every figure.
+
+    .venv/bin/python benchmarks/scale.py [--agents 5 10 20 50] [--json scale.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).parent))
+DURATION = {5: 3.0, 10: 2.0, 20: 1.5, 50: 1.0}  # simulated seconds per case
+
+
+def scenario_for(n: int, tmp: Path) -> Path:
+    path = tmp / f"n{n}.yaml"
+    if n == 5:
+        doc = yaml.safe_load((ROOT / "config/paper/a_leader_only.yaml").read_text())
+        doc["time"]["duration"] = DURATION[n]
+        path.write_text(yaml.safe_dump(doc, sort_keys=False))
+        return path
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "binform_sim.cli",
+            "scenario",
+            "generate",
+            "--agents",
+            str(n),
+            "--dim",
+            "3",
+            "--graph",
+            "random",
+            "--seed",
+            "1",
+            "--duration",
+            str(DURATION.get(n, 1.0)),
+            "--out",
+            str(path),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    return path
+
+
+def reference_rate(path: Path) -> float:
+    from binform_sim.run.reference import run_reference
+    from binform_sim.scenario import load_scenario
+
+    s = load_scenario(path)
+    started = time.perf_counter()
+    run_reference(s)
+    return s.steps / (time.perf_counter() - started)
+
+
+def binform_run(path: Path, out: Path, placement: str, record: bool) -> dict:
+    command = [
+        sys.executable,
+        "-m",
+        "binform_sim.cli",
+        "run",
+        str(path),
+        "--out",
+        str(out),
+        "--placement",
+        placement,
+        "--quiet",
+        "--overwrite",
+    ]
+    result = subprocess.run(
+        command + ([] if record else ["--no-record"]), capture_output=True, text=True, check=False
+    )
+    if result.returncode != 0:
+        return {"error": result.stderr.strip().splitlines()[-1]}
+    run = json.loads((out / "run.json").read_text())
+    steps = run["steps_done"]
+    return {
+        "steps_per_s": run["steps_per_s"],
+        "startup_s": run["startup_s"],
+        "cpu_ms_per_step": 1e3 * sum(run["cpu_s"].values()) / steps,
+        "peak_rss_mb": max(run["peak_rss_mb"].values()),
+        "processes": len(run["placement"]),
+    }
+
+
+def main() -> int:
+    from transport_floor import floor_rate
+
+    from binform_sim.run.dds_profile import write_profiles
+    from binform_sim.run.domains import claimed_domain
+    from binform_sim.run.environment import ros_environment
+    from binform_sim.run.plan import RunOptions, step_topics
+    from binform_sim.scenario import load_scenario
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--agents", type=int, nargs="+", default=[5, 10, 20, 50])
+    parser.add_argument("--json", default=None)
+    args = parser.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp_dir, claimed_domain() as domain:
+        tmp = Path(tmp_dir)
+        env = ros_environment(domain, RunOptions(out=tmp), write_profiles(tmp / "profiles.xml"))
+        print(
+            f"{'N':>3} {'placement':>9} {'recorded':>8} {'steps/s':>8} {'floor':>6} "
+            f"{'ratio':>5} {'CPU ms/step':>11} {'peak RSS MB':>11} {'start-up s':>10} "
+            f"{'msg/s':>7}   (reference steps/s)",
+            flush=True,
+        )
+        for n in args.agents:
+            path = scenario_for(n, tmp)
+            s = load_scenario(path)
+            reference = reference_rate(path)
+            per_step = len(step_topics(s))
+            placements = (["per-node"] if n <= 20 else []) + ["single", "2"]
+            for placement in placements:
+                for record in (True, False):
+                    run = binform_run(path, tmp / "run", placement, record)
+                    floor, _ = floor_rate(path, s.steps + 1, record, env, False, placement)
+                    row = {
+                        "agents": n,
+                        "placement": placement,
+                        "recorded": record,
+                        "reference_steps_per_s": reference,
+                        "floor_steps_per_s": floor,
+                        "messages_per_step": per_step,
+                        **run,
+                    }
+                    rows.append(row)
+                    if "error" in run:
+                        print(f"{n:3d} {placement:>9} {record!s:>8} error: {run['error']}")
+                        continue
+                    rate = run["steps_per_s"]
+                    print(
+                        f"{n:3d} {placement:>9} {record!s:>8} {rate:8.0f} {floor:6.0f} "
+                        f"{rate / floor:5.2f} {run['cpu_ms_per_step']:11.2f} "
+                        f"{run['peak_rss_mb']:11.0f} {run['startup_s']:10.1f} "
+                        f"{rate * per_step:7.0f}   ({reference:.0f})",
+                        flush=True,
+                    )
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
