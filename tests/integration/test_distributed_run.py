@@ -324,12 +324,12 @@ def test_a_large_team_is_grouped_by_default_and_equals_reference(tmp_path, ros_d
     result = binform(
         "run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet"
     )
-    assert "in 2 component containers (auto: more than 10 agents" in result.stderr
+    assert "in 1 component container (auto: more than 10 agents" in result.stderr
     scenario = load_scenario(scenario_file)
     _, distributed = read_trajectory(out / "bag")
     reference = run_reference(scenario)
     for field in ("x", "xi", "u", "v_r", "signs"):
         assert np.array_equal(getattr(distributed, field), getattr(reference, field))
     summary = json.loads((out / "run.json").read_text())
-    assert len(summary["placement"]) == 2 and summary["startup_s"] > 0
+    assert len(summary["placement"]) == 1 and summary["startup_s"] > 0
     assert summary["analysis_s"] > 0 and processes_of(out) == []

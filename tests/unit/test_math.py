@@ -11,7 +11,7 @@ from binform_common.discretize import ZeroOrderHold, expm
 from binform_common.exosystem import Exosystem
 from binform_common.plant_model import PlantModel
 from binform_sensor.quantizer import binary_sign, edge_signs
-from binform_sim.plant.dynamics import AgentPlant
+from binform_sim.plant.dynamics import AgentPlant, rk4_substeps, step_all
 from binform_sim.scenario import load_scenario
 from conftest import PAPER
 
@@ -148,3 +148,46 @@ def test_erratum_3_the_printed_observer_input_does_not_converge():
     correct = _observer_error_history(printed_erratum=False)
     printed = _observer_error_history(printed_erratum=True)
     assert printed[-1] > 0.5 * max(printed) and printed[-1] > 5 * correct[-1]
+
+
+def test_all_cubic_plants_at_once_agree_with_one_at_a_time():
+    """plant.dynamics.step_all: the vectorized RK4 of the cubic family against each
+    AgentPlant.step, with and without a disturbance, mixed with a linear plant."""
+    rng = np.random.default_rng(2)
+    harmonic = Exosystem(
+        phi=np.kron(np.eye(2), [[0.0, 1.5], [-1.5, 0.0]]),
+        gamma=np.kron(np.eye(2), [[0.5, 0.5]]),
+        w0=rng.uniform(-1, 1, 4),
+    )
+    plants = [
+        AgentPlant(PlantModel("cubic", a=2.0, b=3.0, c=0.7), p=2, dt=1e-2, disturbance=harmonic),
+        AgentPlant(PlantModel("linear", a=1.0, b=1.0), p=2, dt=1e-2),
+        AgentPlant(PlantModel("cubic", a=1.0, b=1.0, c=2.0), p=2, dt=1e-2),
+        AgentPlant(PlantModel("cubic", a=0.5, b=2.0, c=0.1), p=2, dt=1e-2, disturbance=harmonic),
+    ]
+    states = [pl.initial_state(rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)) for pl in plants]
+    one = list(states)
+    for _ in range(50):
+        us = [rng.uniform(-1, 1, 2) for _ in plants]
+        vs = [rng.uniform(-1, 1, 2) for _ in plants]
+        states = step_all(plants, states, us, vs)
+        one = [pl.step(st, u, v) for pl, st, u, v in zip(plants, one, us, vs)]
+    for a, b in zip(states, one):
+        for field in ("x", "xi", "w"):
+            assert np.allclose(getattr(a, field), getattr(b, field), rtol=0, atol=1e-12)
+    assert np.array_equal(states[1].x, one[1].x)  # linear plants take the very same path
+
+
+def test_rk4_substeps_from_the_accuracy_bound_match_a_fine_integration():
+    """rk4_substeps: as few substeps as rate * h <= RK4_STEP allows (one at dt = 1 ms and
+    a = 30), and the result agrees with 200 substeps per step to 1e-9 over 1 s."""
+    model = PlantModel("cubic", a=30.0, b=10.0, c=5.0)
+    coarse = AgentPlant(model, p=2, dt=1e-3)
+    fine = AgentPlant(model, p=2, dt=1e-3, substeps=200)
+    assert rk4_substeps(coarse.rate_bound(np.array([0.5, -0.2])), 1e-3) == 1
+    assert rk4_substeps(coarse.rate_bound(np.array([3.0, 0.0])), 1e-3) == 4  # 165 x 1e-3 / 0.05
+    a = b = coarse.initial_state(np.zeros(2), np.array([2.0, -1.0]))
+    for k in range(1000):
+        u, v = np.array([np.sin(k * 1e-2), 1.0]), np.array([0.3, -0.3])
+        a, b = coarse.step(a, u, v), fine.step(b, u, v)
+    assert np.allclose(a.xi, b.xi, rtol=0, atol=1e-9) and np.allclose(a.x, b.x, atol=1e-9)

@@ -34,6 +34,6 @@ def test_k_containers_deal_the_agents_and_host_every_node_once(k: int) -> None:
 
 def test_auto_groups_beyond_the_documented_team_size() -> None:
     assert containers("auto", AUTO_PER_NODE_MAX) is None
-    assert containers("auto", AUTO_PER_NODE_MAX + 1) == 2
+    assert containers("auto", AUTO_PER_NODE_MAX + 1) == 1
     with pytest.raises(ValueError, match="placement"):
         containers("0", 5)

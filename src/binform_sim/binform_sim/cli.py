@@ -173,7 +173,7 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         default="auto",
         help="processes of the run: per-node (every node its own process), single (one "
         "component container), K (K containers, the agents dealt over them), or auto "
-        "(default: per-node up to 10 agents, else 2 containers)",
+        "(default: per-node up to 10 agents, else one container)",
     )
     p.add_argument(
         "--compression",

@@ -5,11 +5,13 @@
     w^d_i' = Phi^d_i w^d_i                                    (eq. exos.d)
 
 integrated over [t_k, t_k + dt) with the commands u_i, v^r_i held. The linear family is
-advanced by the exact zero-order-hold map; the cubic family by classical RK4 substeps.
+advanced by the exact zero-order-hold map; the cubic family by classical RK4 substeps, as
+many as the accuracy bound :func:`rk4_substeps` asks for at each step.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,7 +36,7 @@ class AgentPlant:
     p: int
     dt: float
     disturbance: Exosystem | None = None  # the matched disturbance of eq. exos.d
-    substeps: int = 10
+    substeps: int | None = None  # RK4 substeps of the cubic family; None: rk4_substeps()
     _zoh: ZeroOrderHold | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
@@ -56,6 +58,12 @@ class AgentPlant:
     @property
     def _r(self) -> int:
         return 0 if self.disturbance is None else int(self.disturbance.w0.shape[0])
+
+    def rate_bound(self, xi: Array) -> float:
+        """|eigenvalue| bound of the dynamics at xi: the drift's slope a + 3 c |xi|^2 and the
+        disturbance exosystem's frequencies (a skew Phi: its largest absolute row sum)."""
+        drift = self.model.a + 3.0 * self.model.c * float(np.max(xi**2, initial=0.0))
+        return max(drift, float(np.abs(self._phi).sum(axis=1).max(initial=0.0)))
 
     def initial_state(self, x0: Array, xi0: Array) -> PlantState:
         w0 = self.disturbance.w0.copy() if self.disturbance else np.zeros(0)
@@ -79,11 +87,80 @@ class AgentPlant:
         if self._zoh is not None:
             s = self._zoh.step(s, np.concatenate([u, v_r]))
         else:
-            h = self.dt / self.substeps
-            for _ in range(self.substeps):
+            n = self.substeps or rk4_substeps(self.rate_bound(state.xi), self.dt)
+            h = self.dt / n
+            for _ in range(n):
                 k1 = self._derivative(s, u, v_r)
                 k2 = self._derivative(s + 0.5 * h * k1, u, v_r)
                 k3 = self._derivative(s + 0.5 * h * k2, u, v_r)
                 k4 = self._derivative(s + h * k3, u, v_r)
                 s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return PlantState(x=s[:p], xi=s[p : 2 * p], w=s[2 * p :])
+
+
+RK4_STEP = 0.05  # largest rate x substep: RK4's local error is about (rate h)^5 / 120 = 3e-9
+
+
+def rk4_substeps(rate: float, dt: float) -> int:
+    """The fewest RK4 substeps of dt with rate * (dt / n) <= RK4_STEP."""
+    return max(1, math.ceil(rate * dt / RK4_STEP))
+
+
+def step_all(
+    plants: list[AgentPlant], states: list[PlantState], us: list[Array], v_rs: list[Array]
+) -> list[PlantState]:
+    """Every agent's plant over one held-input sample: the linear ones by their exact maps,
+    the cubic ones together, one vectorized RK4 per group of equal disturbance size (the
+    same arithmetic as :meth:`AgentPlant.step`, elementwise, for all agents at once)."""
+    out = list(states)
+    groups: dict[tuple[int, int], list[int]] = {}
+    for i, plant in enumerate(plants):
+        if plant._zoh is not None:
+            out[i] = plant.step(states[i], us[i], v_rs[i])
+        else:
+            n = plant.substeps or rk4_substeps(plant.rate_bound(states[i].xi), plant.dt)
+            groups.setdefault((plant._r, n), []).append(i)
+    for (r, substeps), members in groups.items():
+        _rk4_group(plants, states, us, v_rs, members, r, substeps, out)
+    return out
+
+
+def _rk4_group(
+    plants: list[AgentPlant],
+    states: list[PlantState],
+    us: list[Array],
+    v_rs: list[Array],
+    members: list[int],
+    r: int,
+    substeps: int,
+    out: list[PlantState],
+) -> None:
+    first = plants[members[0]]
+    p, h = first.p, first.dt / substeps
+    a = np.array([[plants[i].model.a] for i in members])
+    c = np.array([[plants[i].model.c] for i in members])
+    g = np.array([[plants[i].model.g] for i in members])
+    gamma = np.array([plants[i]._gamma for i in members])
+    phi = np.array([plants[i]._phi for i in members])
+    u = np.array([us[i] for i in members])
+    v_r = np.array([v_rs[i] for i in members])
+    s = np.array([np.concatenate([states[i].x, states[i].xi, states[i].w]) for i in members])
+
+    def derivative(s: Array) -> Array:
+        xi, w = s[:, p : 2 * p], s[:, 2 * p :]
+        d = np.einsum("gij,gj->gi", gamma, w) if r else np.zeros_like(xi)
+        drift = -a * xi - c * xi**3  # PlantModel.f of the cubic family, row by row
+        return np.concatenate(
+            [xi + v_r, drift + g * (u + d), np.einsum("gij,gj->gi", phi, w)], axis=1
+        )
+
+    for _ in range(substeps):
+        k1 = derivative(s)
+        k2 = derivative(s + 0.5 * h * k1)
+        k3 = derivative(s + 0.5 * h * k2)
+        k4 = derivative(s + h * k3)
+        s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    for row, i in enumerate(members):
+        out[i] = PlantState(
+            x=s[row, :p].copy(), xi=s[row, p : 2 * p].copy(), w=s[row, 2 * p :].copy()
+        )

@@ -24,6 +24,7 @@ from std_msgs.msg import String, UInt64
 from binform_common import topics, wire
 from binform_common.ros.lockstep import LATCHED_QOS, Host, LockstepNode, run_node
 from binform_sim.plant.config import from_parameters
+from binform_sim.plant.dynamics import step_all
 
 PROGRESS_PERIOD_S = 0.25
 
@@ -119,10 +120,11 @@ class PlantSimNode(LockstepNode):
         """values: v^r_i and u_i of every agent; integrate over [t_k, t_k + dt)."""
         if self.k == self.steps:
             return  # the last commands are recorded, not integrated
-        for i in range(self.cfg.n):
-            v_r, u = np.array(values[2 * i]), np.array(values[2 * i + 1])
-            self.states[i] = self.plants[i].step(self.states[i], u, v_r)
-            self._last_v_r[i] = v_r
+        n = self.cfg.n
+        v_rs = [np.array(values[2 * i]) for i in range(n)]
+        us = [np.array(values[2 * i + 1]) for i in range(n)]
+        self.states = step_all(self.plants, self.states, us, v_rs)
+        self._last_v_r = v_rs
 
     def stepped(self) -> None:
         now = time.monotonic()

@@ -29,10 +29,11 @@ CLASSES = {PLANT: "PlantSimNode", SENSOR: "SensorNode", RECORDER: "RecorderNode"
 AGENT_CLASS = "AgentNode"
 CONTAINER_MODULE = "binform_common.ros.container"
 # Placement: "per-node" (every node its own process), "single" (one container), or a number
-# K of containers; "auto" is per-node up to AUTO_PER_NODE_MAX agents, else AUTO_CONTAINERS.
+# K of containers; "auto" is per-node up to AUTO_PER_NODE_MAX agents, else AUTO_CONTAINERS
+# (benchmarks/scale.py on 2 cores: one container beat two at every N, 1.5-2x recorded).
 PLACEMENTS = ("auto", "per-node", "single")
 AUTO_PER_NODE_MAX = 10
-AUTO_CONTAINERS = 2
+AUTO_CONTAINERS = 1
 
 
 @dataclass(frozen=True)

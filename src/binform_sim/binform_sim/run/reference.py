@@ -14,6 +14,7 @@ import numpy as np
 
 from binform_agent.controller import AgentController
 from binform_sensor.quantizer import edge_signs
+from binform_sim.plant.dynamics import step_all
 from binform_sim.scenario.model import Scenario
 from binform_sim.trajectory import Trajectory
 
@@ -63,7 +64,9 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
         for i, ctrl in enumerate(controllers):
             y = plants[i].model.h(plant_states[i].xi)
             agent_states[i] = ctrl.advance(agent_states[i], y, commands[i])
-            plant_states[i] = plants[i].step(plant_states[i], commands[i].u, commands[i].v_r)
+        plant_states = step_all(
+            plants, plant_states, [c.u for c in commands], [c.v_r for c in commands]
+        )
         w_v = w_v_step @ w_v
         if progress is not None and k % report_every == 0:
             progress(k, steps)
