@@ -64,11 +64,15 @@ def bag_counts(bag: Path) -> dict[str, int]:
 
 
 def check_run_equals_reference(
-    name: str, tmp_path: Path, ros_domain: int, *options: str
+    name: str, tmp_path: Path, ros_domain: int, *options: str, cubic: bool = False
 ) -> dict[str, list[str]]:
     """A 0.8 s distributed run of paper run ``name``: its bag holds every step of every
     topic and equals the reference run; nothing is left behind. Returns its placement."""
     scenario_file = shortened(name, tmp_path, duration=0.8)
+    if cubic:  # the cubic family (RK4) instead of the linear one (exact map)
+        doc = yaml.safe_load(scenario_file.read_text())
+        doc["plant"] = {**doc["plant"], "model": "cubic", "c": 5}
+        scenario_file.write_text(yaml.safe_dump(doc))
     out = tmp_path / "run"
     before = shm_files()
     binform(
@@ -113,11 +117,15 @@ def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_
     assert all(hosted == [process] for process, hosted in placement.items())  # per node
 
 
-@pytest.mark.parametrize(("placement", "processes"), [("single", 1), ("2", 2)])
-def test_grouped_runs_equal_reference(placement, processes, tmp_path, ros_domain):
-    """Nodes hosted together in component containers: the same run, bit for bit."""
+@pytest.mark.parametrize(
+    ("placement", "processes", "cubic"),
+    [("single", 1, False), ("2", 2, False), ("single", 1, True)],
+)
+def test_grouped_runs_equal_reference(placement, processes, cubic, tmp_path, ros_domain):
+    """Nodes hosted together in component containers: the same run, bit for bit (with the
+    paper's linear plants and with cubic ones)."""
     placed = check_run_equals_reference(
-        "d_sec5_observer", tmp_path, ros_domain, "--placement", placement
+        "d_sec5_observer", tmp_path, ros_domain, "--placement", placement, cubic=cubic
     )
     assert len(placed) == processes and all(p.startswith("container_") for p in placed)
     assert sorted(n for hosted in placed.values() for n in hosted) == sorted(
