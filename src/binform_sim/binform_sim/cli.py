@@ -168,6 +168,21 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
     )
     p.add_argument("--no-record", action="store_true", help="run without the recorder")
     p.add_argument(
+        "--prefix",
+        action="append",
+        metavar="PROCESS=COMMAND",
+        help="start a process (a node's name, or container_K) with COMMAND in front, like a "
+        "ROS 2 launch prefix: e.g. agent_2='ip netns exec host_2' or "
+        "plant_sim='gdb -ex run --args'; repeatable",
+    )
+    p.add_argument(
+        "--static-peers",
+        default="",
+        metavar="IP;IP...",
+        help="ROS_STATIC_PEERS of every node: discover these hosts by unicast (where "
+        "multicast is absent; with --subnet)",
+    )
+    p.add_argument(
         "--placement",
         type=placement,
         default="auto",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import shutil
 import sys
 import time
@@ -22,8 +23,9 @@ from binform_sim.commands.scenario_input import (
 )
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.launcher import Launcher
-from binform_sim.run.plan import AUTO_PER_NODE_MAX, RunOptions
+from binform_sim.run.plan import AUTO_PER_NODE_MAX, RunOptions, node_names, processes
 from binform_sim.run.progress import Progress
+from binform_sim.scenario import Scenario
 
 
 def placement_text(placement: dict[str, list[str]], asked: str) -> str:
@@ -41,9 +43,32 @@ def placement_text(placement: dict[str, list[str]], asked: str) -> str:
     return f"placement: {nodes} nodes in {count} component container{'s' if count > 1 else ''}{why}"
 
 
-def cmd_run(args: argparse.Namespace) -> int:
+def prefixes_of(args: argparse.Namespace, scenario: Scenario) -> dict[str, list[str]]:
+    """--prefix NAME=COMMAND, checked against the run's processes (ValueError otherwise)."""
+    placed = processes(node_names(scenario, not args.no_record), args.placement, scenario.n)
+    prefixes: dict[str, list[str]] = {}
+    for item in args.prefix or []:
+        name, sep, command = item.partition("=")
+        if not sep or not command.strip():
+            raise ValueError(
+                f"--prefix {item!r}: give PROCESS=COMMAND, e.g. agent_2='ip netns exec host_2'"
+            )
+        if name not in placed:
+            raise ValueError(
+                f"--prefix {item!r}: this run has no process {name!r} (its "
+                f"processes: {', '.join(placed)})"
+            )
+        prefixes[name] = shlex.split(command)
+    return prefixes
 
+
+def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_or_exit(args.scenario)
+    try:
+        prefixes = prefixes_of(args, scenario)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
     out = Path(args.out)
     bag = out / "bag"
     if bag.exists():
@@ -65,6 +90,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         compression=args.compression,
         placement=args.placement,
+        prefixes=prefixes,
+        static_peers=args.static_peers,
     )
     print(describe(scenario), file=sys.stderr)
     try:

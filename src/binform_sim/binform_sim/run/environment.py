@@ -24,4 +24,6 @@ def ros_environment(domain: int, options: RunOptions, profiles: Path) -> dict[st
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST" if options.localhost_only else "SUBNET"
     if options.transport == "udp":
         env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
+    if options.static_peers:
+        env["ROS_STATIC_PEERS"] = options.static_peers
     return env

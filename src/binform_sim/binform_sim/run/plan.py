@@ -8,7 +8,7 @@ list and the scenario text that it writes into the bag.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from binform_agent.parameters import to_parameters as agent_parameters
@@ -49,6 +49,10 @@ class RunOptions:
     # shared memory under localhost-only discovery); shm: Fast DDS's default
     quiet: bool = False
     placement: str = "auto"  # see PLACEMENTS; or a number of containers
+    # A command to start a process with, by process name (node or container_k), like the
+    # prefix of a ROS 2 launch Node: e.g. ["ip", "netns", "exec", "host_2"], or a debugger.
+    prefixes: dict[str, list[str]] = field(default_factory=dict)
+    static_peers: str = ""  # ROS_STATIC_PEERS: discovery by unicast where multicast is absent
     compression: str = "zstd"  # MCAP chunk compression of the bag: zstd, lz4 or none
 
 
@@ -66,6 +70,12 @@ def step_topics(s: Scenario) -> list[tuple[str, str]]:
             out.append((topics.controller_state(i), topics.ARRAY_TYPE))
     out += [(topics.edge_sign(k), topics.VECTOR_TYPE) for k in range(1, s.m + 1)]
     return out
+
+
+def node_names(s: Scenario, record: bool) -> list[str]:
+    """Every node of a run: the agents, the coarse sensor, the plant sim, the recorder."""
+    agents = [topics.node_name("agent", i) for i in range(1, s.n + 1)]
+    return [*agents, SENSOR, PLANT, *([RECORDER] if record else [])]
 
 
 def bag_topics(s: Scenario) -> list[tuple[str, str]]:
