@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -24,6 +23,9 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).parent))
+from harness import binform_run  # noqa: E402
+
 PAPER = {
     "a": "a_leader_only",
     "b": "b_case1_constant_disturbance",
@@ -44,24 +46,7 @@ def shortened(name: str, duration: float, tmp: Path) -> Path:
 def one_run(scenario: Path, out: Path, kind: str) -> dict[str, float]:
     from binform_sim.bag.reader import read_trajectory
 
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "binform_sim.cli",
-            "run",
-            str(scenario),
-            "--out",
-            str(out),
-            "--compression",
-            kind,
-            "--quiet",
-            "--overwrite",
-        ],
-        check=True,
-        capture_output=True,
-    )
-    info = json.loads((out / "run.json").read_text())
+    info = binform_run(scenario, out, "--compression", kind)
     steps = info["steps"] + 1
     (mcap,) = (out / "bag").glob("*.mcap")
     started = time.perf_counter()

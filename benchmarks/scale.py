@@ -17,13 +17,14 @@ import json
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
+from harness import binform_run, reference_rate  # noqa: E402
+
 DURATION = {5: 3.0, 10: 2.0, 20: 1.5, 50: 1.0}  # simulated seconds per case
 
 
@@ -60,36 +61,11 @@ def scenario_for(n: int, tmp: Path) -> Path:
     return path
 
 
-def reference_rate(path: Path) -> float:
-    from binform_sim.run.reference import run_reference
-    from binform_sim.scenario import load_scenario
-
-    s = load_scenario(path)
-    started = time.perf_counter()
-    run_reference(s)
-    return s.steps / (time.perf_counter() - started)
-
-
-def binform_run(path: Path, out: Path, placement: str, record: bool) -> dict:
-    command = [
-        sys.executable,
-        "-m",
-        "binform_sim.cli",
-        "run",
-        str(path),
-        "--out",
-        str(out),
-        "--placement",
-        placement,
-        "--quiet",
-        "--overwrite",
-    ]
-    result = subprocess.run(
-        command + ([] if record else ["--no-record"]), capture_output=True, text=True, check=False
-    )
-    if result.returncode != 0:
-        return {"error": result.stderr.strip().splitlines()[-1]}
-    run = json.loads((out / "run.json").read_text())
+def run_case(path: Path, out: Path, placement: str, record: bool) -> dict:
+    try:
+        run = binform_run(path, out, "--placement", placement, *([] if record else ["--no-record"]))
+    except RuntimeError as exc:
+        return {"error": str(exc).splitlines()[-1]}
     steps = run["steps_done"]
     return {
         "steps_per_s": run["steps_per_s"],
@@ -131,7 +107,7 @@ def main() -> int:
             placements = (["per-node"] if n <= 20 else []) + ["single", "2"]
             for placement in placements:
                 for record in (True, False):
-                    run = binform_run(path, tmp / "run", placement, record)
+                    run = run_case(path, tmp / "run", placement, record)
                     floor, _ = floor_rate(path, s.steps + 1, record, env, False, placement)
                     row = {
                         "agents": n,

@@ -17,7 +17,6 @@ binform's nodes can beat on this machine.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -28,6 +27,8 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).parent))
+from harness import binform_run  # noqa: E402
 
 
 # -- one process of the pattern ----------------------------------------------------------
@@ -248,25 +249,9 @@ def binform_rate(
     scenario: Path, out: Path, record: bool, domain: int, per_process: bool
 ) -> tuple[float, float]:
     """(steps/s, CPU ms per step summed over the nodes) of `binform run`."""
-    command = [
-        sys.executable,
-        "-m",
-        "binform_sim.cli",
-        "run",
-        str(scenario),
-        "--out",
-        str(out),
-        "--quiet",
-        "--overwrite",
-        "--domain-id",
-        str(domain),
-    ]
-    result = subprocess.run(
-        command + ([] if record else ["--no-record"]), capture_output=True, text=True, check=False
+    run = binform_run(
+        scenario, out, "--domain-id", str(domain), *([] if record else ["--no-record"])
     )
-    if result.returncode != 0:
-        raise RuntimeError(f"binform run exited {result.returncode}:\n{result.stderr}")
-    run = json.loads((out / "run.json").read_text())
     if per_process:
         print_cpu("binform run", run["cpu_s"], run["steps_done"])
     return run["steps_per_s"], 1e3 * sum(run["cpu_s"].values()) / run["steps_done"]
