@@ -50,9 +50,12 @@ def positive(text: str) -> float:
 
 def placement(text: str) -> str:
     """argparse type: auto, per-node, single or a number of containers >= 1."""
-    if text in ("auto", "per-node", "single") or (text.isdigit() and int(text) >= 1):
+    base = text.removesuffix("+r")
+    if base in ("auto", "per-node", "single") or (base.isdigit() and int(base) >= 1):
         return text
-    raise argparse.ArgumentTypeError(f"{text!r}: use auto, per-node, single or a number >= 1")
+    raise argparse.ArgumentTypeError(
+        f"{text!r}: use auto, per-node, single or a number >= 1 (+r: the recorder alone)"
+    )
 
 
 def _parents() -> dict[str, argparse.ArgumentParser]:

@@ -95,6 +95,7 @@ def class_of(node: str) -> str:
 
 def containers(placement: str, agents: int) -> int | None:
     """How many containers a placement asks for (None: every node its own process)."""
+    placement = placement.removesuffix("+r")
     if placement == "auto":
         return None if agents <= AUTO_PER_NODE_MAX else AUTO_CONTAINERS
     if placement == "per-node":
@@ -111,10 +112,14 @@ def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[s
 
     With K containers the agents are dealt round-robin over them; the plant sim and the
     coarse sensor share the first, the recorder joins the last (with K = 1 everything is in
-    one process: messages between its nodes never cross a process boundary)."""
+    one process: messages between its nodes never cross a process boundary), or, with a
+    "+r" suffix (e.g. "1+r"), runs alone in a process of its own, out of the loop's way."""
     count = containers(placement, agents)
     if count is None:
         return {node: [node] for node in sorted(nodes, key=lambda n: n == PLANT)}
+    if placement.endswith("+r") and RECORDER in nodes:
+        loop = processes([n for n in nodes if n != RECORDER], placement[:-2], agents)
+        return {RECORDER: [RECORDER], **loop}
     groups: list[list[str]] = [[] for _ in range(max(1, min(count, agents)))]
     agent_names = [n for n in nodes if n not in (PLANT, SENSOR, RECORDER)]
     for i, name in enumerate(agent_names):

@@ -41,6 +41,7 @@ from rclpy.validate_node_name import validate_node_name
 from binform_common.ros.message_types import message_class
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint whose node is not known yet
 DEFAULT_TIMEOUT_S = 10.0
 DEFAULT_SETTLE_S = 2.0
 POLL_S = 0.1
@@ -208,7 +209,9 @@ def tool_only_topics(node: Node) -> set[str]:
         t
         for t in candidates
         if all(
-            (e.node_name, e.node_namespace) in tools
+            # a tool's, or one discovery has not named yet ("_NODE_NAME_UNKNOWN_": another
+            # tool starting up at the same time, as in test_nothing_to_inspect)
+            (e.node_name, e.node_namespace) in tools or e.node_name == UNKNOWN_NODE
             for e in [
                 *node.get_publishers_info_by_topic(t),
                 *node.get_subscriptions_info_by_topic(t),
