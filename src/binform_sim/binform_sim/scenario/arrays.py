@@ -21,6 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+MAX_EXPRESSION = 200  # characters of one arithmetic string ("-2 - sqrt(3)")
+MAX_ELEMENTS = 10_000_000  # entries of any one matrix (80 MB); N = 1000 needs ~10^6 at most
 
 _BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
     ast.Add: operator.add,
@@ -73,10 +75,17 @@ def scalar(value: Any) -> float:
     if isinstance(value, (int, float)):
         result = float(value)
     elif isinstance(value, str):
+        if len(value) > MAX_EXPRESSION:
+            raise ValueError(
+                f"an expression of {len(value)} characters is longer than the "
+                f"limit of {MAX_EXPRESSION}"
+            )
         try:
             result = _evaluate(ast.parse(value, mode="eval").body)
         except SyntaxError as exc:
             raise ValueError(f"cannot read {value!r} as a number") from exc
+        except (RecursionError, MemoryError) as exc:
+            raise ValueError(f"{value[:40]!r}... nests too deeply to read") from exc
         except (ValueError, ZeroDivisionError, OverflowError) as exc:
             raise ValueError(f"cannot read {value!r} as a number: {exc}") from exc
     else:
@@ -107,22 +116,29 @@ def _constructor(value: dict[str, Any]) -> Array:
         raise ValueError(f"a matrix constructor has exactly one key, got {sorted(value)}")
     ((name, arg),) = value.items()
     if name == "eye":
-        return np.eye(_count(arg))
+        n = _count(arg)
+        _allocation(n, n)
+        return np.eye(n)
     if name == "zeros":
         shape = [_count(a) for a in arg] if isinstance(arg, list) else [_count(arg)] * 2
-        return np.zeros(tuple(shape))
+        return np.zeros(_allocation(*shape))
     if name == "diag":
-        return np.diag(array(arg))
+        entries = array(arg)
+        _allocation(entries.size, entries.size)
+        return np.diag(entries)
     if name == "transpose":
         return array(arg).T
     if name in ("kron", "block_diag", "scale") and not isinstance(arg, list):
         raise ValueError(f"{name} takes a list")
     if name == "kron":
         first, second = (np.atleast_2d(array(a)) for a in _pair(arg, name))
+        _allocation(first.shape[0] * second.shape[0], first.shape[1] * second.shape[1])
         return np.asarray(np.kron(first, second), dtype=float)
     if name == "block_diag":
         blocks = [np.atleast_2d(array(a)) for a in arg]
-        out = np.zeros((sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)))
+        out = np.zeros(
+            _allocation(sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks))
+        )
         r = c = 0
         for block in blocks:
             out[r : r + block.shape[0], c : c + block.shape[1]] = block
@@ -148,6 +164,17 @@ def _count(value: Any) -> int:
     if number != int(number) or number < 0:
         raise ValueError(f"expected a non-negative whole number, got {value!r}")
     return int(number)
+
+
+def _allocation(*shape: int) -> tuple[int, ...]:
+    """``shape``, unless an array of it would hold more than MAX_ELEMENTS numbers (checked
+    before anything is allocated)."""
+    if math.prod(shape) > MAX_ELEMENTS:
+        raise ValueError(
+            f"a {'x'.join(map(str, shape))} matrix has more than the limit of "
+            f"{MAX_ELEMENTS} entries"
+        )
+    return shape
 
 
 def matrix(value: Any, rows: int, cols: int) -> Array:

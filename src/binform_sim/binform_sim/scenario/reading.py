@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
-import yaml
 
 from binform_agent.rejection import VARIANTS
 from binform_common.discretize import Array
@@ -23,9 +22,11 @@ from binform_common.stamps import step_ns
 from binform_sim.scenario import arrays
 from binform_sim.scenario.graph import Edge, edges_from_incidence, formation_from_offsets
 from binform_sim.scenario.model import AgentDisturbance, Problem, Scenario, ScenarioError
+from binform_sim.scenario.text import parse_yaml, read_text
 from binform_sim.scenario.validation import validate
 
 T = TypeVar("T")
+MAX_STEPS = 10**8  # about 3 hours of the reference run of the paper's scenario
 C = TypeVar("C", bound=str)
 
 
@@ -125,7 +126,7 @@ def _agent_overrides(
         return {}
     result = {}
     for key, override in raw.items():
-        if not isinstance(key, int) or not 1 <= key <= n:
+        if type(key) is not int or not 1 <= key <= n:  # a bool is not an agent number
             r.problem(
                 f"{where}.per_agent.{key}",
                 f"names no agent (agents are 1..{n}).",
@@ -231,6 +232,13 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
                 f"is not a whole number of steps of dt={dt} ({steps:.6g} steps).",
                 "make duration a multiple of dt",
             )
+        elif steps > MAX_STEPS:
+            r.problem(
+                "time.duration",
+                f"is {steps:.3g} steps of dt={dt}, more than the limit of {MAX_STEPS:.0e} "
+                "(the reference run makes about 10^4 steps/s, a distributed run 10^2-10^3).",
+                "shorten the run or raise dt",
+            )
     checks = r.section(top.get("validation"), "validation", {"require_guarantee"})
     require = checks.get("require_guarantee", True)
     if not isinstance(require, bool):
@@ -311,9 +319,7 @@ def _read_edges(r: _Reader, graph: dict[str, Any], n: int) -> list[Edge]:
     edges: list[Edge] = []
     for k, pair in enumerate(raw, start=1):
         where = f"graph.edges[{k}]"
-        if not (
-            isinstance(pair, list) and len(pair) == 2 and all(isinstance(a, int) for a in pair)
-        ):
+        if not (isinstance(pair, list) and len(pair) == 2 and all(type(a) is int for a in pair)):
             r.problem(where, f"must be [head, tail], got {pair!r}.")
             continue
         head, tail = pair
@@ -471,18 +477,10 @@ def _read_disturbances(r: _Reader, doc: Any, n: int, p: int) -> tuple[AgentDistu
 def load_scenario(path: str | Path) -> Scenario:
     """Read, parse and validate a scenario file; raises ScenarioError naming every problem."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(
-            str(path), [Problem("file", "does not exist.", "pass the path of a scenario YAML file")]
-        )
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "file"
-        reason = getattr(exc, "problem", None) or str(exc)
-        raise ScenarioError(
-            str(path),
-            [Problem(where, f"is not valid YAML: {reason}.", "fix the YAML syntax there")],
-        ) from exc
+    text, problems = read_text(path)
+    if text is None:
+        raise ScenarioError(str(path), problems)
+    doc, problems = parse_yaml(text)
+    if problems:
+        raise ScenarioError(str(path), problems)
     return parse_scenario(doc, str(path))

@@ -1,0 +1,110 @@
+"""A scenario file's text into a YAML document, within bounds a scenario never needs to pass.
+
+Checked before anything is built, so that no file can cost more than a moment and a few MB:
+its size, that it is UTF-8 text, YAML without aliases (an alias bomb expands exponentially;
+scenario files repeat values with matrix constructors instead), nesting depth and node count
+(measured on the parser's events, which never recurse). Each failure is a
+:class:`~binform_sim.scenario.model.Problem` naming the limit and the fix.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from binform_sim.scenario.model import Problem
+
+MAX_FILE_BYTES = 4 * 2**20  # a 1000-agent scenario in 3-D with 20,000 edges is ~0.5 MB
+MAX_DEPTH = 32  # the deepest scenario nests about 8 levels (constructors inside sections)
+MAX_NODES = 2_000_000  # YAML scalars, sequences and mappings in the file
+
+Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def read_text(path: Path) -> tuple[str | None, list[Problem]]:
+    """The file's text, or the problems that keep it from being read as a scenario."""
+    if path.is_dir():
+        return None, [Problem("file", "is a directory.", "pass the path of a scenario YAML file")]
+    if not path.is_file():
+        return None, [Problem("file", "does not exist.", "pass the path of a scenario YAML file")]
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        return None, [
+            Problem(
+                "file",
+                f"is {size} bytes, more than the limit of "
+                f"{MAX_FILE_BYTES} ({MAX_FILE_BYTES // 2**20} MiB).",
+                "give positions and matrices compactly (formation.positions, "
+                "constructors such as {eye: n}) or generate the scenario with "
+                "`binform scenario generate`",
+            )
+        ]
+    data = path.read_bytes()
+    if b"\0" in data:
+        return None, [
+            Problem(
+                "file",
+                "is binary (it holds NUL bytes), not YAML text.",
+                "pass the scenario's .yaml file",
+            )
+        ]
+    try:
+        return data.decode("utf-8"), []
+    except UnicodeDecodeError as exc:
+        return None, [
+            Problem(
+                "file",
+                f"is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}).",
+                "save the file as UTF-8",
+            )
+        ]
+
+
+def _where(mark: Any) -> str:
+    return f"line {mark.line + 1}, column {mark.column + 1}" if mark else "file"
+
+
+def parse_yaml(text: str) -> tuple[Any, list[Problem]]:
+    """The YAML document, or the problems (syntax, aliases, depth, size) that refuse it."""
+    depth = nodes = 0
+    try:
+        for event in yaml.parse(text, Loader=Loader):
+            if isinstance(event, yaml.AliasEvent):
+                return None, [
+                    Problem(
+                        _where(event.start_mark),
+                        "uses a YAML alias (*name).",
+                        "write the value out, or use a matrix constructor",
+                    )
+                ]
+            if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+                depth += 1
+                if depth > MAX_DEPTH:
+                    return None, [
+                        Problem(
+                            _where(event.start_mark),
+                            f"nests deeper than {MAX_DEPTH} levels.",
+                            "flatten the structure",
+                        )
+                    ]
+            elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+                depth -= 1
+            if isinstance(event, yaml.NodeEvent):
+                nodes += 1
+                if nodes > MAX_NODES:
+                    return None, [
+                        Problem(
+                            "file",
+                            f"holds more than {MAX_NODES} YAML values.",
+                            "use matrix constructors and formation.positions",
+                        )
+                    ]
+        return yaml.load(text, Loader=Loader), []
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        reason = getattr(exc, "problem", None) or str(exc)
+        return None, [
+            Problem(_where(mark), f"is not valid YAML: {reason}.", "fix the YAML syntax there")
+        ]

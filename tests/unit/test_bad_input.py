@@ -1,0 +1,87 @@
+"""Scenario files that must be refused quickly, with the field and the fix, and nothing else:
+no traceback, no memory blow-up."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from binform_sim.scenario import ScenarioError, load_scenario
+from conftest import PAPER
+
+GOOD = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
+
+
+def refused(path: Path, *words: str) -> str:
+    started = time.monotonic()
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path)
+    assert time.monotonic() - started < 5.0
+    text = str(caught.value)
+    for word in words:
+        assert word in text, text
+    return text
+
+
+def write(tmp_path: Path, data: bytes | str) -> Path:
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(data if isinstance(data, bytes) else data.encode())
+    return path
+
+
+def with_change(tmp_path: Path, **changes: object) -> Path:
+    doc = yaml.safe_load(yaml.safe_dump(GOOD))
+    for dotted, value in changes.items():
+        node = doc
+        *parents, leaf = dotted.split("__")
+        for part in parents:
+            node = node[part]
+        node[leaf] = value
+    return write(tmp_path, yaml.safe_dump(doc))
+
+
+@pytest.mark.parametrize(
+    ("data", "words"),
+    [
+        (bytes(range(256)) * 4, ("binary",)),
+        ("name: x\n".encode("utf-16"), ("binary",)),  # UTF-16 holds NUL bytes
+        (b"name: \xff\xfe caf\xe9\n", ("not UTF-8", "save the file as UTF-8")),
+        ("a: &x [1, 2]\nb: *x\n", ("alias",)),
+        ("x: " + "[" * 5000 + "]" * 5000 + "\n", ("nest",)),
+        ("x:\n" + "".join("  " * k + "- \n" for k in range(40)), ("nests deeper",)),
+        ("x: [1, 2\n", ("not valid YAML",)),
+    ],
+)
+def test_unreadable_files_are_refused(tmp_path: Path, data: bytes | str, words: tuple) -> None:
+    refused(write(tmp_path, data), *words)
+
+
+def test_an_alias_bomb_is_refused_at_once(tmp_path: Path) -> None:
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x]"]
+    lines += [f"a{k}: &a{k} [*a{k - 1}] " for k in range(1, 12)]
+    refused(write(tmp_path, "\n".join(lines) + "\nname: *a11\n"), "alias")
+
+
+def test_a_directory_and_a_huge_file(tmp_path: Path) -> None:
+    refused(tmp_path, "is a directory")
+    big = tmp_path / "big.yaml"
+    big.write_bytes(b"# " + b"x" * (5 * 2**20) + b"\n")
+    refused(big, "more than the limit", "binform scenario generate")
+
+
+@pytest.mark.parametrize(
+    ("changes", "words"),
+    [
+        ({"initial__x": "-" * 200_000 + "1"}, ("initial.x", "limit")),
+        ({"reference_velocity__Phi": {"zeros": [200000, 200000]}}, ("Phi", "limit")),
+        ({"reference_velocity__Phi": {"eye": 1000000}}, ("Phi", "limit")),
+        ({"reference_velocity__Phi": {"kron": [{"eye": 3000}, {"eye": 3000}]}}, ("limit",)),
+        ({"time__duration": 1e9}, ("time.duration", "limit")),
+        ({"graph__edges": [[2, True], [3, 2]]}, ("graph.edges[1]", "[head, tail]")),
+    ],
+)
+def test_values_beyond_the_bounds_are_refused(tmp_path: Path, changes: dict, words: tuple) -> None:
+    refused(with_change(tmp_path, **changes), *words)
