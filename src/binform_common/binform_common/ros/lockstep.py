@@ -240,7 +240,10 @@ class Host:
         ACK_AFTER_STOP_S after a stop signal, and checked in short slices so that a signal
         still ends it."""
         for node in self.nodes:
-            node.end()
+            try:
+                node.end()
+            except RunError as exc:  # another hosted node's callback failing during a drain
+                self.log.error(f"while {node.name} finished: {exc}")
         budget = (
             ACK_AFTER_STOP_S
             if self.stopping
