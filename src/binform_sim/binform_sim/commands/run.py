@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shlex
 import shutil
+import signal
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from binform_sim.analysis.report import analyze_run
 from binform_sim.bag.info import incomplete_topics
@@ -62,6 +65,64 @@ def prefixes_of(args: argparse.Namespace, scenario: Scenario) -> dict[str, list[
     return prefixes
 
 
+RUN_FILES = (
+    "bag",
+    "params",
+    "logs",
+    "figures",
+    "run.json",
+    "metrics.json",
+    "report.md",
+    "scenario.yaml",
+    "trajectory.npz",
+)  # what a run writes into its --out
+
+
+def out_problem(out: Path, overwrite: bool) -> str | None:
+    """Why ``out`` cannot take this run's files (checked before anything is written)."""
+    if out.exists() and not out.is_dir():
+        return f"--out {out} is a file, not a directory; choose a directory"
+    held = sorted(name for name in RUN_FILES if (out / name).exists())
+    if held and not overwrite:
+        return (
+            f"--out {out} already holds a run ({', '.join(held)}); choose another --out "
+            f"or pass --overwrite to replace it"
+        )
+    existing = out
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+        return f"--out {out}: cannot write in {existing} (read-only or not permitted)"
+    return None
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """``text`` into ``path`` whole or not at all (a temporary file, then a rename)."""
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(text)
+    os.replace(temporary, path)
+
+
+def save_summary(out: Path, summary: dict[str, Any]) -> bool:
+    """DIR/run.json, whole or not at all; False (and one line) if it cannot be written."""
+    try:
+        write_atomically(out / "run.json", json.dumps(summary, indent=2) + "\n")
+    except OSError as exc:
+        print(f"error: cannot write {out / 'run.json'}: {exc.strerror}", file=sys.stderr)
+        return False
+    return True
+
+
+def exit_text(code: int | None) -> str:
+    """How a process ended: 'exit 3', or 'killed by SIGKILL' for a signal."""
+    if code is not None and code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit {code}"
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_or_exit(args.scenario)
     try:
@@ -70,15 +131,26 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     out = Path(args.out)
+    problem = out_problem(out, args.overwrite)
+    if problem is None and args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        problem = f"--domain-id {args.domain_id} is outside 0..232"
+    if problem is not None:
+        print(f"error: {problem}", file=sys.stderr)
+        return EXIT_INVALID
+    try:
+        for name in RUN_FILES:  # --overwrite: the earlier run's files, nothing else
+            old = out / name
+            if old.is_dir():
+                shutil.rmtree(old)
+            elif old.exists():
+                old.unlink()
+        out.mkdir(parents=True, exist_ok=True)
+        text = Path(args.scenario).read_text()
+        (out / "scenario.yaml").write_text(text)
+    except OSError as exc:
+        print(f"error: cannot write {exc.filename or out}: {exc.strerror}", file=sys.stderr)
+        return EXIT_FAILED
     bag = out / "bag"
-    if bag.exists():
-        if not args.overwrite:
-            print(f"error: {bag} exists; choose another --out or pass --overwrite", file=sys.stderr)
-            return EXIT_INVALID
-        shutil.rmtree(bag)
-    out.mkdir(parents=True, exist_ok=True)
-    text = Path(args.scenario).read_text()
-    (out / "scenario.yaml").write_text(text)
     options = RunOptions(
         out=out,
         record=not args.no_record,
@@ -117,12 +189,13 @@ def cmd_run(args: argparse.Namespace) -> int:
             "steps_per_s": steps / plant_wall if plant_wall else None,
         }
     )
-    (out / "run.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if not save_summary(out, summary):
+        return EXIT_FAILED
     if summary["failed"]:
         for name in summary["failed"]:
             tail = "\n    ".join(launcher.tail(name)[-8:])
             print(
-                f"error: {launcher.label(name)} failed (exit {summary['exit_codes'][name]}); "
+                f"error: {launcher.label(name)} failed ({exit_text(summary['exit_codes'][name])}); "
                 f"last lines of {out}/logs/{name}.log:\n    {tail}",
                 file=sys.stderr,
             )
@@ -159,7 +232,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     metrics = analyze_run(out, args.tolerance, run_info=summary)
     summary["analysis_s"] = time.monotonic() - started
-    (out / "run.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if not save_summary(out, summary):
+        return EXIT_FAILED
     fe = metrics["formation_error"]
     print(
         f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "

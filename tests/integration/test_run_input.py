@@ -1,0 +1,79 @@
+"""`binform run` refuses what it cannot do before it writes or starts anything: an --out that
+holds a run, is a file, or cannot be written; a --domain-id out of range; a --prefix naming
+no process. And how a failure reads: signals by name."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from binform_sim.commands.run import exit_text
+from support import binform, processes_of, shortened
+
+pytestmark = pytest.mark.integration
+
+
+def run(scenario: Path, out: Path, *options: str):
+    return binform(
+        "run", str(scenario), "--out", str(out), "--quiet", *options, check=False, timeout=120
+    )
+
+
+def test_out_rules_and_early_refusals(tmp_path: Path) -> None:
+    scenario = shortened("a_leader_only", tmp_path, 0.1)
+    earlier = tmp_path / "earlier"
+    earlier.mkdir()
+    (earlier / "metrics.json").write_text("{}")  # an earlier run's file, no bag
+    (earlier / "notes.txt").write_text("mine")
+    result = run(scenario, earlier)
+    assert result.returncode == 2 and "already holds a run (metrics.json)" in result.stderr
+    assert sorted(p.name for p in earlier.iterdir()) == ["metrics.json", "notes.txt"]
+
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    result = run(scenario, a_file)
+    assert result.returncode == 2 and "is a file, not a directory" in result.stderr
+
+    # refused before writing (2), or, where the mode bits do not bind (root), on the first
+    # write (1): one line either way, no traceback
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    for where in (Path("/proc/binform_test_out"), locked / "out"):
+        result = run(scenario, where)
+        if result.returncode == 0:
+            assert os.geteuid() == 0 and where.parent == locked  # root writes there
+            continue
+        assert result.returncode in (1, 2) and "cannot write" in result.stderr, result.stderr
+        assert "Traceback" not in result.stderr and len(result.stderr.splitlines()) == 1
+
+    fresh = tmp_path / "fresh"
+    for option, words in (
+        (["--domain-id", "999"], "outside 0..232"),
+        (["--prefix", "agent_9=true"], "no process 'agent_9'"),
+        (["--prefix", "agent_1"], "PROCESS=COMMAND"),
+    ):
+        result = run(scenario, fresh, *option)
+        assert result.returncode == 2 and words in result.stderr, result.stderr
+        assert not fresh.exists()  # refused before the first byte was written
+    assert processes_of(fresh) == []
+
+
+def test_overwrite_replaces_the_earlier_run_and_keeps_other_files(tmp_path: Path) -> None:
+    scenario = shortened("a_leader_only", tmp_path, 0.1)
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "report.md").write_text("stale")
+    (out / "notes.txt").write_text("mine")
+    result = run(scenario, out, "--overwrite")
+    assert result.returncode == 0, result.stderr
+    assert (out / "notes.txt").read_text() == "mine"
+    assert (out / "report.md").read_text() != "stale" and (out / "bag").is_dir()
+    assert not any(p.name.startswith(".run.json") for p in out.iterdir())  # atomic write
+
+
+def test_signal_deaths_are_named() -> None:
+    assert exit_text(-9) == "killed by SIGKILL" and exit_text(-11) == "killed by SIGSEGV"
+    assert exit_text(3) == "exit 3" and exit_text(None) == "exit None"
