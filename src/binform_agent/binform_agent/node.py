@@ -18,6 +18,7 @@ from std_msgs.msg import Float64MultiArray
 from binform_agent.controller import AgentController
 from binform_agent.parameters import from_parameters
 from binform_common import topics, wire
+from binform_common.inputs import finite_problem, signs_problem
 from binform_common.ros.lockstep import Host, LockstepNode, run_node
 
 
@@ -51,8 +52,8 @@ class AgentNode(LockstepNode):
             return sec, nanosec, values[:p]
 
         for edge in cfg.edges:
-            self.step_input(Vector3Stamped, topics.edge_sign(edge), decode)
-        self.step_input(Vector3Stamped, topics.velocity_error(i), decode)
+            self.step_input(Vector3Stamped, topics.edge_sign(edge), decode, signs_problem)
+        self.step_input(Vector3Stamped, topics.velocity_error(i), decode, finite_problem)
         self.follow_sim_clock()
 
     def on_step(self, values: list[Any]) -> None:

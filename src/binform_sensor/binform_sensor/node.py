@@ -16,6 +16,7 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 
 from binform_common import topics, wire
+from binform_common.inputs import finite_problem
 from binform_common.ros.lockstep import Host, LockstepNode, run_node
 from binform_sensor.parameters import from_parameters
 from binform_sensor.quantizer import edge_signs
@@ -42,7 +43,7 @@ class SensorNode(LockstepNode):
                 sec, nanosec, position = odom.decode_position(data)
                 return sec, nanosec, position[:p]
 
-            self.step_input(Odometry, topics.odom(i), decode)
+            self.step_input(Odometry, topics.odom(i), decode, finite_problem)
         self.follow_sim_clock()
 
     def on_step(self, values: list[Any]) -> None:

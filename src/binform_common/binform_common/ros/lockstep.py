@@ -355,10 +355,17 @@ class LockstepNode:
         return handle
 
     def step_input(
-        self, msg_type: type, topic: str, decode: Callable[[bytes], tuple[int, int, Any]]
+        self,
+        msg_type: type,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None] = lambda value: None,
     ) -> None:
         """An input that arrives once per step, stamped t_k: ``decode(data)`` gives
-        (sec, nanosec, value). Once every step input of step k is held, :meth:`on_step`."""
+        (sec, nanosec, value), ``check(value)`` why the value is refused (binform_common.
+        inputs). Once every step input of step k is held, :meth:`on_step`. A message that
+        does not decode, fails its check or is stamped with another step ends the run
+        (RunError naming the topic) before anything uses it."""
         slot = len(self._step_topics)
         self._step_topics.append(topic)
         self._held.append(None)
@@ -366,7 +373,16 @@ class LockstepNode:
         name = self.name
 
         def receive(data: bytes) -> None:
-            sec, nanosec, value = decode(data)
+            try:
+                sec, nanosec, value = decode(data)
+            except (ValueError, struct.error) as exc:
+                raise RunError(
+                    f"{name}: {topic}: a message of {len(data)} bytes that is not one of this "
+                    f"run ({exc}); is another publisher on this topic?"
+                ) from None
+            problem = check(value)
+            if problem is not None:
+                raise RunError(f"{name}: {topic} carried {problem}; nothing was used")
             if (sec, nanosec) != self.stamp:
                 raise RunError(
                     f"{name}: {topic} stamped step {step_of(sec, nanosec, self.dt_ns)}"

@@ -22,6 +22,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String, UInt64
 
 from binform_common import topics, wire
+from binform_common.inputs import finite_problem
 from binform_common.ros.lockstep import LATCHED_QOS, Host, LockstepNode, run_node
 from binform_sim.plant.config import from_parameters
 from binform_sim.plant.dynamics import step_all
@@ -61,8 +62,8 @@ class PlantSimNode(LockstepNode):
             return sec, nanosec, values[:p]
 
         for i in range(1, n + 1):
-            self.step_input(TwistStamped, topics.cmd_vel(i), decode)
-            self.step_input(WrenchStamped, topics.force(i), decode)
+            self.step_input(TwistStamped, topics.cmd_vel(i), decode, finite_problem)
+            self.step_input(WrenchStamped, topics.force(i), decode, finite_problem)
         self._announced: set[str] = set()
         self.node.create_subscription(
             String,

@@ -1,0 +1,67 @@
+"""A message that no node of the run sent, on a run's topic: the run ends naming the topic
+and what was wrong with it, and integrates nothing of it."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import pytest
+
+from support import SpinningNode, background_run, processes_of, shortened, wait_until_stepping
+
+pytestmark = pytest.mark.integration
+
+
+class Intruder(SpinningNode):
+    """An outside rclpy node on the run's domain."""
+
+    def __init__(self) -> None:
+        from geometry_msgs.msg import TwistStamped, Vector3Stamped
+
+        super().__init__("intruder")
+        self.sign = self.node.create_publisher(Vector3Stamped, "/edge_1/sign", 10)
+        self.cmd = self.node.create_publisher(TwistStamped, "/agent_2/cmd_vel", 10)
+        self.start()
+
+
+@pytest.mark.parametrize(
+    ("topic", "value", "words"),
+    [
+        ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1, not +1 or -1"),
+        ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan on axis 1"),
+    ],
+)
+def test_a_stray_message_ends_the_run_with_what_was_wrong(
+    tmp_path: Path, ros_domain: int, topic: str, value: float, words: str
+) -> None:
+    from geometry_msgs.msg import TwistStamped, Vector3Stamped
+
+    scenario = shortened("a_leader_only", tmp_path, 30.0)
+    out = tmp_path / "run"
+    run = background_run(scenario, out, ros_domain, "--timeout", "5")
+    intruder = Intruder()
+    try:
+        wait_until_stepping(out, run)
+        if topic == "/edge_1/sign":
+            message = Vector3Stamped()
+            message.header.frame_id = "world"
+            message.vector.x = value
+            publisher = intruder.sign
+        else:
+            message = TwistStamped()
+            message.header.frame_id = "world"
+            message.twist.linear.x = value
+            publisher = intruder.cmd
+        deadline = time.monotonic() + 10
+        while run.poll() is None and time.monotonic() < deadline:
+            publisher.publish(message)
+            time.sleep(0.2)
+        _, stderr = run.communicate(timeout=90)
+    finally:
+        intruder.close()
+    assert run.returncode == 1, stderr
+    assert words in stderr, stderr
+    assert "Traceback" not in stderr
+    assert processes_of(out) == []
