@@ -54,6 +54,7 @@ def test_out_rules_and_early_refusals(tmp_path: Path) -> None:
         (["--domain-id", "999"], "outside 0..232"),
         (["--prefix", "agent_9=true"], "no process 'agent_9'"),
         (["--prefix", "agent_1"], "PROCESS=COMMAND"),
+        (["--placement", "0"], "--placement '0': use auto"),
     ):
         result = run(scenario, fresh, *option)
         assert result.returncode == 2 and words in result.stderr, result.stderr

@@ -48,16 +48,6 @@ def positive(text: str) -> float:
     return value
 
 
-def placement(text: str) -> str:
-    """argparse type: auto, per-node, single or a number of containers >= 1."""
-    base = text.removesuffix("+r")
-    if base in ("auto", "per-node", "single") or (base.isdigit() and int(base) >= 1):
-        return text
-    raise argparse.ArgumentTypeError(
-        f"{text!r}: use auto, per-node, single or a number >= 1 (+r: the recorder alone)"
-    )
-
-
 def _parents() -> dict[str, argparse.ArgumentParser]:
     """Options that several commands share, defined once."""
 
@@ -187,7 +177,6 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
     )
     p.add_argument(
         "--placement",
-        type=placement,
         default="auto",
         help="processes of the run: per-node (every node its own process), single (one "
         "component container), K (K containers, the agents dealt over them), or auto "

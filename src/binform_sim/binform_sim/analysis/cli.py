@@ -7,15 +7,12 @@ import sys
 import time
 from pathlib import Path
 
+from binform_sim.analysis.claims import secs
 from binform_sim.analysis.compare import compare_runs
 from binform_sim.analysis.report import analyze_run
 from binform_sim.analysis.runs import AnalysisError
 
 EXIT_OK, EXIT_INVALID = 0, 2
-
-
-def _seconds(value: float | None) -> str:
-    return "never" if value is None else f"{value:.4g} s"
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
@@ -32,7 +29,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         f"wrote {out}/report.md, {out}/metrics.json and {len(metrics['figures'])} figures in "
         f"{out}/figures ({time.perf_counter() - started:.1f} s): tail max |z~| = "
         f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
-        f"{_seconds(fe['settling_time'])}"
+        f"{secs(fe['settling_time'])}"
     )
     for claim in metrics["claims"]:
         print(f"  {claim['verdict']:>28}: {claim['claim']} ({claim['measured']})")

@@ -6,10 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from binform_sim.commands.scenario_input import EXIT_INVALID, EXIT_OK
 from binform_sim.scenario import ScenarioError, parse_scenario
 from binform_sim.scenario.generate import GeneratorOptions, generate, to_yaml
-
-EXIT_OK, EXIT_INVALID = 0, 2
 
 
 def cmd_generate(args: argparse.Namespace) -> int:

@@ -24,7 +24,7 @@ from binform_sim.commands.scenario_input import (
     load_or_exit,
     seconds,
 )
-from binform_sim.run.domains import claimed_domain
+from binform_sim.run.domains import claimed_domain, domain_problem
 from binform_sim.run.launcher import Launcher
 from binform_sim.run.plan import AUTO_PER_NODE_MAX, RunOptions, node_names, processes
 from binform_sim.run.progress import Progress
@@ -131,9 +131,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     out = Path(args.out)
-    problem = out_problem(out, args.overwrite)
-    if problem is None and args.domain_id is not None and not 0 <= args.domain_id <= 232:
-        problem = f"--domain-id {args.domain_id} is outside 0..232"
+    problem = out_problem(out, args.overwrite) or domain_problem(args.domain_id)
     if problem is not None:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID

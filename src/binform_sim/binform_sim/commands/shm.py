@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from binform_sim.commands.scenario_input import EXIT_OK
 from binform_sim.run.shm import remove_stale_segments, stale_segments
-
-EXIT_OK = 0
 
 
 def cmd_shm_clean(args: argparse.Namespace) -> int:

@@ -16,14 +16,22 @@ from pathlib import Path
 DOMAIN_LOCKS = Path(os.environ.get("BINFORM_LOCK_DIR", "/tmp/binform-domains"))
 
 
+def domain_problem(requested: int | None) -> str | None:
+    """Why ``requested`` cannot be a ROS_DOMAIN_ID (None: it can, or none was asked for)."""
+    if requested is not None and not 0 <= requested <= 232:
+        return f"--domain-id {requested} is outside 0..232"
+    return None
+
+
 @contextmanager
 def claimed_domain(requested: int | None = None) -> Iterator[int]:
     """The ROS_DOMAIN_ID of a run: ``requested`` as given (the caller answers for it), or
     a free one in 1..101 that no other binform run on this machine holds (flock'ed for the
     duration of the ``with`` block)."""
     if requested is not None:
-        if not 0 <= requested <= 232:
-            raise RuntimeError(f"--domain-id {requested} is outside 0..232")
+        problem = domain_problem(requested)
+        if problem is not None:
+            raise RuntimeError(problem)
         yield requested
         return
     DOMAIN_LOCKS.mkdir(parents=True, exist_ok=True)

@@ -124,12 +124,6 @@ class Launcher:
             files[name] = out / "params" / f"{name}.yaml"
             files[name].write_text(yaml.safe_dump(parameters_file(name, params), sort_keys=False))
         self.placement = processes(list(files), options.placement, scenario.n)
-        unknown = sorted(set(options.prefixes) - set(self.placement))
-        if unknown:
-            raise ValueError(
-                f"--prefix names no process of this run: {', '.join(unknown)} "
-                f"(processes: {', '.join(self.placement)})"
-            )
         for name, hosted in self.placement.items():
             command = options.prefixes.get(name, []) + process_command(name, hosted, files)
             self.nodes.append(NodeProcess(name, hosted, command, out / "logs" / f"{name}.log"))

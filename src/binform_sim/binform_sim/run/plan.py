@@ -104,7 +104,10 @@ def containers(placement: str, agents: int) -> int | None:
         return 1
     if placement.isdigit() and int(placement) >= 1:
         return int(placement)
-    raise ValueError(f"placement {placement!r}: use auto, per-node, single or a number >= 1")
+    raise ValueError(
+        f"--placement {placement!r}: use auto, per-node, single or a number >= 1 (+r: the "
+        "recorder alone)"
+    )
 
 
 def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[str]]:
