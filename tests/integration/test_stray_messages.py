@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from binform_sim.run.shm import fastdds_segments, remove_stale_segments, stale_segments
 from support import SpinningNode, background_run, processes_of, shortened, wait_until_stepping
 
 pytestmark = pytest.mark.integration
@@ -40,6 +41,7 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
 
     scenario = shortened("a_leader_only", tmp_path, 30.0)
     out = tmp_path / "run"
+    before = fastdds_segments()
     run = background_run(scenario, out, ros_domain, "--timeout", "5")
     intruder = Intruder()
     try:
@@ -61,7 +63,11 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
         _, stderr = run.communicate(timeout=90)
     finally:
         intruder.close()
+        # The intruder outlived the run's nodes and kept their port files mapped, so the
+        # launcher could not remove them (README: Shared memory); what binform shm clean does:
+        remove_stale_segments(before)
     assert run.returncode == 1, stderr
     assert words in stderr, stderr
     assert "Traceback" not in stderr
     assert processes_of(out) == []
+    assert stale_segments(before) == []
