@@ -81,6 +81,34 @@ def processes_of(out: Path) -> list[str]:
     return found
 
 
+def shm_files() -> set[str]:
+    """Fast DDS's per-participant shared-memory segments. The ``port`` mailboxes are left
+    out: participants of every process share them and Fast DDS reclaims them itself."""
+    return {
+        f for f in os.listdir("/dev/shm") if ("fastrtps" in f or "fastdds" in f) and "port" not in f
+    }
+
+
+def pid_of(out: Path, node: str) -> int:
+    """The process id of ``node`` of the run in ``out``."""
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if str(out).encode() in b" ".join(argv) and f"__node:={node}".encode() in argv:
+            return int(pid)
+    raise AssertionError(f"no process of {node} for {out}")
+
+
+def bag_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic of a closed bag."""
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as reader:
+        return {c.topic: c.msgcount for c in reader.connections}
+
+
 class SpinningNode:
     """An ordinary rclpy node of the test (not project code) on the test's ROS domain, in a
     context of its own, spun in a background thread once :meth:`start` is called."""

@@ -21,13 +21,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from rosbags.rosbag2 import Reader
 
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.plan import bag_topics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
-from support import background_run, binform, processes_of, shortened, wait_until_stepping
+from support import (
+    background_run,
+    bag_counts,
+    binform,
+    pid_of,
+    processes_of,
+    shm_files,
+    shortened,
+    wait_until_stepping,
+)
 
 pytestmark = pytest.mark.integration
 PAPER_RUNS = [
@@ -36,31 +44,6 @@ PAPER_RUNS = [
     "c_case2_harmonic_tree",
     "d_sec5_observer",
 ]
-
-
-def shm_files() -> set[str]:
-    """Fast DDS's per-participant shared-memory segments. The ``port`` mailboxes are left
-    out: participants of every process share them and Fast DDS reclaims them itself."""
-    return {
-        f for f in os.listdir("/dev/shm") if ("fastrtps" in f or "fastdds" in f) and "port" not in f
-    }
-
-
-def pid_of(out: Path, node: str) -> int:
-    """The process id of ``node`` of the run in ``out``."""
-    for pid in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if str(out).encode() in b" ".join(argv) and f"__node:={node}".encode() in argv:
-            return int(pid)
-    raise AssertionError(f"no process of {node} for {out}")
-
-
-def bag_counts(bag: Path) -> dict[str, int]:
-    with Reader(bag) as reader:
-        return {c.topic: c.msgcount for c in reader.connections}
 
 
 def check_run_equals_reference(

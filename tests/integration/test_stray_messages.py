@@ -43,9 +43,9 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     out = tmp_path / "run"
     before = fastdds_segments()
     run = background_run(scenario, out, ros_domain, "--timeout", "5")
+    wait_until_stepping(out, run)  # past the start-up check (test_domains: a publisher there)
     intruder = Intruder()
     try:
-        wait_until_stepping(out, run)
         if topic == "/edge_1/sign":
             message = Vector3Stamped()
             message.header.frame_id = "world"
@@ -68,6 +68,7 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
         remove_stale_segments(before)
     assert run.returncode == 1, stderr
     assert words in stderr, stderr
+    assert f"2 publishers on {topic}: " in stderr and "/intruder (gid " in stderr
     assert "Traceback" not in stderr
     assert processes_of(out) == []
     assert stale_segments(before) == []

@@ -10,8 +10,8 @@ import pytest
 
 from binform_sim.run.dds_profile import PROFILES_ENV, write_profiles
 from binform_sim.run.environment import ros_environment
-from binform_sim.run.launcher import stall_seconds
 from binform_sim.run.plan import RunOptions
+from binform_sim.run.stalls import stall_seconds
 
 NS = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 
@@ -70,3 +70,31 @@ def test_stall_lines_are_read_back_by_the_launcher() -> None:
         is None
     )
     assert stall_seconds("progress 82 20001") is None
+
+
+def test_a_stall_names_the_node_that_stopped_answering() -> None:
+    """agent_3 paused: the plant waits for its commands, the sensor for the plant's poses,
+    the other agents for the sensor's signs; agent_3 itself logs nothing. The one named is
+    the node waited on that was not waiting."""
+    from binform_sim.run.plan import publisher_of
+    from binform_sim.run.stalls import awaited, stall_causes
+    from binform_sim.scenario import load_scenario
+    from conftest import PAPER
+
+    publishers = publisher_of(load_scenario(PAPER / "a_leader_only.yaml"))
+    lines = {
+        "plant_sim": "[WARN] [1.0] [plant_sim]: stall: no progress for 1 s, waiting for "
+        "commands of step 812: /agent_3/cmd_vel, /agent_3/force",
+        "coarse_sensor": "[WARN] [1.0] [coarse_sensor]: stall: no progress for 1 s, waiting "
+        "for step 813: /agent_1/odom, /agent_2/odom",
+        "agent_5": "[WARN] [1.1] [agent_5]: stall: no progress for 1 s, waiting for step "
+        "813: /edge_4/sign, /agent_5/velocity_error",
+    }
+    waits = {node: awaited(line, publishers) for node, line in lines.items()}
+    assert waits["plant_sim"] == {"agent_3"}
+    assert waits["agent_5"] == {"coarse_sensor", "plant_sim"}
+    assert stall_causes(waits) == ["agent_3"]
+    assert awaited("stall: resumed after 2.00 s", publishers) == set()
+    recorder = "stall: no progress for 1 s, waiting for the recorder (at step 10) to catch up"
+    assert stall_causes({"plant_sim": awaited(recorder, publishers)}) == ["recorder"]
+    assert stall_causes({"a": {"b"}, "b": {"a"}}) == ["a", "b"]  # all waiting: name them all

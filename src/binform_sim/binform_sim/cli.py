@@ -31,6 +31,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("node", "info"): "binform_sim.tools.graph:cmd_node_info",
     ("bag", "info"): "binform_sim.bag.info:cmd_bag_info",
     ("bag", "play"): "binform_sim.tools.bag_play:cmd_bag_play",
+    ("bag", "recover"): "binform_sim.bag.info:cmd_bag_recover",
 }
 COMPRESSIONS = ("zstd", "lz4", "none")  # binform_sim.bag.compression.COMPRESSIONS
 DEFAULT_TIMEOUT_S = 10.0
@@ -364,6 +365,13 @@ def _bag_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
     bag = _add(sub, "bag", "inspect and replay recorded runs (ros2 bag)", "binform bag info runs/a")
     bsub = bag.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
     p = _add(bsub, "info", "files, duration, message counts per topic", "binform bag info runs/a")
+    p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
+    p = _add(
+        bsub,
+        "recover",
+        "rebuild a bag whose recorder died before closing it (ros2 bag reindex)",
+        "binform bag recover runs/a",
+    )
     p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
     p = _add(
         bsub,

@@ -58,6 +58,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from binform_common import topics
+from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STARTED
 from binform_common.stamps import stamp_of, step_ns, step_of
 
 STEP_QOS = QoSProfile(
@@ -77,7 +78,6 @@ _CLOCK = struct.Struct("<iI")
 RESCUE_AFTER_S = 1.0
 ACK_AFTER_STOP_S = 2.0
 TEARDOWN_S = 10.0
-STALL_RESUMED = "stall: resumed after "  # the launcher reads these lines back
 
 
 class RunError(RuntimeError):
@@ -136,13 +136,17 @@ class Host:
         (done() false) when stopping. A wait longer than RESCUE_AFTER_S is logged (what it
         waited for, how long it lasted) if ``stalls_count()`` says it is one (not start-up)."""
         last, last_change = progress(), time.monotonic()
-        rescued_at = last_change
+        rescued_at = iterated = last_change
         stalled = False
         self._done = done
         while not done():
             if self.stopping:
                 return
             now = time.monotonic()
+            if now - iterated > RESCUE_AFTER_S:  # paused (SIGSTOP) or starved of CPU
+                self.log.warning(f"{STALL_NOT_RUNNING}{now - iterated:.2f} s")
+                last_change = rescued_at = now  # not a wait for the others
+            iterated = now
             current = progress()
             if current != last:
                 if stalled:
@@ -154,7 +158,7 @@ class Host:
             elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
                 if not stalled and stalls_count():
                     self.log.warning(
-                        f"stall: no progress for {RESCUE_AFTER_S:g} s, waiting for {waiting_for()}"
+                        f"{STALL_STARTED}{RESCUE_AFTER_S:g} s, waiting for {waiting_for()}"
                     )
                     stalled = True
                 self.take_pending()
@@ -201,6 +205,13 @@ class Host:
         )
         if self.stopping:
             return
+        foreign = [text for n in nodes for text in n.foreign_publishers()]
+        if foreign:
+            raise RunError(
+                f"another run or tool publishes on this run's topics (ROS_DOMAIN_ID "
+                f"{self.context.get_domain_id()}): {'; '.join(foreign)}; choose another "
+                f"--domain-id, or leave it out for a free one"
+            )
         for node in nodes:
             node.announce()
         self.log.info(f"matched after {time.monotonic() - started:.2f} s")
@@ -378,21 +389,24 @@ class LockstepNode:
             except (ValueError, struct.error) as exc:
                 raise RunError(
                     f"{name}: {topic}: a message of {len(data)} bytes that is not one of this "
-                    f"run ({exc}); is another publisher on this topic?"
+                    f"run ({exc}){self.publishers_note(topic)}"
                 ) from None
             problem = check(value)
             if problem is not None:
-                raise RunError(f"{name}: {topic} carried {problem}; nothing was used")
+                raise RunError(
+                    f"{name}: {topic} carried {problem}; nothing was used"
+                    + self.publishers_note(topic)
+                )
             if (sec, nanosec) != self.stamp:
                 raise RunError(
                     f"{name}: {topic} stamped step {step_of(sec, nanosec, self.dt_ns)}"
-                    f" while at step {self.k}: the lockstep protocol was broken"
+                    f" while at step {self.k}"
+                    + (self.publishers_note(topic) or ": the lockstep protocol was broken")
                 )
             held = self._held
             if held[slot] is not None:
                 raise RunError(
-                    f"{name}: {topic} arrived twice in step {self.k}: another "
-                    f"publisher is on this topic"
+                    f"{name}: {topic} arrived twice in step {self.k}" + self.publishers_note(topic)
                 )
             held[slot] = value
             self._pending -= 1
@@ -432,6 +446,30 @@ class LockstepNode:
         ]
         return missing + [
             f"{s.topic_name} has no publisher" for s in self._inputs if s.get_publisher_count() < 1
+        ]
+
+    def publishers_note(self, topic: str) -> str:
+        """'; 2 publishers on TOPIC: /a (gid ..), /b (gid ..)' if the topic has more than
+        the one publisher the run gives it (a foreign participant), else ''."""
+        infos = self.node.get_publishers_info_by_topic(topic)
+        if len(infos) <= 1:
+            return ""
+        named = ", ".join(
+            f"{info.node_namespace.rstrip('/')}/{info.node_name} (gid "
+            f"{'.'.join(f'{b:02x}' for b in info.endpoint_gid)})"
+            for info in infos
+        )
+        return (
+            f"; {len(infos)} publishers on {topic}: {named}: another run or tool is on "
+            f"ROS_DOMAIN_ID {self.host.context.get_domain_id()}"
+        )
+
+    def foreign_publishers(self) -> list[str]:
+        """The inputs with more than their one publisher, each with its publishers."""
+        return [
+            self.publishers_note(s.topic_name).removeprefix("; ")
+            for s in self._inputs
+            if s.get_publisher_count() > 1
         ]
 
     def announce(self) -> None:

@@ -14,7 +14,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
 
 from binform_common import topics
-from binform_sim.bag import mcap_index
+from binform_sim.bag import mcap_index, recovery
 
 EXIT_OK, EXIT_INVALID = 0, 2
 
@@ -25,9 +25,14 @@ class NotABag(ValueError):
 
 def resolve_bag(path: str | Path) -> Path:
     """The rosbag2 directory of PATH: PATH itself (it holds metadata.yaml) or PATH/bag (a run
-    directory); NotABag otherwise."""
+    directory); NotABag otherwise, naming `binform bag recover` for a bag never closed."""
     path = Path(path)
     for candidate in (path, path / "bag"):
+        if recovery.unclosed_files(candidate):
+            raise NotABag(
+                f"{candidate} was never closed (its recorder was killed, or the disk filled); "
+                f"`binform bag recover {path}` rebuilds it from its complete chunks"
+            )
         if (candidate / "metadata.yaml").is_file():
             return candidate
     if not path.exists():
@@ -37,8 +42,7 @@ def resolve_bag(path: str | Path) -> Path:
         )
     raise NotABag(
         f"{path} is neither a rosbag2 directory (no metadata.yaml) nor a run "
-        f"directory (no bag/metadata.yaml); a recording that was killed before "
-        f"closing its bag has no metadata and cannot be read"
+        f"directory (no bag/metadata.yaml)"
     )
 
 
@@ -131,15 +135,20 @@ def _storage_id(bag: Path) -> str:
     return str(meta.get("rosbag2_bagfile_information", {}).get("storage_identifier", "?"))
 
 
+def topic_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic of a closed bag, from its metadata."""
+    with Reader(bag) as reader:
+        return {c.topic: c.msgcount for c in reader.connections}
+
+
 def incomplete_topics(bag: Path, steps: int) -> dict[str, int]:
     """Topics of a finished run's bag that hold fewer than ``steps`` messages (the scenario:
     fewer than one)."""
-    with Reader(bag) as reader:
-        return {
-            c.topic: c.msgcount
-            for c in reader.connections
-            if c.msgcount < (1 if c.topic == topics.SCENARIO else steps)
-        }
+    return {
+        topic: count
+        for topic, count in topic_counts(bag).items()
+        if count < (1 if topic == topics.SCENARIO else steps)
+    }
 
 
 def cmd_bag_info(args: argparse.Namespace) -> int:
@@ -148,4 +157,35 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
     except NotABag as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    return EXIT_OK
+
+
+def unclosed_bag(path: str | Path) -> Path:
+    """The rosbag2 directory of PATH (itself or PATH/bag) that was never closed."""
+    path = Path(path)
+    for candidate in (path, path / "bag"):
+        if recovery.unclosed_files(candidate):
+            return candidate
+    resolve_bag(path)  # raises NotABag naming what PATH is
+    raise recovery.NothingToRecover(f"{path}: the bag was closed properly; nothing to recover")
+
+
+def recovered_text(result: recovery.Recovered) -> str:
+    counts = result.counts
+    return (
+        f"recovered {result.messages} messages on {len(counts)} topics, up to "
+        f"t = {result.last_ns / 1e9:.3f} s; the damaged original is kept in {result.damaged}"
+    )
+
+
+def cmd_bag_recover(args: argparse.Namespace) -> int:
+    try:
+        bag = unclosed_bag(args.bag)
+        print(recovered_text(recovery.recover(bag)))
+    except (NotABag, recovery.NothingToRecover) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    except OSError as exc:
+        print(f"error: recovering {args.bag}: {exc}; nothing was changed", file=sys.stderr)
+        return 1
     return EXIT_OK

@@ -26,7 +26,7 @@ from binform_agent.rejection import InternalModelRejection, ObserverRejection
 from binform_common import topics
 from binform_common.discretize import Array, expm
 from binform_common.wire import OdometryCodec, array_layout, vector3_stamped
-from binform_sim.bag import mcap_index
+from binform_sim.bag import mcap_index, recovery
 from binform_sim.scenario import Scenario, parse_scenario
 from binform_sim.trajectory import Trajectory
 
@@ -43,10 +43,10 @@ def read_raw(bag: Path, wanted: set[str] | None = None) -> dict[str, Messages]:
     """Raw messages per topic, in log order (ties in write order), topics in the order of
     their first message; every fixed-size topic as a (messages x size) uint8 array."""
     bag = Path(bag)
-    if not (bag / "metadata.yaml").is_file():
+    if recovery.unclosed_files(bag) or not (bag / "metadata.yaml").is_file():
         raise BagError(
-            f"{bag} is not a rosbag2 directory (no metadata.yaml); an interrupted "
-            f"recording that was killed cannot be read"
+            f"{bag} is not a rosbag2 directory (no metadata.yaml); a recording that was "
+            f"never closed (recorder killed, disk full) is rebuilt by `binform bag recover`"
         )
     try:
         return read_raw_indexed(bag, wanted)

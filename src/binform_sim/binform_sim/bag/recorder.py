@@ -26,11 +26,19 @@ from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import UInt64
 
 from binform_common import topics, wire
-from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS, Host, LockstepNode, run_node
+from binform_common.ros.lockstep import (
+    LATCHED_QOS,
+    STEP_QOS,
+    Host,
+    LockstepNode,
+    RunError,
+    run_node,
+)
 from binform_common.ros.message_types import message_class
 from binform_sim.bag.compression import DEFAULT, set_chunk_compression
 
 DRAIN_IDLE_S = 0.5
+DRAIN_MAX_S = 5.0  # within the launcher's grace period (GRACE_S)
 REPORT_PERIOD_S = 0.01
 _STAMP = struct.Struct("<iI")
 _DOUBLE = struct.Struct("<d")
@@ -67,6 +75,8 @@ class RecorderNode(LockstepNode):
         self.writer.write(scenario, 0, wire.string_message(str(self.parameter("scenario_yaml"))))
         self.counts: dict[str, int] = {}
         self.total = 0
+        self.write_error: OSError | None = None
+        self.foreign: dict[str, int] = {}  # messages not of this run, per topic
         self._expected_total = len(names) * (self.steps + 1)
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
@@ -80,14 +90,38 @@ class RecorderNode(LockstepNode):
     def _writer_for(
         self, topic: str, connection: Connection, stamp: Callable[[bytes], int]
     ) -> Callable[[bytes], None]:
-        write, counts = self.writer.write, self.counts
+        write, counts, dt_ns = self.writer.write, self.counts, self.dt_ns
+        half_step = dt_ns // 2
 
         def record(data: bytes) -> None:
-            write(connection, stamp(data), data)
+            if self.write_error is not None:
+                return
+            ns = stamp(data)
+            if abs(ns - counts[topic] * dt_ns) > half_step:  # not this run's next step
+                self._foreign(topic, ns)
+                return
+            try:
+                write(connection, ns, data)
+            except OSError as exc:  # a full disk, a removed or read-only directory
+                self.write_error = exc
+                raise RunError(
+                    f"recorder: cannot write the bag {self.path}: {exc.strerror}; it holds "
+                    f"the steps written before (`binform bag recover` rebuilds it)"
+                ) from None
             counts[topic] += 1
             self.total += 1
 
         return record
+
+    def _foreign(self, topic: str, ns: int) -> None:
+        """A message that is not this run's next step on ``topic`` (a foreign publisher on
+        the domain): not recorded; logged once per topic."""
+        self.foreign[topic] = self.foreign.get(topic, 0) + 1
+        if self.foreign[topic] == 1:
+            self.log.warning(
+                f"not recorded: a message on {topic} stamped {ns / 1e9:.9f} s while this run "
+                f"is at step {self.counts[topic]}{self.publishers_note(topic)}"
+            )
 
     def _short(self) -> dict[str, int]:
         """Topics that do not yet hold every step, with their counts."""
@@ -122,10 +156,16 @@ class RecorderNode(LockstepNode):
         return self.recorded_steps() > 0
 
     def _drain(self) -> None:
-        """After a stop or a failure: keep taking messages until none came for DRAIN_IDLE_S."""
+        """After a stop or a failure: keep taking messages until none of this run came for
+        DRAIN_IDLE_S, for DRAIN_MAX_S at most (foreign traffic never keeps it going)."""
         last_total, last_change = self.total, time.monotonic()
+        deadline = last_change + DRAIN_MAX_S
         executor = self.host.executor
-        while not self.finished() and time.monotonic() - last_change < DRAIN_IDLE_S:
+        while (
+            not self.finished()
+            and time.monotonic() - last_change < DRAIN_IDLE_S
+            and time.monotonic() < deadline
+        ):
             executor.spin_once(timeout_sec=self.host.POLL)
             if self.total != last_total:
                 last_total, last_change = self.total, time.monotonic()
@@ -134,14 +174,18 @@ class RecorderNode(LockstepNode):
     def end(self) -> None:
         """Drain what is still in flight if the run ended early, then close the bag."""
         try:
-            if not self.finished():
+            if not self.finished() and self.write_error is None:
                 self._drain()
         finally:
-            self.writer.close()
+            try:
+                self.writer.close()
+            except OSError as exc:  # the summary did not fit either: left for recovery
+                print(f"recorder: cannot close the bag: {exc.strerror}", flush=True)
         short = self._short()
         print(
             f"recorded {sum(self.counts.values()) + 1} messages"
-            + (f"; incomplete topics {short}" if short else ""),
+            + (f"; incomplete topics {short}" if short else "")
+            + (f"; not recorded (not of this run): {self.foreign}" if self.foreign else ""),
             flush=True,
         )
 

@@ -3,18 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shlex
 import shutil
 import signal
+import subprocess
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from binform_common import topics
 from binform_sim.analysis.report import analyze_run
-from binform_sim.bag.info import incomplete_topics
+from binform_sim.bag import recovery
+from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
 from binform_sim.commands.scenario_input import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
@@ -24,9 +28,17 @@ from binform_sim.commands.scenario_input import (
     load_or_exit,
     seconds,
 )
-from binform_sim.run.domains import claimed_domain, domain_problem
+from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
+from binform_sim.run.environment import ros_environment
 from binform_sim.run.launcher import Launcher
-from binform_sim.run.plan import AUTO_PER_NODE_MAX, RunOptions, node_names, processes
+from binform_sim.run.plan import (
+    AUTO_PER_NODE_MAX,
+    RunOptions,
+    bag_topics,
+    node_names,
+    processes,
+    step_topics,
+)
 from binform_sim.run.progress import Progress
 from binform_sim.scenario import Scenario
 
@@ -99,8 +111,11 @@ def out_problem(out: Path, overwrite: bool) -> str | None:
 def write_atomically(path: Path, text: str) -> None:
     """``text`` into ``path`` whole or not at all (a temporary file, then a rename)."""
     temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_text(text)
-    os.replace(temporary, path)
+    try:
+        temporary.write_text(text)
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
 
 
 def save_summary(out: Path, summary: dict[str, Any]) -> bool:
@@ -123,34 +138,83 @@ def exit_text(code: int | None) -> str:
     return f"exit {code}"
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    scenario = load_or_exit(args.scenario)
-    try:
-        prefixes = prefixes_of(args, scenario)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INVALID
-    out = Path(args.out)
-    problem = out_problem(out, args.overwrite) or domain_problem(args.domain_id)
-    if problem is not None:
-        print(f"error: {problem}", file=sys.stderr)
-        return EXIT_INVALID
-    try:
-        for name in RUN_FILES:  # --overwrite: the earlier run's files, nothing else
-            old = out / name
-            if old.is_dir():
-                shutil.rmtree(old)
-            elif old.exists():
-                old.unlink()
-        out.mkdir(parents=True, exist_ok=True)
-        text = Path(args.scenario).read_text()
-        (out / "scenario.yaml").write_text(text)
-    except OSError as exc:
-        print(f"error: cannot write {exc.filename or out}: {exc.strerror}", file=sys.stderr)
-        return EXIT_FAILED
-    bag = out / "bag"
-    options = RunOptions(
-        out=out,
+def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any]) -> str | None:
+    """After the run: recover a bag its recorder did not close, and take the true count of
+    complete steps from the bag (the plant's progress lines lag, and stop if it is killed).
+    Returns a line for the user when the bag needed recovery, or could not get it."""
+    steps = [topic for topic, _ in step_topics(scenario)]
+    summary["steps_done_from"] = "plant progress (a lower bound)"
+    note = None
+    if recovery.unclosed_files(bag):
+        try:
+            result = recovery.recover(bag)
+        except OSError as exc:
+            summary["bag_recovered"] = False
+            return (
+                f"the recorder did not close the bag, and it cannot be rebuilt here "
+                f"({exc.strerror}): free space, then run `binform bag recover {bag}`"
+            )
+        summary["bag_recovered"] = True
+        note = (
+            f"the recorder did not close the bag: {recovered_text(result)} (binform bag "
+            f"recover); steps 0..{result.complete_steps(steps) - 1} are complete in {bag}"
+        )
+    with contextlib.suppress(Exception):  # an unreadable bag: keep the plant's count
+        counts = topic_counts(bag)
+        summary["steps_done"] = min(counts.get(topic, 0) for topic in steps)
+        summary["steps_done_from"] = "bag"
+    return note
+
+
+PROBE_MODULE = "binform_sim.tools.domain_probe"
+
+
+def domain_users(domain: int, options: RunOptions, scenario: Scenario) -> str | None:
+    """Why an explicitly given domain cannot take the run: something there already publishes
+    one of its topics (another run on another machine, a bag replay, a tool). Other nodes
+    there (a monitor, a bridge) are only noted. Asked in a child process (no rclpy here)."""
+    names = [topic for topic, _ in bag_topics(scenario)] + [topics.READY, topics.RECORDED]
+    probe = subprocess.run(
+        [sys.executable, "-m", PROBE_MODULE, *names],
+        env=ros_environment(domain, options, None),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    if probe.returncode != 0:
+        return None  # the run's own start-up check still refuses foreign publishers
+    report = json.loads(probe.stdout.strip().splitlines()[-1])
+    if report["publishers"]:
+        taken = "; ".join(f"{t} by {', '.join(n)}" for t, n in report["publishers"].items())
+        return (
+            f"ROS_DOMAIN_ID {domain} is in use: its topics are published already ({taken}); "
+            f"choose another --domain-id, or leave it out for a free one"
+        )
+    if report["nodes"]:
+        print(
+            f"note: ROS_DOMAIN_ID {domain} has other nodes ({', '.join(report['nodes'][:5])}"
+            f"{', ...' if len(report['nodes']) > 5 else ''}); none publishes this run's topics",
+            file=sys.stderr,
+        )
+    return None
+
+
+def prepare_out(out: Path, scenario_text: str) -> None:
+    """--overwrite: remove the earlier run's files (nothing else); DIR/scenario.yaml."""
+    for name in RUN_FILES:
+        old = out / name
+        if old.is_dir():
+            shutil.rmtree(old)
+        elif old.exists():
+            old.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scenario.yaml").write_text(scenario_text)
+
+
+def run_options(args: argparse.Namespace, scenario: Scenario) -> RunOptions:
+    """The options of the run from the command line (ValueError for a bad --prefix)."""
+    return RunOptions(
+        out=Path(args.out),
         record=not args.no_record,
         timeout_s=args.timeout,
         startup_timeout_s=args.startup_timeout,
@@ -160,21 +224,43 @@ def cmd_run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         compression=args.compression,
         placement=args.placement,
-        prefixes=prefixes,
+        prefixes=prefixes_of(args, scenario),
         static_peers=args.static_peers,
     )
-    print(describe(scenario), file=sys.stderr)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    scenario = load_or_exit(args.scenario)
     try:
-        with (
-            claimed_domain(args.domain_id) as domain,
-            Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar,
-        ):
-            launcher = Launcher(scenario, text, options, on_progress=bar.update)
-            print(placement_text(launcher.placement, args.placement), file=sys.stderr)
-            summary = launcher.run(domain)
-    except RuntimeError as exc:
+        options = run_options(args, scenario)
+    except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    out, bag = options.out, options.out / "bag"
+    problem = out_problem(out, args.overwrite) or domain_problem(args.domain_id)
+    if problem is not None:
+        print(f"error: {problem}", file=sys.stderr)
+        return EXIT_INVALID
+    text = Path(args.scenario).read_text()
+    print(describe(scenario), file=sys.stderr)
+    try:
+        with claimed_domain(args.domain_id) as domain:
+            explicit = args.domain_id is not None and not reserved_for_us(domain)
+            problem = domain_users(domain, options, scenario) if explicit else None
+            if problem is not None:
+                print(f"error: {problem}", file=sys.stderr)
+                return EXIT_INVALID
+            prepare_out(out, text)
+            with Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar:
+                launcher = Launcher(scenario, text, options, on_progress=bar.update)
+                print(placement_text(launcher.placement, args.placement), file=sys.stderr)
+                summary = launcher.run(domain)
+    except RuntimeError as exc:  # the domain: held by another run, or none free
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    except OSError as exc:  # writing DIR's files, starting a process
+        print(f"error: cannot write {exc.filename or out}: {exc.strerror}", file=sys.stderr)
+        return EXIT_FAILED
     steps = scenario.steps + 1
     plant_wall = summary["plant_wall_s"]
     summary.update(
@@ -187,8 +273,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             "steps_per_s": steps / plant_wall if plant_wall else None,
         }
     )
+    bag_note = settle_bag(bag, scenario, summary) if options.record else None
     if not save_summary(out, summary):
         return EXIT_FAILED
+    if bag_note is not None:
+        print(f"note: {bag_note}", file=sys.stderr)
     if summary["failed"]:
         for name in summary["failed"]:
             tail = "\n    ".join(launcher.tail(name)[-8:])
@@ -200,8 +289,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         return EXIT_FAILED
     if summary["interrupted"]:
         print(
-            f"interrupted after {summary['steps_done']} of {steps} steps; "
-            f"the bag in {bag} is closed and readable",
+            f"interrupted after {summary['steps_done']} of {steps} steps"
+            + (f"; the bag in {bag} is closed and readable" if options.record else ""),
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
@@ -213,10 +302,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     stalls = summary["stalls_s"]
     if stalls:
-        longest, name = max((max(v), k) for k, v in stalls.items())
+        longest = max(max(v) for v in stalls.values())
+        waited_on = ", ".join(summary["stalls_waited_on"]) or "unknown"
         print(
             f"note: {sum(map(len, stalls.values()))} wait(s) over 1 s during the run "
-            f"(longest {longest:.1f} s, {name}); see 'stall:' in {out}/logs",
+            f"(longest {longest:.1f} s), waiting on {waited_on}; see 'stall:' in {out}/logs",
+            file=sys.stderr,
+        )
+    for name, pauses in summary["not_running_s"].items():
+        print(
+            f"note: {name} did not run for {max(pauses):.1f} s (paused, or starved of CPU)",
             file=sys.stderr,
         )
     if args.no_record:
@@ -228,7 +323,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         return EXIT_FAILED
 
     started = time.monotonic()
-    metrics = analyze_run(out, args.tolerance, run_info=summary)
+    try:
+        metrics = analyze_run(out, args.tolerance, run_info=summary)
+    except OSError as exc:
+        print(
+            f"error: cannot write the analysis ({exc.filename}: {exc.strerror}); the bag is "
+            f"complete: run `binform analyze {out}` when there is room",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     summary["analysis_s"] = time.monotonic() - started
     if not save_summary(out, summary):
         return EXIT_FAILED

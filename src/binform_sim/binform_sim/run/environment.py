@@ -9,11 +9,12 @@ from binform_sim.run.dds_profile import PROFILES_ENV
 from binform_sim.run.plan import RunOptions
 
 
-def ros_environment(domain: int, options: RunOptions, profiles: Path) -> dict[str, str]:
+def ros_environment(domain: int, options: RunOptions, profiles: Path | None) -> dict[str, str]:
     """The nodes' environment: the run's domain, discovery range, transports and the
     lockstep Fast DDS profile (unless the user set a profiles file of their own)."""
     env = dict(os.environ)
-    env.setdefault(PROFILES_ENV, str(profiles))
+    if profiles is not None:
+        env.setdefault(PROFILES_ENV, str(profiles))
     env.update(
         {
             "ROS_DOMAIN_ID": str(domain),

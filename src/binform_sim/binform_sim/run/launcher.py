@@ -37,12 +37,13 @@ from binform_sim.run.plan import (
     module_of,
     node_parameters,
     processes,
+    publisher_of,
 )
 from binform_sim.run.shm import fastdds_segments, remove_stale_segments
+from binform_sim.run.stalls import awaited, not_running_seconds, stall_causes, stall_seconds
 from binform_sim.scenario.model import Scenario
 
 GRACE_S = 10.0
-STALL_RESUMED = "stall: resumed after "  # what binform_common.ros.lockstep logs (ROS-free here)
 RECORDER_NICENESS = 10
 PR_SET_PDEATHSIG = 1
 
@@ -79,13 +80,6 @@ def process_command(name: str, nodes: list[str], params: dict[str, Path]) -> lis
         ]
     hosted = [arg for node in nodes for arg in ("--node", class_of(node), node, str(params[node]))]
     return [sys.executable, "-m", CONTAINER_MODULE, "--name", name, *hosted]
-
-
-def stall_seconds(line: str) -> float | None:
-    """How long a stall lasted, from a node's ``stall: resumed after X s`` log line."""
-    if STALL_RESUMED not in line:
-        return None
-    return float(line.rsplit(STALL_RESUMED, 1)[1].split()[0])
 
 
 def _die_with_parent() -> None:
@@ -134,6 +128,10 @@ class Launcher:
         self.cpu_s: dict[str, float] = {}
         self.rss_mb: dict[str, float] = {}  # peak resident memory per process
         self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
+        self.log_errors: set[str] = set()  # nodes whose log could not be written
+        self.publisher_of = publisher_of(scenario)
+        self.waits: dict[str, set[str]] = {}  # stalled node -> the nodes it waited on
+        self.not_running_s: dict[str, list[float]] = {}  # a process paused or starved
 
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
         command = node.command
@@ -153,8 +151,14 @@ class Launcher:
         assert node.process is not None and node.process.stdout is not None
         with log:
             for line in node.process.stdout:
-                log.write(line)
-                log.flush()
+                if not log.closed:
+                    try:
+                        log.write(line)
+                        log.flush()
+                    except OSError:  # a full disk: keep reading (the node must not block)
+                        self.log_errors.add(node.name)
+                        with contextlib.suppress(OSError):
+                            log.close()
                 node.lines = (node.lines + [line.rstrip()])[-30:]
                 if line.startswith("cpu_s "):
                     self.cpu_s[node.name] = float(line.split()[1])
@@ -162,6 +166,11 @@ class Launcher:
                     self.rss_mb[node.name] = int(line.split()[1]) / 1024
                 elif (seconds := stall_seconds(line)) is not None:
                     self.stalls_s.setdefault(node.name, []).append(seconds)
+                elif (seconds := not_running_seconds(line)) is not None:
+                    self.not_running_s.setdefault(node.name, []).append(seconds)
+                elif waited := awaited(line, self.publisher_of) - set(node.nodes):
+                    for waiter in node.nodes:
+                        self.waits.setdefault(waiter, set()).update(waited)
                 elif PLANT in node.nodes:
                     self._parse_plant(line)
 
@@ -251,6 +260,9 @@ class Launcher:
             "peak_rss_mb": dict(sorted(self.rss_mb.items())),
             "removed_shm_segments": len(self.removed_segments),
             "stalls_s": dict(sorted(self.stalls_s.items())),
+            "stalls_waited_on": stall_causes(self.waits),
+            "not_running_s": dict(sorted(self.not_running_s.items())),
+            "unwritten_logs": sorted(self.log_errors),
         }
 
     def _on_interrupt(self, signum: int, frame: object) -> None:

@@ -72,6 +72,17 @@ def step_topics(s: Scenario) -> list[tuple[str, str]]:
     return out
 
 
+def publisher_of(s: Scenario) -> dict[str, str]:
+    """The node that publishes each step topic."""
+    out = {topics.CLOCK: PLANT}
+    for i in range(1, s.n + 1):
+        agent = topics.node_name("agent", i)
+        out |= {topics.odom(i): PLANT, topics.velocity_error(i): PLANT}
+        out |= {topics.cmd_vel(i): agent, topics.force(i): agent}
+        out[topics.controller_state(i)] = agent
+    return out | {topics.edge_sign(k): SENSOR for k in range(1, s.m + 1)}
+
+
 def node_names(s: Scenario, record: bool) -> list[str]:
     """Every node of a run: the agents, the coarse sensor, the plant sim, the recorder."""
     agents = [topics.node_name("agent", i) for i in range(1, s.n + 1)]

@@ -1,0 +1,197 @@
+"""Faults during a run, with real node processes: a killed recorder or plant sim, a paused
+agent, a full disk. Each ends the way the README's "what happens when" table says: the exit
+code, the message, what the bag holds up to the fault (equal to the reference run's first
+steps), and nothing left behind (no process, no Fast DDS shared-memory file)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from binform_sim.bag.reader import read_trajectory
+from binform_sim.run.reference import run_reference
+from binform_sim.scenario import load_scenario
+from support import (
+    background_run,
+    bag_counts,
+    binform,
+    pid_of,
+    processes_of,
+    shm_files,
+    shortened,
+    wait_until_stepping,
+)
+
+pytestmark = pytest.mark.integration
+
+
+def assert_prefix_of_reference(bag: Path, scenario_file: Path) -> int:
+    """The bag's trajectory equals the reference run's first steps; their number."""
+    _, traj = read_trajectory(bag)
+    steps = traj.x.shape[0]
+    reference = run_reference(load_scenario(scenario_file))
+    assert steps > 0
+    for field in ("x", "u", "v_r", "signs"):
+        assert np.max(np.abs(getattr(traj, field) - getattr(reference, field)[:steps])) <= 1e-9
+    return steps
+
+
+def wait_for_steps(out: Path, steps: int, timeout: float = 60) -> None:
+    """Until the plant sim's log reports at least ``steps`` steps."""
+    log = out / "logs" / "plant_sim.log"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        done = [
+            int(w[1]) for w in map(str.split, log.read_text().splitlines()) if w[:1] == ["progress"]
+        ]
+        if done and done[-1] >= steps:
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"fewer than {steps} steps within {timeout:g} s")
+
+
+def test_a_killed_recorder_leaves_a_bag_that_is_recovered(tmp_path, ros_domain):
+    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
+    out = tmp_path / "run"
+    before = shm_files()
+    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+    wait_until_stepping(out, run)
+    wait_for_steps(out, 1500)  # several 1 MiB chunks written
+    os.kill(pid_of(out, "recorder"), signal.SIGKILL)
+    _, stderr = run.communicate(timeout=90)
+    assert run.returncode == 1, stderr
+    assert "recorder failed (killed by SIGKILL)" in stderr
+    assert "the recorder did not close the bag: recovered" in stderr
+    summary = json.loads((out / "run.json").read_text())
+    assert summary["bag_recovered"] is True and summary["steps_done_from"] == "bag"
+    steps = assert_prefix_of_reference(out / "bag", scenario_file)
+    assert summary["steps_done"] == steps > 500
+    counts = bag_counts(out / "bag")
+    assert min(c for t, c in counts.items() if t != "/binform/scenario") == steps
+    assert (out / "bag.damaged").is_dir()  # the original is kept
+    assert "Messages:" in binform("bag", "info", str(out)).stdout
+    again = binform("bag", "recover", str(out), check=False)
+    assert again.returncode == 2 and "closed properly" in again.stderr
+    assert processes_of(out) == []
+    assert shm_files() <= before
+
+
+def test_bag_recover_by_hand_and_what_bag_info_says_first(tmp_path, ros_domain):
+    """A bag left unclosed (here: the recorder killed with the launcher, so nobody recovers
+    it): bag info and analyze name `binform bag recover`; recover rebuilds it."""
+    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
+    out = tmp_path / "run"
+    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+    wait_until_stepping(out, run)
+    wait_for_steps(out, 1500)
+    os.kill(pid_of(out, "recorder"), signal.SIGKILL)
+    run.kill()  # the launcher too: its nodes get SIGTERM (PR_SET_PDEATHSIG)
+    run.communicate(timeout=30)
+    deadline = time.monotonic() + 30
+    while processes_of(out) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert processes_of(out) == []
+    assert not (out / "bag" / "metadata.yaml").exists()
+    for command in (("bag", "info"), ("analyze",)):
+        result = binform(*command, str(out), check=False)
+        assert result.returncode == 2 and "binform bag recover" in result.stderr, result.stderr
+    result = binform("bag", "recover", str(out))
+    assert "recovered" in result.stdout and "bag.damaged" in result.stdout
+    assert assert_prefix_of_reference(out / "bag", scenario_file) > 500
+    binform("shm", "clean")  # the launcher was killed: nobody else removes its segments
+
+
+def test_a_killed_plant_sim_reports_the_steps_the_bag_holds(tmp_path, ros_domain):
+    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
+    out = tmp_path / "run"
+    before = shm_files()
+    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+    wait_until_stepping(out, run)
+    wait_for_steps(out, 300)
+    os.kill(pid_of(out, "plant_sim"), signal.SIGKILL)
+    _, stderr = run.communicate(timeout=90)
+    assert run.returncode == 1
+    assert "plant_sim failed (killed by SIGKILL)" in stderr
+    summary = json.loads((out / "run.json").read_text())
+    steps = assert_prefix_of_reference(out / "bag", scenario_file)
+    assert summary["steps_done"] == steps and summary["steps_done_from"] == "bag"
+    assert processes_of(out) == []
+    assert shm_files() <= before
+
+
+def test_a_paused_agent_is_named_by_the_stall_note(tmp_path, ros_domain):
+    scenario_file = shortened("a_leader_only", tmp_path, duration=4.0)
+    out = tmp_path / "run"
+    run = background_run(scenario_file, out, ros_domain)
+    wait_until_stepping(out, run)
+    agent = pid_of(out, "agent_3")
+    os.kill(agent, signal.SIGSTOP)
+    time.sleep(3.0)
+    os.kill(agent, signal.SIGCONT)
+    _, stderr = run.communicate(timeout=300)
+    assert run.returncode == 0, stderr
+    waits = next(line for line in stderr.splitlines() if "wait(s) over 1 s" in line)
+    assert "agent_3" in waits.split("waiting on ")[1] and "agent_3 did not run for" in stderr
+    summary = json.loads((out / "run.json").read_text())
+    assert "agent_3" in summary["stalls_waited_on"]  # (others too if the machine is loaded)
+    assert max(summary["not_running_s"]["agent_3"]) >= 2.5
+    assert max(max(v) for v in summary["stalls_s"].values()) >= 1.5
+    assert_prefix_of_reference(out / "bag", scenario_file)
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 4 MiB tmpfs (root only: mount)."""
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a tmpfs needs root")
+    mount = tmp_path / "disk"
+    mount.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], check=True)
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+def test_a_full_disk_ends_the_run_with_one_line_and_a_recoverable_bag(
+    tmp_path, ros_domain, small_disk
+):
+    scenario_file = shortened("a_leader_only", tmp_path, duration=20.0)
+    out = small_disk / "run"
+    before = shm_files()
+    result = binform(
+        "run",
+        str(scenario_file),
+        "--out",
+        str(out),
+        "--domain-id",
+        str(ros_domain),
+        "--quiet",
+        "--timeout",
+        "3",
+        "--compression",
+        "none",
+        check=False,
+        timeout=300,
+    )
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr + result.stdout
+    assert "No space left on device" in result.stderr
+    assert not (out / ".run.json.tmp").exists()
+    if (out / "run.json").exists():  # whole, or not at all
+        json.loads((out / "run.json").read_text())
+    assert processes_of(out) == []
+    assert shm_files() <= before
+    # With room again, the bag is rebuilt up to the last chunk that was written whole.
+    subprocess.run(["mount", "-o", "remount,size=64m", str(small_disk)], check=True)
+    if not (out / "bag" / "metadata.yaml").exists():
+        binform("bag", "recover", str(out))
+    assert assert_prefix_of_reference(out / "bag", scenario_file) > 100
