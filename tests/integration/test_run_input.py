@@ -78,3 +78,25 @@ def test_overwrite_replaces_the_earlier_run_and_keeps_other_files(tmp_path: Path
 def test_signal_deaths_are_named() -> None:
     assert exit_text(-9) == "killed by SIGKILL" and exit_text(-11) == "killed by SIGSEGV"
     assert exit_text(3) == "exit 3" and exit_text(None) == "exit None"
+
+
+def test_a_team_too_large_for_this_machine_is_refused_before_anything_is_written(
+    tmp_path: Path,
+) -> None:
+    from binform_sim.run.capacity import PROCESS_MB, available_mb
+
+    free = available_mb()
+    assert free is not None
+    agents = int(free / PROCESS_MB) + 10  # one process each would not fit here
+    scenario = tmp_path / "big.yaml"
+    binform(
+        "scenario", "generate", "--agents", str(agents), "--duration", "0.1", "--out", str(scenario)
+    )
+    out = tmp_path / "run"
+    result = binform(
+        "run", str(scenario), "--out", str(out), "--placement", "per-node", check=False
+    )
+    assert result.returncode == 2, result.stderr
+    assert f"N = {agents} agents in {agents + 3} processes need about" in result.stderr
+    assert "--placement single needs about" in result.stderr
+    assert not out.exists()

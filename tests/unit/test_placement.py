@@ -37,3 +37,28 @@ def test_auto_groups_beyond_the_documented_team_size() -> None:
     assert containers("auto", AUTO_PER_NODE_MAX + 1) == 1
     with pytest.raises(ValueError, match="placement"):
         containers("0", 5)
+
+
+def test_memory_estimate_follows_the_placement_and_refuses_what_cannot_fit() -> None:
+    from binform_sim.run.capacity import PROCESS_MB, memory_estimate_mb, memory_problem
+
+    nodes = [f"agent_{i}" for i in range(1, 1001)] + ["coarse_sensor", "plant_sim", "recorder"]
+    per_node = processes(nodes, "per-node", 1000)
+    single = processes(nodes, "single", 1000)
+    assert memory_estimate_mb(per_node, 1000) >= 1003 * PROCESS_MB  # ~74 GB
+    assert memory_estimate_mb(single, 1000) < memory_estimate_mb(per_node, 1000) / 10
+    problem = memory_problem(per_node, 1000, single, free_mb=24 * 1024)
+    assert problem is not None
+    assert "N = 1000 agents in 1003 processes" in problem and "--placement single" in problem
+    assert memory_problem(single, 1000, single, free_mb=24 * 1024) is None
+    tiny = memory_problem(single, 1000, single, free_mb=1024)
+    assert tiny is not None and "fewer agents" in tiny
+
+
+def test_available_memory_is_read_from_meminfo(tmp_path) -> None:
+    from binform_sim.run.capacity import available_mb
+
+    meminfo = tmp_path / "meminfo"
+    meminfo.write_text("MemTotal:  25165824 kB\nMemAvailable:  2097152 kB\n")
+    assert available_mb(meminfo) == 2048.0
+    assert available_mb(tmp_path / "missing") is None

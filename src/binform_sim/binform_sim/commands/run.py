@@ -28,6 +28,7 @@ from binform_sim.commands.scenario_input import (
     load_or_exit,
     seconds,
 )
+from binform_sim.run.capacity import available_mb, memory_problem
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.launcher import Launcher
@@ -229,6 +230,17 @@ def run_options(args: argparse.Namespace, scenario: Scenario) -> RunOptions:
     )
 
 
+def capacity_problem(scenario: Scenario, options: RunOptions) -> str | None:
+    """Why the run's processes would not fit in this machine's memory (None if they do)."""
+    free = available_mb()
+    if free is None:
+        return None
+    nodes = node_names(scenario, options.record)
+    placement = processes(nodes, options.placement, scenario.n)
+    single = processes(nodes, "single", scenario.n)
+    return memory_problem(placement, scenario.n, single, free)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_or_exit(args.scenario)
     try:
@@ -237,7 +249,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     out, bag = options.out, options.out / "bag"
-    problem = out_problem(out, args.overwrite) or domain_problem(args.domain_id)
+    problem = (
+        out_problem(out, args.overwrite)
+        or domain_problem(args.domain_id)
+        or capacity_problem(scenario, options)
+    )
     if problem is not None:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
