@@ -109,17 +109,18 @@ def test_bag_recover_by_hand_and_what_bag_info_says_first(tmp_path, ros_domain):
     binform("shm", "clean")  # the launcher was killed: nobody else removes its segments
 
 
-def test_a_killed_plant_sim_reports_the_steps_the_bag_holds(tmp_path, ros_domain):
+@pytest.mark.parametrize("node", ["plant_sim", "coarse_sensor"])
+def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain, node):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
     before = shm_files()
     run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
     wait_until_stepping(out, run)
     wait_for_steps(out, 300)
-    os.kill(pid_of(out, "plant_sim"), signal.SIGKILL)
+    os.kill(pid_of(out, node), signal.SIGKILL)
     _, stderr = run.communicate(timeout=90)
     assert run.returncode == 1
-    assert "plant_sim failed (killed by SIGKILL)" in stderr
+    assert f"{node} failed (killed by SIGKILL)" in stderr
     summary = json.loads((out / "run.json").read_text())
     steps = assert_prefix_of_reference(out / "bag", scenario_file)
     assert summary["steps_done"] == steps and summary["steps_done_from"] == "bag"
