@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from binform_sim.commands.run import exit_text
+from binform_sim.commands.launch import exit_text
 from support import binform, processes_of, shortened
 
 pytestmark = pytest.mark.integration

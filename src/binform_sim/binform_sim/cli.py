@@ -1,3 +1,4 @@
+# PYTHON_ARGCOMPLETE_OK
 """The ``binform`` command line: every command's arguments, and one lazy dispatch table.
 
 Each command is a ``cmd_*(args) -> exit code`` function in the room it belongs to; it is
@@ -9,9 +10,12 @@ Exit codes: 0 success, 1 a run failed, 2 invalid input (scenario or arguments), 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
 from collections.abc import Callable, Sequence
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as installed
 
 EXIT_INTERRUPTED = 130
 
@@ -190,6 +194,15 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         help="MCAP chunk compression of the bag (default zstd; every MCAP reader reads all three)",
     )
     p.add_argument("--overwrite", action="store_true", help="replace an existing DIR/bag")
+    p.add_argument(
+        "--external",
+        nargs="+",
+        metavar="NODE",
+        default=[],
+        help="nodes you start yourself (on a robot, in a debugger, on another host): their "
+        "parameters files and a start script DIR/params/start_NODE.sh are written, the "
+        "command is printed, and the run waits --startup-timeout s for them",
+    )
     scenario = _add(sub, "scenario", "make scenario files", "binform scenario generate --help")
     gsub = scenario.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
     p = _add(
@@ -237,6 +250,7 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         "binform shm clean",
     )
     p.add_argument("--dry-run", action="store_true", help="only list what would be removed")
+    p.add_argument("-v", "--verbose", action="store_true", help="name every file")
 
 
 def _analysis_commands(
@@ -431,6 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
         "binary information (Jafarian & De Persis): validate, "
         "run, record and analyse.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     parents = _parents()
     _run_commands(sub, parents)
@@ -438,6 +453,15 @@ def build_parser() -> argparse.ArgumentParser:
     _graph_commands(sub, parents)
     _bag_commands(sub, parents)
     return parser
+
+
+def version() -> str:
+    """The installed binform_sim version."""
+
+    try:
+        return installed("binform_sim")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
 
 
 def handler(args: argparse.Namespace) -> Callable[[argparse.Namespace], int]:
@@ -448,7 +472,12 @@ def handler(args: argparse.Namespace) -> Callable[[argparse.Namespace], int]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    with contextlib.suppress(ImportError):  # shell completion, as the ros2 CLI (README)
+        import argcomplete  # noqa: PLC0415
+
+        argcomplete.autocomplete(parser)
+    args = parser.parse_args(argv)
     try:
         return int(handler(args)(args))
     except KeyboardInterrupt:

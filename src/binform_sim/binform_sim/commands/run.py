@@ -1,67 +1,21 @@
-"""``binform run``: the distributed run, its bag checked, then its analysis."""
+"""``binform run``: the command line into a launch description, run by the pipeline that
+launch scripts use too (binform_sim.commands.launch)."""
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import json
-import os
 import shlex
-import shutil
-import signal
-import subprocess
 import sys
-import time
 from pathlib import Path
-from typing import Any
 
-from binform_common import topics
-from binform_sim.analysis.report import analyze_run
-from binform_sim.bag import recovery
-from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
-from binform_sim.commands.scenario_input import (
-    EXIT_FAILED,
-    EXIT_INTERRUPTED,
-    EXIT_INVALID,
-    EXIT_OK,
-    describe,
-    load_or_exit,
-    seconds,
-)
-from binform_sim.run.capacity import available_mb, memory_problem
-from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
-from binform_sim.run.environment import ros_environment
-from binform_sim.run.launcher import Launcher
-from binform_sim.run.plan import (
-    AUTO_PER_NODE_MAX,
-    RunOptions,
-    bag_topics,
-    node_names,
-    processes,
-    step_topics,
-)
-from binform_sim.run.progress import Progress
-from binform_sim.scenario import Scenario
+from binform_sim.commands.launch import launch
+from binform_sim.commands.scenario_input import EXIT_INVALID, load_or_exit
+from binform_sim.run.description import DescriptionError, LaunchDescription
+from binform_sim.run.plan import RunOptions
 
 
-def placement_text(placement: dict[str, list[str]], asked: str) -> str:
-    """One line: how the run's nodes are placed in processes, and why."""
-    nodes = sum(len(hosted) for hosted in placement.values())
-    if all(len(hosted) == 1 for hosted in placement.values()):
-        return f"placement: {nodes} nodes, each its own process"
-    why = (
-        f" (auto: more than {AUTO_PER_NODE_MAX} agents; --placement per-node for one "
-        "process per node)"
-        if asked == "auto"
-        else ""
-    )
-    count = len(placement)
-    return f"placement: {nodes} nodes in {count} component container{'s' if count > 1 else ''}{why}"
-
-
-def prefixes_of(args: argparse.Namespace, scenario: Scenario) -> dict[str, list[str]]:
-    """--prefix NAME=COMMAND, checked against the run's processes (ValueError otherwise)."""
-    placed = processes(node_names(scenario, not args.no_record), args.placement, scenario.n)
+def prefixes_of(args: argparse.Namespace) -> dict[str, list[str]]:
+    """--prefix NAME=COMMAND (ValueError for one without a command)."""
     prefixes: dict[str, list[str]] = {}
     for item in args.prefix or []:
         name, sep, command = item.partition("=")
@@ -69,150 +23,11 @@ def prefixes_of(args: argparse.Namespace, scenario: Scenario) -> dict[str, list[
             raise ValueError(
                 f"--prefix {item!r}: give PROCESS=COMMAND, e.g. agent_2='ip netns exec host_2'"
             )
-        if name not in placed:
-            raise ValueError(
-                f"--prefix {item!r}: this run has no process {name!r} (its "
-                f"processes: {', '.join(placed)})"
-            )
         prefixes[name] = shlex.split(command)
     return prefixes
 
 
-RUN_FILES = (
-    "bag",
-    "params",
-    "logs",
-    "figures",
-    "run.json",
-    "metrics.json",
-    "report.md",
-    "scenario.yaml",
-    "trajectory.npz",
-)  # what a run writes into its --out
-
-
-def out_problem(out: Path, overwrite: bool) -> str | None:
-    """Why ``out`` cannot take this run's files (checked before anything is written)."""
-    if out.exists() and not out.is_dir():
-        return f"--out {out} is a file, not a directory; choose a directory"
-    held = sorted(name for name in RUN_FILES if (out / name).exists())
-    if held and not overwrite:
-        return (
-            f"--out {out} already holds a run ({', '.join(held)}); choose another --out "
-            f"or pass --overwrite to replace it"
-        )
-    existing = out
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
-        return f"--out {out}: cannot write in {existing} (read-only or not permitted)"
-    return None
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """``text`` into ``path`` whole or not at all (a temporary file, then a rename)."""
-    temporary = path.with_name(f".{path.name}.tmp")
-    try:
-        temporary.write_text(text)
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
-
-
-def save_summary(out: Path, summary: dict[str, Any]) -> bool:
-    """DIR/run.json, whole or not at all; False (and one line) if it cannot be written."""
-    try:
-        write_atomically(out / "run.json", json.dumps(summary, indent=2) + "\n")
-    except OSError as exc:
-        print(f"error: cannot write {out / 'run.json'}: {exc.strerror}", file=sys.stderr)
-        return False
-    return True
-
-
-def exit_text(code: int | None) -> str:
-    """How a process ended: 'exit 3', or 'killed by SIGKILL' for a signal."""
-    if code is not None and code < 0:
-        try:
-            return f"killed by {signal.Signals(-code).name}"
-        except ValueError:
-            return f"killed by signal {-code}"
-    return f"exit {code}"
-
-
-def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any]) -> str | None:
-    """After the run: recover a bag its recorder did not close, and take the true count of
-    complete steps from the bag (the plant's progress lines lag, and stop if it is killed).
-    Returns a line for the user when the bag needed recovery, or could not get it."""
-    steps = [topic for topic, _ in step_topics(scenario)]
-    summary["steps_done_from"] = "plant progress (a lower bound)"
-    note = None
-    if recovery.unclosed_files(bag):
-        try:
-            result = recovery.recover(bag)
-        except OSError as exc:
-            summary["bag_recovered"] = False
-            return (
-                f"the recorder did not close the bag, and it cannot be rebuilt here "
-                f"({exc.strerror}): free space, then run `binform bag recover {bag}`"
-            )
-        summary["bag_recovered"] = True
-        note = (
-            f"the recorder did not close the bag: {recovered_text(result)} (binform bag "
-            f"recover); steps 0..{result.complete_steps(steps) - 1} are complete in {bag}"
-        )
-    with contextlib.suppress(Exception):  # an unreadable bag: keep the plant's count
-        counts = topic_counts(bag)
-        summary["steps_done"] = min(counts.get(topic, 0) for topic in steps)
-        summary["steps_done_from"] = "bag"
-    return note
-
-
-PROBE_MODULE = "binform_sim.tools.domain_probe"
-
-
-def domain_users(domain: int, options: RunOptions, scenario: Scenario) -> str | None:
-    """Why an explicitly given domain cannot take the run: something there already publishes
-    one of its topics (another run on another machine, a bag replay, a tool). Other nodes
-    there (a monitor, a bridge) are only noted. Asked in a child process (no rclpy here)."""
-    names = [topic for topic, _ in bag_topics(scenario)] + [topics.READY, topics.RECORDED]
-    probe = subprocess.run(
-        [sys.executable, "-m", PROBE_MODULE, *names],
-        env=ros_environment(domain, options, None),
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    if probe.returncode != 0:
-        return None  # the run's own start-up check still refuses foreign publishers
-    report = json.loads(probe.stdout.strip().splitlines()[-1])
-    if report["publishers"]:
-        taken = "; ".join(f"{t} by {', '.join(n)}" for t, n in report["publishers"].items())
-        return (
-            f"ROS_DOMAIN_ID {domain} is in use: its topics are published already ({taken}); "
-            f"choose another --domain-id, or leave it out for a free one"
-        )
-    if report["nodes"]:
-        print(
-            f"note: ROS_DOMAIN_ID {domain} has other nodes ({', '.join(report['nodes'][:5])}"
-            f"{', ...' if len(report['nodes']) > 5 else ''}); none publishes this run's topics",
-            file=sys.stderr,
-        )
-    return None
-
-
-def prepare_out(out: Path, scenario_text: str) -> None:
-    """--overwrite: remove the earlier run's files (nothing else); DIR/scenario.yaml."""
-    for name in RUN_FILES:
-        old = out / name
-        if old.is_dir():
-            shutil.rmtree(old)
-        elif old.exists():
-            old.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "scenario.yaml").write_text(scenario_text)
-
-
-def run_options(args: argparse.Namespace, scenario: Scenario) -> RunOptions:
+def run_options(args: argparse.Namespace) -> RunOptions:
     """The options of the run from the command line (ValueError for a bad --prefix)."""
     return RunOptions(
         out=Path(args.out),
@@ -225,137 +40,29 @@ def run_options(args: argparse.Namespace, scenario: Scenario) -> RunOptions:
         quiet=args.quiet,
         compression=args.compression,
         placement=args.placement,
-        prefixes=prefixes_of(args, scenario),
+        prefixes=prefixes_of(args),
         static_peers=args.static_peers,
     )
 
 
-def capacity_problem(scenario: Scenario, options: RunOptions) -> str | None:
-    """Why the run's processes would not fit in this machine's memory (None if they do)."""
-    free = available_mb()
-    if free is None:
-        return None
-    nodes = node_names(scenario, options.record)
-    placement = processes(nodes, options.placement, scenario.n)
-    single = processes(nodes, "single", scenario.n)
-    return memory_problem(placement, scenario.n, single, free)
+def description_of(args: argparse.Namespace) -> LaunchDescription:
+    """The launch description ``binform run`` makes of its arguments (ValueError if bad)."""
+    scenario = load_or_exit(args.scenario)
+    description = LaunchDescription.of(
+        scenario,
+        Path(args.scenario).read_text(),
+        run_options(args),
+        overwrite=args.overwrite,
+        tolerance=args.tolerance,
+    )
+    description.external(*(args.external or []))
+    return description
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    scenario = load_or_exit(args.scenario)
     try:
-        options = run_options(args, scenario)
-    except ValueError as exc:
+        description = description_of(args)
+    except (ValueError, DescriptionError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
-    out, bag = options.out, options.out / "bag"
-    problem = (
-        out_problem(out, args.overwrite)
-        or domain_problem(args.domain_id)
-        or capacity_problem(scenario, options)
-    )
-    if problem is not None:
-        print(f"error: {problem}", file=sys.stderr)
-        return EXIT_INVALID
-    text = Path(args.scenario).read_text()
-    print(describe(scenario), file=sys.stderr)
-    try:
-        with claimed_domain(args.domain_id) as domain:
-            explicit = args.domain_id is not None and not reserved_for_us(domain)
-            problem = domain_users(domain, options, scenario) if explicit else None
-            if problem is not None:
-                print(f"error: {problem}", file=sys.stderr)
-                return EXIT_INVALID
-            prepare_out(out, text)
-            with Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar:
-                launcher = Launcher(scenario, text, options, on_progress=bar.update)
-                print(placement_text(launcher.placement, args.placement), file=sys.stderr)
-                summary = launcher.run(domain)
-    except RuntimeError as exc:  # the domain: held by another run, or none free
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INVALID
-    except OSError as exc:  # writing DIR's files, starting a process
-        print(f"error: cannot write {exc.filename or out}: {exc.strerror}", file=sys.stderr)
-        return EXIT_FAILED
-    steps = scenario.steps + 1
-    plant_wall = summary["plant_wall_s"]
-    summary.update(
-        {
-            "kind": "distributed",
-            "scenario": scenario.name,
-            "dt": scenario.dt,
-            "duration": scenario.duration,
-            "steps": scenario.steps,
-            "steps_per_s": steps / plant_wall if plant_wall else None,
-        }
-    )
-    bag_note = settle_bag(bag, scenario, summary) if options.record else None
-    if not save_summary(out, summary):
-        return EXIT_FAILED
-    if bag_note is not None:
-        print(f"note: {bag_note}", file=sys.stderr)
-    if summary["failed"]:
-        for name in summary["failed"]:
-            tail = "\n    ".join(launcher.tail(name)[-8:])
-            print(
-                f"error: {launcher.label(name)} failed ({exit_text(summary['exit_codes'][name])}); "
-                f"last lines of {out}/logs/{name}.log:\n    {tail}",
-                file=sys.stderr,
-            )
-        return EXIT_FAILED
-    if summary["interrupted"]:
-        print(
-            f"interrupted after {summary['steps_done']} of {steps} steps"
-            + (f"; the bag in {bag} is closed and readable" if options.record else ""),
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    print(
-        f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) after a "
-        f"start-up of {summary['startup_s']:.1f} s (spawn, discovery, every node ready), on "
-        f"ROS_DOMAIN_ID {summary['domain_id']}",
-        file=sys.stderr,
-    )
-    stalls = summary["stalls_s"]
-    if stalls:
-        longest = max(max(v) for v in stalls.values())
-        waited_on = ", ".join(summary["stalls_waited_on"]) or "unknown"
-        print(
-            f"note: {sum(map(len, stalls.values()))} wait(s) over 1 s during the run "
-            f"(longest {longest:.1f} s), waiting on {waited_on}; see 'stall:' in {out}/logs",
-            file=sys.stderr,
-        )
-    for name, pauses in summary["not_running_s"].items():
-        print(
-            f"note: {name} did not run for {max(pauses):.1f} s (paused, or starved of CPU)",
-            file=sys.stderr,
-        )
-    if args.no_record:
-        return EXIT_OK
-    short = incomplete_topics(bag, scenario.steps + 1)
-    if short:
-        log = next(p for p, hosted in summary["placement"].items() if "recorder" in hosted)
-        print(f"error: the bag lacks steps: {short}; see {out}/logs/{log}.log", file=sys.stderr)
-        return EXIT_FAILED
-
-    started = time.monotonic()
-    try:
-        metrics = analyze_run(out, args.tolerance, run_info=summary)
-    except OSError as exc:
-        print(
-            f"error: cannot write the analysis ({exc.filename}: {exc.strerror}); the bag is "
-            f"complete: run `binform analyze {out}` when there is room",
-            file=sys.stderr,
-        )
-        return EXIT_FAILED
-    summary["analysis_s"] = time.monotonic() - started
-    if not save_summary(out, summary):
-        return EXIT_FAILED
-    fe = metrics["formation_error"]
-    print(
-        f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
-        f"(tail max |z~| = {fe['tail_max']:.4g}, "
-        f"settles below {args.tolerance:g} at t = {seconds(fe['settling_time'])}; "
-        f"analysis {summary['analysis_s']:.1f} s)"
-    )
-    return EXIT_OK
+    return launch(description)

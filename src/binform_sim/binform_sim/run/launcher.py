@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -27,21 +28,11 @@ import yaml
 
 from binform_common.parameters import parameters_file
 from binform_sim.run.dds_profile import write_profiles
+from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
-from binform_sim.run.plan import (
-    CONTAINER_MODULE,
-    PLANT,
-    RECORDER,
-    RunOptions,
-    class_of,
-    module_of,
-    node_parameters,
-    processes,
-    publisher_of,
-)
+from binform_sim.run.plan import PLANT, RECORDER, publisher_of
 from binform_sim.run.shm import fastdds_segments, remove_stale_segments
 from binform_sim.run.stalls import awaited, not_running_seconds, stall_causes, stall_seconds
-from binform_sim.scenario.model import Scenario
 
 GRACE_S = 10.0
 RECORDER_NICENESS = 10
@@ -65,23 +56,6 @@ class NodeProcess:
         return self.name if self.nodes == [self.name] else f"{self.name} ({', '.join(self.nodes)})"
 
 
-def process_command(name: str, nodes: list[str], params: dict[str, Path]) -> list[str]:
-    """A node as its own executable, or a component container hosting ``nodes``."""
-    if nodes == [name]:
-        return [
-            sys.executable,
-            "-m",
-            module_of(name),
-            "--ros-args",
-            "-r",
-            f"__node:={name}",
-            "--params-file",
-            str(params[name]),
-        ]
-    hosted = [arg for node in nodes for arg in ("--node", class_of(node), node, str(params[node]))]
-    return [sys.executable, "-m", CONTAINER_MODULE, "--name", name, *hosted]
-
-
 def _die_with_parent() -> None:
     """In the child before exec: get SIGTERM when the launcher dies, however it dies."""
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
@@ -99,28 +73,37 @@ class Launcher:
 
     def __init__(
         self,
-        scenario: Scenario,
-        scenario_text: str,
-        options: RunOptions,
+        description: LaunchDescription,
         on_progress: Callable[[int, int], None] | None = None,
     ) -> None:
-        self.scenario = scenario
-        self.options = options
+        self.description = description
+        self.scenario = scenario = description.scenario
+        self.options = options = description.options
         self.on_progress = on_progress
         self.interrupted = False
-        self.nodes: list[NodeProcess] = []
+        self.nodes: list[NodeProcess] = []  # the loop's processes, the plant sim's last
+        self.extras: list[NodeProcess] = []  # added nodes, outside the loop
         out = options.out
         (out / "params").mkdir(parents=True, exist_ok=True)
         (out / "logs").mkdir(parents=True, exist_ok=True)
         self.profiles = write_profiles(out / "params" / "fastdds_profiles.xml")
-        files: dict[str, Path] = {}
-        for name, params in node_parameters(scenario, options, scenario_text).items():
-            files[name] = out / "params" / f"{name}.yaml"
-            files[name].write_text(yaml.safe_dump(parameters_file(name, params), sort_keys=False))
-        self.placement = processes(list(files), options.placement, scenario.n)
+        self.files: dict[str, Path] = {}
+        for name, spec in description.nodes.items():
+            self.files[name] = out / "params" / f"{name}.yaml"
+            params = parameters_file(name, spec.parameters)
+            self.files[name].write_text(yaml.safe_dump(params, sort_keys=False))
+        self.placement = description.placement()
         for name, hosted in self.placement.items():
-            command = options.prefixes.get(name, []) + process_command(name, hosted, files)
+            command = options.prefixes.get(name, []) + description.process_command(
+                name, hosted, self.files
+            )
             self.nodes.append(NodeProcess(name, hosted, command, out / "logs" / f"{name}.log"))
+        for spec in description.started():
+            if not spec.in_loop:
+                command = options.prefixes.get(spec.name, []) + spec.argv(self.files[spec.name])
+                log = out / "logs" / f"{spec.name}.log"
+                self.extras.append(NodeProcess(spec.name, [spec.name], command, log))
+        self.external = [spec for spec in description.nodes.values() if spec.external]
         self.started = self.finished = 0.0
         self.plant_wall_s: float | None = None
         self.startup_s: float | None = None
@@ -185,28 +168,37 @@ class Launcher:
         elif len(words) == 2 and words[0] == "started":
             self.startup_s = time.monotonic() - self.started  # spawn, discover, all ready
 
-    def _signal_all(self, sig: int) -> None:
-        for node in self.nodes:
-            if node.process is not None and node.process.poll() is None:
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(node.process.pid, sig)
+    @staticmethod
+    def _alive(group: list[NodeProcess]) -> list[NodeProcess]:
+        return [n for n in group if n.process is not None and n.process.poll() is None]
 
-    def _alive(self) -> list[NodeProcess]:
-        return [n for n in self.nodes if n.process is not None and n.process.poll() is None]
-
-    def _wait_all(self, seconds: float) -> bool:
-        deadline = time.monotonic() + seconds
-        while self._alive() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        return not self._alive()
-
-    def stop(self) -> None:
+    def stop(self, group: list[NodeProcess] | None = None) -> None:
         """SIGINT (nodes finish their step, the recorder drains), then SIGTERM, SIGKILL."""
+        group = self.nodes if group is None else group
         for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0)):
-            if not self._alive():
+            for node in self._alive(group):
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(node.process.pid, sig)  # type: ignore[union-attr]
+            deadline = time.monotonic() + wait
+            while self._alive(group) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            if not self._alive(group):
                 return
-            self._signal_all(sig)
-            self._wait_all(wait)
+
+    def external_commands(self, env: dict[str, str]) -> list[tuple[str, Path]]:
+        """For each external node: a script DIR/params/start_<name>.sh with its exact
+        command and the run's environment (what differs from the caller's)."""
+        out = []
+        for spec in self.external:
+            script = self.options.out / "params" / f"start_{spec.name}.sh"
+            changed = {k: v for k, v in env.items() if os.environ.get(k) != v}
+            exports = "".join(f"export {k}={shlex.quote(v)}\n" for k, v in sorted(changed.items()))
+            command = shlex.join(spec.argv(self.files[spec.name]))
+            header = f"#!/bin/sh\n# {spec.name} of the run in {self.options.out}\n"
+            script.write_text(f"{header}{exports}exec {command}\n")
+            script.chmod(0o755)
+            out.append((spec.name, script))
+        return out
 
     def run(self, domain: int) -> dict[str, Any]:
         """Run to the end (or to the first failure or Ctrl-C); a summary of what happened."""
@@ -215,10 +207,19 @@ class Launcher:
         previous_term = signal.signal(signal.SIGTERM, self._on_interrupt)
         self.started = time.monotonic()
         failed: list[str] = []
-        plant = next(n for n in self.nodes if PLANT in n.nodes)
+        plant = next((n for n in self.nodes if PLANT in n.nodes), None)
         segments_before = fastdds_segments()
         plant_done_at: float | None = None
         try:
+            for extra in self.extras:  # outside the loop, so first: they see step 0
+                self._start(extra, env)
+            for name, script in self.external_commands(env):
+                print(
+                    f"start {name} yourself (the run waits {self.options.startup_timeout_s:g} "
+                    f"s for it): sh {script}",
+                    file=sys.stderr,
+                    flush=True,
+                )
             for node in self.nodes:  # the plant sim's process last (run.plan.processes)
                 self._start(node, env)
             while not self.interrupted:
@@ -227,20 +228,21 @@ class Launcher:
                     for n in self.nodes
                     if n.process is not None and n.process.poll() not in (None, 0)
                 ]
-                if failed or not self._alive():
+                if failed or not self._alive(self.nodes):
                     break
-                if plant_done_at is None and plant.process and plant.process.poll() == 0:
+                if plant_done_at is None and plant and plant.process and plant.process.poll() == 0:
                     plant_done_at = time.monotonic()
                 # After the last step every node has timeout_s to deliver and exit.
                 if (
                     plant_done_at is not None
                     and time.monotonic() - plant_done_at > self.options.timeout_s + GRACE_S
                 ):
-                    failed = [n.name for n in self._alive()]
+                    failed = [n.name for n in self._alive(self.nodes)]
                     break
                 time.sleep(0.05)
         finally:
-            self.stop()
+            self.stop(self.nodes)
+            self.stop(self.extras)
             self.removed_segments = remove_stale_segments(segments_before)
             signal.signal(signal.SIGINT, previous)
             signal.signal(signal.SIGTERM, previous_term)
@@ -250,6 +252,10 @@ class Launcher:
             "domain_id": domain,
             "placement": self.placement,
             "exit_codes": codes,
+            "external": [spec.name for spec in self.external],
+            "added_nodes_exit_codes": {
+                n.name: (n.process.returncode if n.process else None) for n in self.extras
+            },
             "interrupted": self.interrupted,
             "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
             "wall_time_s": self.finished - self.started,
@@ -269,7 +275,7 @@ class Launcher:
         self.interrupted = True
 
     def tail(self, name: str) -> list[str]:
-        return next((n.lines for n in self.nodes if n.name == name), [])
+        return next((n.lines for n in self.nodes + self.extras if n.name == name), [])
 
     def label(self, name: str) -> str:
         return next((n.label for n in self.nodes if n.name == name), name)
