@@ -25,6 +25,7 @@ from binform_agent.rejection import NoRejection, Rejection, RejectionState, Vari
 from binform_agent.velocity import VelocitySource, is_follower
 from binform_common.discretize import Array, ZeroOrderHold
 from binform_common.exosystem import InternalModel
+from binform_common.inputs import SignAlphabet
 
 StateLayout = tuple[tuple[str, int], ...]
 """(label, size) of each published controller state, in message order."""
@@ -33,7 +34,9 @@ StateLayout = tuple[tuple[str, int], ...]
 @dataclass(frozen=True)
 class AgentConfig:
     """What agent i knows: its id, its edges with b_ik, its velocity source and its
-    disturbance-rejection strategy (with its own plant model where the strategy needs it)."""
+    disturbance-rejection strategy (with its own plant model where the strategy needs it),
+    and what its edges' sensing models may send (``signs``, one per edge; empty: the ideal
+    sign on every edge)."""
 
     index: int
     dt: float
@@ -41,6 +44,11 @@ class AgentConfig:
     incidence: tuple[float, ...]
     velocity: VelocitySource
     rejection: Rejection = field(default_factory=NoRejection)
+    signs: tuple[SignAlphabet, ...] = ()
+
+    def sign_alphabet(self, edge: int) -> SignAlphabet:
+        """What own edge number ``edge`` (position in ``edges``) may send."""
+        return self.signs[edge] if self.signs else SignAlphabet()
 
     @property
     def p(self) -> int:

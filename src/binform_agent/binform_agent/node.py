@@ -18,8 +18,8 @@ from std_msgs.msg import Float64MultiArray
 from binform_agent.controller import AgentController
 from binform_agent.parameters import from_parameters
 from binform_common import topics, wire
-from binform_common.inputs import finite_problem, signs_problem
-from binform_common.ros.lockstep import Host, LockstepNode, run_node
+from binform_common.inputs import finite_problem, held_signs
+from binform_common.ros.lockstep import Host, LockstepNode, RunError, run_node
 
 
 class AgentNode(LockstepNode):
@@ -51,14 +51,23 @@ class AgentNode(LockstepNode):
             sec, nanosec, values = vector.decode(data)
             return sec, nanosec, values[:p]
 
-        for edge in cfg.edges:
-            self.step_input(Vector3Stamped, topics.edge_sign(edge), decode, signs_problem)
+        for position, edge in enumerate(cfg.edges):
+            check = cfg.sign_alphabet(position).check()
+            self.step_input(Vector3Stamped, topics.edge_sign(edge), decode, check)
+        # Edges whose sensing model may deliver nothing at a step: hold the last value.
+        self._holds = any(cfg.sign_alphabet(e).hold for e in range(len(cfg.edges)))
+        self._held_signs: Any = None
         self.step_input(Vector3Stamped, topics.velocity_error(i), decode, finite_problem)
         self.follow_sim_clock()
 
     def on_step(self, values: list[Any]) -> None:
         """values: the signs of each own edge, then y_k."""
         signs, y = np.array(values[:-1]), np.array(values[-1])
+        if self._holds:
+            try:
+                signs = self._held_signs = held_signs(self._held_signs, signs)
+            except ValueError as exc:
+                raise RunError(f"{self.name}: step {self.k}: {exc}") from None
         cmd = self.controller.command(self.state, signs)
         sec, nanosec = self.stamp
         self._cmd.publish(self._twist.encode(sec, nanosec, (*cmd.v_r, *self._pad)))

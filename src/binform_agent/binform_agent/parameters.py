@@ -17,6 +17,7 @@ from binform_agent.rejection import (
 )
 from binform_agent.velocity import VelocitySource
 from binform_common.exosystem import Exosystem, InternalModel
+from binform_common.inputs import SignAlphabet
 from binform_common.parameters import Flat, ParameterError, get_matrix, put_matrix
 from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 
@@ -52,6 +53,9 @@ def to_parameters(cfg: AgentConfig) -> Flat:
     else:
         for name, value in (("phi", v.phi), ("gamma", v.gamma), ("initial", v.w0)):
             put_matrix(out, f"velocity.{name}", value)
+    if cfg.signs:  # only where the scenario has a sensing: section
+        out["sign_zero"] = [a.zero for a in cfg.signs]
+        out["sign_hold"] = [a.hold for a in cfg.signs]
     r = cfg.rejection
     if isinstance(r, (InternalModelRejection, ObserverRejection)):
         _put_model(out, "disturbance", r.model, "theta0")
@@ -118,4 +122,17 @@ def from_parameters(params: Flat) -> AgentConfig:
         incidence=tuple(float(b) for b in params["incidence"]),
         velocity=_velocity(params),
         rejection=_rejection(params),
+        signs=_signs(params),
     )
+
+
+def _signs(params: Flat) -> tuple[SignAlphabet, ...]:
+    if "sign_zero" not in params:
+        return ()
+    zero, hold = list(params["sign_zero"]), list(params["sign_hold"])
+    if not len(zero) == len(hold) == len(params["edges"]):
+        raise ParameterError(
+            f"sign_zero and sign_hold have {len(zero)} and {len(hold)} entries; expected one "
+            f"per edge ({len(params['edges'])})"
+        )
+    return tuple(SignAlphabet(zero=bool(z), hold=bool(h)) for z, h in zip(zero, hold))

@@ -3,7 +3,11 @@
 Subscribes to every /agent_i/odom; once it holds all poses stamped t_k it publishes, for
 every edge k, /edge_k/sign = sign(z_k - z_k*) (geometry_msgs/Vector3Stamped, components
 exactly +1 or -1; components beyond p are 0). It is the only node of the loop that knows z*,
-and it never publishes a magnitude.
+and it never publishes a magnitude. With a scenario's ``sensing:`` section each edge's value
+comes from its model (binform_sensor.models): 0 from a dead zone, and where the model
+delivers nothing at a step, the hold marker (NaN on every axis in use), so that the agents
+still know that step k is complete; at the end it logs every edge's samples sent and
+delivered.
 """
 
 from __future__ import annotations
@@ -18,8 +22,9 @@ from nav_msgs.msg import Odometry
 from binform_common import topics, wire
 from binform_common.inputs import finite_problem
 from binform_common.ros.lockstep import Host, LockstepNode, run_node
+from binform_sensor.models import Sensing
 from binform_sensor.parameters import from_parameters
-from binform_sensor.quantizer import edge_signs
+from binform_sensor.quantizer import edge_errors, edge_signs
 
 
 class SensorNode(LockstepNode):
@@ -45,13 +50,28 @@ class SensorNode(LockstepNode):
 
             self.step_input(Odometry, topics.odom(i), decode, finite_problem)
         self.follow_sim_clock()
+        self._sensing = Sensing(cfg.sensing) if cfg.sensing is not None else None
 
     def on_step(self, values: list[Any]) -> None:
         """values: x_i(t_k) of every agent."""
-        signs = edge_signs(np.array(values), self._heads, self._tails, self.cfg.z_star)
+        positions = np.array(values)
+        if self._sensing is None:
+            signs = edge_signs(positions, self._heads, self._tails, self.cfg.z_star)
+        else:
+            signs = self._sensing.step(
+                edge_errors(positions, self._heads, self._tails, self.cfg.z_star)
+            )
         sec, nanosec = self.stamp
         for pub, s in zip(self._pubs, signs):
             pub.publish(self._sign.encode(sec, nanosec, (*s, *self._pad)))
+
+    def end(self) -> None:
+        if self._sensing is not None:
+            counts = ", ".join(
+                f"edge_{k} {sent}/{received}"
+                for k, (sent, received) in enumerate(self._sensing.counts(), start=1)
+            )
+            self.log.info(f"samples sent/delivered per edge after step {self.k - 1}: {counts}")
 
 
 def main(argv: list[str] | None = None) -> None:

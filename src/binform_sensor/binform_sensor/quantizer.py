@@ -24,8 +24,15 @@ def relative_positions(positions: Array, heads: Sequence[int], tails: Sequence[i
     return positions[list(heads)] - positions[list(tails)]
 
 
+def edge_errors(
+    positions: Array, heads: Sequence[int], tails: Sequence[int], z_star: Array
+) -> Array:
+    """z~ = z - z* of every edge, (M, p): what the sensing models quantize."""
+    return relative_positions(positions, heads, tails) - z_star
+
+
 def edge_signs(
     positions: Array, heads: Sequence[int], tails: Sequence[int], z_star: Array
 ) -> Array:
     """The binary measurement of every edge, (M, p) entries in {-1, +1}."""
-    return binary_sign(relative_positions(positions, heads, tails) - z_star)
+    return binary_sign(edge_errors(positions, heads, tails, z_star))

@@ -19,7 +19,10 @@ from binform_sim.scenario.model import Scenario
 @dataclass
 class Trajectory:
     """Samples k = 0..K of a run. Shapes: (K+1, N, p) per agent, (K+1, M, p) per edge;
-    internal-model states are NaN where an agent has none."""
+    internal-model states are NaN where an agent has none. ``signs`` are the values the
+    agents used (with a sensing model: the last value received where a step delivered
+    nothing); ``sent`` (K+1, M) is 1 where edge k's step delivered a sample, 0 where it
+    carried the hold marker (the communication cost counts the ones)."""
 
     t: Array
     x: Array
@@ -37,6 +40,7 @@ class Trajectory:
     theta: Array
     w_d: Array
     xi_hat: Array
+    sent: Array
 
     def save(self, path: Path) -> None:
         np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
@@ -68,9 +72,25 @@ class Trajectory:
             theta=nan(n, r),
             w_d=nan(n, r),
             xi_hat=nan(n, p),
+            sent=nan(m),
         )
 
     @classmethod
     def load(cls, path: Path) -> Trajectory:
         with np.load(path) as data:
-            return cls(**{f.name: data[f.name] for f in fields(cls)})
+            found = {f.name: data[f.name] for f in fields(cls) if f.name in data}
+        if "sent" not in found:  # saved before sensing models: every step delivered a sample
+            found["sent"] = np.ones(found["signs"].shape[:2])
+        return cls(**found)
+
+
+def held_over(received: Array) -> tuple[Array, Array]:
+    """(sent, held) from the recorded edge signs (samples, M, p): ``sent`` 1 where a step
+    delivered a sample, 0 where it carried the hold marker (NaN); ``held`` the values the
+    agents used, the last sample received in place of each marker (what
+    binform_common.inputs.held_signs does step by step)."""
+    real = ~np.isnan(received[:, :, 0])
+    index = np.where(real, np.arange(real.shape[0])[:, None], 0)
+    np.maximum.accumulate(index, axis=0, out=index)  # the last real sample at or before k
+    held = np.take_along_axis(received, index[:, :, None], axis=0)
+    return real.astype(np.float64), held

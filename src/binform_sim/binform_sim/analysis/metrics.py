@@ -58,6 +58,19 @@ def time_to_tolerance(
     return first, float(t[settle]) if settle < t.size else None
 
 
+def messages_per_second(traj: Trajectory) -> Array:
+    """Communication cost: real samples delivered per second on each edge, (M,).
+
+    Counts the steps whose /edge_k/sign carried a sample (``traj.sent``; a hold marker is not
+    one) over the run's samples x dt, so the ideal sensor's rate is exactly 1/dt. The same
+    for a bag (:func:`binform_sim.bag.reader.read_trajectory`) and a reference run."""
+    samples = traj.t.size
+    if samples < 2:
+        return np.full(traj.sent.shape[1], np.nan)
+    dt = float(traj.t[-1] - traj.t[0]) / (samples - 1)
+    return np.asarray(np.nansum(traj.sent, axis=0) / (samples * dt), dtype=float)
+
+
 def _summary(signal: Array, tail: slice) -> dict[str, float] | None:
     if np.all(np.isnan(signal)):
         return None
@@ -105,6 +118,10 @@ def compute_metrics(
         "theta_error": _summary(_worst(traj.theta - traj.w_d), tail),
         "disturbance_error": _summary(_worst(traj.d_hat - traj.d), tail),
         "xi_error": _summary(_worst(traj.xi - traj.xi_hat), tail),
+        "communication": {
+            "samples_per_edge": [int(v) for v in np.nansum(traj.sent, axis=0)],
+            "messages_per_second_per_edge": [float(v) for v in messages_per_second(traj)],
+        },
         "sign_switches": {
             "per_edge": [int(v) for v in switches],
             "per_edge_per_second": [float(v / duration) if duration else 0.0 for v in switches],

@@ -64,6 +64,7 @@ def _scenario_block(s: Scenario) -> dict[str, Any]:
         "result": kind.result,
         "paper_run": kind.paper_run,
         "disturbed_agents": [i + 1 for i, d in enumerate(s.disturbances) if d],
+        "sensing": [e.describe() for e in s.sensing.edges] if s.sensing else None,
     }
 
 
@@ -112,6 +113,9 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
         + " |",
         f"| dt, T, steps | {s['dt']:g} s, {s['duration']:g} s, {s['steps']} |",
     ]
+    if s.get("sensing"):
+        models = "; ".join(f"{k}: {d}" for k, d in enumerate(s["sensing"], start=1))
+        lines.append(f"| sensing model per edge | {models} |")
     if run.get("wall_time_s") is not None:
         lines.append(f"| wall time | {run['wall_time_s']:.1f} s ({run.get('kind', '?')} run) |")
     if run.get("steps_per_s") is not None:
@@ -148,6 +152,15 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
     lines += [
         "",
         f"Sign switches in the tail, per edge per second: {', '.join(f'{v:.0f}' for v in sw)}.",
+    ]
+    if s.get("sensing") and "communication" in metrics:
+        rate = metrics["communication"]["messages_per_second_per_edge"]
+        lines += [
+            "",
+            f"Samples delivered per edge per second: {', '.join(f'{v:.1f}' for v in rate)} "
+            f"(the ideal sensor: {1 / s['dt']:.0f}).",
+        ]
+    lines += [
         "",
         "## Paper claims",
         "",

@@ -28,7 +28,7 @@ from binform_common.discretize import Array, expm
 from binform_common.wire import OdometryCodec, array_layout, vector3_stamped
 from binform_sim.bag import mcap_index
 from binform_sim.scenario import Scenario, parse_scenario
-from binform_sim.trajectory import Trajectory
+from binform_sim.trajectory import Trajectory, held_over
 
 # A topic's messages: (messages x size) bytes when all have one size, else a list of bytes.
 # Both support len(), indexing and slicing; .nbytes / sum(map(len, ...)) give the bytes.
@@ -197,11 +197,13 @@ def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, 
     v_r = per(topics.cmd_vel, 6, vec_offset, n)  # same header as Vector3Stamped, 6 doubles
     u = per(topics.force, 6, vec_offset, n)
     signs = per(topics.edge_sign, 3, vec_offset, m)
+    sent, signs = held_over(signs)
     t: Array = (_stamps_ns(raw[topics.CLOCK][:samples]) * 1e-9).astype(np.float64)
     heads = [h - 1 for h, _ in s.edges]
     tails = [tl - 1 for _, tl in s.edges]
     traj = _recomputed(s, samples)
     traj.t, traj.x, traj.xi, traj.u, traj.v_r, traj.signs = t, x, xi, u, v_r, signs
+    traj.sent = sent
     traj.z_error = x[:, heads] - x[:, tails] - s.z_star
     for i in range(1, n + 1):
         msgs = raw.get(topics.controller_state(i))

@@ -1,7 +1,8 @@
 """The centralized reference run: the whole closed loop in one process, step by step.
 
 It calls exactly the per-agent functions the distributed nodes call (sensor law, agent
-controller, plant integrator) in the order of the lockstep protocol, so a distributed run of
+controller, plant integrator; with a ``sensing:`` section the same edge models and the same
+holding of the last value) in the order of the lockstep protocol, so a distributed run of
 the same scenario must reproduce it to rounding (see binform_agent.controller for the
 discrete-time semantics).
 """
@@ -13,7 +14,9 @@ from collections.abc import Callable
 import numpy as np
 
 from binform_agent.controller import AgentController
-from binform_sensor.quantizer import edge_signs
+from binform_common.inputs import held_signs
+from binform_sensor.models import Sensing
+from binform_sensor.quantizer import edge_errors, edge_signs
 from binform_sim.plant.dynamics import step_all
 from binform_sim.scenario.model import Scenario
 from binform_sim.trajectory import Trajectory
@@ -36,9 +39,17 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     w_v = exo.w0.copy()
     w_v_step = exo.discretize(s.dt).ad  # ground truth v*(t_k), for analysis only
     report_every = max(1, steps // 100)
+    sensing = Sensing(s.sensing) if s.sensing is not None else None
+    held = None  # what the agents hold of every edge (sensing models only)
     for k in range(steps + 1):
         x = np.array([ps.x for ps in plant_states])
-        signs = edge_signs(x, heads, tails, s.z_star)
+        if sensing is None:
+            signs = edge_signs(x, heads, tails, s.z_star)
+            out.sent[k] = 1.0
+        else:  # what the coarse sensor sends, then what the agents hold of it
+            received = sensing.step(edge_errors(x, heads, tails, s.z_star))
+            signs = held = held_signs(held, received)
+            out.sent[k] = ~np.isnan(received[:, 0])
         out.x[k], out.signs[k] = x, signs
         out.z_error[k] = x[heads] - x[tails] - s.z_star
         out.w_v[k], out.v_star[k] = w_v, exo.output(w_v)

@@ -24,7 +24,9 @@ from binform_agent.rejection import (
 from binform_agent.velocity import VelocitySource
 from binform_common.discretize import Array
 from binform_common.exosystem import Exosystem, InternalModel
+from binform_common.inputs import SignAlphabet
 from binform_common.plant_model import PlantModel
+from binform_sensor.models import SensingConfig
 from binform_sensor.parameters import SensorConfig
 from binform_sim.plant.config import PlantSimConfig
 from binform_sim.scenario.graph import Edge, incidence_matrix
@@ -95,6 +97,7 @@ class Scenario:
     dt: float
     duration: float
     require_guarantee: bool = True
+    sensing: SensingConfig | None = None  # None: the ideal sign, every step, on every edge
     document: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
@@ -129,7 +132,15 @@ class Scenario:
             incidence=tuple(float(b[k]) for k in own),
             velocity=source,
             rejection=self.rejection(agent),
+            signs=self.sign_alphabets(own),
         )
+
+    def sign_alphabets(self, edges: tuple[int, ...]) -> tuple[SignAlphabet, ...]:
+        """What the sensing models of ``edges`` (0-based) may send; () without sensing."""
+        if self.sensing is None:
+            return ()
+        models = [self.sensing.edges[k] for k in edges]
+        return tuple(SignAlphabet(zero=e.may_send_zero, hold=e.may_hold) for e in models)
 
     def rejection(self, agent: int) -> Rejection:
         """Agent ``agent``'s disturbance-rejection strategy (controller.variant)."""
@@ -153,6 +164,7 @@ class Scenario:
             heads=tuple(h for h, _ in self.edges),
             tails=tuple(t for _, t in self.edges),
             z_star=self.z_star,
+            sensing=self.sensing,
         )
 
     def plant_config(self) -> PlantSimConfig:

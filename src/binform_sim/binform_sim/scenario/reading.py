@@ -19,6 +19,7 @@ from binform_common.discretize import Array
 from binform_common.exosystem import Exosystem
 from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 from binform_common.stamps import step_ns
+from binform_sensor.models import BAND_CHOICES, MAX_SEED, QUANTIZERS, EdgeModel, SensingConfig
 from binform_sim.scenario import arrays
 from binform_sim.scenario.graph import Edge, edges_from_incidence, formation_from_offsets
 from binform_sim.scenario.model import AgentDisturbance, Problem, Scenario, ScenarioError
@@ -157,6 +158,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
             "controller",
             "time",
             "validation",
+            "sensing",
         },
         required=True,
     )
@@ -239,6 +241,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
                 "(the reference run makes about 10^4 steps/s, a distributed run 10^2-10^3).",
                 "shorten the run or raise dt",
             )
+    sensing = _read_sensing(r, top.get("sensing"), m) if "sensing" in top else None
     checks = r.section(top.get("validation"), "validation", {"require_guarantee"})
     require = checks.get("require_guarantee", True)
     if not isinstance(require, bool):
@@ -272,6 +275,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
         dt=dt,
         duration=duration,
         require_guarantee=bool(require),
+        sensing=sensing,
         document=doc,
     )
     problems = validate(scenario)
@@ -472,6 +476,168 @@ def _read_disturbances(r: _Reader, doc: Any, n: int, p: int) -> tuple[AgentDistu
         w0, phi, gamma, g = exo
         result.append(AgentDisturbance(Exosystem(phi=phi, gamma=gamma, w0=w0), g, theta0))
     return tuple(result)
+
+
+_EDGE_MODEL_KEYS = {"quantizer", "delta", "noise", "band", "dropout", "delay", "event_triggered"}
+MAX_DELAY = 10_000  # steps a sample may spend in transit (the delay line holds them all)
+
+
+def _probability(value: Any) -> float:
+    number = arrays.scalar(value)
+    if not 0.0 <= number < 1.0:
+        raise ValueError(f"must be a probability from 0 up to (not including) 1, got {number}")
+    return number
+
+
+def _finite(convert: Callable[[Any], float]) -> Callable[[Any], float]:
+    def checked(value: Any) -> float:
+        number = convert(value)
+        if not np.isfinite(number):
+            raise ValueError(f"must be finite, got {number}")
+        return number
+
+    return checked
+
+
+def _seed(value: Any) -> int:
+    if type(value) is not int or not 0 <= value <= MAX_SEED:
+        raise ValueError(f"must be a whole number from 0 to 2^63 - 1, got {value!r}")
+    return value
+
+
+def _read_sensing(r: _Reader, doc: Any, m: int) -> SensingConfig | None:
+    """The ``sensing:`` section: a seed, a ``default`` model for every edge and
+    ``per_edge: {k: model}`` (edge k gets exactly that model, not merged with the default)."""
+    where = "sensing"
+    top = r.section(doc, where, {"seed", "default", "per_edge"}, required=True)
+    seed = r.value(top, "seed", where, _seed, default=0)
+    default = _read_edge_model(r, top.get("default"), f"{where}.default")
+    raw = top.get("per_edge") or {}
+    overrides: dict[int, EdgeModel | None] = {}
+    if not isinstance(raw, dict):
+        r.problem(
+            f"{where}.per_edge",
+            "must map edge numbers to models.",
+            "e.g. per_edge: {3: {dropout: 0.1}}",
+        )
+        raw = {}
+    for key, model in raw.items():
+        if type(key) is not int or not 1 <= key <= m:
+            r.problem(
+                f"{where}.per_edge.{key}",
+                f"names no edge (edges are 1..{m}, in graph order).",
+                f"use edge numbers from 1 to {m}",
+            )
+            continue
+        overrides[key] = _read_edge_model(r, model, f"{where}.per_edge.{key}")
+    if seed is None or default is None or any(v is None for v in overrides.values()):
+        return None
+    edges = tuple(overrides.get(k) or default for k in range(1, m + 1))
+    return SensingConfig(seed=seed, edges=edges)
+
+
+def _read_edge_model(r: _Reader, doc: Any, where: str) -> EdgeModel | None:
+    """One edge's model; None (problems recorded) if anything is wrong."""
+    before = len(r.problems)
+    if doc is None:
+        return EdgeModel()
+    spec = r.section(doc, where, _EDGE_MODEL_KEYS)
+    if not isinstance(doc, dict):
+        return None
+    quantizer = r.value(spec, "quantizer", where, _choice(QUANTIZERS), default="sign")
+    delta = 0.0
+    if quantizer in ("hysteresis", "dead_zone"):
+        delta = (
+            r.value(
+                spec,
+                "delta",
+                where,
+                _finite(_positive),
+                fix=f"give the {quantizer} threshold, e.g. delta: 0.01",
+            )
+            or 0.0
+        )
+    elif "delta" in spec:
+        r.problem(
+            f"{where}.delta",
+            "applies only to quantizer hysteresis or dead_zone.",
+            "remove it, or choose one of those quantizers",
+        )
+    noise = r.value(spec, "noise", where, _finite(_non_negative), default=0.0) or 0.0
+    band, choice = 0.0, "random"
+    band_doc = spec.get("band")
+    if band_doc is not None:
+        if quantizer != "sign":
+            r.problem(
+                f"{where}.band",
+                f"applies only to quantizer sign ({quantizer} has its own threshold delta).",
+                "remove it or use quantizer: sign",
+            )
+        else:
+            bd = r.section(band_doc, f"{where}.band", {"epsilon", "choice"})
+            band = (
+                r.value(
+                    bd,
+                    "epsilon",
+                    f"{where}.band",
+                    _finite(_positive),
+                    fix="e.g. band: {epsilon: 0.01}",
+                )
+                or 0.0
+            )
+            choice = r.value(bd, "choice", f"{where}.band", _choice(BAND_CHOICES), default="random")
+    dropout = r.value(spec, "dropout", where, _probability, default=0.0) or 0.0
+    delay = _read_delay(r, spec.get("delay"), f"{where}.delay")
+    heartbeat = 0
+    event = spec.get("event_triggered")
+    if event is not None:
+        ed = r.section(event, f"{where}.event_triggered", {"heartbeat"})
+        heartbeat = (
+            r.value(
+                ed,
+                "heartbeat",
+                f"{where}.event_triggered",
+                _whole(1),
+                fix="send at least every N steps: event_triggered: {heartbeat: 100}",
+            )
+            or 0
+        )
+    if len(r.problems) > before or quantizer is None or choice is None or delay is None:
+        return None
+    return EdgeModel(
+        quantizer=quantizer,
+        delta=delta,
+        noise=noise,
+        band=band,
+        band_choice=choice,
+        dropout=dropout,
+        delay=delay,
+        heartbeat=heartbeat,
+    )
+
+
+def _read_delay(r: _Reader, doc: Any, where: str) -> tuple[int, int] | None:
+    """``delay: d`` (steps) or ``delay: {min: a, max: b}`` (uniform in [a, b])."""
+    steps = _whole(0, MAX_DELAY)
+    fix = f"give whole steps 0..{MAX_DELAY}: delay: 3 or delay: {{min: 1, max: 4}}"
+    if doc is None:
+        return 0, 0
+    if isinstance(doc, dict):
+        spec = r.section(doc, where, {"min", "max"})
+        lo = r.value(spec, "min", where, steps, fix=fix)
+        hi = r.value(spec, "max", where, steps, fix=fix)
+        if lo is None or hi is None:
+            return None
+        if lo > hi:
+            r.problem(where, f"has min {lo} above max {hi}.", "make min <= max")
+            return None
+        return lo, hi
+    try:
+        d = steps(doc)
+    except (ValueError, TypeError) as exc:
+        r.problem(where, f"{exc}.", fix)
+        return None
+    return d, d
 
 
 def load_scenario(path: str | Path) -> Scenario:
