@@ -138,7 +138,7 @@ def must_transmit(value: Array, last_sent: Array | None, since_sent: int, heartb
     or after ``heartbeat`` steps without one; every step when ``heartbeat`` is 0."""
     if heartbeat <= 0 or last_sent is None:
         return True
-    return since_sent >= heartbeat or not np.array_equal(value, last_sent)
+    return since_sent >= heartbeat or bool((value != last_sent).any())
 
 
 def dropped(q: float, draw: float) -> bool:
@@ -213,11 +213,16 @@ class EdgeSensor:
 
     def __post_init__(self) -> None:
         self._noise, self._band, self._dropout, self._delay = streams(self.seed, self.edge)
+        self._ideal = self.model.ideal
 
     def step(self, z_error: Array) -> Array | None:
         """The value delivered to the edge's agents at this step from z~ (p,), or None
         (nothing arrives: the agents hold their last value)."""
         m, s, k = self.model, self.state, self.k
+        if self._ideal:  # the paper's sensor: a sample every step
+            self.state = EdgeState(sent=s.sent + 1, received=s.received + 1, newest=k)
+            self.k = k + 1
+            return binary_sign(z_error)
         p = z_error.shape[0]
         noise_draw = self._noise.standard_normal(p) if m.noise else _UNUSED
         band_draw = self._band.random(p) if m.band and m.band_choice == "random" else _UNUSED

@@ -24,7 +24,21 @@ def describe(s: Scenario) -> str:
     return (
         f"{s.name}: N={s.n} agents in R^{s.p}, M={s.m} edges, v* known to {leader}, "
         f"controller {s.variant}, dt={s.dt:g} s, T={s.duration:g} s ({s.steps} steps)"
+        + (_sensing(s) if s.sensing is not None else "")
     )
+
+
+def _sensing(s: Scenario) -> str:
+    """ ", sensing: ..." naming the edges of each model (a scenario with a sensing: section)."""
+    assert s.sensing is not None
+    groups: dict[str, list[int]] = {}
+    for k, model in enumerate(s.sensing.edges, start=1):
+        groups.setdefault(model.describe(), []).append(k)
+    parts = [
+        f"edge{'s' if len(ks) > 1 else ''} {','.join(map(str, ks))}: {d}"
+        for d, ks in groups.items()
+    ]
+    return f", sensing (seed {s.sensing.seed}): " + "; ".join(parts)
 
 
 def seconds(value: float | None) -> str:
