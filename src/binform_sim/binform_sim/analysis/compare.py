@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from binform_sim.analysis.figures import DPI, upper_envelope
-from binform_sim.analysis.metrics import compute_metrics, formation_error
+from binform_sim.analysis.metrics import compute_metrics, formation_error, messages_per_second
 from binform_sim.analysis.runs import load_run
 
 COLUMNS: list[tuple[str, str]] = [
@@ -32,6 +32,7 @@ COLUMNS: list[tuple[str, str]] = [
     ("tail_max_vr", "tail max |v^r - v*| (m/s)"),
     ("tail_max_theta", "tail max |theta~|"),
     ("switches_per_s", "tail switches/edge/s"),
+    ("samples_per_s", "samples/edge/s"),
     ("wall_time_s", "wall (s)"),
     ("steps_per_s", "steps/s"),
 ]
@@ -133,6 +134,7 @@ def compare_runs(dirs: list[Path], out: Path | None = None, tolerance: float = 0
                 "tail_max_vr": _tail(m["reference_velocity_error"]),
                 "tail_max_theta": _tail(m["theta_error"]) if any(s.disturbances) else None,
                 "switches_per_s": float(np.mean(sw)) if sw else None,
+                "samples_per_s": float(np.mean(messages_per_second(traj))),
                 "wall_time_s": info.get("wall_time_s"),
                 "steps_per_s": info.get("steps_per_s"),
             }
