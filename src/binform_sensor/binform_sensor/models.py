@@ -80,7 +80,7 @@ class EdgeModel:
         return self.dropout > 0 or self.heartbeat > 0 or self.delay[1] > 0
 
     def describe(self) -> str:
-        parts = [self.quantizer]
+        parts: list[str] = [self.quantizer]
         if self.quantizer != "sign":
             parts.append(f"delta={self.delta:g}")
         if self.noise:
@@ -224,9 +224,10 @@ class EdgeSensor:
             self.k = k + 1
             return binary_sign(z_error)
         p = z_error.shape[0]
-        noise_draw = self._noise.standard_normal(p) if m.noise else _UNUSED
-        band_draw = self._band.random(p) if m.band and m.band_choice == "random" else _UNUSED
-        drop_draw = self._dropout.random() if m.dropout else 1.0
+        noise_draw = np.asarray(self._noise.standard_normal(p)) if m.noise else _UNUSED
+        coin = m.band and m.band_choice == "random"
+        band_draw = np.asarray(self._band.random(p)) if coin else _UNUSED
+        drop_draw = float(self._dropout.random()) if m.dropout else 1.0
         lo, hi = m.delay
         delay = int(self._delay.integers(lo, hi + 1)) if hi > lo else lo
         value = quantize(m, s, noisy(z_error, m.noise, noise_draw), band_draw)

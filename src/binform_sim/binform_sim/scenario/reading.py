@@ -19,7 +19,14 @@ from binform_common.discretize import Array
 from binform_common.exosystem import Exosystem
 from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 from binform_common.stamps import step_ns
-from binform_sensor.models import BAND_CHOICES, MAX_SEED, QUANTIZERS, EdgeModel, SensingConfig
+from binform_sensor.models import (
+    BAND_CHOICES,
+    MAX_SEED,
+    QUANTIZERS,
+    BandChoice,
+    EdgeModel,
+    SensingConfig,
+)
 from binform_sim.scenario import arrays
 from binform_sim.scenario.graph import Edge, edges_from_incidence, formation_from_offsets
 from binform_sim.scenario.model import AgentDisturbance, Problem, Scenario, ScenarioError
@@ -564,7 +571,8 @@ def _read_edge_model(r: _Reader, doc: Any, where: str) -> EdgeModel | None:
             "remove it, or choose one of those quantizers",
         )
     noise = r.value(spec, "noise", where, _finite(_non_negative), default=0.0) or 0.0
-    band, choice = 0.0, "random"
+    band = 0.0
+    choice: BandChoice | None = "random"
     band_doc = spec.get("band")
     if band_doc is not None:
         if quantizer != "sign":
