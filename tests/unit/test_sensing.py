@@ -304,6 +304,9 @@ def test_an_ideal_sensing_section_changes_nothing() -> None:
     for name in ("x", "xi", "u", "signs", "sent"):
         assert np.array_equal(getattr(base, name), getattr(ideal, name)), name
     assert np.all(messages_per_second(base) == 1000.0)  # 1/dt
+    empty = run_a(None)
+    empty["sensing"] = None  # "sensing:" with nothing under it: no section
+    assert parse_scenario(empty).sensing is None
 
 
 def test_event_triggered_sending_costs_less_and_changes_nothing_else() -> None:

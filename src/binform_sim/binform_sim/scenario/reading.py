@@ -248,7 +248,8 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
                 "(the reference run makes about 10^4 steps/s, a distributed run 10^2-10^3).",
                 "shorten the run or raise dt",
             )
-    sensing = _read_sensing(r, top.get("sensing"), m) if "sensing" in top else None
+    # an empty "sensing:" (null) is no section: the ideal sign, as without one
+    sensing = _read_sensing(r, top["sensing"], m) if top.get("sensing") is not None else None
     checks = r.section(top.get("validation"), "validation", {"require_guarantee"})
     require = checks.get("require_guarantee", True)
     if not isinstance(require, bool):
