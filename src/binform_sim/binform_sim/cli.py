@@ -23,6 +23,8 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("scenario", "generate"): "binform_sim.commands.generate:cmd_generate",
     ("analyze",): "binform_sim.analysis.cli:cmd_analyze",
     ("compare",): "binform_sim.analysis.cli:cmd_compare",
+    ("sweep",): "binform_sim.commands.sweep:cmd_sweep",
+    ("animate",): "binform_sim.commands.animate:cmd_animate",
     ("topic", "list"): "binform_sim.tools.graph:cmd_topic_list",
     ("topic", "echo"): "binform_sim.tools.graph:cmd_topic_echo",
     ("topic", "hz"): "binform_sim.tools.graph:cmd_topic_hz",
@@ -268,6 +270,76 @@ def _analysis_commands(
     )
 
 
+def _sweep_commands(
+    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
+) -> None:
+    p = _add(
+        sub,
+        "sweep",
+        "one scenario over a grid of field values, run in parallel: sweep.csv, sweep.md "
+        "(table and fitted log-log slopes of the tail band) and plots",
+        "binform sweep config/paper/a_leader_only.yaml --set time.dt=0.004,0.002,0.001 "
+        "--out runs/dt\n"
+        "         binform sweep S.yaml --set time.dt=0.002,0.001 --set time.duration=10,20 "
+        "--out runs/grid\n"
+        "         binform sweep S.yaml --set time.dt=0.002,0.001 --engine distributed "
+        "--out runs/dt_dist",
+        [par["tolerance"]],
+    )
+    p.add_argument("scenario", help="scenario YAML file (the base of every point)")
+    p.add_argument(
+        "--set",
+        action="append",
+        required=True,
+        metavar="PATH=V1,V2,...",
+        help="a field of the scenario and its values: a dotted path (list indices as [i] "
+        "or .i, e.g. initial.x[2][0]), values as YAML (0.002, '[1, 1]'); repeat for a grid "
+        "over several fields",
+    )
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument(
+        "--engine",
+        choices=["reference", "distributed"],
+        default="reference",
+        help="reference (default: the centralized ROS-free run, one process per point) or "
+        "distributed (binform run per point, each on a free ROS domain)",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="points run at once (default: the core count for reference, 1 for distributed)",
+    )
+    p.add_argument(
+        "--placement",
+        default="auto",
+        help="distributed engine: binform run --placement of every point (default auto)",
+    )
+    p.add_argument("--overwrite", action="store_true", help="replace an earlier sweep in --out")
+    p = _add(
+        sub,
+        "animate",
+        "an animation of a run: the agents, their edges coloured by the current sign, "
+        "the desired shape as a ghost (MP4 with ffmpeg, else GIF)",
+        "binform animate runs/a --frames 300 --fps 25",
+    )
+    p.add_argument(
+        "dir",
+        help="run directory: DIR/bag (binform run) or DIR/trajectory.npz + "
+        "DIR/scenario.yaml (binform reference, a sweep point)",
+    )
+    p.add_argument(
+        "--out",
+        default=None,
+        help="file to write, .mp4 or .gif (default DIR/animation.mp4 if ffmpeg is "
+        "present, else DIR/animation.gif)",
+    )
+    p.add_argument(
+        "--frames", type=int, default=200, help="frames, evenly spaced in time (default 200)"
+    )
+    p.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+
+
 def _graph_commands(
     sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
 ) -> None:
@@ -427,6 +499,7 @@ def build_parser() -> argparse.ArgumentParser:
     parents = _parents()
     _run_commands(sub, parents)
     _analysis_commands(sub, parents)
+    _sweep_commands(sub, parents)
     _graph_commands(sub, parents)
     _bag_commands(sub, parents)
     return parser

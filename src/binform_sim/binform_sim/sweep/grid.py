@@ -1,0 +1,135 @@
+"""The grid of a sweep: ``--set`` axes checked against the scenario, and one point per cell.
+
+An axis may name a field the scenario holds, or one it does not hold yet if the scenario
+reader accepts it there (an optional section such as ``disturbance``, or ``sensing`` once the
+reader knows it): the check sets the axis's first value on the base document and asks the
+reader whether the field is known. Values that are not valid for the field are not refused
+here: their points run, fail, and are reported in the table with the reader's message.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from binform_sim.scenario import ScenarioError, parse_scenario
+from binform_sim.scenario.fields import (
+    Axis,
+    FieldPathError,
+    has_field,
+    parse_axis,
+    path_text,
+    with_field,
+)
+
+UNKNOWN_FIELD = "is not a known field."
+MAX_POINTS = 10_000
+
+
+class SweepInputError(ValueError):
+    """A --set that cannot make a sweep; the message names the --set and the fix."""
+
+
+@dataclass(frozen=True)
+class Point:
+    """One cell of the grid: its values per axis path, its document (None if the values
+    cannot be set together: ``error`` says why) and the name of its run directory."""
+
+    index: int
+    values: tuple[tuple[str, Any], ...]
+    doc: Any
+    name: str
+    error: str | None = None
+
+
+def parse_axes(options: list[str]) -> list[Axis]:
+    """Every ``--set`` parsed; SweepInputError naming each one that does not parse."""
+    axes, problems, seen = [], [], set()
+    for option in options:
+        try:
+            axis = parse_axis(option)
+        except FieldPathError as exc:
+            problems.append(f"--set {option!r}: {exc}")
+            continue
+        canonical = path_text(axis.tokens)
+        if canonical in seen:
+            problems.append(
+                f"--set {option!r}: {canonical} is swept twice; give all its values in one --set"
+            )
+        seen.add(canonical)
+        axes.append(axis)
+    if not options:
+        problems.append("no --set given; sweep at least one field, e.g. --set time.dt=0.004,0.002")
+    if problems:
+        raise SweepInputError("\n".join(problems))
+    return axes
+
+
+def _relates(field: str, path: str) -> bool:
+    """True if a reader problem at ``field`` is about ``path`` or a section above it."""
+    field = field.removeprefix("scenario.")
+    return path == field or path.startswith((f"{field}.", f"{field}["))
+
+
+def axis_problems(base: Any, axes: list[Axis], source: str) -> list[str]:
+    """Why each axis cannot address the scenario ``base`` (empty: every axis can)."""
+    problems = []
+    for axis in axes:
+        if has_field(base, axis.tokens):
+            continue
+        try:
+            doc = with_field(base, axis.tokens, axis.values[0])
+        except FieldPathError as exc:
+            problems.append(f"--set {axis.option!r}: {exc}. Fix: give a path the scenario holds")
+            continue
+        try:
+            parse_scenario(doc, source)
+        except ScenarioError as exc:
+            unknown = [
+                p
+                for p in exc.problems
+                if p.message == UNKNOWN_FIELD and _relates(p.field, axis.path)
+            ]
+            problems += [
+                f"--set {axis.option!r}: {axis.path} is not a field the scenario can hold "
+                f"({p.field} {p.message[:-1]}). Fix: {p.fix or 'check the spelling'}"
+                for p in unknown[:1]
+            ]
+    return problems
+
+
+def _slug(value: Any) -> str:
+    text = re.sub(r"[^A-Za-z0-9._=+-]+", "_", str(value)).strip("_")
+    return text[:40] or "_"
+
+
+def point_name(index: int, values: tuple[tuple[str, Any], ...]) -> str:
+    """``003_time.dt=0.002``: index first (so directories sort in grid order), then the
+    values of the fields that vary."""
+    return f"{index:03d}_" + "_".join(f"{_slug(path)}={_slug(v)}" for path, v in values)
+
+
+def grid_points(base: Any, axes: list[Axis]) -> list[Point]:
+    """Every combination of the axes' values (the last axis varying fastest)."""
+    count = 1
+    for axis in axes:
+        count *= len(axis.values)
+    if count > MAX_POINTS:
+        raise SweepInputError(
+            f"the grid has {count} points, more than {MAX_POINTS}; sweep fewer values"
+        )
+    named = [n for n, axis in enumerate(axes) if len(axis.values) > 1] or list(range(len(axes)))
+    points = []
+    for index, combo in enumerate(itertools.product(*(axis.values for axis in axes))):
+        values = tuple((axis.path, value) for axis, value in zip(axes, combo))
+        doc, error = base, None
+        try:
+            for axis, value in zip(axes, combo):
+                doc = with_field(doc, axis.tokens, value)
+        except FieldPathError as exc:
+            doc, error = None, str(exc)
+        name = point_name(index, tuple(values[n] for n in named))
+        points.append(Point(index, values, doc, name, error))
+    return points

@@ -1,0 +1,170 @@
+"""A sweep's results: one row per point (sweep.csv), the table and fitted slopes (sweep.md).
+
+A slope is fitted for every swept field whose values are positive numbers: the tail band
+against that field on log-log axes (:func:`binform_sim.analysis.powerlaw.fit_power_law`),
+once per combination of the other swept fields' values, over the points that ran.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from binform_sim.analysis.powerlaw import PowerLawFit, fit_power_law
+from binform_sim.sweep.grid import Point
+
+RESULT_COLUMNS: list[tuple[str, str]] = [
+    ("status", "status"),
+    ("band", "tail band max |z~| (m)"),
+    ("band_rms", "tail rms |z~| (m)"),
+    ("settling_time", "settles (s)"),
+    ("steps", "steps"),
+    ("steps_per_s", "steps/s"),
+    ("wall_s", "wall (s)"),
+    ("messages_per_edge_per_s", "sensor msgs/edge/s"),
+    ("on_change_per_edge_per_s", "on-change msgs/edge/s"),
+    ("run_dir", "run dir"),
+    ("error", "error"),
+]
+CONFIDENCE = 0.95
+
+
+@dataclass(frozen=True)
+class SlopeFit:
+    """The band against one swept field with the other swept fields held at ``fixed``."""
+
+    axis: str
+    fixed: tuple[tuple[str, Any], ...]
+    x: tuple[float, ...]
+    band: tuple[float, ...]
+    fit: PowerLawFit
+
+
+def rows_of(points: list[Point], results: dict[int, dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per point in grid order: its name, its values, then RESULT_COLUMNS."""
+    rows = []
+    for point in points:
+        result = results.get(point.index, {"status": "interrupted", "error": "not run"})
+        row: dict[str, Any] = {"point": point.name, **dict(point.values)}
+        row.update({key: result.get(key) for key, _ in RESULT_COLUMNS})
+        rows.append(row)
+    return rows
+
+
+def is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def is_positive_number(value: Any) -> bool:
+    return is_number(value) and value > 0
+
+
+def varied_axes(axes: list[str], rows: list[dict[str, Any]]) -> list[str]:
+    """The swept fields that take at least two values (a field given one value is a
+    setting of the whole sweep, not an axis of it)."""
+    return [a for a in axes if len({repr(r[a]) for r in rows}) > 1]
+
+
+def numeric_axes(axes: list[str], rows: list[dict[str, Any]]) -> list[str]:
+    """The varied fields whose every value is a number (the ones a slope is fitted for)."""
+    return [a for a in varied_axes(axes, rows) if all(is_number(r[a]) for r in rows)]
+
+
+def fit_slopes(axes: list[str], rows: list[dict[str, Any]]) -> list[SlopeFit]:
+    """For each numeric axis and each combination of the other varied fields' values: the
+    power-law fit of band against the axis over the points that ran with a positive value
+    and band (at least 2 distinct values)."""
+    fits = []
+    for axis in numeric_axes(axes, rows):
+        others = [a for a in varied_axes(axes, rows) if a != axis]
+        groups: dict[str, list[dict[str, Any]]] = {}
+        for row in rows:
+            usable = is_positive_number(row[axis]) and is_positive_number(row["band"])
+            if row["status"] == "ok" and usable:
+                groups.setdefault(repr([row[a] for a in others]), []).append(row)
+        for group in groups.values():
+            group.sort(key=lambda r: r[axis])
+            x, band = [float(r[axis]) for r in group], [float(r["band"]) for r in group]
+            if len(set(x)) < 2:
+                continue
+            fixed = tuple((a, group[0][a]) for a in others)
+            fits.append(
+                SlopeFit(axis, fixed, tuple(x), tuple(band), fit_power_law(x, band, CONFIDENCE))
+            )
+    return fits
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value).replace("|", "\\|")
+
+
+def to_csv(axes: list[str], rows: list[dict[str, Any]]) -> str:
+    """sweep.csv: point, the swept fields, then the results (empty where none)."""
+    keys = ["point", *axes, *(key for key, _ in RESULT_COLUMNS)]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(keys)
+    writer.writerows([["" if r[k] is None else r[k] for k in keys] for r in rows])
+    return buf.getvalue()
+
+
+def points_table(axes: list[str], rows: list[dict[str, Any]]) -> str:
+    """The markdown table of every point."""
+    columns = [("point", "point"), *((a, a) for a in axes), *RESULT_COLUMNS]
+    head = "| " + " | ".join(title.replace("|", "\\|") for _, title in columns) + " |"
+    rule = "| " + " | ".join("---" for _ in columns) + " |"
+    body = ["| " + " | ".join(_cell(r[k]) for k, _ in columns) + " |" for r in rows]
+    return "\n".join([head, rule, *body]) + "\n"
+
+
+def slopes_table(fits: list[SlopeFit]) -> str:
+    """The markdown table of the fitted slopes."""
+    level = f"{100 * CONFIDENCE:g} %"
+    lines = [
+        f"| band against | other fields | points | slope | {level} CI | R^2 | values |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for f in fits:
+        fixed = ", ".join(f"{a} = {v}" for a, v in f.fixed) or "-"
+        ci = "-" if math.isnan(f.fit.ci_low) else f"{f.fit.ci_low:.3f} .. {f.fit.ci_high:.3f}"
+        pairs = ", ".join(f"{x:g}: {b:.4g}" for x, b in zip(f.x, f.band))
+        lines.append(
+            f"| {f.axis} | {fixed} | {f.fit.points} | {f.fit.slope:.3f} | {ci} | "
+            f"{f.fit.r_squared:.4f} | {pairs} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def to_markdown(
+    title: str,
+    preamble: list[str],
+    axes: list[str],
+    rows: list[dict[str, Any]],
+    fits: list[SlopeFit],
+    plots: list[str],
+) -> str:
+    """sweep.md: what ran and how to rerun it, the fitted slopes, every point, the plots."""
+    parts = [f"# {title}", "", *preamble, ""]
+    parts += ["## Fitted slopes", ""]
+    if fits:
+        parts += [
+            "tail band = c value^slope, least squares on log(band) against log(value); the "
+            f"interval is the slope's two-sided {100 * CONFIDENCE:g} % t confidence interval "
+            "(n - 2 degrees of freedom; none with 2 points). Slope 1: the band is "
+            "proportional to the value (first order).",
+            "",
+            slopes_table(fits),
+        ]
+    else:
+        parts += ["No slope: no swept field with positive numbers and two points that ran.", ""]
+    parts += ["## Points", "", points_table(axes, rows)]
+    if plots:
+        parts += ["## Plots", "", *(f"![{p}]({p})" for p in plots), ""]
+    return "\n".join(parts).rstrip() + "\n"
