@@ -106,11 +106,12 @@ def fit_power_law(x: Sequence[float], y: Sequence[float], confidence: float = 0.
     """Least squares of log y on log x (x, y > 0, at least 2 distinct x). The slope's
     standard error is s / sqrt(sum (log x - mean)^2) with s^2 the residual variance over
     n - 2 degrees of freedom, and its interval slope -+ t_{(1+confidence)/2, n-2} stderr."""
-    lx, ly = np.log(np.asarray(x, dtype=float)), np.log(np.asarray(y, dtype=float))
-    if lx.shape != ly.shape or lx.ndim != 1:
+    xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if xa.shape != ya.shape or xa.ndim != 1:
         raise ValueError("x and y must be two sequences of one length")
-    if not (np.all(np.isfinite(lx)) and np.all(np.isfinite(ly))):
+    if not (np.all(np.isfinite(xa) & (xa > 0)) and np.all(np.isfinite(ya) & (ya > 0))):
         raise ValueError("a power-law fit needs positive, finite x and y")
+    lx, ly = np.log(xa), np.log(ya)
     n = lx.size
     sxx = float(np.sum((lx - lx.mean()) ** 2))
     if n < 2 or sxx == 0.0:

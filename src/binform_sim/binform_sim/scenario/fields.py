@@ -21,6 +21,9 @@ import yaml
 Token = str | int  # str: a key (or a digits segment, resolved on use); int: a [i] index
 _SEGMENT = re.compile(r"^(?P<key>[^.\[\]]*)(?P<indices>(\[\s*-?\d+\s*\])*)$")
 _INDEX = re.compile(r"\[\s*(-?\d+)\s*\]")
+_NUMBER = re.compile(
+    r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$"
+)  # 1e-3, which YAML 1.1 keeps a string
 
 
 class FieldPathError(ValueError):
@@ -80,9 +83,12 @@ def split_values(text: str) -> list[str]:
 
 def parse_value(text: str) -> Any:
     """One value as YAML reads it (``0.002`` a float, ``"sqrt(3)"`` a string, ``[1, 1]`` a
-    list); FieldPathError for an empty value or one that is not valid YAML."""
+    list), and ``1e-3`` a float too (YAML 1.1 reads a mantissa without a dot as a string);
+    FieldPathError for an empty value or one that is not valid YAML."""
     if not text.strip():
         raise FieldPathError("a value is empty (two commas in a row, or a trailing comma)")
+    if _NUMBER.match(text.strip()) and not text.strip().lstrip("+-").isdigit():
+        return float(text)
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
