@@ -308,7 +308,8 @@ def _sweep_commands(
         "--jobs",
         type=int,
         default=None,
-        help="points run at once (default: the core count for reference, 1 for distributed)",
+        help="points run at once (default: the core count for reference; for distributed "
+        "2, or one per 2 cores beyond 4)",
     )
     p.add_argument(
         "--placement",

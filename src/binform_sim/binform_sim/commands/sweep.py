@@ -42,12 +42,19 @@ from binform_sim.sweep.table import (
     varied_axes,
 )
 
-DISTRIBUTED_JOBS = 1  # on 2 cores two distributed runs at once were no faster (README, Sweeps)
 SWEEP_FILES = ("sweep.csv", "sweep.md", "communication.png", "runs", "scenarios")
 
 
 def cores() -> int:
     return len(os.sched_getaffinity(0))
+
+
+def distributed_jobs() -> int:
+    """A per-node run of the paper's five agents keeps about 2 cores busy (README,
+    Performance), but its start-up and analysis leave them idle: on 2 cores two points at once
+    took 0.78x the wall time of one at a time (benchmarks/sweep_jobs.py). So 2, or one per
+    2 cores beyond 4."""
+    return max(2, cores() // 2)
 
 
 def out_problem(out: Path, overwrite: bool) -> str | None:
@@ -133,7 +140,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if problem is not None:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
-    jobs = args.jobs or (cores() if args.engine == "reference" else DISTRIBUTED_JOBS)
+    jobs = args.jobs or (cores() if args.engine == "reference" else distributed_jobs())
     try:
         _clear(out)
         (out / "scenarios").mkdir(parents=True, exist_ok=True)

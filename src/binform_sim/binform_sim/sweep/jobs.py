@@ -154,6 +154,10 @@ class ReferenceJob:
         self._process.start()
         send.close()
 
+    @property
+    def pid(self) -> int | None:
+        return self._process.pid
+
     def poll(self) -> dict[str, Any] | None:
         if self._receive.poll() or not self._process.is_alive():
             try:
