@@ -79,3 +79,34 @@ def test_two_points_have_a_slope_but_no_interval_and_bad_data_is_refused():
         fit_power_law([1.0, -2.0, 3.0], [1.0, 2.0, 3.0])
     with pytest.raises(ValueError, match="two distinct"):
         fit_power_law([2.0, 2.0, 2.0], [1.0, 2.0, 3.0])
+
+
+def test_sweep_fits_one_slope_per_combination_of_the_other_varied_fields():
+    from binform_sim.sweep.table import fit_slopes, numeric_axes, varied_axes
+
+    rows = []
+    for model, c in (("periodic", 2.0), ("on_change", 3.0)):
+        for duration in (20, 30):
+            for dt in (0.008, 0.004, 0.002):
+                band = c * dt * (1 if duration == 30 else 1.1)
+                rows.append(
+                    {"dt": dt, "T": duration, "model": model, "agents": 5}
+                    | {"status": "ok", "band": band}
+                )
+    rows.append(
+        {"dt": 0.001, "T": 20, "model": "periodic", "agents": 5}
+        | {"status": "failed", "band": None}
+    )
+    axes = ["dt", "T", "model", "agents"]
+    assert varied_axes(axes, rows) == ["dt", "T", "model"]  # agents has one value: a setting
+    assert numeric_axes(axes, rows) == ["dt", "T"]
+    fits = fit_slopes(axes, rows)
+    by_dt = {f.fixed: f for f in fits if f.axis == "dt"}
+    assert set(by_dt) == {
+        (("T", t), ("model", m)) for t in (20, 30) for m in ("periodic", "on_change")
+    }
+    for f in by_dt.values():
+        assert f.fit.slope == pytest.approx(1.0) and f.fit.points == 3  # the failed row is out
+    by_t = [f for f in fits if f.axis == "T"]
+    assert len(by_t) == 6 and all(f.fit.points == 2 for f in by_t)
+    assert all(f.fit.slope == pytest.approx(math.log(1 / 1.1) / math.log(1.5)) for f in by_t)

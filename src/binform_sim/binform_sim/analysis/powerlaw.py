@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -81,6 +82,7 @@ def student_t_cdf(t: float, nu: float) -> float:
     return 1.0 - tail if t >= 0 else tail
 
 
+@lru_cache(maxsize=256)
 def student_t_quantile(p: float, nu: float) -> float:
     """The t with P(T <= t) = p for ``nu`` > 0 degrees of freedom (0 < p < 1), by bisection
     on :func:`student_t_cdf` to 1e-12."""
