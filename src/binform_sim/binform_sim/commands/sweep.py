@@ -89,7 +89,7 @@ def _clear(out: Path) -> None:
 
 
 def rerun_command(args: argparse.Namespace) -> str:
-    """The command line that makes this sweep again."""
+    """The command line that makes this sweep again (into the same DIR: --overwrite)."""
     words = ["binform", "sweep", args.scenario]
     for option in args.set:
         words += ["--set", option]
@@ -98,7 +98,7 @@ def rerun_command(args: argparse.Namespace) -> str:
         words += ["--placement", args.placement]
     if args.tolerance != 0.05:
         words += ["--tolerance", f"{args.tolerance:g}"]
-    return shlex.join(words)
+    return shlex.join([*words, "--overwrite"])
 
 
 def _progress(total: int) -> Any:
