@@ -1,0 +1,147 @@
+"""The live view's ROS-free part: the formation scene, its error, and the view's parameters."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from binform_common.parameters import ParameterError
+from binform_sim.analysis.metrics import formation_error as metrics_formation_error
+from binform_sim.run.plan import step_topics
+from binform_sim.scenario import load_scenario
+from binform_sim.scenario.graph import incidence_matrix
+from binform_sim.view import scene
+from binform_sim.view.config import MODULE, from_parameters, view_command, view_parameters
+
+PAPER_A = Path(__file__).resolve().parents[2] / "config" / "paper" / "a_leader_only.yaml"
+
+
+@pytest.fixture(scope="module")
+def paper_a():
+    return load_scenario(PAPER_A)
+
+
+def test_edge_errors_are_b_transpose_kron_i_x_minus_z_star(paper_a) -> None:
+    s = paper_a
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(s.n, s.p))
+    b = incidence_matrix(s.n, s.edges)
+    expected = (np.kron(b.T, np.eye(s.p)) @ x.ravel()).reshape(s.m, s.p) - s.z_star
+    np.testing.assert_allclose(scene.edge_errors(x, s.edges, s.z_star), expected, atol=1e-12)
+
+
+def test_formation_error_is_the_analysis_definition(paper_a) -> None:
+    s = paper_a
+    x = np.random.default_rng(2).normal(size=(s.n, s.p))
+    z_tilde = scene.edge_errors(x, s.edges, s.z_star)
+    assert scene.formation_error(z_tilde) == pytest.approx(
+        float(metrics_formation_error(z_tilde[None])[0]), rel=1e-12
+    )
+    assert scene.formation_error(np.zeros((0, 2))) == 0.0
+
+
+def test_desired_shape_realizes_z_star_with_its_centroid_at_the_origin(paper_a) -> None:
+    s = paper_a
+    shape = scene.desired_shape(s.n, s.edges, s.z_star)
+    np.testing.assert_allclose(scene.relative_positions(shape, s.edges), s.z_star, atol=1e-12)
+    np.testing.assert_allclose(shape.mean(axis=0), 0.0, atol=1e-12)
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.integers(2, 7),
+    st.integers(1, 3),
+    st.integers(0, 2**31 - 1),
+)
+def test_the_ghost_sits_at_the_centroid_and_has_no_formation_error(
+    n: int, p: int, seed: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    edges = [(i + 1, int(rng.integers(1, i + 1))) for i in range(1, n)]  # a random tree
+    x_star = rng.normal(size=(n, p))
+    z_star = scene.relative_positions(x_star, edges)  # feasible by construction
+    x = rng.normal(size=(n, p)) * 5
+    ghost = scene.ghost_positions(x, scene.desired_shape(n, edges, z_star))
+    np.testing.assert_allclose(ghost.mean(axis=0), x.mean(axis=0), atol=1e-9)
+    assert scene.formation_error(scene.edge_errors(ghost, edges, z_star)) < 1e-9
+    assert scene.formation_error(scene.edge_errors(x_star, edges, z_star)) < 1e-12
+
+
+def test_the_scene_has_a_sphere_per_agent_and_ghost_and_three_lines_per_edge(paper_a) -> None:
+    s = paper_a
+    x = np.arange(s.n * s.p, dtype=float).reshape(s.n, s.p)
+    signs = np.ones((s.m, s.p))
+    view = scene.formation_scene(x, s.edges, signs, scene.desired_shape(s.n, s.edges, s.z_star))
+    ids = [sp.id for sp in view.spheres]
+    assert ids == [f"agent_{i}" for i in range(1, 6)] + [f"ghost_{i}" for i in range(1, 6)]
+    assert [sp.center[:2] for sp in view.spheres[:5]] == [tuple(r) for r in x]
+    assert all(sp.center[2] == 0.0 for sp in view.spheres)  # p = 2 padded with z = 0
+    assert len(view.lines) == 3 * s.m
+    assert {sp.color for sp in view.spheres[5:]} == {scene.GHOST}
+
+
+def test_each_axis_leg_of_an_edge_shows_that_axis_sign() -> None:
+    x = np.array([[0.0, 0.0], [2.0, 1.0]])
+    edges = [(2, 1)]  # z_1 = x_2 - x_1 = (2, 1)
+    signs = np.array([[1.0, -1.0]])  # too far along x, too close along y
+    view = scene.formation_scene(x, edges, signs, np.zeros((2, 2)))
+    legs = next(line for line in view.lines if line.id == "edge_1_sign")
+    assert legs.points == ((0.0, 0.0, 0.0), (2.0, 0.0, 0.0), (2.0, 1.0, 0.0))
+    assert legs.colors == (scene.TOO_LARGE, scene.TOO_SMALL)
+    unknown = scene.formation_scene(x, edges, None, np.zeros((2, 2)))
+    legs = next(line for line in unknown.lines if line.id == "edge_1_sign")
+    assert legs.colors == (scene.UNKNOWN, scene.UNKNOWN)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(-1e3, 1e3), min_size=3, max_size=3), st.integers(1, 3))
+def test_axis_legs_move_one_axis_at_a_time_from_tail_to_head(v: list[float], p: int) -> None:
+    tail, head = np.zeros(p), np.array(v[:p])
+    points = np.array(scene.axis_legs(tail, head))
+    assert points.shape == (p + 1, 3)
+    np.testing.assert_array_equal(points[0], scene.point3(tail))
+    np.testing.assert_array_equal(points[-1], scene.point3(head))
+    steps = np.diff(points, axis=0)
+    for a in range(p):
+        assert np.count_nonzero(np.delete(steps[a], a)) == 0  # leg a moves along axis a only
+
+
+def test_view_parameters_round_trip_and_name_what_the_scene_needs(paper_a) -> None:
+    s = paper_a
+    params = view_parameters(s, step_topics(s), port=9000, display_rate_hz=10)
+    cfg = from_parameters(params)
+    assert (cfg.port, cfg.host, cfg.display_rate_hz) == (9000, "127.0.0.1", 10.0)
+    assert list(zip(cfg.topics, cfg.types)) == step_topics(s)
+    assert cfg.edges == s.edges and cfg.n == s.n
+    np.testing.assert_array_equal(cfg.z_star, s.z_star)
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        ({"port": 70000}, "'port'"),
+        ({"port": True}, "'port'"),
+        ({"display_rate_hz": 0.0}, "'display_rate_hz'"),
+        ({"types": ["std_msgs/msg/String"]}, "'topics'"),
+        ({"heads": [1]}, "'heads'"),
+        ({"tails": [9, 1, 2, 3, 3, 4]}, "agent 9"),
+    ],
+)
+def test_bad_view_parameters_are_refused_by_name(paper_a, change: dict, named: str) -> None:
+    params = {**view_parameters(paper_a, step_topics(paper_a)), **change}
+    with pytest.raises(ParameterError, match=named):
+        from_parameters(params)
+    missing = view_parameters(paper_a, step_topics(paper_a))
+    del missing["agents"]
+    with pytest.raises(ParameterError, match="'agents' is missing"):
+        from_parameters(missing)
+
+
+def test_the_view_command_runs_the_view_module_with_its_parameters_file() -> None:
+    command = view_command(Path("/tmp/run/params/view.yaml"))
+    assert command[1:3] == ["-m", MODULE]
+    assert command[-2:] == ["--params-file", "/tmp/run/params/view.yaml"]
