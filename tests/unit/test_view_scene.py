@@ -145,3 +145,10 @@ def test_the_view_command_runs_the_view_module_with_its_parameters_file() -> Non
     command = view_command(Path("/tmp/run/params/view.yaml"))
     assert command[1:3] == ["-m", MODULE]
     assert command[-2:] == ["--params-file", "/tmp/run/params/view.yaml"]
+
+
+def test_the_cli_default_port_is_the_views() -> None:
+    from binform_sim.cli import DEFAULT_VIEW_PORT
+    from binform_sim.view.config import DEFAULT_PORT
+
+    assert DEFAULT_VIEW_PORT == DEFAULT_PORT

@@ -35,6 +35,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
 COMPRESSIONS = ("zstd", "lz4", "none")  # binform_sim.bag.compression.COMPRESSIONS
 DEFAULT_TIMEOUT_S = 10.0
 DEFAULT_SETTLE_S = 2.0
+DEFAULT_VIEW_PORT = 8765  # binform_sim.view.config.DEFAULT_PORT (checked by a unit test)
 
 
 def positive(text: str) -> float:
@@ -413,6 +414,16 @@ def _bag_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         type=float,
         default=10.0,
         help="seconds --wait-for-subscribers waits (default 10)",
+    )
+    p.add_argument(
+        "--view",
+        nargs="?",
+        type=int,
+        const=DEFAULT_VIEW_PORT,
+        default=None,
+        metavar="PORT",
+        help="serve the replay live to Foxglove (WebSocket, ws://127.0.0.1:PORT, default "
+        f"{DEFAULT_VIEW_PORT}): the topics, a 3D scene of the formation and its error",
     )
 
 

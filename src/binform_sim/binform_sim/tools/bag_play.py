@@ -13,22 +13,32 @@ input (not a bag, bad arguments), 130 interrupted (Ctrl-C, no traceback).
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
 from binform_common.wire import ClockCodec
 from binform_sim.bag.info import NotABag, open_reader, resolve_bag
+from binform_sim.bag.reader import BagError, read_raw, scenario_of
+from binform_sim.scenario.model import ScenarioError
 from binform_sim.tools.graph import EXIT_OK, InspectError, UsageError, guarded, ros_session
+from binform_sim.view.config import view_parameters
+from binform_sim.view.process import ViewError, ViewProcess
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+SCENARIO_TOPIC = "/binform/scenario"
 LATCHED_TOPICS = ("/binform/scenario", "/binform/ready", "/binform/recorded")
 PROGRESS_PERIOD_S = 1.0
 ACK_BUDGET_S = 5.0
@@ -194,6 +204,24 @@ class Player:
                 pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
 
+def view_of(bag: Path, reader: Any, play: PlayPlan, port: int, quiet: bool) -> ViewProcess:
+    """The view of a replay (``--view PORT``): the scene from the bag's own scenario, the
+    replayed topics as channels. Not started yet; UsageError if the bag cannot have one."""
+    try:
+        scenario = scenario_of(read_raw(bag, {SCENARIO_TOPIC}), bag)
+    except (BagError, ScenarioError) as exc:
+        raise UsageError(f"--view needs a binform bag: {exc}") from None
+    replayed = [(c.topic, c.msgtype) for c in play.connections if c.topic != SCENARIO_TOPIC]
+    if play.synthesize_clock:
+        replayed.insert(0, (CLOCK_TOPIC, CLOCK_TYPE))
+    try:
+        params = view_parameters(scenario, replayed, port=port)
+    except ParameterError as exc:
+        raise UsageError(f"--view {port}: {exc}") from None
+    workdir = Path(tempfile.mkdtemp(prefix="binform_view_"))
+    return ViewProcess(params, workdir / "view.yaml", None if quiet else sys.stderr)
+
+
 @guarded
 def cmd_bag_play(args: argparse.Namespace) -> int:
     if args.rate < 0:
@@ -207,9 +235,18 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
         reader = open_reader(bag)
     except NotABag as exc:
         raise UsageError(str(exc)) from None
+    view: ViewProcess | None = None
     try:
         play = plan(reader, args.topics, args.clock)
+        if args.view is not None:
+            view = view_of(bag, reader, play, args.view, args.quiet)
         with ros_session(args.domain_id, "bag_play") as node:
+            if view is not None:
+                try:
+                    url = view.start(dict(os.environ))  # the session's domain and discovery
+                except ViewError as exc:
+                    raise InspectError(str(exc)) from None
+                print(f"live view: {url} (Foxglove: Open connection)", file=sys.stderr, flush=True)
             player = Player(node, reader, play, args.rate, args.quiet)
             if args.wait_for_subscribers:
                 player.wait_for_subscribers(args.timeout)
@@ -228,6 +265,9 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
                 raise
     finally:
         reader.close()
+        if view is not None:
+            view.stop()
+            shutil.rmtree(view.params_file.parent, ignore_errors=True)
     topics = len(play.connections) + (1 if play.synthesize_clock else 0)
     print(
         f"played {player.sent} messages on {topics} topics of {bag} in {wall:.2f} s "
