@@ -48,9 +48,10 @@ class ViewProcess:
         self.process: subprocess.Popen[str] | None = None
         self.url = ""
         self.lines: list[str] = []
+        self.ready = threading.Event()
 
-    def start(self, env: dict[str, str], timeout: float = READY_TIMEOUT_S) -> str:
-        """Start the view and return its ws:// URL once it listens; ViewError otherwise."""
+    def launch(self, env: dict[str, str]) -> None:
+        """Start the view without waiting for it (:attr:`url` is set once it listens)."""
         self.process = subprocess.Popen(
             self.command,
             env=env,
@@ -60,10 +61,14 @@ class ViewProcess:
             start_new_session=True,
             preexec_fn=_die_with_parent,
         )
-        ready = threading.Event()
-        threading.Thread(target=self._follow, args=(ready,), daemon=True).start()
+        threading.Thread(target=self._follow, args=(self.ready,), daemon=True).start()
+
+    def start(self, env: dict[str, str], timeout: float = READY_TIMEOUT_S) -> str:
+        """Start the view and return its ws:// URL once it listens; ViewError otherwise."""
+        self.launch(env)
+        assert self.process is not None
         deadline = time.monotonic() + timeout
-        while not ready.wait(0.05):
+        while not self.ready.wait(0.05):
             if self.process.poll() is not None or time.monotonic() > deadline:
                 self.stop()
                 tail = "\n".join(self.lines[-10:])
