@@ -190,6 +190,17 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         help="MCAP chunk compression of the bag (default zstd; every MCAP reader reads all three)",
     )
     p.add_argument("--overwrite", action="store_true", help="replace an existing DIR/bag")
+    p.add_argument(
+        "--view",
+        nargs="?",
+        type=int,
+        const=DEFAULT_VIEW_PORT,
+        default=None,
+        metavar="PORT",
+        help="serve the run live to Foxglove (WebSocket, ws://127.0.0.1:PORT, default "
+        f"{DEFAULT_VIEW_PORT}) once it has started: the topics, a 3D scene of the formation "
+        "and its error; outside the lockstep",
+    )
     scenario = _add(sub, "scenario", "make scenario files", "binform scenario generate --help")
     gsub = scenario.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
     p = _add(

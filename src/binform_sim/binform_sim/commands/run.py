@@ -29,6 +29,7 @@ from binform_sim.run.launcher import Launcher
 from binform_sim.run.plan import AUTO_PER_NODE_MAX, RunOptions, node_names, processes
 from binform_sim.run.progress import Progress
 from binform_sim.scenario import Scenario
+from binform_sim.view.config import DEFAULT_PORT
 
 
 def placement_text(placement: dict[str, list[str]], asked: str) -> str:
@@ -44,6 +45,13 @@ def placement_text(placement: dict[str, list[str]], asked: str) -> str:
     )
     count = len(placement)
     return f"placement: {nodes} nodes in {count} component container{'s' if count > 1 else ''}{why}"
+
+
+def view_problem(port: int | None) -> str | None:
+    """--view PORT: a TCP port a browser can name (None: no view)."""
+    if port is None or 1 <= port <= 65535:
+        return None
+    return f"--view {port}: give a TCP port 1..65535 (default {DEFAULT_PORT})"
 
 
 def prefixes_of(args: argparse.Namespace, scenario: Scenario) -> dict[str, list[str]]:
@@ -131,7 +139,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     out = Path(args.out)
-    problem = out_problem(out, args.overwrite) or domain_problem(args.domain_id)
+    problem = (
+        out_problem(out, args.overwrite)
+        or domain_problem(args.domain_id)
+        or view_problem(getattr(args, "view", None))
+    )
     if problem is not None:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
@@ -162,6 +174,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         placement=args.placement,
         prefixes=prefixes,
         static_peers=args.static_peers,
+        view_port=getattr(args, "view", None),
     )
     print(describe(scenario), file=sys.stderr)
     try:

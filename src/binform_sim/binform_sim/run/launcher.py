@@ -37,9 +37,12 @@ from binform_sim.run.plan import (
     module_of,
     node_parameters,
     processes,
+    step_topics,
 )
 from binform_sim.run.shm import fastdds_segments, remove_stale_segments
 from binform_sim.scenario.model import Scenario
+from binform_sim.view.config import view_parameters
+from binform_sim.view.process import ViewProcess
 
 GRACE_S = 10.0
 STALL_RESUMED = "stall: resumed after "  # what binform_common.ros.lockstep logs (ROS-free here)
@@ -127,6 +130,17 @@ class Launcher:
         for name, hosted in self.placement.items():
             command = options.prefixes.get(name, []) + process_command(name, hosted, files)
             self.nodes.append(NodeProcess(name, hosted, command, out / "logs" / f"{name}.log"))
+        # The live view is outside the lockstep (no peer of the plant sim, nobody waits for
+        # it): started once every node is ready (so that it cannot take a place in anyone's
+        # start-up barrier), stopped after the run.
+        self.view: ViewProcess | None = None
+        if options.view_port is not None:
+            self.view = ViewProcess(
+                view_parameters(scenario, step_topics(scenario), port=options.view_port),
+                out / "params" / "view.yaml",
+                out / "logs" / "view.log",
+            )
+        self._view_announced = False
         self.started = self.finished = 0.0
         self.plant_wall_s: float | None = None
         self.startup_s: float | None = None
@@ -220,6 +234,7 @@ class Launcher:
                 ]
                 if failed or not self._alive():
                     break
+                self._follow_view(env)
                 if plant_done_at is None and plant.process and plant.process.poll() == 0:
                     plant_done_at = time.monotonic()
                 # After the last step every node has timeout_s to deliver and exit.
@@ -232,6 +247,7 @@ class Launcher:
                 time.sleep(0.05)
         finally:
             self.stop()
+            view_code = self.view.stop() if self.view is not None else None
             self.removed_segments = remove_stale_segments(segments_before)
             signal.signal(signal.SIGINT, previous)
             signal.signal(signal.SIGTERM, previous_term)
@@ -251,7 +267,24 @@ class Launcher:
             "peak_rss_mb": dict(sorted(self.rss_mb.items())),
             "removed_shm_segments": len(self.removed_segments),
             "stalls_s": dict(sorted(self.stalls_s.items())),
+            **(
+                {"view": {"url": self.view.url, "exit_code": view_code}}
+                if self.view is not None
+                else {}
+            ),
         }
+
+    def _follow_view(self, env: dict[str, str]) -> None:
+        """Start the view once the loop runs; say where it serves once it listens."""
+        view = self.view
+        if view is None:
+            return
+        if view.process is None and self.startup_s is not None:
+            view.launch(env)
+        elif view.ready.is_set() and not self._view_announced:
+            self._view_announced = True
+            if not self.options.quiet:
+                print(f"live view: {view.url} (Foxglove: Open connection)", file=sys.stderr)
 
     def _on_interrupt(self, signum: int, frame: object) -> None:
         self.interrupted = True

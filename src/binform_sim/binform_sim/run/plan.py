@@ -54,6 +54,7 @@ class RunOptions:
     prefixes: dict[str, list[str]] = field(default_factory=dict)
     static_peers: str = ""  # ROS_STATIC_PEERS: discovery by unicast where multicast is absent
     compression: str = "zstd"  # MCAP chunk compression of the bag: zstd, lz4 or none
+    view_port: int | None = None  # serve a live view (binform_sim.view) on this port
 
 
 def step_topics(s: Scenario) -> list[tuple[str, str]]:
