@@ -28,6 +28,24 @@ MAX_RATE_HZ = 200.0
 SCENE_TOPIC = "/binform/view/scene"  # foxglove.SceneUpdate (protobuf)
 ERROR_TOPIC = "/binform/view/formation_error"  # JSON: t, error, z_tilde_norm[k], z_tilde[k]
 READY_LINE = "serving ws://"  # what the node prints once its server listens
+# The formation-error channel's messages (JSON): the plots of config/foxglove name these.
+ERROR_SCHEMA_NAME = "binform.FormationError"
+ERROR_SCHEMA: dict[str, Any] = {
+    "title": "binform formation error",
+    "type": "object",
+    "properties": {
+        "t": {"type": "number", "description": "simulation time (s)"},
+        "error": {"type": "number", "description": "max_k |z~_k|"},
+        "z_tilde_norm": {"type": "array", "items": {"type": "number"}},
+        "z_tilde": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "properties": {c: {"type": "number"} for c in "xyz"},
+            },
+        },
+    },
+}
 
 
 @dataclass(frozen=True)

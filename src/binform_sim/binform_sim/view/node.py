@@ -61,6 +61,8 @@ from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
 from binform_sim.view import scene as formation
 from binform_sim.view.config import (
+    ERROR_SCHEMA,
+    ERROR_SCHEMA_NAME,
     ERROR_TOPIC,
     READY_LINE,
     SCENE_TOPIC,
@@ -78,23 +80,6 @@ VIEW_QOS = QoSProfile(
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 _STAMP = struct.Struct("<iI")
 _DOUBLE = struct.Struct("<d")
-ERROR_SCHEMA_NAME = "binform.FormationError"
-ERROR_SCHEMA: dict[str, Any] = {
-    "title": "binform formation error",
-    "type": "object",
-    "properties": {
-        "t": {"type": "number", "description": "simulation time (s)"},
-        "error": {"type": "number", "description": "max_k |z~_k|"},
-        "z_tilde_norm": {"type": "array", "items": {"type": "number"}},
-        "z_tilde": {
-            "type": "array",
-            "items": {
-                "type": "object",
-                "properties": {c: {"type": "number"} for c in "xyz"},
-            },
-        },
-    },
-}
 
 
 def sim_time_ns(msgtype: str, data: bytes) -> int:
