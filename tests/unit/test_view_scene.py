@@ -116,8 +116,9 @@ def test_view_parameters_round_trip_and_name_what_the_scene_needs(paper_a) -> No
     cfg = from_parameters(params)
     assert (cfg.port, cfg.host, cfg.display_rate_hz) == (9000, "127.0.0.1", 10.0)
     assert list(zip(cfg.topics, cfg.types)) == step_topics(s)
-    assert cfg.edges == s.edges and cfg.n == s.n
+    assert cfg.edges == s.edges and cfg.n == s.n and not cfg.wait_for_start
     np.testing.assert_array_equal(cfg.z_star, s.z_star)
+    assert from_parameters(view_parameters(s, [], wait_for_start=True)).wait_for_start
 
 
 @pytest.mark.parametrize(

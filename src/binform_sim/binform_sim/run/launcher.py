@@ -131,12 +131,16 @@ class Launcher:
             command = options.prefixes.get(name, []) + process_command(name, hosted, files)
             self.nodes.append(NodeProcess(name, hosted, command, out / "logs" / f"{name}.log"))
         # The live view is outside the lockstep (no peer of the plant sim, nobody waits for
-        # it): started once every node is ready (so that it cannot take a place in anyone's
-        # start-up barrier), stopped after the run.
+        # it): started first, so that a client can connect before the run, it subscribes to
+        # nothing until every node is ready (SIGUSR1; so it cannot take a place in anyone's
+        # start-up barrier), and it is stopped after the run.
         self.view: ViewProcess | None = None
+        self._view_released = False
         if options.view_port is not None:
             self.view = ViewProcess(
-                view_parameters(scenario, step_topics(scenario), port=options.view_port),
+                view_parameters(
+                    scenario, step_topics(scenario), port=options.view_port, wait_for_start=True
+                ),
                 out / "params" / "view.yaml",
                 out / "logs" / "view.log",
             )
@@ -224,6 +228,8 @@ class Launcher:
         segments_before = fastdds_segments()
         plant_done_at: float | None = None
         try:
+            if self.view is not None:
+                self.view.launch(env)
             for node in self.nodes:  # the plant sim's process last (run.plan.processes)
                 self._start(node, env)
             while not self.interrupted:
@@ -234,7 +240,7 @@ class Launcher:
                 ]
                 if failed or not self._alive():
                     break
-                self._follow_view(env)
+                self._follow_view()
                 if plant_done_at is None and plant.process and plant.process.poll() == 0:
                     plant_done_at = time.monotonic()
                 # After the last step every node has timeout_s to deliver and exit.
@@ -274,17 +280,29 @@ class Launcher:
             ),
         }
 
-    def _follow_view(self, env: dict[str, str]) -> None:
-        """Start the view once the loop runs; say where it serves once it listens."""
+    def _follow_view(self) -> None:
+        """Say where the view serves once it listens (or that it failed: the run goes on
+        without it), and let it subscribe once every node is ready."""
         view = self.view
-        if view is None:
+        if view is None or view.process is None:
             return
-        if view.process is None and self.startup_s is not None:
-            view.launch(env)
-        elif view.ready.is_set() and not self._view_announced:
-            self._view_announced = True
-            if not self.options.quiet:
-                print(f"live view: {view.url} (Foxglove: Open connection)", file=sys.stderr)
+        if not self._view_announced:
+            failed = not view.ready.is_set() and view.process.poll() is not None
+            if view.ready.is_set() or failed:
+                self._view_announced = True
+                if failed:
+                    why = [line for line in view.lines if line.startswith("error:")] or [
+                        "no error message"
+                    ]
+                    print(
+                        f"warning: the live view did not start ({why[-1]}); the run goes on "
+                        f"without it; see {self.options.out}/logs/view.log",
+                        file=sys.stderr,
+                    )
+                elif not self.options.quiet:
+                    print(f"live view: {view.url} (Foxglove: Open connection)", file=sys.stderr)
+        if not self._view_released and self.startup_s is not None:
+            self._view_released = view.release()
 
     def _on_interrupt(self, signum: int, frame: object) -> None:
         self.interrupted = True

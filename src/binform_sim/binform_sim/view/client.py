@@ -95,6 +95,8 @@ async def _watch(
                 frame = await asyncio.wait_for(ws.recv(), timeout=0.2)
             except TimeoutError:
                 frame = None
+            except websockets.ConnectionClosed:  # the server stopped: what came is the sample
+                break
             if frame is not None:
                 _handle(sample, frame, subscribed)
             ready = set(sample.channels) if wanted is None else wanted & set(sample.channels)

@@ -59,6 +59,7 @@ class ViewConfig:
     heads: tuple[int, ...]  # 1-based agents; edge k = (heads[k-1], tails[k-1])
     tails: tuple[int, ...]
     z_star: Array  # (M, p)
+    wait_for_start: bool = False  # subscribe to nothing until SIGUSR1 (the run has started)
 
     @property
     def p(self) -> int:
@@ -75,14 +76,18 @@ def view_parameters(
     port: int = DEFAULT_PORT,
     host: str = DEFAULT_HOST,
     display_rate_hz: float = DEFAULT_RATE_HZ,
+    wait_for_start: bool = False,
 ) -> Flat:
     """The view's parameters: where it serves, how often, which (topic, type) it forwards
-    (e.g. ``run.plan.step_topics``), and what the scene needs: N, the edges and z*."""
+    (e.g. ``run.plan.step_topics``), what the scene needs (N, the edges and z*), and
+    whether it waits for SIGUSR1 before it subscribes to anything (a launcher that starts
+    it next to nodes still in their start-up barrier)."""
     names = [t for t, _ in topics]
     out: Flat = {
         "port": int(port),
         "host": host,
         "display_rate_hz": float(display_rate_hz),
+        "wait_for_start": bool(wait_for_start),
         "topics": names,
         "types": [t for _, t in topics],
         "agents": scenario.n,
@@ -144,6 +149,7 @@ def from_parameters(params: Flat) -> ViewConfig:
         heads=heads,
         tails=tails,
         z_star=z_star,
+        wait_for_start=bool(params.get("wait_for_start", False)),
     )
 
 

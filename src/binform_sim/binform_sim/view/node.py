@@ -5,13 +5,18 @@ Foxglove WebSocket protocol (foxglove-sdk).
 ``binform_sim.view.config``). The view is outside the lockstep and must never slow or hold
 the loop:
 
+- it subscribes to a topic only while a client watches its channel (or the scene and error
+  channels, which need every odometry and sign topic): a view nobody watches has no
+  endpoint on the loop's topics;
 - its subscriptions are best effort with a history of one (a reliable writer does not wait
   for a best-effort reader, and nothing queues up), raw CDR bytes;
 - it has no executor: the middleware keeps the latest sample of each topic, and
-  ``display_rate_hz`` times a second the view takes that one sample per topic (only for the
-  channels a client is subscribed to), so its Python work is bounded by the display rate,
-  not by the step rate;
-- it announces nothing on /binform/ready and is no peer of the plant sim's flow control.
+  ``display_rate_hz`` times a second the view takes that one sample per topic, so its Python
+  work is bounded by the display rate, not by the step rate;
+- it announces nothing on /binform/ready and is no peer of the plant sim's flow control;
+  with ``wait_for_start`` it subscribes to nothing until SIGUSR1 (``binform run`` sends it
+  once every node is ready), so it never counts in anyone's start-up barrier, while a
+  client can connect (and see the channels) before the run starts.
 
 Each forwarded topic is a Foxglove channel with message encoding ``cdr`` and schema
 encoding ``ros2msg`` (``binform_sim.view.schemas``), the bytes as received; every message is
@@ -187,6 +192,7 @@ class View:
         self.x = np.full((cfg.n, cfg.p), np.nan)
         self.s = np.zeros((len(cfg.heads), cfg.p))
         self.shape = formation.desired_shape(cfg.n, cfg.edges, cfg.z_star)
+        self.following = True  # False: subscribe to nothing yet (wait_for_start)
         self.latest_ns = -1
         self.scene_ns = -1
         self.forwarded = self.scenes = 0
@@ -219,7 +225,7 @@ class View:
             topic, msgtype, channel = forward.topic, forward.msgtype, forward.channel
             state = wants_state and (topic in self.odom or topic in self.signs)
             watched = channel.has_sinks()
-            self._follow(forward, state or watched)
+            self._follow(forward, self.following and (state or watched))
             sub = forward.sub
             if sub is None:
                 continue
@@ -257,14 +263,21 @@ class View:
         self.scenes += 1
 
 
-class _Stop:
+class _Signals:
+    """SIGINT/SIGTERM: stop. SIGUSR1: the run has started (see ``wait_for_start``)."""
+
     def __init__(self) -> None:
         self.requested = False
-        signal.signal(signal.SIGINT, self._on_signal)
-        signal.signal(signal.SIGTERM, self._on_signal)
+        self.started = False
+        signal.signal(signal.SIGINT, self._on_stop)
+        signal.signal(signal.SIGTERM, self._on_stop)
+        signal.signal(signal.SIGUSR1, self._on_start)
 
-    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+    def _on_stop(self, signum: int, frame: FrameType | None) -> None:
         self.requested = True
+
+    def _on_start(self, signum: int, frame: FrameType | None) -> None:
+        self.started = True
 
 
 def _parameters(node: Node) -> dict[str, Any]:
@@ -274,7 +287,7 @@ def _parameters(node: Node) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     """Serve until SIGINT/SIGTERM; 0 then, 2 for bad parameters, 1 if serving fails."""
     args = sys.argv[1:] if argv is None else argv
-    stop = _Stop()
+    stop = _Signals()  # before the server listens: SIGUSR1 must never find the default
     context = Context()
     rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = server = None
@@ -309,6 +322,7 @@ def main(argv: list[str] | None = None) -> int:
         period = 1.0 / cfg.display_rate_hz
         next_tick = time.monotonic()
         while not stop.requested:
+            view.following = stop.started or not cfg.wait_for_start
             view.tick()
             if view.latest_ns >= 0:
                 server.broadcast_time(view.latest_ns)

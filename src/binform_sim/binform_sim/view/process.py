@@ -86,12 +86,21 @@ class ViewProcess:
                 out = log
             for line in self.process.stdout:
                 self.lines = (self.lines + [line.rstrip()])[-30:]
-                if out is not None:
-                    out.write(line)
+                if out is not None and (isinstance(log, Path) or not line.startswith("cpu_s ")):
+                    out.write(line)  # a terminal gets no bookkeeping lines, a log file all
                     out.flush()
                 if not ready.is_set() and line.startswith(READY_LINE):
                     self.url = "ws://" + line.strip().removeprefix(READY_LINE)
                     ready.set()
+
+    def release(self) -> bool:
+        """Tell a ``wait_for_start`` view that the run has started (SIGUSR1), once it
+        listens (its handler is installed by then); False while it cannot be told yet."""
+        if self.process is None or not self.ready.is_set() or self.process.poll() is not None:
+            return False
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self.process.pid, signal.SIGUSR1)
+        return True
 
     def stop(self) -> int | None:
         """SIGINT, then SIGTERM, then SIGKILL; the exit code (None if never started)."""

@@ -1,0 +1,94 @@
+"""Benchmark: what the live view costs a run, measured in one invocation.
+
+The same short run (paper run A, default placement) in three cases, their order rotated
+every repetition: without ``--view``; with ``--view`` and nobody watching; with ``--view``
+and a Foxglove WebSocket client subscribed to every channel (every topic, the scene and the
+formation error: more than the shipped layout asks for). Printed per case: min / median /
+max steps/s of the plant sim (run.json), and the view's cost relative to the run without
+it (medians); with a client, also the messages it received per second.
+
+    .venv/bin/python benchmarks/view_cost.py [--duration 3] [--repeat 5] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import socket
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).parent))
+from harness import binform_run  # noqa: E402
+
+from binform_sim.view.client import Watcher  # noqa: E402
+
+CASES = ("no view", "view, no client", "view + client")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def one(case: str, scenario: Path, out: Path) -> dict[str, float]:
+    if case == "no view":
+        return {"steps_per_s": binform_run(scenario, out)["steps_per_s"]}
+    port = free_port()
+    watcher = Watcher(f"ws://127.0.0.1:{port}") if case == "view + client" else None
+    run = binform_run(scenario, out, "--view", str(port))
+    result = {"steps_per_s": run["steps_per_s"], "view_cpu_s": float("nan")}
+    log = (out / "logs" / "view.log").read_text().split()
+    if "cpu_s" in log:
+        result["view_cpu_s"] = float(log[log.index("cpu_s") + 1])
+    if watcher is not None:
+        seen = watcher.stop()
+        result["client_msgs_per_s"] = seen.count() / run["plant_wall_s"]
+        result["client_topics"] = len(seen.messages)
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds")
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    results: dict[str, list[dict[str, float]]] = {case: [] for case in CASES}
+    with tempfile.TemporaryDirectory(prefix="binform_view_cost_") as tmp:
+        doc = yaml.safe_load((ROOT / "config" / "paper" / "a_leader_only.yaml").read_text())
+        doc["time"]["duration"] = args.duration
+        scenario = Path(tmp) / "a.yaml"
+        scenario.write_text(yaml.safe_dump(doc, sort_keys=False))
+        for r in range(args.repeat):
+            order = CASES[r % 3 :] + CASES[: r % 3]
+            for case in order:
+                results[case].append(one(case, scenario, Path(tmp) / "run"))
+                print(f"repetition {r + 1}: {case}: {results[case][-1]}", file=sys.stderr)
+    base = statistics.median(x["steps_per_s"] for x in results["no view"])
+    print(f"paper run A, {args.duration:g} s simulated, {args.repeat} repetitions per case")
+    print("| case | steps/s min / median / max | slowdown (medians) | view CPU s | client msg/s |")
+    print("| --- | --- | --- | --- | --- |")
+    for case in CASES:
+        rates = [x["steps_per_s"] for x in results[case]]
+        med = statistics.median(rates)
+        cpu = [x["view_cpu_s"] for x in results[case] if "view_cpu_s" in x]
+        msgs = [x["client_msgs_per_s"] for x in results[case] if "client_msgs_per_s" in x]
+        cpu_text = f"{statistics.median(cpu):.2f}" if cpu else "-"
+        msgs_text = f"{statistics.median(msgs):.0f}" if msgs else "-"
+        print(
+            f"| {case} | {min(rates):.0f} / {med:.0f} / {max(rates):.0f} | "
+            f"{(1 - med / base) * 100:+.1f} % | {cpu_text} | {msgs_text} |"
+        )
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()
