@@ -4,8 +4,10 @@ The same short run (paper run A, default placement) in three cases, their order 
 every repetition: without ``--view``; with ``--view`` and nobody watching; with ``--view``
 and a Foxglove WebSocket client subscribed to every channel (every topic, the scene and the
 formation error: more than the shipped layout asks for). Printed per case: min / median /
-max steps/s of the plant sim (run.json), and the view's cost relative to the run without
-it (medians); with a client, also the messages it received per second.
+max steps/s of the plant sim (run.json) and the view's cost relative to the run without it
+(medians); the CPU of the run's own processes per step (less sensitive than steps/s to other
+load on the machine) and its change; the view's own CPU; with a client, the messages it
+received per second.
 
     .venv/bin/python benchmarks/view_cost.py [--duration 3] [--repeat 5] [--json FILE]
 """
@@ -19,6 +21,7 @@ import statistics
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -37,13 +40,23 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def loop_cpu_ms_per_step(run: dict[str, Any]) -> float:
+    """CPU of the run's own processes (not the view's) per step, start-up included."""
+    return 1000 * sum(run["cpu_s"].values()) / (run["steps"] + 1)
+
+
 def one(case: str, scenario: Path, out: Path) -> dict[str, float]:
     if case == "no view":
-        return {"steps_per_s": binform_run(scenario, out)["steps_per_s"]}
+        run = binform_run(scenario, out)
+        return {"steps_per_s": run["steps_per_s"], "loop_cpu_ms": loop_cpu_ms_per_step(run)}
     port = free_port()
     watcher = Watcher(f"ws://127.0.0.1:{port}") if case == "view + client" else None
     run = binform_run(scenario, out, "--view", str(port))
-    result = {"steps_per_s": run["steps_per_s"], "view_cpu_s": float("nan")}
+    result = {
+        "steps_per_s": run["steps_per_s"],
+        "loop_cpu_ms": loop_cpu_ms_per_step(run),
+        "view_cpu_s": float("nan"),
+    }
     log = (out / "logs" / "view.log").read_text().split()
     if "cpu_s" in log:
         result["view_cpu_s"] = float(log[log.index("cpu_s") + 1])
@@ -73,8 +86,12 @@ def main() -> None:
                 print(f"repetition {r + 1}: {case}: {results[case][-1]}", file=sys.stderr)
     base = statistics.median(x["steps_per_s"] for x in results["no view"])
     print(f"paper run A, {args.duration:g} s simulated, {args.repeat} repetitions per case")
-    print("| case | steps/s min / median / max | slowdown (medians) | view CPU s | client msg/s |")
-    print("| --- | --- | --- | --- | --- |")
+    cpu_base = statistics.median(x["loop_cpu_ms"] for x in results["no view"])
+    print(
+        "| case | steps/s min / median / max | slowdown (medians) | loop CPU ms/step (median) "
+        "| its change | view CPU s | client msg/s |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for case in CASES:
         rates = [x["steps_per_s"] for x in results[case]]
         med = statistics.median(rates)
@@ -82,9 +99,11 @@ def main() -> None:
         msgs = [x["client_msgs_per_s"] for x in results[case] if "client_msgs_per_s" in x]
         cpu_text = f"{statistics.median(cpu):.2f}" if cpu else "-"
         msgs_text = f"{statistics.median(msgs):.0f}" if msgs else "-"
+        loop = statistics.median(x["loop_cpu_ms"] for x in results[case])
         print(
             f"| {case} | {min(rates):.0f} / {med:.0f} / {max(rates):.0f} | "
-            f"{(1 - med / base) * 100:+.1f} % | {cpu_text} | {msgs_text} |"
+            f"{(1 - med / base) * 100:+.1f} % | {loop:.2f} | {(loop / cpu_base - 1) * 100:+.1f} % "
+            f"| {cpu_text} | {msgs_text} |"
         )
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
