@@ -193,8 +193,7 @@ class View:
         self.s = np.zeros((len(cfg.heads), cfg.p))
         self.shape = formation.desired_shape(cfg.n, cfg.edges, cfg.z_star)
         self.following = True  # False: subscribe to nothing yet (wait_for_start)
-        self.latest_ns = -1
-        self.scene_ns = -1
+        self.latest_ns = -1  # the newest stamp of the last tick that took a sample
         self.forwarded = self.scenes = 0
 
     def _decode_state(self, topic: str, msgtype: str, data: bytes) -> None:
@@ -218,9 +217,11 @@ class View:
             forward.sub = None
 
     def tick(self) -> None:
-        """Take the latest sample of every topic someone looks at; forward it; then the
-        scene and the formation error, if time moved on since the last ones."""
+        """Take the latest sample of every topic someone looks at and forward it; then, if
+        an odometry or sign sample came, the scene and the formation error, stamped with the
+        newest sample of this tick (a looping replay goes back in time, and so does the view)."""
         wants_state = self.scene_channel.has_sinks() or self.error_channel.has_sinks()
+        newest, state_changed = -1, False
         for forward in self.forwards:
             topic, msgtype, channel = forward.topic, forward.msgtype, forward.channel
             state = wants_state and (topic in self.odom or topic in self.signs)
@@ -235,14 +236,16 @@ class View:
                 continue
             data = bytes(taken[0])
             stamp = sim_time_ns(msgtype, data)
-            self.latest_ns = max(self.latest_ns, stamp)
+            newest = max(newest, stamp)
             if watched:
                 channel.log(data, log_time=stamp)
                 self.forwarded += 1
             if state:
                 self._decode_state(topic, msgtype, data)
-        if wants_state and self.latest_ns > self.scene_ns and not np.isnan(self.x).any():
-            self.scene_ns = self.latest_ns
+                state_changed = True
+        if newest >= 0:
+            self.latest_ns = newest
+        if state_changed and not np.isnan(self.x).any():
             self._publish_state(self.latest_ns)
 
     def _publish_state(self, stamp: int) -> None:
@@ -281,7 +284,8 @@ class _Signals:
 
 
 def _parameters(node: Node) -> dict[str, Any]:
-    return {name: p.value for name, p in node._parameters.items()}
+    names = node.list_parameters([], 0).names
+    return {name: node.get_parameter(name).value for name in names}
 
 
 def main(argv: list[str] | None = None) -> int:
