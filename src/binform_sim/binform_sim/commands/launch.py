@@ -43,6 +43,7 @@ from binform_sim.run.plan import (
 )
 from binform_sim.run.progress import Progress
 from binform_sim.scenario import Scenario
+from binform_sim.view.config import DEFAULT_PORT
 
 
 def placement_text(placement: dict[str, list[str]], asked: str) -> str:
@@ -204,6 +205,13 @@ def capacity_problem(description: LaunchDescription) -> str | None:
     return memory_problem(description.placement(), scenario.n, single, free)
 
 
+def view_problem(port: int | None) -> str | None:
+    """--view PORT: a TCP port a browser can name (None: no view)."""
+    if port is None or 1 <= port <= 65535:
+        return None
+    return f"--view {port}: give a TCP port 1..65535 (default {DEFAULT_PORT})"
+
+
 def prefix_problem(description: LaunchDescription) -> str | None:
     """A --prefix (RunOptions.prefixes) that names no process the launcher starts."""
     started = [*description.placement(), *(n.name for n in description.started() if not n.in_loop)]
@@ -224,6 +232,7 @@ def launch(description: LaunchDescription) -> int:
         prefix_problem(description)
         or out_problem(out, description.overwrite)
         or domain_problem(options.domain_id)
+        or view_problem(options.view_port)
         or capacity_problem(description)
     )
     if problem is not None:

@@ -42,6 +42,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
         placement=args.placement,
         prefixes=prefixes_of(args),
         static_peers=args.static_peers,
+        view_port=args.view,
     )
 
 

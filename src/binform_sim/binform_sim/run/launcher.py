@@ -30,9 +30,11 @@ from binform_common.parameters import parameters_file
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
-from binform_sim.run.plan import PLANT, RECORDER, publisher_of
+from binform_sim.run.plan import PLANT, RECORDER, publisher_of, step_topics
 from binform_sim.run.shm import fastdds_segments, remove_stale_segments
 from binform_sim.run.stalls import awaited, not_running_seconds, stall_causes, stall_seconds
+from binform_sim.view.config import view_parameters
+from binform_sim.view.process import ViewProcess
 
 GRACE_S = 10.0
 RECORDER_NICENESS = 10
@@ -104,6 +106,21 @@ class Launcher:
                 log = out / "logs" / f"{spec.name}.log"
                 self.extras.append(NodeProcess(spec.name, [spec.name], command, log))
         self.external = [spec for spec in description.nodes.values() if spec.external]
+        # The live view is outside the lockstep (no peer of the plant sim, nobody waits for
+        # it): started first, so that a client can connect before the run, it subscribes to
+        # nothing until every node is ready (SIGUSR1; so it cannot take a place in anyone's
+        # start-up barrier), and it is stopped after the run.
+        self.view: ViewProcess | None = None
+        self._view_released = False
+        if options.view_port is not None:
+            self.view = ViewProcess(
+                view_parameters(
+                    scenario, step_topics(scenario), port=options.view_port, wait_for_start=True
+                ),
+                out / "params" / "view.yaml",
+                out / "logs" / "view.log",
+            )
+        self._view_announced = False
         self.started = self.finished = 0.0
         self.plant_wall_s: float | None = None
         self.startup_s: float | None = None
@@ -211,6 +228,8 @@ class Launcher:
         segments_before = fastdds_segments()
         plant_done_at: float | None = None
         try:
+            if self.view is not None:
+                self.view.launch(env)
             for extra in self.extras:  # outside the loop, so first: they see step 0
                 self._start(extra, env)
             for name, script in self.external_commands(env):
@@ -230,6 +249,7 @@ class Launcher:
                 ]
                 if failed or not self._alive(self.nodes):
                     break
+                self._follow_view()
                 if plant_done_at is None and plant and plant.process and plant.process.poll() == 0:
                     plant_done_at = time.monotonic()
                 # After the last step every node has timeout_s to deliver and exit.
@@ -243,6 +263,7 @@ class Launcher:
         finally:
             self.stop(self.nodes)
             self.stop(self.extras)
+            view_code = self.view.stop() if self.view is not None else None
             self.removed_segments = remove_stale_segments(segments_before)
             signal.signal(signal.SIGINT, previous)
             signal.signal(signal.SIGTERM, previous_term)
@@ -269,7 +290,36 @@ class Launcher:
             "stalls_waited_on": stall_causes(self.waits),
             "not_running_s": dict(sorted(self.not_running_s.items())),
             "unwritten_logs": sorted(self.log_errors),
+            **(
+                {"view": {"url": self.view.url, "exit_code": view_code}}
+                if self.view is not None
+                else {}
+            ),
         }
+
+    def _follow_view(self) -> None:
+        """Say where the view serves once it listens (or that it failed: the run goes on
+        without it), and let it subscribe once every node is ready."""
+        view = self.view
+        if view is None or view.process is None:
+            return
+        if not self._view_announced:
+            failed = not view.ready.is_set() and view.process.poll() is not None
+            if view.ready.is_set() or failed:
+                self._view_announced = True
+                if failed:
+                    why = [line for line in view.lines if line.startswith("error:")] or [
+                        "no error message"
+                    ]
+                    print(
+                        f"warning: the live view did not start ({why[-1]}); the run goes on "
+                        f"without it; see {self.options.out}/logs/view.log",
+                        file=sys.stderr,
+                    )
+                elif not self.options.quiet:
+                    print(f"live view: {view.url} (Foxglove: Open connection)", file=sys.stderr)
+        if not self._view_released and self.startup_s is not None:
+            self._view_released = view.release()
 
     def _on_interrupt(self, signum: int, frame: object) -> None:
         self.interrupted = True
