@@ -50,3 +50,11 @@ def edge_sign(edge: int) -> str:
 def node_name(role: str, agent: int | None = None) -> str:
     """Node names: plant_sim, coarse_sensor, agent_<i>, recorder (all in the root namespace)."""
     return f"agent_{agent}" if role == "agent" else role
+
+
+REALTIME_PREFIX = "/binform/realtime/"
+
+
+def realtime_diagnostics(node: str) -> str:
+    """A realtime node's timing and hold counts (binform_common.ros.realtime.DIAGNOSTICS)."""
+    return f"{REALTIME_PREFIX}{node}"

@@ -189,6 +189,21 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         help="MCAP chunk compression of the bag (default zstd; every MCAP reader reads all three)",
     )
     p.add_argument("--overwrite", action="store_true", help="replace an existing DIR/bag")
+    p.add_argument(
+        "--mode",
+        choices=["lockstep", "realtime"],
+        default="lockstep",
+        help="lockstep (default: deterministic, equals the reference run) or realtime (every "
+        "node on its own timer at the rates of the scenario's realtime: section)",
+    )
+    p.add_argument(
+        "--real-time-factor",
+        type=positive,
+        default=None,
+        metavar="R",
+        help="realtime mode: simulated seconds per wall second (default: the scenario's "
+        "realtime.real_time_factor, else 1)",
+    )
     scenario = _add(sub, "scenario", "make scenario files", "binform scenario generate --help")
     gsub = scenario.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
     p = _add(

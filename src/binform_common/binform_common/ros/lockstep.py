@@ -58,7 +58,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from binform_common import topics
-from binform_common.stamps import stamp_of, step_ns, step_of
+from binform_common.ros.realtime import REALTIME_QOS, RealtimeDriver
+from binform_common.stamps import NS_PER_S, stamp_of, step_ns, step_of
 
 STEP_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_ALL,
@@ -208,6 +209,7 @@ class Host:
             node.begin()
             if self.stopping:
                 return
+            node.start()
 
         def unfinished() -> list[LockstepNode]:
             return [n for n in nodes if not n.finished()]
@@ -244,9 +246,12 @@ class Host:
                 node.end()
             except RunError as exc:  # another hosted node's callback failing during a drain
                 self.log.error(f"while {node.name} finished: {exc}")
+        for node in self.nodes:
+            if node.realtime is not None:
+                node.realtime.print_stats()
         budget = (
             ACK_AFTER_STOP_S
-            if self.stopping
+            if self.stopping or any(n.mode == "realtime" for n in self.nodes)
             else min((n.timeout for n in self.nodes), default=ACK_AFTER_STOP_S)
         )
         deadline = time.monotonic() + budget
@@ -273,9 +278,16 @@ class Host:
 class LockstepNode:
     """One binform node on a :class:`Host`: its parameters, endpoints and step inputs.
 
+    With the parameter ``mode: realtime`` the same node runs on a timer instead
+    (:class:`binform_common.ros.realtime.RealtimeDriver`): its step inputs are held (zero-order
+    hold) and :meth:`on_step` is called at the node's own rate with the latest values.
+
     ``cli_args`` (``--ros-args -r __node:=NAME --params-file FILE``) give a node hosted with
     others its own name and parameters; a node alone in its process takes them from the
     process's command line instead."""
+
+    CLOCK_MASTER = False  # realtime: the node whose timer makes simulation time (the plant)
+    TIMED = True  # realtime: runs on a timer (the recorder only takes what arrives)
 
     def __init__(self, host: Host, name: str, cli_args: list[str] | None = None) -> None:
         self.host = host
@@ -304,6 +316,11 @@ class LockstepNode:
         self._pending = 0
         self.k = 0
         self.stamp = stamp_of(0, self.dt_ns)
+        self.mode = mode = str(self.parameter("mode", "lockstep"))
+        if mode not in ("lockstep", "realtime"):
+            raise RunError(f"{self.name}: parameter mode is {mode!r}; use lockstep or realtime")
+        timed = mode == "realtime" and self.TIMED
+        self.realtime = RealtimeDriver(self, self.CLOCK_MASTER) if timed else None
 
     # -- parameters ---------------------------------------------------------------------
     def parameters(self) -> dict[str, Any]:
@@ -326,6 +343,8 @@ class LockstepNode:
         self, msg_type: type, topic: str, subscribers: int, qos: QoSProfile = STEP_QOS
     ) -> Publisher:
         """A publisher that start-up waits on until it has ``subscribers`` subscriptions."""
+        if self.mode == "realtime" and qos is STEP_QOS:
+            qos = REALTIME_QOS
         pub = self.node.create_publisher(msg_type, topic, qos)
         self.expected.append((pub, subscribers))
         return pub
@@ -338,6 +357,8 @@ class LockstepNode:
         qos: QoSProfile = STEP_QOS,
     ) -> Subscription:
         """A raw (serialized bytes) subscription that start-up waits on for a publisher."""
+        if self.mode == "realtime" and qos is STEP_QOS:
+            qos = REALTIME_QOS
         sub = self.node.create_subscription(
             msg_type, topic, self.notifying(callback), qos, raw=True
         )
@@ -360,12 +381,20 @@ class LockstepNode:
         topic: str,
         decode: Callable[[bytes], tuple[int, int, Any]],
         check: Callable[[Any], str | None] = lambda value: None,
+        initial: Any = None,
     ) -> None:
         """An input that arrives once per step, stamped t_k: ``decode(data)`` gives
         (sec, nanosec, value), ``check(value)`` why the value is refused (binform_common.
         inputs). Once every step input of step k is held, :meth:`on_step`. A message that
         does not decode, fails its check or is stamped with another step ends the run
-        (RunError naming the topic) before anything uses it."""
+        (RunError naming the topic) before anything uses it.
+
+        Realtime mode: the latest sample is held with its stamp (``initial``, if given, from
+        t = 0) and :meth:`on_step` runs on the node's timer; a sample older than the one
+        held is dropped and counted, nothing waits."""
+        if self.realtime is not None:
+            self._realtime_input(msg_type, topic, decode, check, initial)
+            return
         slot = len(self._step_topics)
         self._step_topics.append(topic)
         self._held.append(None)
@@ -406,6 +435,34 @@ class LockstepNode:
 
         self.subscription(msg_type, topic, receive)
 
+    def _realtime_input(
+        self,
+        msg_type: type,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None],
+        initial: Any,
+    ) -> None:
+        assert self.realtime is not None
+        self._step_topics.append(topic)
+        hold = self.realtime.input(topic, initial)
+        name = self.name
+
+        def receive(data: bytes) -> None:
+            try:
+                sec, nanosec, value = decode(data)
+            except (ValueError, struct.error) as exc:
+                raise RunError(
+                    f"{name}: {topic}: a message of {len(data)} bytes that is not one of this "
+                    f"run ({exc}); is another publisher on this topic?"
+                ) from None
+            problem = check(value)
+            if problem is not None:
+                raise RunError(f"{name}: {topic} carried {problem}; nothing was used")
+            hold(sec * NS_PER_S + nanosec, value)
+
+        self.subscription(msg_type, topic, receive)
+
     def follow_sim_clock(self) -> None:
         """Subscribe to /clock and drive this node's ROS clock from it (sim time).
 
@@ -416,10 +473,13 @@ class LockstepNode:
         clock._set_ros_time_is_active(True)
         override = clock.set_ros_time_override
         unpack = _CLOCK.unpack_from
+        realtime = self.realtime
 
         def on_clock(data: bytes) -> None:
             sec, nanosec = unpack(data, 4)
             override(Time(seconds=sec, nanoseconds=nanosec))
+            if realtime is not None:
+                realtime.on_clock(sec * NS_PER_S + nanosec)
 
         self.subscription(Clock, topics.CLOCK, on_clock)
 
@@ -462,12 +522,21 @@ class LockstepNode:
     def begin(self) -> None:
         """After the start-up barrier, before the steps (the plant sim publishes step 0)."""
 
+    def start(self) -> None:
+        """After :meth:`begin`: realtime mode starts the node's timer."""
+        if self.realtime is not None:
+            self.realtime.start()
+
     def finished(self) -> bool:
-        """Done with the run: every step handled."""
+        """Done with the run: every step handled (realtime: the run's end time reached)."""
+        if self.realtime is not None:
+            return self.realtime.finished()
         return self.k > self.steps
 
     def progress(self) -> object:
-        """Changes with every input taken."""
+        """Changes with every input taken (realtime: with simulation time)."""
+        if self.realtime is not None:
+            return self.realtime.progress()
         return self.k, self._pending
 
     def stalls_count(self) -> bool:
@@ -476,6 +545,8 @@ class LockstepNode:
 
     def waiting_for(self) -> str:
         """The step inputs of step k not yet held (for timeouts and stall logs)."""
+        if self.realtime is not None:
+            return self.realtime.waiting_for()
         missing = [t for t, v in zip(self._step_topics, self._held) if v is None]
         return f"step {self.k}: " + ", ".join(missing)
 

@@ -10,6 +10,11 @@ steps it holds on every step topic, which the plant sim's flow control waits on,
 the bag (MCAP summary,
 metadata.yaml) when every topic holds every step, or on SIGINT/SIGTERM after draining what
 is still in flight.
+
+Realtime mode (``mode: realtime``): topics come at different rates and nothing is paced by
+the recorder; it writes every message that arrives, and closes the bag once /clock has
+reached the run's end time and nothing more arrived for DRAIN_IDLE_S (the nodes' last
+diagnostics come after the last /clock).
 """
 
 from __future__ import annotations
@@ -53,6 +58,8 @@ def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
 
 
 class RecorderNode(LockstepNode):
+    TIMED = False  # realtime: it takes what arrives, on no timer of its own
+
     def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
         super().__init__(host, "recorder", cli_args)
         names, types = self.parameter("topics"), self.parameter("types")
@@ -68,6 +75,8 @@ class RecorderNode(LockstepNode):
         self.counts: dict[str, int] = {}
         self.total = 0
         self._expected_total = len(names) * (self.steps + 1)
+        self._end_ns = self.steps * self.dt_ns
+        self._clock_ns = -1  # realtime: the last /clock recorded
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
             self.counts[topic] = 0
@@ -81,11 +90,15 @@ class RecorderNode(LockstepNode):
         self, topic: str, connection: Connection, stamp: Callable[[bytes], int]
     ) -> Callable[[bytes], None]:
         write, counts = self.writer.write, self.counts
+        is_clock = topic == topics.CLOCK
 
         def record(data: bytes) -> None:
-            write(connection, stamp(data), data)
+            t = stamp(data)
+            write(connection, t, data)
             counts[topic] += 1
             self.total += 1
+            if is_clock and t > self._clock_ns:
+                self._clock_ns = t
 
         return record
 
@@ -94,6 +107,8 @@ class RecorderNode(LockstepNode):
         return {t: c for t, c in self.counts.items() if c < self.steps + 1}
 
     def waiting_for(self) -> str:
+        if self.mode == "realtime":
+            return f"/clock to reach {self._end_ns * 1e-9:g} s (at {self._clock_ns * 1e-9:.3f} s)"
         short = list(self._short())
         return (
             f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
@@ -112,7 +127,9 @@ class RecorderNode(LockstepNode):
             self._progress.publish(UInt64(data=done))
 
     def finished(self) -> bool:
-        """Every topic holds every step."""
+        """Every topic holds every step (realtime: /clock reached the end time)."""
+        if self.mode == "realtime":
+            return self._clock_ns >= self._end_ns
         return self.total >= self._expected_total
 
     def progress(self) -> object:
@@ -122,10 +139,12 @@ class RecorderNode(LockstepNode):
         return self.recorded_steps() > 0
 
     def _drain(self) -> None:
-        """After a stop or a failure: keep taking messages until none came for DRAIN_IDLE_S."""
+        """After a stop or a failure (realtime: always): keep taking messages until none
+        came for DRAIN_IDLE_S."""
         last_total, last_change = self.total, time.monotonic()
         executor = self.host.executor
-        while not self.finished() and time.monotonic() - last_change < DRAIN_IDLE_S:
+        realtime = self.mode == "realtime"
+        while (realtime or not self.finished()) and time.monotonic() - last_change < DRAIN_IDLE_S:
             executor.spin_once(timeout_sec=self.host.POLL)
             if self.total != last_total:
                 last_total, last_change = self.total, time.monotonic()
@@ -134,11 +153,11 @@ class RecorderNode(LockstepNode):
     def end(self) -> None:
         """Drain what is still in flight if the run ended early, then close the bag."""
         try:
-            if not self.finished():
+            if not self.finished() or self.mode == "realtime":
                 self._drain()
         finally:
             self.writer.close()
-        short = self._short()
+        short = self._short() if self.mode != "realtime" else {}
         print(
             f"recorded {sum(self.counts.values()) + 1} messages"
             + (f"; incomplete topics {short}" if short else ""),

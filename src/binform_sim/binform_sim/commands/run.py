@@ -10,6 +10,7 @@ import shutil
 import signal
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +30,7 @@ from binform_sim.run.launcher import Launcher
 from binform_sim.run.plan import AUTO_PER_NODE_MAX, RunOptions, node_names, processes
 from binform_sim.run.progress import Progress
 from binform_sim.scenario import Scenario
+from binform_sim.scenario.realtime import realtime_problems
 
 
 def placement_text(placement: dict[str, list[str]], asked: str) -> str:
@@ -123,8 +125,101 @@ def exit_text(code: int | None) -> str:
     return f"exit {code}"
 
 
+def with_factor(scenario: Scenario, factor: float | None) -> tuple[Scenario, str | None]:
+    """The scenario with ``--real-time-factor`` applied to its realtime rates, or why not."""
+    if factor is None:
+        return scenario, None
+    rates = replace(scenario.rates, real_time_factor=float(factor))
+    problems = realtime_problems(rates, scenario.duration)
+    if problems:
+        where, message, fix = problems[0]
+        return scenario, f"--real-time-factor {factor:g}: {where} {message} Fix: {fix}"
+    return replace(scenario, realtime=rates), None
+
+
+def progress_steps(scenario: Scenario, mode: str) -> tuple[int, float]:
+    """The progress bar's steps and step length: the plant's, in either mode."""
+    if mode != "realtime":
+        return scenario.steps + 1, scenario.dt
+    rates = scenario.rates
+    return rates.plant_steps(scenario.duration) + 1, 1.0 / rates.plant_rate_hz
+
+
+def realtime_summary(scenario: Scenario, plant_wall: float | None) -> dict[str, Any]:
+    """run.json's realtime keys: the rates, and the real-time factor achieved."""
+    rates = scenario.rates
+    return {
+        "kind": "distributed-realtime",
+        "mode": "realtime",
+        "dt": 1.0 / rates.plant_rate_hz,
+        "steps": rates.plant_steps(scenario.duration),
+        "steps_per_s": None,
+        "rates": {
+            "plant_rate_hz": rates.plant_rate_hz,
+            "odom_rate_hz": rates.odom_rate_hz,
+            "sensor_rate_hz": rates.sensor_rate_hz,
+            "control_rate_hz": rates.control_rate_hz,
+            "real_time_factor": rates.real_time_factor,
+        },
+        "achieved_real_time_factor": scenario.duration / plant_wall if plant_wall else None,
+    }
+
+
+def realtime_text(stats: dict[str, Any]) -> str:
+    """One line per timed node: age at use, jitter, overruns, stale (missed) and late."""
+    lines = []
+    for name, st in stats.items():
+        age = st.get("age_at_use") or {}
+
+        def ms(value: Any) -> str:
+            return f"{value * 1e3:.1f}" if isinstance(value, (int, float)) else "-"
+
+        lines.append(
+            f"  {name}: age at use mean {ms(age.get('mean_s'))} / p99 {ms(age.get('p99_s'))} / "
+            f"max {ms(age.get('max_s'))} ms, jitter rms {ms(st.get('jitter_rms_s'))} ms, "
+            f"{st.get('overruns')} overruns of {st.get('ticks')} ticks, "
+            f"{st.get('stale')} stale uses (missed), {st.get('late')} late"
+        )
+    return "\n".join(lines)
+
+
+def finish_realtime(args: argparse.Namespace, summary: dict[str, Any], out: Path) -> int:
+    """The end of a realtime run: its timing figures, then the analysis of its bag."""
+    wall = summary["plant_wall_s"]
+    print(
+        f"realtime: {summary['duration']:g} s simulated in {wall:.1f} s "
+        f"(r = {summary['rates']['real_time_factor']:g} asked, "
+        f"{summary['achieved_real_time_factor']:.3f} achieved) after a start-up of "
+        f"{summary['startup_s']:.1f} s, on ROS_DOMAIN_ID {summary['domain_id']}\n"
+        + realtime_text(summary.get("realtime", {})),
+        file=sys.stderr,
+    )
+    if args.no_record:
+        return EXIT_OK
+    started = time.monotonic()
+    metrics = analyze_run(out, args.tolerance, run_info=summary)
+    summary["analysis_s"] = time.monotonic() - started
+    if not save_summary(out, summary):
+        return EXIT_FAILED
+    fe = metrics["formation_error"]
+    print(
+        f"bag: {out / 'bag'}\nmetrics: {out}/metrics.json, report: {out}/report.md "
+        f"(resampled at the odometry rate: tail max |z~| = {fe['tail_max']:.4g}, "
+        f"settles below {args.tolerance:g} at t = {seconds(fe['settling_time'])})"
+    )
+    return EXIT_OK
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_or_exit(args.scenario)
+    if args.real_time_factor is not None and args.mode != "realtime":
+        print("error: --real-time-factor needs --mode realtime", file=sys.stderr)
+        return EXIT_INVALID
+    if args.mode == "realtime":
+        scenario, problem = with_factor(scenario, args.real_time_factor)
+        if problem is not None:
+            print(f"error: {problem}", file=sys.stderr)
+            return EXIT_INVALID
     try:
         prefixes = prefixes_of(args, scenario)
     except ValueError as exc:
@@ -162,12 +257,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         placement=args.placement,
         prefixes=prefixes,
         static_peers=args.static_peers,
+        mode=args.mode,
     )
     print(describe(scenario), file=sys.stderr)
     try:
         with (
             claimed_domain(args.domain_id) as domain,
-            Progress(scenario.steps + 1, scenario.dt, quiet=args.quiet) as bar,
+            Progress(*progress_steps(scenario, args.mode), quiet=args.quiet) as bar,
         ):
             launcher = Launcher(scenario, text, options, on_progress=bar.update)
             print(placement_text(launcher.placement, args.placement), file=sys.stderr)
@@ -187,6 +283,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             "steps_per_s": steps / plant_wall if plant_wall else None,
         }
     )
+    if args.mode == "realtime":
+        summary.update(realtime_summary(scenario, plant_wall))
     if not save_summary(out, summary):
         return EXIT_FAILED
     if summary["failed"]:
@@ -205,6 +303,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+    if args.mode == "realtime":
+        return finish_realtime(args, summary, out)
     print(
         f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) after a "
         f"start-up of {summary['startup_s']:.1f} s (spawn, discovery, every node ready), on "

@@ -31,6 +31,8 @@ PROGRESS_PERIOD_S = 0.25
 
 
 class PlantSimNode(LockstepNode):
+    CLOCK_MASTER = True  # realtime: its timer makes simulation time and publishes /clock
+
     def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
         super().__init__(host, "plant_sim", cli_args)
         self.cfg = cfg = from_parameters(self.parameters())
@@ -61,9 +63,12 @@ class PlantSimNode(LockstepNode):
             sec, nanosec, values = twist.decode(data)
             return sec, nanosec, values[:p]
 
+        zero = (0.0,) * p  # realtime: commands held at zero until an agent's first
         for i in range(1, n + 1):
-            self.step_input(TwistStamped, topics.cmd_vel(i), decode, finite_problem)
-            self.step_input(WrenchStamped, topics.force(i), decode, finite_problem)
+            self.step_input(TwistStamped, topics.cmd_vel(i), decode, finite_problem, zero)
+            self.step_input(WrenchStamped, topics.force(i), decode, finite_problem, zero)
+        # realtime: odometry and velocity errors every odom_every plant steps
+        self.odom_every = int(self.parameter("odom_every", 1))
         self._announced: set[str] = set()
         self.node.create_subscription(
             String,
@@ -73,7 +78,7 @@ class PlantSimNode(LockstepNode):
         )
         self._recorder_done = -1
         self._published = -1  # the last step published
-        if self.recorded:
+        if self.recorded and self.realtime is None:  # realtime never waits for it
             self.node.create_subscription(
                 UInt64, topics.RECORDED, self.notifying(self._on_recorded), LATCHED_QOS
             )
@@ -97,7 +102,8 @@ class PlantSimNode(LockstepNode):
             return
         self._started = self._last_report = time.monotonic()
         print(f"started {self.steps}", flush=True)
-        self._publish_if_due()
+        if self.realtime is None:
+            self._publish_if_due()
 
     def _publish_if_due(self) -> None:
         """Publish step k once the last one is answered and the recorder is close enough."""
@@ -105,6 +111,12 @@ class PlantSimNode(LockstepNode):
             return
         if self.recorded and self.k - self._recorder_done > self.max_lead:
             return  # the recorder's next report (_on_recorded) publishes it
+        self._publish_state()
+        self._clock.publish(self._clock_codec.encode(*self.stamp))
+        self._published = self.k
+
+    def _publish_state(self) -> None:
+        """Every agent's odometry and velocity error at the current stamp."""
         sec, nanosec = self.stamp
         pad = self._pad
         for i, state in enumerate(self.states):
@@ -114,8 +126,6 @@ class PlantSimNode(LockstepNode):
             )
             y = self.plants[i].model.h(state.xi)
             self._y_pubs[i].publish(self._vector.encode(sec, nanosec, (*y, *pad)))
-        self._clock.publish(self._clock_codec.encode(sec, nanosec))
-        self._published = self.k
 
     def on_step(self, values: list[Any]) -> None:
         """values: v^r_i and u_i of every agent; integrate over [t_k, t_k + dt)."""
@@ -128,6 +138,9 @@ class PlantSimNode(LockstepNode):
         self._last_v_r = v_rs
 
     def stepped(self) -> None:
+        if self.realtime is not None:
+            self._stepped_realtime()
+            return
         now = time.monotonic()
         if self.k > self.steps:
             print(f"progress {self.k} {self.steps + 1}", flush=True)
@@ -138,19 +151,38 @@ class PlantSimNode(LockstepNode):
             self._last_report = now
         self._publish_if_due()
 
+    def _stepped_realtime(self) -> None:
+        """Realtime, after integrating to t_k (or at t = 0): the state and /clock every
+        odom_every steps and at the end, progress lines for the launcher."""
+        if self.k % self.odom_every == 0 or self.k >= self.steps:
+            self._publish_state()
+            self._clock.publish(self._clock_codec.encode(*self.stamp))
+            self._published = self.k
+        now = time.monotonic()
+        if self.k >= self.steps:
+            print(f"progress {self.k + 1} {self.steps + 1}", flush=True)
+            print(f"finished {self.k + 1} {now - self._started:.6f}", flush=True)
+        elif now - self._last_report >= PROGRESS_PERIOD_S:
+            print(f"progress {self.k} {self.steps + 1}", flush=True)
+            self._last_report = now
+
     def progress(self) -> object:
+        if self.realtime is not None:
+            return self.realtime.progress()
         return self.k, self._pending, self._recorder_done
 
     def stalls_count(self) -> bool:
         return self._started > 0.0
 
     def waiting_for(self) -> str:
+        if self.realtime is not None:
+            return self.realtime.waiting_for()
         if self.recorded and self.k - self._recorder_done > self.max_lead:
             return f"the recorder (at step {self._recorder_done}) to catch up with step {self.k}"
         return "commands of " + super().waiting_for()
 
     def end(self) -> None:
-        if self.host.stopping and self._started:
+        if self.host.stopping and self._started and not self.finished():
             print(f"progress {self.k} {self.steps + 1}", flush=True)
             print(f"finished {self.k} {time.monotonic() - self._started:.6f}", flush=True)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import json
 import os
 import signal
 import subprocess
@@ -43,6 +44,7 @@ from binform_sim.scenario.model import Scenario
 
 GRACE_S = 10.0
 STALL_RESUMED = "stall: resumed after "  # what binform_common.ros.lockstep logs (ROS-free here)
+REALTIME_STATS = "realtime_stats "  # what binform_common.ros.realtime prints at the end
 RECORDER_NICENESS = 10
 PR_SET_PDEATHSIG = 1
 
@@ -134,6 +136,7 @@ class Launcher:
         self.cpu_s: dict[str, float] = {}
         self.rss_mb: dict[str, float] = {}  # peak resident memory per process
         self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
+        self.realtime: dict[str, Any] = {}  # realtime mode: each timed node's statistics
 
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
         command = node.command
@@ -160,6 +163,9 @@ class Launcher:
                     self.cpu_s[node.name] = float(line.split()[1])
                 elif line.startswith("maxrss_kb "):
                     self.rss_mb[node.name] = int(line.split()[1]) / 1024
+                elif line.startswith(REALTIME_STATS):
+                    with contextlib.suppress(ValueError):
+                        self.realtime.update(json.loads(line[len(REALTIME_STATS) :]))
                 elif (seconds := stall_seconds(line)) is not None:
                     self.stalls_s.setdefault(node.name, []).append(seconds)
                 elif PLANT in node.nodes:
@@ -251,6 +257,7 @@ class Launcher:
             "peak_rss_mb": dict(sorted(self.rss_mb.items())),
             "removed_shm_segments": len(self.removed_segments),
             "stalls_s": dict(sorted(self.stalls_s.items())),
+            **({"realtime": dict(sorted(self.realtime.items()))} if self.realtime else {}),
         }
 
     def _on_interrupt(self, signum: int, frame: object) -> None:

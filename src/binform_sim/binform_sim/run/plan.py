@@ -8,7 +8,8 @@ list and the scenario text that it writes into the bag.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from binform_agent.parameters import to_parameters as agent_parameters
@@ -54,6 +55,7 @@ class RunOptions:
     prefixes: dict[str, list[str]] = field(default_factory=dict)
     static_peers: str = ""  # ROS_STATIC_PEERS: discovery by unicast where multicast is absent
     compression: str = "zstd"  # MCAP chunk compression of the bag: zstd, lz4 or none
+    mode: str = "lockstep"  # or "realtime": every node on its own timer (scenario.realtime)
 
 
 def step_topics(s: Scenario) -> list[tuple[str, str]]:
@@ -70,6 +72,12 @@ def step_topics(s: Scenario) -> list[tuple[str, str]]:
             out.append((topics.controller_state(i), topics.ARRAY_TYPE))
     out += [(topics.edge_sign(k), topics.VECTOR_TYPE) for k in range(1, s.m + 1)]
     return out
+
+
+def realtime_topics(s: Scenario) -> list[tuple[str, str]]:
+    """What a realtime run records: every step topic, then each timed node's diagnostics."""
+    timed = [n for n in node_names(s, record=False)]
+    return [*step_topics(s), *((topics.realtime_diagnostics(n), topics.ARRAY_TYPE) for n in timed)]
 
 
 def node_names(s: Scenario, record: bool) -> list[str]:
@@ -135,6 +143,8 @@ def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[s
 
 def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dict[str, Flat]:
     """The parameters of every node, keyed by node name."""
+    if options.mode == "realtime":
+        return realtime_parameters(s, options, scenario_text)
     runtime: Flat = {
         "steps": s.steps,
         "dt": float(s.dt),
@@ -158,6 +168,60 @@ def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dic
         names, types = zip(*step_topics(s))
         nodes[RECORDER] = {
             **runtime,
+            "topics": list(names),
+            "types": list(types),
+            "bag": str(options.out / "bag"),
+            "scenario_yaml": scenario_text,
+            "compression": options.compression,
+        }
+    return nodes
+
+
+def realtime_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dict[str, Flat]:
+    """The parameters of a realtime run: each node's ``dt`` is its own period (the agents'
+    controllers are discretized at the control period, the plant integrates at the plant
+    period), ``steps`` the whole periods in the run, ``input_period_s`` how often its inputs
+    are sent (what counts as stale), and every node has mode realtime and the real-time
+    factor (binform_common.ros.realtime)."""
+    rates = s.rates
+    plant_dt, odom_dt = 1.0 / rates.plant_rate_hz, 1.0 / rates.odom_rate_hz
+    sensor_dt, control_dt = 1.0 / rates.sensor_rate_hz, 1.0 / rates.control_rate_hz
+    common: Flat = {
+        "timeout_s": float(options.timeout_s),
+        "startup_timeout_s": float(options.startup_timeout_s),
+        "recorded": options.record,
+        "use_sim_time": False,
+        "mode": "realtime",
+        "real_time_factor": float(rates.real_time_factor),
+        "clock_period_s": odom_dt,  # the plant sends /clock with the odometry
+    }
+
+    def timing(dt: float, input_dt: float) -> Flat:
+        # floor: a node's last tick is at or before the end the plant's /clock reaches
+        steps = int(math.floor(s.duration / dt + 1e-9))
+        return {**common, "dt": dt, "steps": steps, "input_period_s": input_dt}
+
+    control = replace(s, dt=control_dt)
+    nodes: dict[str, Flat] = {}
+    for i in range(1, s.n + 1):
+        nodes[topics.node_name("agent", i)] = {
+            **agent_parameters(control.agent_config(i)),
+            **timing(control_dt, max(sensor_dt, odom_dt)),
+        }
+    sensed = replace(s, dt=sensor_dt)
+    nodes[SENSOR] = {**sensor_parameters(sensed.sensor_config()), **timing(sensor_dt, odom_dt)}
+    peers = [*nodes, *([RECORDER] if options.record else [])]
+    plant = replace(s, dt=plant_dt)
+    nodes[PLANT] = {
+        **plant_parameters(plant.plant_config()),
+        **timing(plant_dt, control_dt),
+        "peers": peers,
+        "odom_every": rates.odom_every,
+    }
+    if options.record:
+        names, types = zip(*realtime_topics(s))
+        nodes[RECORDER] = {
+            **timing(plant_dt, plant_dt),
             "topics": list(names),
             "types": list(types),
             "bag": str(options.out / "bag"),

@@ -28,6 +28,7 @@ from binform_common.plant_model import PlantModel
 from binform_sensor.parameters import SensorConfig
 from binform_sim.plant.config import PlantSimConfig
 from binform_sim.scenario.graph import Edge, incidence_matrix
+from binform_sim.scenario.realtime import RealtimeRates, default_rates
 
 KnownTo = Literal["leader", "all"]
 
@@ -95,7 +96,13 @@ class Scenario:
     dt: float
     duration: float
     require_guarantee: bool = True
+    realtime: RealtimeRates | None = None  # binform run --mode realtime (scenario.realtime)
     document: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    @property
+    def rates(self) -> RealtimeRates:
+        """The realtime rates (the scenario's ``realtime:`` section, or its defaults)."""
+        return self.realtime if self.realtime is not None else default_rates(self.dt)
 
     @property
     def m(self) -> int:

@@ -22,6 +22,8 @@ from binform_common.stamps import step_ns
 from binform_sim.scenario import arrays
 from binform_sim.scenario.graph import Edge, edges_from_incidence, formation_from_offsets
 from binform_sim.scenario.model import AgentDisturbance, Problem, Scenario, ScenarioError
+from binform_sim.scenario.realtime import FIELDS as REALTIME_FIELDS
+from binform_sim.scenario.realtime import RealtimeRates, read_rates, realtime_problems
 from binform_sim.scenario.text import parse_yaml, read_text
 from binform_sim.scenario.validation import validate
 
@@ -156,6 +158,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
             "disturbance",
             "controller",
             "time",
+            "realtime",
             "validation",
         },
         required=True,
@@ -239,6 +242,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
                 "(the reference run makes about 10^4 steps/s, a distributed run 10^2-10^3).",
                 "shorten the run or raise dt",
             )
+    rates = _read_realtime(r, top.get("realtime"), dt, duration)
     checks = r.section(top.get("validation"), "validation", {"require_guarantee"})
     require = checks.get("require_guarantee", True)
     if not isinstance(require, bool):
@@ -272,12 +276,30 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
         dt=dt,
         duration=duration,
         require_guarantee=bool(require),
+        realtime=rates,
         document=doc,
     )
     problems = validate(scenario)
     if problems:
         raise ScenarioError(source, problems)
     return scenario
+
+
+def _read_realtime(
+    r: _Reader, doc: Any, dt: float | None, duration: float | None
+) -> RealtimeRates | None:
+    """The ``realtime:`` section (binform_sim.scenario.realtime), defaults filled in."""
+    section = r.section(doc, "realtime", set(REALTIME_FIELDS))
+    if dt is None or duration is None:
+        return None
+    rates, bad = read_rates(section, dt)
+    for name in bad:
+        r.problem(f"realtime.{name}", "must be a number.", f"set realtime.{name}, e.g. 100")
+    if rates is None:
+        return None
+    for where, message, fix in realtime_problems(rates, duration):
+        r.problem(where, message, fix)
+    return rates
 
 
 def _rows(value: Any, n: int, p: int) -> Array:

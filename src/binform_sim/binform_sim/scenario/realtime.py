@@ -1,0 +1,132 @@
+"""The ``realtime:`` section of a scenario: the rates of a realtime run and its real-time factor.
+
+In ``binform run --mode realtime`` every node runs on its own timer (README, "Realtime
+mode"): the plant sim integrates at ``plant_rate_hz`` and publishes odometry and velocity
+errors at ``odom_rate_hz``, the coarse sensor samples at ``sensor_rate_hz``, each agent
+updates at ``control_rate_hz`` with the signs it holds (zero-order hold), and simulation time
+runs ``real_time_factor`` times as fast as wall time. Lockstep runs ignore the section.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from binform_common.timing import period_ns
+from binform_sim.scenario import arrays
+
+FIELDS = ("plant_rate_hz", "odom_rate_hz", "sensor_rate_hz", "control_rate_hz", "real_time_factor")
+DEFAULT_SENSOR_HZ = 100.0
+DEFAULT_CONTROL_HZ = 100.0
+MAX_WALL_TICK_HZ = 5000.0  # a Python timer does not keep up beyond this on the 2-core machine
+
+
+@dataclass(frozen=True)
+class RealtimeRates:
+    """Rates in Hz of simulation time; sim time = real_time_factor x wall time."""
+
+    plant_rate_hz: float
+    odom_rate_hz: float
+    sensor_rate_hz: float
+    control_rate_hz: float
+    real_time_factor: float = 1.0
+
+    @property
+    def odom_every(self) -> int:
+        """Plant steps between two odometry messages."""
+        return round(self.plant_rate_hz / self.odom_rate_hz)
+
+    def plant_steps(self, duration: float) -> int:
+        return round(duration * self.plant_rate_hz)
+
+
+def default_rates(dt: float) -> RealtimeRates:
+    """The plant at 1/dt, sensor and control at 100 Hz (not above the plant), real time."""
+    plant = 1.0 / dt
+    sensor, control = min(DEFAULT_SENSOR_HZ, plant), min(DEFAULT_CONTROL_HZ, plant)
+    return RealtimeRates(plant, sensor, sensor, control, 1.0)
+
+
+def realtime_problems(rates: RealtimeRates, duration: float) -> list[tuple[str, str, str]]:
+    """Why these rates cannot run: (field, what is wrong, how to fix it) each."""
+    out: list[tuple[str, str, str]] = []
+    where = "realtime."
+    for name in FIELDS:
+        value = getattr(rates, name)
+        if not value > 0:
+            out.append((where + name, f"must be positive, got {value}.", f"set {where}{name} > 0"))
+    if out:
+        return out
+    for name in FIELDS[:4]:
+        try:
+            period_ns(getattr(rates, name))
+        except ValueError as exc:
+            out.append(
+                (where + name, f"{exc}; stamps carry whole nanoseconds.", "use e.g. 100, 250, 1000")
+            )
+    plant = rates.plant_rate_hz
+    for name in FIELDS[1:4]:
+        if getattr(rates, name) > plant:
+            out.append(
+                (
+                    where + name,
+                    f"is {getattr(rates, name):g} Hz, faster than the plant "
+                    f"({plant:g} Hz); the plant must integrate at least as finely.",
+                    f"lower it to at most {plant:g} or raise {where}plant_rate_hz",
+                )
+            )
+    ratio = plant / rates.odom_rate_hz
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        out.append(
+            (
+                where + "odom_rate_hz",
+                f"{plant:g} / {rates.odom_rate_hz:g} is not a whole number of plant steps.",
+                "make plant_rate_hz a whole multiple of odom_rate_hz",
+            )
+        )
+    steps = duration * plant
+    if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+        out.append(
+            (
+                where + "plant_rate_hz",
+                f"time.duration is not a whole number of plant steps ({steps:.6g}).",
+                "make time.duration a multiple of 1/plant_rate_hz",
+            )
+        )
+    wall = plant * rates.real_time_factor
+    if wall > MAX_WALL_TICK_HZ:
+        out.append(
+            (
+                where + "real_time_factor",
+                f"makes the plant tick {wall:g} times per wall second, more than "
+                f"{MAX_WALL_TICK_HZ:g}.",
+                "lower real_time_factor or plant_rate_hz",
+            )
+        )
+    return out
+
+
+def read_rates(section: dict[str, Any], dt: float) -> tuple[RealtimeRates | None, list[str]]:
+    """The rates a ``realtime:`` mapping gives (defaults from :func:`default_rates`), or the
+    fields whose values are not numbers (then None)."""
+    base = default_rates(dt)
+    values: dict[str, float] = {}
+    bad: list[str] = []
+    for name in FIELDS:
+        raw = section.get(name)
+        if raw is None:
+            continue
+        try:
+            values[name] = arrays.scalar(raw)
+        except (ValueError, TypeError):
+            bad.append(name)
+    if bad:
+        return None, bad
+    if "odom_rate_hz" not in values and "sensor_rate_hz" in values:
+        values["odom_rate_hz"] = values["sensor_rate_hz"]  # odometry as often as it is sampled
+    merged = {name: values.get(name, getattr(base, name)) for name in FIELDS}
+    if "plant_rate_hz" in values:  # defaults never above the plant
+        for name in ("odom_rate_hz", "sensor_rate_hz", "control_rate_hz"):
+            if name not in values:
+                merged[name] = min(merged[name], merged["plant_rate_hz"])
+    return RealtimeRates(**merged), []
