@@ -18,6 +18,7 @@ from typing import Any
 from binform_sim.analysis.claims import REL_CONVERGED, REL_SHRINKING, paper_claims, secs
 from binform_sim.analysis.figures import write_figures
 from binform_sim.analysis.metrics import compute_metrics
+from binform_sim.analysis.realtime import realtime_block
 from binform_sim.analysis.runs import load_run
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.paper_results import covering
@@ -87,6 +88,36 @@ def _disturbance_caption(s: dict[str, Any]) -> str:
     if s["known_to"] == "leader":
         panels.append("eta~ = eta - w^v (followers)")
     return ", ".join(panels) + " and z~, x components, over time"
+
+
+def _realtime_lines(block: dict[str, Any] | None) -> list[str]:
+    """The report's realtime section (binform_sim.analysis.realtime), or nothing."""
+    if not block:
+        return []
+    ages = block["mean_age_s"]
+
+    def ms(value: float | None) -> str:
+        return "?" if value is None else f"{value * 1e3:.1f} ms"
+
+    lines = [
+        "## Realtime timing",
+        "",
+        "Signals resampled onto the odometry period by zero-order hold. Mean age at use: "
+        f"odometry at the sensor a_o = {ms(ages['odometry_at_sensor_s'])}, signs at the agents "
+        f"a_s = {ms(ages['signs_at_agents_s'])}, commands at the plant "
+        f"a_c = {ms(ages['commands_at_plant_s'])}; effective hold h_eff = T_c + 2 (a_o + a_s + "
+        f"a_c) = {ms(block['effective_hold_s'])}; tail band / h_eff = "
+        f"{_fmt(block['band_per_hold'])} 1/s (lockstep: 25-31 1/s).",
+        "",
+        "| node | ticks | overruns | lost ticks | stale uses | late | not ready |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for name, c in block["counts"].items():
+        cells = [
+            c.get(k) for k in ("ticks", "overruns", "lost_ticks", "stale", "late", "not_ready")
+        ]
+        lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in cells) + " |")
+    return [*lines, ""]
 
 
 def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
@@ -167,6 +198,9 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
         f"{th['rel_shrinking']:g}. A sampled loop holds each sign for dt, so errors "
         "settle in a band that shrinks with dt instead of reaching 0.",
         "",
+    ]
+    lines += _realtime_lines(metrics.get("realtime"))
+    lines += [
         "## Figures",
         "",
     ]
@@ -210,6 +244,11 @@ def analyze_run(
     metrics["paper_figures"] = covering(s).paper_figures
     if loaded.topics is not None:
         metrics["bag_topics"] = loaded.topics
+    nodes = (metrics["run"] or {}).get("realtime") or loaded.realtime
+    if nodes:
+        metrics["realtime"] = realtime_block(
+            nodes, s.rates.control_rate_hz, metrics["formation_error"]["tail_max"]
+        )
     fig_dir = run_dir / "figures"
     for stale in FIGURE_CAPTIONS:  # from an earlier analysis of another kind of run
         (fig_dir / f"{stale}.png").unlink(missing_ok=True)

@@ -29,6 +29,7 @@ class LoadedRun:
     trajectory: Trajectory
     topics: dict[str, dict[str, Any]] | None  # bag runs: topic -> type, messages, bytes
     run_info: dict[str, Any] | None
+    realtime: dict[str, dict[str, float]] | None = None  # realtime bags: last diagnostics
 
 
 def _run_info(run_dir: Path) -> dict[str, Any] | None:
@@ -55,14 +56,22 @@ def load_run(run_dir: Path) -> LoadedRun:
     bag = run_dir / "bag"
     if bag.exists():
         # rosbags only for bag runs: reference runs analyse without it.
-        from binform_sim.bag.reader import BagError, read_raw, topic_stats, trajectory_from_raw  # noqa: PLC0415
+        from binform_sim.bag.reader import (  # noqa: PLC0415
+            BagError,
+            read_raw,
+            realtime_diagnostics,
+            topic_stats,
+            trajectory_from_raw,
+        )
 
         try:
             raw = read_raw(bag)
             scenario, traj = trajectory_from_raw(raw, bag)
         except (BagError, ScenarioError) as exc:
             raise AnalysisError(str(exc)) from exc
-        return LoadedRun(run_dir, "bag", scenario, traj, topic_stats(raw, bag), _run_info(run_dir))
+        stats, info = topic_stats(raw, bag), _run_info(run_dir)
+        diagnostics = realtime_diagnostics(raw) or None
+        return LoadedRun(run_dir, "bag", scenario, traj, stats, info, diagnostics)
     npz, yaml_path = run_dir / "trajectory.npz", run_dir / "scenario.yaml"
     if not npz.is_file():
         raise AnalysisError(

@@ -240,7 +240,8 @@ def realtime_trajectory(
         raise BagError(f"{bag}: a realtime bag without /clock")
     grid = grid_ns(period, int(_stamps_ns(clock).max()))
     samples = grid.shape[0]
-    sampled = replace(s, dt=period * 1e-9, duration=(samples - 1) * period * 1e-9)
+    duration = (samples - 1) * period * 1e-9
+    sampled = replace(s, dt=period * 1e-9, duration=duration, realtime=rates)
     n, p, m = s.n, s.p, s.m
     vec_offset = vector3_stamped(topics.WORLD_FRAME).values_offset
 
@@ -251,7 +252,7 @@ def realtime_trajectory(
         return zero_order_hold(_stamps_ns(msgs), _doubles(msgs, offset, count)[:, :p], grid)
 
     traj = _recomputed(sampled, samples)
-    traj.t = grid * 1e-9
+    traj.t = (grid * 1e-9).astype(np.float64)
     traj.x = np.stack(
         [
             held(topics.odom(i), OdometryCodec(topics.WORLD_FRAME, f"agent_{i}").position_offset, 3)

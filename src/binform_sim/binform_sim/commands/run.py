@@ -127,13 +127,14 @@ def exit_text(code: int | None) -> str:
 
 def with_factor(scenario: Scenario, factor: float | None) -> tuple[Scenario, str | None]:
     """The scenario with ``--real-time-factor`` applied to its realtime rates, or why not."""
-    if factor is None:
-        return scenario, None
-    rates = replace(scenario.rates, real_time_factor=float(factor))
+    rates = scenario.rates
+    if factor is not None:
+        rates = replace(rates, real_time_factor=float(factor))
     problems = realtime_problems(rates, scenario.duration)
     if problems:
         where, message, fix = problems[0]
-        return scenario, f"--real-time-factor {factor:g}: {where} {message} Fix: {fix}"
+        given = f"--real-time-factor {factor:g}: " if factor is not None else "--mode realtime: "
+        return scenario, f"{given}{where} {message} Fix: {fix}"
     return replace(scenario, realtime=rates), None
 
 

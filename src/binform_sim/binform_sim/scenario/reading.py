@@ -288,9 +288,10 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
 def _read_realtime(
     r: _Reader, doc: Any, dt: float | None, duration: float | None
 ) -> RealtimeRates | None:
-    """The ``realtime:`` section (binform_sim.scenario.realtime), defaults filled in."""
+    """The ``realtime:`` section (binform_sim.scenario.realtime), defaults filled in; checked
+    here only if present (``binform run --mode realtime`` checks the defaults)."""
     section = r.section(doc, "realtime", set(REALTIME_FIELDS))
-    if dt is None or duration is None:
+    if dt is None or duration is None or doc is None:
         return None
     rates, bad = read_rates(section, dt)
     for name in bad:
