@@ -61,6 +61,8 @@ class Histogram:
         if not self.count:
             return math.nan
         index = int(np.searchsorted(np.cumsum(self.counts), max(1.0, q * self.count)))
+        if index >= self.bins - 1:
+            return self.max_ns * NS
         return min((index + 1) * self.bin_ns, self.max_ns) * NS
 
     def merge(self, other: Histogram) -> None:
