@@ -65,6 +65,17 @@ def test_hold_book_waits_for_every_input_once_then_never() -> None:
     assert book.age().count == 2 and book.age().max_ns == 10 * MS  # the initial value: t = 0
 
 
+def test_a_command_older_than_the_timeout_falls_back_to_zero() -> None:
+    book = HoldBook(own_period_ns=2 * MS, timeout_ns=500 * MS)  # the plant: 0.5 s cmd timeout
+    cmd = book.add("/agent_3/cmd_vel", 10 * MS, initial=(0.0, 0.0))
+    book.receive(cmd, 100 * MS, (1.0, 2.0))
+    assert book.use(300 * MS) == [(1.0, 2.0)]  # 0.2 s old: held
+    assert book.use(700 * MS) == [(0.0, 0.0)]  # 0.6 s old: the agent is gone, stop
+    book.receive(cmd, 710 * MS, (3.0, 4.0))  # it is back
+    assert book.use(712 * MS) == [(3.0, 4.0)]
+    assert book.totals()["expired"] == 1 and book.inputs[0].stale == 2  # 0.2 and 0.6 s old
+
+
 def test_histogram_quantiles() -> None:
     h = Histogram()
     for value in range(1, 101):
@@ -141,6 +152,7 @@ def test_realtime_section_defaults_and_values() -> None:
         ({"plant_rate_hz": 3e8}, "realtime.plant_rate_hz", "whole number of nanoseconds"),
         ({"plant_rate_hz": 0.16}, "realtime.plant_rate_hz", "time.duration"),
         ({"rate": 5}, "realtime.rate", "not a known field"),
+        ({"command_timeout_s": 0.01}, "realtime.command_timeout_s", "two control periods"),
     ],
 )
 def test_bad_realtime_sections_are_refused_naming_the_field(section, field, words) -> None:
@@ -171,6 +183,7 @@ def test_realtime_parameters_give_each_node_its_own_period(tmp_path) -> None:
     plant = params["plant_sim"]
     assert plant["dt"] == pytest.approx(0.002) and plant["steps"] == 15000
     assert plant["odom_every"] == 10 and plant["input_period_s"] == pytest.approx(0.01)
+    assert plant["input_timeout_s"] == 0.5 and "input_timeout_s" not in agent
     recorded = params["recorder"]["topics"]
     assert "/binform/realtime/agent_3" in recorded and "/binform/realtime/plant_sim" in recorded
     assert "/binform/realtime/recorder" not in recorded

@@ -11,6 +11,9 @@ what that costs, per node:
   numerically");
 - *stale* uses: a value older than its source's period plus the node's own period, i.e. a
   fresh sample should have arrived and did not (a message missed or late);
+- *expired* uses: an input with a fallback (the plant's commands: zero) older than the
+  node's input timeout is replaced by the fallback, as a robot base stops when its command
+  stream goes silent (a cmd_vel timeout) instead of holding a stale command forever;
 - *late* samples: a sample stamped earlier than the one already held (out of order),
   dropped (one stamped the same replaces it: a node whose clock has not advanced between
   two ticks stamps both alike);
@@ -95,6 +98,8 @@ class HeldInput:
     used_sequence: int = -1  # the sample the last tick used
     received: int = 0
     late: int = 0  # samples stamped earlier than the one held: dropped
+    fallback: Any = None  # used instead of a sample older than the timeout (if any)
+    expired: int = 0  # ticks that used the fallback
     fresh: int = 0  # ticks that used a sample for the first time
     held: int = 0  # ticks that reused the sample of an earlier tick (zero-order hold)
     stale: int = 0  # ticks whose sample was older than source period + own period
@@ -110,8 +115,9 @@ class HeldInput:
         self.sequence += 1
         return True
 
-    def use(self, now_ns: int, own_period_ns: int) -> Any:
-        """The held value at a tick at ``now_ns``, its age and freshness counted."""
+    def use(self, now_ns: int, own_period_ns: int, timeout_ns: int = 0) -> Any:
+        """The held value at a tick at ``now_ns``, its age and freshness counted; the
+        fallback instead if there is one and the value is older than ``timeout_ns`` (> 0)."""
         if self.sequence == self.used_sequence:
             self.held += 1
         else:
@@ -121,6 +127,9 @@ class HeldInput:
         if age > self.source_period_ns + own_period_ns:
             self.stale += 1
         self.age.add(age)
+        if timeout_ns > 0 and self.fallback is not None and age > timeout_ns:
+            self.expired += 1
+            return self.fallback
         return self.value
 
     def counts(self) -> dict[str, int]:
@@ -130,22 +139,25 @@ class HeldInput:
             "held": self.held,
             "stale": self.stale,
             "late": self.late,
+            "expired": self.expired,
         }
 
 
 class HoldBook:
     """Every input of a node under zero-order hold, in declaration order."""
 
-    def __init__(self, own_period_ns: int) -> None:
+    def __init__(self, own_period_ns: int, timeout_ns: int = 0) -> None:
         self.own_period_ns = own_period_ns
+        self.timeout_ns = timeout_ns  # > 0: inputs with a fallback expire after it
         self.inputs: list[HeldInput] = []
         self.not_ready = 0  # ticks skipped because some input had never arrived
 
     def add(self, topic: str, source_period_ns: int, initial: Any = None) -> int:
-        """A new input; with ``initial`` it is held from t = 0 (e.g. zero commands)."""
+        """A new input; with ``initial`` it is held from t = 0 (e.g. zero commands) and is
+        the fallback once a sample is older than the timeout."""
         held = HeldInput(topic, source_period_ns)
         if initial is not None:
-            held.value, held.stamp_ns = initial, 0
+            held.value, held.stamp_ns, held.fallback = initial, 0, initial
         self.inputs.append(held)
         return len(self.inputs) - 1
 
@@ -162,11 +174,11 @@ class HoldBook:
         if any(h.value is None for h in self.inputs):
             self.not_ready += 1
             return None
-        return [h.use(now_ns, self.own_period_ns) for h in self.inputs]
+        return [h.use(now_ns, self.own_period_ns, self.timeout_ns) for h in self.inputs]
 
     def totals(self) -> dict[str, int]:
         """The counts summed over inputs, plus ticks skipped for want of an input."""
-        out = {"received": 0, "fresh": 0, "held": 0, "stale": 0, "late": 0}
+        out = {"received": 0, "fresh": 0, "held": 0, "stale": 0, "late": 0, "expired": 0}
         for h in self.inputs:
             for key, value in h.counts().items():
                 out[key] += value

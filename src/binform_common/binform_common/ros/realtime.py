@@ -60,6 +60,7 @@ DIAGNOSTICS = (
     "stale",
     "held",
     "late",
+    "expired",
     "age_mean",
     "age_p99",
     "age_max",
@@ -85,7 +86,8 @@ class RealtimeDriver:
         self.clock_period_ns = round(float(node.parameter("clock_period_s", default_s)) * 1e9)
         self._clock_ns = -1  # the last /clock received
         self._clock_wall_ns = 0  # when it arrived (steady)
-        self.book = HoldBook(self.period_ns)
+        timeout_s = float(node.parameter("input_timeout_s", 0.0))
+        self.book = HoldBook(self.period_ns, round(timeout_s * 1e9))
         self.clock = TickClock(wall_period_ns(self.period_ns, self.r), self.r)
         self.now_ns = -1  # simulation time: the last /clock (the plant: its own time)
         self.done = False
@@ -203,6 +205,7 @@ class RealtimeDriver:
                     float(totals["stale"]),
                     float(totals["held"]),
                     float(totals["late"]),
+                    float(totals["expired"]),
                     float(age["mean_s"]),
                     float(age["p99_s"]),
                     float(age["max_s"]),

@@ -161,6 +161,7 @@ def realtime_summary(scenario: Scenario, plant_wall: float | None) -> dict[str, 
             "sensor_rate_hz": rates.sensor_rate_hz,
             "control_rate_hz": rates.control_rate_hz,
             "real_time_factor": rates.real_time_factor,
+            "command_timeout_s": rates.command_timeout_s,
         },
         "achieved_real_time_factor": scenario.duration / plant_wall if plant_wall else None,
     }
@@ -268,6 +269,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         ):
             launcher = Launcher(scenario, text, options, on_progress=bar.update)
             print(placement_text(launcher.placement, args.placement), file=sys.stderr)
+            if args.mode == "realtime":
+                print(
+                    f"realtime on ROS_DOMAIN_ID {domain}: an agent that dies may be started "
+                    f"again from {out}/params (README, Realtime mode)",
+                    file=sys.stderr,
+                )
             summary = launcher.run(domain)
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)

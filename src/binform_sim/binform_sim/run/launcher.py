@@ -33,6 +33,7 @@ from binform_sim.run.plan import (
     CONTAINER_MODULE,
     PLANT,
     RECORDER,
+    SENSOR,
     RunOptions,
     class_of,
     module_of,
@@ -46,6 +47,7 @@ GRACE_S = 10.0
 STALL_RESUMED = "stall: resumed after "  # what binform_common.ros.lockstep logs (ROS-free here)
 REALTIME_STATS = "realtime_stats "  # what binform_common.ros.realtime prints at the end
 RECORDER_NICENESS = 10
+REALTIME_NICENESS = -5  # realtime loop processes: scheduled promptly on a busy machine
 PR_SET_PDEATHSIG = 1
 
 
@@ -93,6 +95,15 @@ def stall_seconds(line: str) -> float | None:
 def _die_with_parent() -> None:
     """In the child before exec: get SIGTERM when the launcher dies, however it dies."""
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _prompt() -> None:
+    """Realtime mode: the loop's processes (plant sim, sensor, agents) ask for a higher
+    priority, as a robot's control processes do, so that a busy machine delays their ticks
+    less; without the permission (not root) they run at the normal priority."""
+    _die_with_parent()
+    with contextlib.suppress(OSError):
+        os.nice(REALTIME_NICENESS)
 
 
 def _background() -> None:
@@ -148,9 +159,17 @@ class Launcher:
             stderr=subprocess.STDOUT,
             text=True,
             start_new_session=True,
-            preexec_fn=_background if node.nodes == [RECORDER] else _die_with_parent,
+            preexec_fn=self._preexec(node),
         )
         threading.Thread(target=self._follow, args=(node, log), daemon=True).start()
+
+    def _preexec(self, node: NodeProcess) -> Callable[[], None]:
+        """What a process runs before exec: niceness by its role, death with the launcher."""
+        if node.nodes == [RECORDER]:
+            return _background
+        if self.options.mode == "realtime" and RECORDER not in node.nodes:
+            return _prompt
+        return _die_with_parent
 
     def _follow(self, node: NodeProcess, log: IO[str]) -> None:
         assert node.process is not None and node.process.stdout is not None
@@ -181,6 +200,13 @@ class Launcher:
             self.plant_wall_s = float(words[2])
         elif len(words) == 2 and words[0] == "started":
             self.startup_s = time.monotonic() - self.started  # spawn, discover, all ready
+
+    def may_leave(self, node: NodeProcess) -> bool:
+        """Realtime mode: a process of agents only may die (or be killed and started again
+        by the user) without ending the run; the plant holds its last commands."""
+        return self.options.mode == "realtime" and all(
+            n not in (PLANT, SENSOR, RECORDER) for n in node.nodes
+        )
 
     def _signal_all(self, sig: int) -> None:
         for node in self.nodes:
@@ -222,7 +248,9 @@ class Launcher:
                 failed = [
                     n.name
                     for n in self.nodes
-                    if n.process is not None and n.process.poll() not in (None, 0)
+                    if n.process is not None
+                    and n.process.poll() not in (None, 0)
+                    and not self.may_leave(n)
                 ]
                 if failed or not self._alive():
                     break
@@ -243,12 +271,15 @@ class Launcher:
             signal.signal(signal.SIGTERM, previous_term)
         self.finished = time.monotonic()
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
+        departed = {n.name for n in self.nodes if self.may_leave(n) and codes[n.name] != 0}
+        failed = [name for name in failed if name not in departed]
         return {
             "domain_id": domain,
             "placement": self.placement,
             "exit_codes": codes,
             "interrupted": self.interrupted,
-            "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
+            "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0} - departed),
+            **({"departed": sorted(departed)} if self.options.mode == "realtime" else {}),
             "wall_time_s": self.finished - self.started,
             "startup_s": self.startup_s,
             "plant_wall_s": self.plant_wall_s,

@@ -217,6 +217,7 @@ def realtime_parameters(s: Scenario, options: RunOptions, scenario_text: str) ->
         **timing(plant_dt, control_dt),
         "peers": peers,
         "odom_every": rates.odom_every,
+        "input_timeout_s": float(rates.command_timeout_s),  # then zero: a base's cmd timeout
     }
     if options.record:
         names, types = zip(*realtime_topics(s))

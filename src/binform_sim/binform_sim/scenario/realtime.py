@@ -15,7 +15,14 @@ from typing import Any
 from binform_common.timing import period_ns
 from binform_sim.scenario import arrays
 
-FIELDS = ("plant_rate_hz", "odom_rate_hz", "sensor_rate_hz", "control_rate_hz", "real_time_factor")
+FIELDS = (
+    "plant_rate_hz",
+    "odom_rate_hz",
+    "sensor_rate_hz",
+    "control_rate_hz",
+    "real_time_factor",
+    "command_timeout_s",
+)
 DEFAULT_SENSOR_HZ = 100.0
 DEFAULT_CONTROL_HZ = 100.0
 MAX_WALL_TICK_HZ = 5000.0  # a Python timer does not keep up beyond this on the 2-core machine
@@ -30,6 +37,7 @@ class RealtimeRates:
     sensor_rate_hz: float
     control_rate_hz: float
     real_time_factor: float = 1.0
+    command_timeout_s: float = 0.5  # the plant applies zero to a command older than this
 
     @property
     def odom_every(self) -> int:
@@ -44,7 +52,7 @@ def default_rates(dt: float) -> RealtimeRates:
     """The plant at 1/dt, sensor and control at 100 Hz (not above the plant), real time."""
     plant = 1.0 / dt
     sensor, control = min(DEFAULT_SENSOR_HZ, plant), min(DEFAULT_CONTROL_HZ, plant)
-    return RealtimeRates(plant, sensor, sensor, control, 1.0)
+    return RealtimeRates(plant, sensor, sensor, control, 1.0, 0.5)
 
 
 def realtime_problems(rates: RealtimeRates, duration: float) -> list[tuple[str, str, str]]:
@@ -57,6 +65,15 @@ def realtime_problems(rates: RealtimeRates, duration: float) -> list[tuple[str, 
             out.append((where + name, f"must be positive, got {value}.", f"set {where}{name} > 0"))
     if out:
         return out
+    if rates.command_timeout_s < 2.0 / rates.control_rate_hz:
+        out.append(
+            (
+                where + "command_timeout_s",
+                f"is {rates.command_timeout_s:g} s, less than two control periods "
+                f"({2.0 / rates.control_rate_hz:g} s): every command would expire.",
+                "raise it, e.g. to 0.5",
+            )
+        )
     for name in FIELDS[:4]:
         try:
             period_ns(getattr(rates, name))
