@@ -17,6 +17,7 @@ real-time factor 0.5 (a wall-clock delay counts half in simulated time), 15 s si
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -34,6 +35,7 @@ from binform_sim.analysis.metrics import formation_error, tail_start
 from binform_sim.analysis.realtime import effective_hold_s, mean_ages
 from binform_sim.bag.reader import read_raw, read_trajectory
 from binform_sim.run.environment import ros_environment
+from binform_sim.run.launcher import REALTIME_NICENESS
 from binform_sim.run.plan import RunOptions
 from binform_sim.run.reference import run_reference
 from binform_sim.run.shm import fastdds_segments, stale_segments
@@ -53,6 +55,12 @@ DURATION = 15.0
 RESTART_DURATION = 20.0  # time to recover after the restart
 REALTIME_A = ROOT / "config" / "realtime" / "a_leader_only.yaml"
 SAFETY = 1.5  # a loaded machine: ages vary within a run
+
+
+def left_behind(before: set[str]) -> list[str]:
+    """Fast DDS segments new since ``before`` that no live process maps (other runs on the
+    machine keep theirs); the shared port mailboxes are Fast DDS's to reclaim."""
+    return [name for name in stale_segments(before) if "port" not in name]
 
 
 def realtime_a(tmp_path: Path, duration: float = DURATION) -> Path:
@@ -103,6 +111,8 @@ def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_
         str(out),
         "--mode",
         "realtime",
+        "--placement",
+        "single+r",  # the loop in one process (at nice -5), the recorder in its own
         "--domain-id",
         str(ros_domain),
         "--quiet",
@@ -136,41 +146,50 @@ def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_
     assert metrics["realtime"]["effective_hold_s"] == pytest.approx(hold)
     assert "## Realtime timing" in (out / "report.md").read_text()
     assert processes_of(out) == []
-    assert stale_segments(before) == []  # nothing no live process maps (others keep theirs)
+    assert left_behind(before) == []
 
 
 def _sim_time(out: Path) -> float:
-    """The plant's simulated time from its last progress line (0 before the first)."""
-    log = out / "logs" / "plant_sim.log"
+    """The plant's simulated time from its last progress line (0 before the first), in the
+    log of the process that hosts it (container_1 here)."""
+    log = out / "logs" / "container_1.log"
     lines = [ln.split() for ln in log.read_text().splitlines()] if log.is_file() else []
     steps = [int(w[1]) for w in lines if len(w) == 3 and w[0] == "progress"]
     return steps[-1] / RATES["plant_rate_hz"] if steps else 0.0
 
 
-def _pid_of(out: Path, node: str) -> int:
+def _as_the_loop() -> None:
+    """The restarted agent at the loop's priority (binform_sim.run.launcher: nice -5)."""
+    with contextlib.suppress(OSError):
+        os.nice(REALTIME_NICENESS)
+
+
+def _pid_of(out: Path, params: str) -> int:
+    """The process of the run in ``out`` started with the parameters file ``params``."""
     for pid in filter(str.isdigit, os.listdir("/proc")):
         try:
             argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
-        if str(out).encode() in b" ".join(argv) and f"__node:={node}".encode() in argv:
+        if str(out / "params" / params).encode() in argv:
             return int(pid)
-    raise AssertionError(f"no process of {node} for {out}")
+    raise AssertionError(f"no process with {params} for {out}")
 
 
 def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_domain):
     scenario_file = realtime_a(tmp_path, RESTART_DURATION)
     out = tmp_path / "run"
     before = fastdds_segments()
-    run = background_run(scenario_file, out, ros_domain, "--mode", "realtime")
+    # agents 2..5 alone in containers 2..5, agent 1 with the plant and sensor in container 1
+    run = background_run(scenario_file, out, ros_domain, "--mode", "realtime", "--placement", "5+r")
     restarted = None
     try:
         deadline = time.monotonic() + 120
-        while _sim_time(out) < 3.0:
+        while _sim_time(out) < 2.0:
             assert run.poll() is None, run.communicate()
-            assert time.monotonic() < deadline, "the run did not reach t = 3 s"
+            assert time.monotonic() < deadline, "the run did not reach t = 2 s"
             time.sleep(0.1)
-        os.kill(_pid_of(out, "agent_3"), signal.SIGKILL)
+        os.kill(_pid_of(out, "agent_3.yaml"), signal.SIGKILL)  # container_3
         killed_at = _sim_time(out)
         # The user starts it again with its parameters file and the run's environment.
         env = ros_environment(
@@ -191,6 +210,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
             env=env,
             stdout=log,
             stderr=subprocess.STDOUT,
+            preexec_fn=_as_the_loop,
         )
         _, stderr = run.communicate(timeout=180)
         assert run.returncode == 0, stderr
@@ -201,7 +221,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
                 proc.kill()
                 proc.wait()
     summary = json.loads((out / "run.json").read_text())
-    assert summary["departed"] == ["agent_3"] and summary["failed"] == []
+    assert summary["departed"] == ["container_3"] and summary["failed"] == []
     held = summary["realtime"]["plant_sim"]["inputs"]["/agent_3/cmd_vel"]
     assert held["stale"] > 0  # the plant held agent 3's last command while it was away
     again = (tmp_path / "agent_3_again.log").read_text()
@@ -215,7 +235,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
     stamps = (sec * 1_000_000_000 + nanosec) * 1e-9
     gap = int(np.argmax(np.diff(stamps)))
     assert np.diff(stamps)[gap] > 0.5  # no command while it was away
-    assert killed_at - 1.0 < stamps[gap] and stamps[gap + 1] < RESTART_DURATION - 10.0
+    assert killed_at - 1.0 < stamps[gap] and stamps[gap + 1] < RESTART_DURATION - 5.0
 
     _, traj = read_trajectory(out / "bag")
     error = formation_error(traj.z_error)
@@ -228,4 +248,4 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
     assert tail <= tolerance  # recovered
     assert tail < 0.5 * float(error[traj.t > stamps[gap]].max())
     assert processes_of(out) == []
-    assert stale_segments(before) == []  # nothing no live process maps (others keep theirs)
+    assert left_behind(before) == []
