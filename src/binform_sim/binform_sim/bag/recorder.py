@@ -10,6 +10,11 @@ steps it holds on every step topic, which the plant sim's flow control waits on,
 the bag (MCAP summary,
 metadata.yaml) when every topic holds every step, or on SIGINT/SIGTERM after draining what
 is still in flight.
+
+Realtime mode (``mode: realtime``): topics come at different rates and nothing is paced by
+the recorder; it writes every message that arrives, and closes the bag once /clock has
+reached the run's end time and nothing more arrived for DRAIN_IDLE_S (the nodes' last
+diagnostics come after the last /clock).
 """
 
 from __future__ import annotations
@@ -61,6 +66,8 @@ def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
 
 
 class RecorderNode(LockstepNode):
+    TIMED = False  # realtime: it takes what arrives, on no timer of its own
+
     def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
         super().__init__(host, "recorder", cli_args)
         names, types = self.parameter("topics"), self.parameter("types")
@@ -78,6 +85,8 @@ class RecorderNode(LockstepNode):
         self.write_error: OSError | None = None
         self.foreign: dict[str, int] = {}  # messages not of this run, per topic
         self._expected_total = len(names) * (self.steps + 1)
+        self._end_ns = self.steps * self.dt_ns
+        self._clock_ns = -1  # realtime: the last /clock recorded
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
             self.counts[topic] = 0
@@ -92,12 +101,14 @@ class RecorderNode(LockstepNode):
     ) -> Callable[[bytes], None]:
         write, counts, dt_ns = self.writer.write, self.counts, self.dt_ns
         half_step = dt_ns // 2
+        is_clock = topic == topics.CLOCK
+        lockstep = self.mode != "realtime"  # realtime: topics at their own rates
 
         def record(data: bytes) -> None:
             if self.write_error is not None:
                 return
             ns = stamp(data)
-            if abs(ns - counts[topic] * dt_ns) > half_step:  # not this run's next step
+            if lockstep and abs(ns - counts[topic] * dt_ns) > half_step:  # not the next step
                 self._foreign(topic, ns)
                 return
             try:
@@ -110,6 +121,8 @@ class RecorderNode(LockstepNode):
                 ) from None
             counts[topic] += 1
             self.total += 1
+            if is_clock and ns > self._clock_ns:
+                self._clock_ns = ns
 
         return record
 
@@ -128,6 +141,8 @@ class RecorderNode(LockstepNode):
         return {t: c for t, c in self.counts.items() if c < self.steps + 1}
 
     def waiting_for(self) -> str:
+        if self.mode == "realtime":
+            return f"/clock to reach {self._end_ns * 1e-9:g} s (at {self._clock_ns * 1e-9:.3f} s)"
         short = list(self._short())
         return (
             f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
@@ -146,7 +161,9 @@ class RecorderNode(LockstepNode):
             self._progress.publish(UInt64(data=done))
 
     def finished(self) -> bool:
-        """Every topic holds every step."""
+        """Every topic holds every step (realtime: /clock reached the end time)."""
+        if self.mode == "realtime":
+            return self._clock_ns >= self._end_ns
         return self.total >= self._expected_total
 
     def progress(self) -> object:
@@ -156,13 +173,15 @@ class RecorderNode(LockstepNode):
         return self.recorded_steps() > 0
 
     def _drain(self) -> None:
-        """After a stop or a failure: keep taking messages until none of this run came for
-        DRAIN_IDLE_S, for DRAIN_MAX_S at most (foreign traffic never keeps it going)."""
+        """After a stop or a failure (realtime: always): keep taking messages until none of
+        this run came for DRAIN_IDLE_S, for DRAIN_MAX_S at most (foreign traffic never keeps
+        it going)."""
         last_total, last_change = self.total, time.monotonic()
         deadline = last_change + DRAIN_MAX_S
         executor = self.host.executor
+        realtime = self.mode == "realtime"
         while (
-            not self.finished()
+            (realtime or not self.finished())
             and time.monotonic() - last_change < DRAIN_IDLE_S
             and time.monotonic() < deadline
         ):
@@ -174,14 +193,14 @@ class RecorderNode(LockstepNode):
     def end(self) -> None:
         """Drain what is still in flight if the run ended early, then close the bag."""
         try:
-            if not self.finished() and self.write_error is None:
+            if (not self.finished() or self.mode == "realtime") and self.write_error is None:
                 self._drain()
         finally:
             try:
                 self.writer.close()
             except OSError as exc:  # the summary did not fit either: left for recovery
                 print(f"recorder: cannot close the bag: {exc.strerror}", flush=True)
-        short = self._short()
+        short = self._short() if self.mode != "realtime" else {}
         print(
             f"recorded {sum(self.counts.values()) + 1} messages"
             + (f"; incomplete topics {short}" if short else "")

@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +44,7 @@ from binform_sim.run.plan import (
 )
 from binform_sim.run.progress import Progress
 from binform_sim.scenario import Scenario
+from binform_sim.scenario.realtime import realtime_problems
 from binform_sim.view.config import DEFAULT_PORT
 
 
@@ -122,7 +124,7 @@ def exit_text(code: int | None) -> str:
     return f"exit {code}"
 
 
-def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any]) -> str | None:
+def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any], mode: str) -> str | None:
     """After the run: recover a bag its recorder did not close, and take the true count of
     complete steps from the bag (the plant's progress lines lag, and stop if it is killed).
     Returns a line for the user when the bag needed recovery, or could not get it."""
@@ -143,6 +145,8 @@ def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any]) -> str | 
             f"the recorder did not close the bag: {recovered_text(result)} (binform bag "
             f"recover); steps 0..{result.complete_steps(steps) - 1} are complete in {bag}"
         )
+    if mode == "realtime":  # topics at their own rates: the plant's count stands
+        return note
     with contextlib.suppress(Exception):  # an unreadable bag: keep the plant's count
         counts = topic_counts(bag)
         summary["steps_done"] = min(counts.get(topic, 0) for topic in steps)
@@ -224,6 +228,93 @@ def prefix_problem(description: LaunchDescription) -> str | None:
     return None
 
 
+def with_factor(scenario: Scenario, factor: float | None) -> tuple[Scenario, str | None]:
+    """The scenario with ``--real-time-factor`` applied to its realtime rates, or why not."""
+    rates = scenario.rates
+    if factor is not None:
+        rates = replace(rates, real_time_factor=float(factor))
+    problems = realtime_problems(rates, scenario.duration)
+    if problems:
+        where, message, fix = problems[0]
+        given = f"--real-time-factor {factor:g}: " if factor is not None else "--mode realtime: "
+        return scenario, f"{given}{where} {message} Fix: {fix}"
+    return replace(scenario, realtime=rates), None
+
+
+def progress_steps(scenario: Scenario, mode: str) -> tuple[int, float]:
+    """The progress bar's steps and step length: the plant's, in either mode."""
+    if mode != "realtime":
+        return scenario.steps + 1, scenario.dt
+    rates = scenario.rates
+    return rates.plant_steps(scenario.duration) + 1, 1.0 / rates.plant_rate_hz
+
+
+def realtime_summary(scenario: Scenario, plant_wall: float | None) -> dict[str, Any]:
+    """run.json's realtime keys: the rates, and the real-time factor achieved."""
+    rates = scenario.rates
+    return {
+        "kind": "distributed-realtime",
+        "mode": "realtime",
+        "dt": 1.0 / rates.plant_rate_hz,
+        "steps": rates.plant_steps(scenario.duration),
+        "steps_per_s": None,
+        "rates": {
+            "plant_rate_hz": rates.plant_rate_hz,
+            "odom_rate_hz": rates.odom_rate_hz,
+            "sensor_rate_hz": rates.sensor_rate_hz,
+            "control_rate_hz": rates.control_rate_hz,
+            "real_time_factor": rates.real_time_factor,
+            "command_timeout_s": rates.command_timeout_s,
+        },
+        "achieved_real_time_factor": scenario.duration / plant_wall if plant_wall else None,
+    }
+
+
+def realtime_text(stats: dict[str, Any]) -> str:
+    """One line per timed node: age at use, jitter, overruns, stale (missed) and late."""
+    lines = []
+    for name, st in stats.items():
+        age = st.get("age_at_use") or {}
+
+        def ms(value: Any) -> str:
+            return f"{value * 1e3:.1f}" if isinstance(value, (int, float)) else "-"
+
+        lines.append(
+            f"  {name}: age at use mean {ms(age.get('mean_s'))} / p99 {ms(age.get('p99_s'))} / "
+            f"max {ms(age.get('max_s'))} ms, jitter rms {ms(st.get('jitter_rms_s'))} ms, "
+            f"{st.get('overruns')} overruns of {st.get('ticks')} ticks, "
+            f"{st.get('stale')} stale uses (missed), {st.get('late')} late"
+        )
+    return "\n".join(lines)
+
+
+def finish_realtime(description: LaunchDescription, summary: dict[str, Any], out: Path) -> int:
+    """The end of a realtime run: its timing figures, then the analysis of its bag."""
+    wall = summary["plant_wall_s"]
+    print(
+        f"realtime: {summary['duration']:g} s simulated in {wall:.1f} s "
+        f"(r = {summary['rates']['real_time_factor']:g} asked, "
+        f"{summary['achieved_real_time_factor']:.3f} achieved) after a start-up of "
+        f"{summary['startup_s']:.1f} s, on ROS_DOMAIN_ID {summary['domain_id']}\n"
+        + realtime_text(summary.get("realtime", {})),
+        file=sys.stderr,
+    )
+    if not description.options.record:
+        return EXIT_OK
+    started = time.monotonic()
+    metrics = analyze_run(out, description.tolerance, run_info=summary)
+    summary["analysis_s"] = time.monotonic() - started
+    if not save_summary(out, summary):
+        return EXIT_FAILED
+    fe = metrics["formation_error"]
+    print(
+        f"bag: {out / 'bag'}\nmetrics: {out}/metrics.json, report: {out}/report.md "
+        f"(resampled at the odometry rate: tail max |z~| = {fe['tail_max']:.4g}, "
+        f"settles below {description.tolerance:g} at t = {seconds(fe['settling_time'])})"
+    )
+    return EXIT_OK
+
+
 def launch(description: LaunchDescription) -> int:
     """Run ``description`` to the end: the exit code of ``binform run`` (0, 1, 2, 130)."""
     scenario, options = description.scenario, description.options
@@ -247,9 +338,15 @@ def launch(description: LaunchDescription) -> int:
                 return EXIT_INVALID
             prepare_out(out, description.scenario_text)
             print(describe(scenario), file=sys.stderr)
-            with Progress(scenario.steps + 1, scenario.dt, quiet=options.quiet) as bar:
+            with Progress(*progress_steps(scenario, options.mode), quiet=options.quiet) as bar:
                 launcher = Launcher(description, on_progress=bar.update)
                 print(placement_text(launcher.placement, options.placement), file=sys.stderr)
+                if options.mode == "realtime":
+                    print(
+                        f"realtime on ROS_DOMAIN_ID {domain}: an agent that dies may be "
+                        f"started again from {out}/params (README, Realtime mode)",
+                        file=sys.stderr,
+                    )
                 summary = launcher.run(domain)
     except RuntimeError as exc:  # the domain: held by another run, or none free
         print(f"error: {exc}", file=sys.stderr)
@@ -276,7 +373,9 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
             "steps_per_s": steps / plant_wall if plant_wall else None,
         }
     )
-    bag_note = settle_bag(bag, scenario, summary) if options.record else None
+    if options.mode == "realtime":
+        summary.update(realtime_summary(scenario, plant_wall))
+    bag_note = settle_bag(bag, scenario, summary, options.mode) if options.record else None
     if not save_summary(out, summary):
         return EXIT_FAILED
     if bag_note is not None:
@@ -297,6 +396,8 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+    if options.mode == "realtime":
+        return finish_realtime(description, summary, out)
     print(
         f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) after a "
         f"start-up of {summary['startup_s']:.1f} s (spawn, discovery, every node ready), on "

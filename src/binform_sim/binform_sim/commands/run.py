@@ -8,7 +8,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from binform_sim.commands.launch import launch
+from binform_sim.commands.launch import launch, with_factor
 from binform_sim.commands.scenario_input import EXIT_INVALID, load_or_exit
 from binform_sim.run.description import DescriptionError, LaunchDescription
 from binform_sim.run.plan import RunOptions
@@ -43,12 +43,19 @@ def run_options(args: argparse.Namespace) -> RunOptions:
         prefixes=prefixes_of(args),
         static_peers=args.static_peers,
         view_port=args.view,
+        mode=args.mode,
     )
 
 
 def description_of(args: argparse.Namespace) -> LaunchDescription:
     """The launch description ``binform run`` makes of its arguments (ValueError if bad)."""
     scenario = load_or_exit(args.scenario)
+    if args.real_time_factor is not None and args.mode != "realtime":
+        raise ValueError("--real-time-factor needs --mode realtime")
+    if args.mode == "realtime":
+        scenario, problem = with_factor(scenario, args.real_time_factor)
+        if problem is not None:
+            raise ValueError(problem)
     description = LaunchDescription.of(
         scenario,
         Path(args.scenario).read_text(),

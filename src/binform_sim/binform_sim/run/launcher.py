@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import json
 import os
 import shlex
 import signal
@@ -30,14 +31,16 @@ from binform_common.parameters import parameters_file
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
-from binform_sim.run.plan import PLANT, RECORDER, publisher_of, step_topics
+from binform_sim.run.plan import PLANT, RECORDER, SENSOR, publisher_of, step_topics
 from binform_sim.run.shm import fastdds_segments, remove_stale_segments
 from binform_sim.run.stalls import awaited, not_running_seconds, stall_causes, stall_seconds
 from binform_sim.view.config import view_parameters
 from binform_sim.view.process import ViewProcess
 
 GRACE_S = 10.0
+REALTIME_STATS = "realtime_stats "  # what binform_common.ros.realtime prints at the end
 RECORDER_NICENESS = 10
+REALTIME_NICENESS = -5  # realtime loop processes: scheduled promptly on a busy machine
 PR_SET_PDEATHSIG = 1
 
 
@@ -61,6 +64,15 @@ class NodeProcess:
 def _die_with_parent() -> None:
     """In the child before exec: get SIGTERM when the launcher dies, however it dies."""
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _prompt() -> None:
+    """Realtime mode: the loop's processes (plant sim, sensor, agents) ask for a higher
+    priority, as a robot's control processes do, so that a busy machine delays their ticks
+    less; without the permission (not root) they run at the normal priority."""
+    _die_with_parent()
+    with contextlib.suppress(OSError):
+        os.nice(REALTIME_NICENESS)
 
 
 def _background() -> None:
@@ -128,6 +140,7 @@ class Launcher:
         self.cpu_s: dict[str, float] = {}
         self.rss_mb: dict[str, float] = {}  # peak resident memory per process
         self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
+        self.realtime: dict[str, Any] = {}  # realtime mode: each timed node's statistics
         self.log_errors: set[str] = set()  # nodes whose log could not be written
         self.publisher_of = publisher_of(scenario)
         self.waits: dict[str, set[str]] = {}  # stalled node -> the nodes it waited on
@@ -143,9 +156,17 @@ class Launcher:
             stderr=subprocess.STDOUT,
             text=True,
             start_new_session=True,
-            preexec_fn=_background if node.nodes == [RECORDER] else _die_with_parent,
+            preexec_fn=self._preexec(node),
         )
         threading.Thread(target=self._follow, args=(node, log), daemon=True).start()
+
+    def _preexec(self, node: NodeProcess) -> Callable[[], None]:
+        """What a process runs before exec: niceness by its role, death with the launcher."""
+        if node.nodes == [RECORDER]:
+            return _background
+        if self.options.mode == "realtime" and RECORDER not in node.nodes:
+            return _prompt
+        return _die_with_parent
 
     def _follow(self, node: NodeProcess, log: IO[str]) -> None:
         assert node.process is not None and node.process.stdout is not None
@@ -164,6 +185,9 @@ class Launcher:
                     self.cpu_s[node.name] = float(line.split()[1])
                 elif line.startswith("maxrss_kb "):
                     self.rss_mb[node.name] = int(line.split()[1]) / 1024
+                elif line.startswith(REALTIME_STATS):
+                    with contextlib.suppress(ValueError):
+                        self.realtime.update(json.loads(line[len(REALTIME_STATS) :]))
                 elif (seconds := stall_seconds(line)) is not None:
                     self.stalls_s.setdefault(node.name, []).append(seconds)
                 elif (seconds := not_running_seconds(line)) is not None:
@@ -184,6 +208,13 @@ class Launcher:
             self.plant_wall_s = float(words[2])
         elif len(words) == 2 and words[0] == "started":
             self.startup_s = time.monotonic() - self.started  # spawn, discover, all ready
+
+    def may_leave(self, node: NodeProcess) -> bool:
+        """Realtime mode: a process of agents only may die (or be killed and started again
+        by the user) without ending the run; the plant holds its last commands."""
+        return self.options.mode == "realtime" and all(
+            n not in (PLANT, SENSOR, RECORDER) for n in node.nodes
+        )
 
     @staticmethod
     def _alive(group: list[NodeProcess]) -> list[NodeProcess]:
@@ -245,7 +276,9 @@ class Launcher:
                 failed = [
                     n.name
                     for n in self.nodes
-                    if n.process is not None and n.process.poll() not in (None, 0)
+                    if n.process is not None
+                    and n.process.poll() not in (None, 0)
+                    and not self.may_leave(n)
                 ]
                 if failed or not self._alive(self.nodes):
                     break
@@ -269,6 +302,8 @@ class Launcher:
             signal.signal(signal.SIGTERM, previous_term)
         self.finished = time.monotonic()
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
+        departed = {n.name for n in self.nodes if self.may_leave(n) and codes[n.name] != 0}
+        failed = [name for name in failed if name not in departed]
         return {
             "domain_id": domain,
             "placement": self.placement,
@@ -278,7 +313,8 @@ class Launcher:
                 n.name: (n.process.returncode if n.process else None) for n in self.extras
             },
             "interrupted": self.interrupted,
-            "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0}),
+            "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0} - departed),
+            **({"departed": sorted(departed)} if self.options.mode == "realtime" else {}),
             "wall_time_s": self.finished - self.started,
             "startup_s": self.startup_s,
             "plant_wall_s": self.plant_wall_s,
@@ -290,6 +326,7 @@ class Launcher:
             "stalls_waited_on": stall_causes(self.waits),
             "not_running_s": dict(sorted(self.not_running_s.items())),
             "unwritten_logs": sorted(self.log_errors),
+            **({"realtime": dict(sorted(self.realtime.items()))} if self.realtime else {}),
             **(
                 {"view": {"url": self.view.url, "exit_code": view_code}}
                 if self.view is not None
