@@ -2,7 +2,8 @@
 law of the band (slope 0.8-1.2), a refused value is a failed row, bad input writes nothing.
 
 Run A is shortened to 20 s: over dt = 16, 8, 4, 2 ms the band is then 0.48, 0.26, 0.12,
-0.059 m (slope 1.02); at 15 s the slowest runs have not settled yet (slope 0.76 measured).
+0.059 m (slope 1.02). Shorter runs have not settled before their last 10 %: at
+dt = 8..1 ms the slope is 0.76 with T = 15 s, 0.97 with 20 s (measured).
 """
 
 from __future__ import annotations
