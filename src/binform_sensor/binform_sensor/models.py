@@ -260,22 +260,32 @@ class EdgeSensor:
 
 
 class Sensing:
-    """Every edge's :class:`EdgeSensor`: the coarse sensor's (and the reference run's) law."""
+    """Every edge's :class:`EdgeSensor`: the coarse sensor's (and the reference run's) law.
+    The edges with the ideal model are quantized at once (sign(z~), a sample every step)."""
 
     def __init__(self, config: SensingConfig) -> None:
         self.edges = [
             EdgeSensor(model, config.seed, k) for k, model in enumerate(config.edges, start=1)
         ]
+        self._ideal = [k for k, model in enumerate(config.edges) if model.ideal]
+        self._other = [(k, e) for k, e in enumerate(self.edges) if not e.model.ideal]
+        self.k = 0
 
     def step(self, z_error: Array) -> Array:
         """(M, p) delivered values from z~ (M, p); a row of NaN where nothing arrives."""
         out = np.full(z_error.shape, np.nan)
-        for k, edge in enumerate(self.edges):
+        if self._ideal:
+            out[self._ideal] = binary_sign(z_error[self._ideal])
+        for k, edge in self._other:
             value = edge.step(z_error[k])
             if value is not None:
                 out[k] = value
+        self.k += 1
         return out
 
     def counts(self) -> list[tuple[int, int]]:
         """(sent, delivered) samples of every edge so far."""
-        return [(e.state.sent, e.state.received) for e in self.edges]
+        return [
+            (self.k, self.k) if e.model.ideal else (e.state.sent, e.state.received)
+            for e in self.edges
+        ]
