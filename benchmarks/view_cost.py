@@ -1,9 +1,11 @@
 """Benchmark: what the live view costs a run, measured in one invocation.
 
 The same short run (paper run A, default placement) in three cases, their order rotated
-every repetition: without ``--view``; with ``--view`` and nobody watching; with ``--view``
-and a Foxglove WebSocket client subscribed to every channel (every topic, the scene and the
-formation error: more than the shipped layout asks for). Printed per case: min / median /
+every repetition: without ``--view``; with ``--view`` and a Foxglove WebSocket client
+subscribed to what the shipped layout shows (config/foxglove/binform_layout.json: the
+scene, the formation error, five odometry topics, edge 1's sign, agent 1's force); with
+``--view`` and a client subscribed to every channel (every topic of the run as well). A view
+nobody watches subscribes to nothing. Printed per case: min / median /
 max steps/s of the plant sim (run.json) and the view's cost relative to the run without it
 (medians); the CPU of the run's own processes per step (less sensitive than steps/s to other
 load on the machine) and its change; the view's own CPU; with a client, the messages it
@@ -31,7 +33,18 @@ from harness import binform_run  # noqa: E402
 
 from binform_sim.view.client import Watcher  # noqa: E402
 
-CASES = ("no view", "view, no client", "view + client")
+CASES = ("no view", "view + layout client", "view + all-channel client")
+LAYOUT = ROOT / "config" / "foxglove" / "binform_layout.json"
+
+
+def layout_topics() -> list[str]:
+    """The channels the shipped layout's panels subscribe to."""
+    config = json.loads(LAYOUT.read_text())["configById"]
+    topics = {t for key, c in config.items() if key.startswith("3D!") for t in c["topics"]}
+    for key, c in config.items():
+        if key.startswith("Plot!"):
+            topics |= {p["value"].split(".")[0] for p in c["paths"]}
+    return sorted(topics)
 
 
 def free_port() -> int:
@@ -50,7 +63,8 @@ def one(case: str, scenario: Path, out: Path) -> dict[str, float]:
         run = binform_run(scenario, out)
         return {"steps_per_s": run["steps_per_s"], "loop_cpu_ms": loop_cpu_ms_per_step(run)}
     port = free_port()
-    watcher = Watcher(f"ws://127.0.0.1:{port}") if case == "view + client" else None
+    topics = layout_topics() if case == "view + layout client" else None
+    watcher = Watcher(f"ws://127.0.0.1:{port}", topics)
     run = binform_run(scenario, out, "--view", str(port))
     result = {
         "steps_per_s": run["steps_per_s"],
@@ -60,7 +74,7 @@ def one(case: str, scenario: Path, out: Path) -> dict[str, float]:
     log = (out / "logs" / "view.log").read_text().split()
     if "cpu_s" in log:
         result["view_cpu_s"] = float(log[log.index("cpu_s") + 1])
-    if watcher is not None:
+    if watcher is not None:  # always, since every view case has a client
         seen = watcher.stop()
         result["client_msgs_per_s"] = seen.count() / run["plant_wall_s"]
         result["client_topics"] = len(seen.messages)

@@ -125,9 +125,12 @@ def sample(url: str, topics: Iterable[str], per_topic: int = 3, timeout: float =
 
 
 class Watcher:
-    """A client in a background thread subscribed to every channel until :meth:`stop`."""
+    """A client in a background thread subscribed to ``topics`` (None: every channel)
+    until :meth:`stop`."""
 
-    def __init__(self, url: str, timeout: float = 600.0) -> None:
+    def __init__(
+        self, url: str, topics: Iterable[str] | None = None, timeout: float = 600.0
+    ) -> None:
         self.stop_event = threading.Event()
         self.result: Sample | None = None
         self.error: BaseException | None = None
@@ -135,7 +138,7 @@ class Watcher:
         def run() -> None:
             try:
                 self.result = asyncio.run(
-                    _watch(url, None, lambda s: False, timeout, self.stop_event)
+                    _watch(url, topics, lambda s: False, timeout, self.stop_event)
                 )
             except BaseException as exc:  # reported by stop()
                 self.error = exc
