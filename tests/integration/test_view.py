@@ -31,9 +31,10 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference
-from binform_sim.scenario import load_scenario
+from binform_sim.scenario import Scenario, load_scenario
 from binform_sim.view.client import Sample, sample
 from binform_sim.view.config import ERROR_TOPIC, SCENE_TOPIC
+from binform_sim.view.scene import TOO_LARGE, TOO_SMALL, edge_errors
 from support import background_run, bag_messages, processes_of, shortened
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
@@ -115,8 +116,9 @@ def check_advertised(seen: Sample, bag: Path, topics: list[tuple[str, str]]) -> 
     assert set(seen.channels) == {t for t, _ in topics} | {SCENE_TOPIC, ERROR_TOPIC}
 
 
-def check_messages(seen: Sample, bag: Path, n: int, m: int) -> None:
+def check_messages(seen: Sample, bag: Path, s: Scenario) -> None:
     """What arrived decodes, and equals what the bag holds at the same stamps."""
+    n, m = s.n, s.m
     recorded = bag_messages(bag)
     for topic in ("/clock", "/agent_1/odom", "/edge_1/sign", "/agent_1/force"):
         by_stamp = dict(recorded[topic])
@@ -148,6 +150,12 @@ def check_messages(seen: Sample, bag: Path, n: int, m: int) -> None:
     ghost = np.array([[s.pose.position.x, s.pose.position.y] for s in entity.spheres[n:]])
     agents = np.array([[s.pose.position.x, s.pose.position.y] for s in entity.spheres[:n]])
     np.testing.assert_allclose(ghost.mean(axis=0), agents.mean(axis=0), atol=1e-9)
+    z_tilde = edge_errors(agents, s.edges, s.z_star)
+    for k in range(m):  # each axis leg of edge k coloured by sign(z~_k) on that axis
+        legs = entity.lines[3 * k + 1]
+        colors = [(c.r, c.g, c.b) for c in legs.colors[::2]]
+        expected = [TOO_LARGE[:3] if z >= 0 else TOO_SMALL[:3] for z in z_tilde[k]]
+        np.testing.assert_allclose(colors, expected, atol=1e-6)
 
     error = json.loads(seen.messages[ERROR_TOPIC][-1][1])
     assert len(error["z_tilde_norm"]) == len(error["z_tilde"]) == m
@@ -161,7 +169,7 @@ def test_a_run_with_the_view_serves_it_and_is_unchanged(live: dict[str, Any]) ->
     assert live["code"] == 0, live["stderr"]
     assert f"serving ws://127.0.0.1:{live['port']}" in (out / "logs" / "view.log").read_text()
     check_advertised(seen, out / "bag", step_topics(s))
-    check_messages(seen, out / "bag", s.n, s.m)
+    check_messages(seen, out / "bag", s)
 
     counts = {t: len(v) for t, v in bag_messages(out / "bag").items()}
     assert counts == {t: (1 if t == "/binform/scenario" else s.steps + 1) for t, _ in bag_topics(s)}
@@ -204,7 +212,7 @@ def test_bag_play_with_the_view_serves_the_replay(live: dict[str, Any], ros_doma
     assert play.returncode == 130, stderr
     assert f"live view: ws://127.0.0.1:{port}" in stderr
     check_advertised(seen, out / "bag", step_topics(s))
-    check_messages(seen, out / "bag", s.n, s.m)
+    check_messages(seen, out / "bag", s)
     assert port_is_free(port)
     assert not [c for c in processes_of(out) if "binform_sim.view.node" in c]
 

@@ -6,8 +6,9 @@ Foxglove WebSocket protocol (foxglove-sdk).
 the loop:
 
 - it subscribes to a topic only while a client watches its channel (or the scene and error
-  channels, which need every odometry and sign topic): a view nobody watches has no
-  endpoint on the loop's topics;
+  channels, which need every odometry topic; the signs they show are the coarse sensor's
+  law applied to those positions, ``binform_sensor.quantizer``, not another subscription):
+  a view nobody watches has no endpoint on the loop's topics;
 - its subscriptions are best effort with a history of one (a reliable writer does not wait
   for a best-effort reader, and nothing queues up), raw CDR bytes;
 - it has no executor: the middleware keeps the latest sample of each topic, and
@@ -64,6 +65,7 @@ from rclpy.signals import SignalHandlerOptions
 from binform_common import topics
 from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
+from binform_sensor.quantizer import binary_sign
 from binform_sim.view import scene as formation
 from binform_sim.view.config import (
     ERROR_SCHEMA,
@@ -188,22 +190,15 @@ class View:
             context=context,
         )
         self.odom = {topics.odom(i): i - 1 for i in range(1, cfg.n + 1)}
-        self.signs = {topics.edge_sign(k): k - 1 for k in range(1, len(cfg.heads) + 1)}
         self.x = np.full((cfg.n, cfg.p), np.nan)
-        self.s = np.zeros((len(cfg.heads), cfg.p))
         self.shape = formation.desired_shape(cfg.n, cfg.edges, cfg.z_star)
         self.following = True  # False: subscribe to nothing yet (wait_for_start)
         self.latest_ns = -1  # the newest stamp of the last tick that took a sample
         self.forwarded = self.scenes = 0
 
     def _decode_state(self, topic: str, msgtype: str, data: bytes) -> None:
-        if topic in self.odom:
-            msg = self._store.deserialize_cdr(data, msgtype)
-            p = msg.pose.pose.position
-            self.x[self.odom[topic]] = (p.x, p.y, p.z)[: self.cfg.p]
-        elif topic in self.signs:
-            v = self._store.deserialize_cdr(data, msgtype).vector
-            self.s[self.signs[topic]] = (v.x, v.y, v.z)[: self.cfg.p]
+        p = self._store.deserialize_cdr(data, msgtype).pose.pose.position
+        self.x[self.odom[topic]] = (p.x, p.y, p.z)[: self.cfg.p]
 
     def _follow(self, forward: Forward, wanted: bool) -> None:
         """Subscribe while someone looks at the topic (or at the scene it feeds), else not:
@@ -224,7 +219,7 @@ class View:
         newest, state_changed = -1, False
         for forward in self.forwards:
             topic, msgtype, channel = forward.topic, forward.msgtype, forward.channel
-            state = wants_state and (topic in self.odom or topic in self.signs)
+            state = wants_state and topic in self.odom
             watched = channel.has_sinks()
             self._follow(forward, self.following and (state or watched))
             sub = forward.sub
@@ -250,7 +245,9 @@ class View:
 
     def _publish_state(self, stamp: int) -> None:
         z_tilde = formation.edge_errors(self.x, self.cfg.edges, self.cfg.z_star)
-        signs = self.s if np.any(self.s) else None
+        # The sensor's own law on the same positions (eq. b1): what /edge_k/sign carries, at
+        # no extra subscription on the loop's topics.
+        signs = binary_sign(z_tilde)
         scene = formation.formation_scene(self.x, self.cfg.edges, signs, self.shape)
         self.scene_channel.log(scene_update(scene, stamp), log_time=stamp)
         norms = np.sqrt(np.sum(z_tilde**2, axis=1))
