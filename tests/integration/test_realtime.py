@@ -249,3 +249,25 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
     assert tail < 0.5 * float(error[traj.t > stamps[gap]].max())
     assert processes_of(out) == []
     assert left_behind(before) == []
+
+
+def test_bad_realtime_options_are_refused_before_anything_is_written(tmp_path):
+    out = tmp_path / "run"
+    lockstep = binform(
+        "run", str(REALTIME_A), "--out", str(out), "--real-time-factor", "2", check=False
+    )
+    assert lockstep.returncode == 2 and "needs --mode realtime" in lockstep.stderr
+    too_fast = binform(
+        "run",
+        str(ROOT / "config" / "paper" / "a_leader_only.yaml"),
+        "--out",
+        str(out),
+        "--mode",
+        "realtime",
+        "--real-time-factor",
+        "10",
+        check=False,
+    )
+    assert too_fast.returncode == 2
+    assert "realtime.real_time_factor" in too_fast.stderr and "Fix:" in too_fast.stderr
+    assert not out.exists()

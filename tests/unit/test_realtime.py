@@ -46,10 +46,10 @@ def test_held_input_keeps_the_newest_and_counts_late_held_and_stale() -> None:
     assert held.receive(20 * MS, "b")  # same stamp (a clock that did not advance): replaces
     assert held.use(25 * MS, own_period_ns=10 * MS) == "b"
     assert held.use(35 * MS, own_period_ns=10 * MS) == "b"  # nothing new: held
-    assert held.use(45 * MS, own_period_ns=10 * MS) == "b"  # 25 ms old > 10 + 10: stale
+    assert held.use(55 * MS, own_period_ns=10 * MS) == "b"  # 35 ms old > 2 x 10 + 10: stale
     assert (held.fresh, held.held, held.stale, held.received) == (1, 2, 1, 3)
-    assert held.age.count == 3 and held.age.max_ns == 25 * MS
-    assert held.age.summary()["mean_s"] == pytest.approx(0.015)
+    assert held.age.count == 3 and held.age.max_ns == 35 * MS
+    assert held.age.summary()["mean_s"] == pytest.approx(0.01833, abs=1e-5)
 
 
 def test_hold_book_waits_for_every_input_once_then_never() -> None:

@@ -9,8 +9,9 @@ what that costs, per node:
 - the *age at use* of every input, a = t_now - t_stamp (simulation seconds), the delay that
   adds to the hold period in the band the errors settle in (READING_GUIDE, "What to expect
   numerically");
-- *stale* uses: a value older than its source's period plus the node's own period, i.e. a
-  fresh sample should have arrived and did not (a message missed or late);
+- *stale* uses: a value older than two of its source's periods plus the node's own period,
+  i.e. at least one fresh sample should have arrived and did not (a message missed or late;
+  one period of slack for the unsynchronized phases and the delivery);
 - *expired* uses: an input with a fallback (the plant's commands: zero) older than the
   node's input timeout is replaced by the fallback, as a robot base stops when its command
   stream goes silent (a cmd_vel timeout) instead of holding a stale command forever;
@@ -102,7 +103,7 @@ class HeldInput:
     expired: int = 0  # ticks that used the fallback
     fresh: int = 0  # ticks that used a sample for the first time
     held: int = 0  # ticks that reused the sample of an earlier tick (zero-order hold)
-    stale: int = 0  # ticks whose sample was older than source period + own period
+    stale: int = 0  # ticks whose sample was older than 2 source periods + own period
     age: Histogram = field(default_factory=Histogram)
 
     def receive(self, stamp_ns: int, value: Any) -> bool:
@@ -124,7 +125,7 @@ class HeldInput:
             self.fresh += 1
             self.used_sequence = self.sequence
         age = now_ns - self.stamp_ns
-        if age > self.source_period_ns + own_period_ns:
+        if age > 2 * self.source_period_ns + own_period_ns:
             self.stale += 1
         self.age.add(age)
         if timeout_ns > 0 and self.fallback is not None and age > timeout_ns:
