@@ -30,9 +30,10 @@ import json
 import math
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
@@ -40,8 +41,24 @@ from binform_common import topics, wire
 from binform_common.stamps import NS_PER_S
 from binform_common.timing import HoldBook, TickClock, steps_due, wall_period_ns
 
-if TYPE_CHECKING:
-    from binform_common.ros.lockstep import LockstepNode
+
+class TimedNode(Protocol):
+    """What the driver uses of a :class:`binform_common.ros.lockstep.LockstepNode`."""
+
+    name: str
+    node: Node
+    host: Any  # its Host: notify() after each tick
+    dt_ns: int
+    steps: int
+    k: int
+    stamp: tuple[int, int]
+
+    def parameter(self, name: str, default: Any = None) -> Any: ...
+
+    def on_step(self, values: list[Any]) -> None: ...
+
+    def stepped(self) -> None: ...
+
 
 # Realtime topics keep the last samples: a writer never blocks on a slow or dead reader
 # (KEEP_ALL would, once its history filled), and a loop node only needs the latest.
@@ -73,9 +90,9 @@ MAX_CATCH_UP = 10  # plant steps one tick may integrate
 
 
 class RealtimeDriver:
-    """Zero-order-hold inputs and a steady-clock timer for one :class:`LockstepNode`."""
+    """Zero-order-hold inputs and a steady-clock timer for one LockstepNode."""
 
-    def __init__(self, node: LockstepNode, clock_master: bool = False) -> None:
+    def __init__(self, node: TimedNode, clock_master: bool = False) -> None:
         self.node = node
         self.clock_master = clock_master
         self.r = float(node.parameter("real_time_factor", 1.0))
