@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -54,13 +55,15 @@ RATES = {
 DURATION = 15.0
 RESTART_DURATION = 20.0  # time to recover after the restart
 REALTIME_A = ROOT / "config" / "realtime" / "a_leader_only.yaml"
+PARTICIPANT_SEGMENT = re.compile(r"(sem\.)?fastrtps_[0-9a-f]{16}(_el)?")  # not ports, not others'
+ATTEMPTS = 3  # restarts of the killed agent (see the test)
 SAFETY = 1.5  # a loaded machine: ages vary within a run
 
 
 def left_behind(before: set[str]) -> list[str]:
     """Fast DDS segments new since ``before`` that no live process maps (other runs on the
     machine keep theirs); the shared port mailboxes are Fast DDS's to reclaim."""
-    return [name for name in stale_segments(before) if "port" not in name]
+    return [n for n in stale_segments(before) if PARTICIPANT_SEGMENT.fullmatch(n)]
 
 
 def realtime_a(tmp_path: Path, duration: float = DURATION) -> Path:
@@ -195,23 +198,38 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
         env = ros_environment(
             ros_domain, RunOptions(out=out), out / "params" / "fastdds_profiles.xml"
         )
-        log = (tmp_path / "agent_3_again.log").open("w")
-        restarted = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "binform_agent.node",
-                "--ros-args",
-                "-r",
-                "__node:=agent_3",
-                "--params-file",
-                str(out / "params" / "agent_3.yaml"),
-            ],
-            env=env,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            preexec_fn=_as_the_loop,
-        )
+        # As a user would: start it, and if it has not acted within 10 s of wall time, stop
+        # it and start it again. (Seen once in five restarts: the new process matched its
+        # peers but received nothing, as Fast DDS's shared-memory transport can do with a
+        # killed peer's port; README, Realtime mode.)
+        attempts = 0
+        while attempts < ATTEMPTS:
+            attempts += 1
+            log_path = tmp_path / f"agent_3_again_{attempts}.log"
+            restarted = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "binform_agent.node",
+                    "--ros-args",
+                    "-r",
+                    "__node:=agent_3",
+                    "--params-file",
+                    str(out / "params" / "agent_3.yaml"),
+                ],
+                env=env,
+                stdout=log_path.open("w"),
+                stderr=subprocess.STDOUT,
+                preexec_fn=_as_the_loop,
+            )
+            acting = time.monotonic() + 10.0
+            while time.monotonic() < acting and "acting from" not in log_path.read_text():
+                time.sleep(0.1)
+            if "acting from" in log_path.read_text():
+                break
+            restarted.send_signal(signal.SIGINT)
+            restarted.wait(timeout=30)
+        print(f"restart attempts: {attempts}")
         _, stderr = run.communicate(timeout=180)
         assert run.returncode == 0, stderr
         assert restarted.wait(timeout=60) == 0
@@ -224,7 +242,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
     assert summary["departed"] == ["container_3"] and summary["failed"] == []
     held = summary["realtime"]["plant_sim"]["inputs"]["/agent_3/cmd_vel"]
     assert held["stale"] > 0  # the plant held agent 3's last command while it was away
-    again = (tmp_path / "agent_3_again.log").read_text()
+    again = log_path.read_text()
     stats = json.loads(again.split("realtime_stats ", 1)[1].splitlines()[0])["agent_3"]
     assert stats["ticks"] > 0 and stats["fresh"] > 0  # it rejoined and used fresh signs
 

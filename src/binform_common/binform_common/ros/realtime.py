@@ -69,6 +69,7 @@ REALTIME_QOS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 STATS_LINE = "realtime_stats "  # the launcher reads these lines back
+FIRST_TICK = "realtime: acting from t = "  # logged once, when a node first acts
 DIAGNOSTICS = (
     "ticks",
     "overruns",
@@ -173,6 +174,8 @@ class RealtimeDriver:
             return  # the end is near: wait for the plant's last /clock
         values = self.book.use(now)
         if values is not None:
+            if self.node.k == 0:
+                print(f"{FIRST_TICK}{now * 1e-9:.3f} s", flush=True)
             node = self.node
             node.stamp = divmod(now, NS_PER_S)
             node.on_step(values)
