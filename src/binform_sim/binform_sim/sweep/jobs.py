@@ -60,13 +60,16 @@ def failed(error: str, **extra: Any) -> dict[str, Any]:
 def measured(metrics: dict[str, Any], duration: float, steps: int) -> dict[str, Any]:
     """The row's numbers from a run's metrics: the tail band (``formation_error.tail_max`` of
     :func:`~binform_sim.analysis.metrics.compute_metrics`), its rms, the settling time, and
-    the communication per edge: sensor messages per second (counted in the bag; one per step
-    without one), and the messages a send-on-change sensor would send for the same signs
+    the communication per edge: sensor samples per second (the real samples of the metrics'
+    ``communication``; else the messages in the bag; else one per step), and the messages a send-on-change sensor would send for the same signs
     (each edge's first sign and every change after it)."""
     fe = metrics["formation_error"]
     switches = metrics["sign_switches"]["per_edge"]
+    samples = metrics.get("communication", {}).get("samples_per_edge")
     topics = metrics.get("bag_topics")
-    if topics:
+    if samples:  # real samples (a sensing model's hold markers are not sent messages)
+        per_edge = float(np.mean(samples))
+    elif topics:
         counts = [v["messages"] for t, v in topics.items() if t.startswith(EDGE_SIGN)]
         per_edge = float(np.mean(counts)) if counts else float("nan")
     else:
