@@ -61,8 +61,9 @@ def measured(metrics: dict[str, Any], duration: float, steps: int) -> dict[str, 
     """The row's numbers from a run's metrics: the tail band (``formation_error.tail_max`` of
     :func:`~binform_sim.analysis.metrics.compute_metrics`), its rms, the settling time, and
     the communication per edge: sensor samples per second (the real samples of the metrics'
-    ``communication``; else the messages in the bag; else one per step), and the messages a send-on-change sensor would send for the same signs
-    (each edge's first sign and every change after it)."""
+    ``communication``; else the messages in the bag; else one per step), and the messages a
+    send-on-change sensor would send for the same signs (each edge's first sign and every
+    change after it)."""
     fe = metrics["formation_error"]
     switches = metrics["sign_switches"]["per_edge"]
     samples = metrics.get("communication", {}).get("samples_per_edge")
