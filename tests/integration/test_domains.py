@@ -105,7 +105,7 @@ def test_a_foreign_publisher_at_start_up_is_reported_as_a_collision(tmp_path, ro
     intruder = Intruder("/agent_2/cmd_vel", TwistStamped)
     try:
         out = tmp_path / "run"
-        scenario = shortened("a_leader_only", tmp_path, 1.0)
+        scenario = shortened("a_leader_only", tmp_path, 30.0)  # found at start-up, or soon after
         result = binform(
             "run", str(scenario), "--out", str(out), "--domain-id", str(ros_domain), check=False
         )
@@ -120,7 +120,32 @@ def test_a_foreign_publisher_at_start_up_is_reported_as_a_collision(tmp_path, ro
     assert processes_of(out) == []
 
 
+def test_a_foreign_publisher_joining_a_running_run_is_reported(tmp_path, ros_domain):
+    """One that appears after the start-up check (it publishes nothing yet): found within
+    FOREIGN_CHECK_S of its discovery, reported the same way."""
+    from geometry_msgs.msg import Vector3Stamped
+
+    scenario = shortened("a_leader_only", tmp_path, 60.0)
+    out = tmp_path / "run"
+    before = fastdds_segments()
+    run = background_run(scenario, out, ros_domain, "--no-record")
+    wait_until_stepping(out, run)
+    intruder = Intruder("/edge_3/sign", Vector3Stamped)
+    try:
+        _, stderr = run.communicate(timeout=60)
+    finally:
+        intruder.close()
+        remove_stale_segments(before)
+    assert run.returncode == 1, stderr
+    assert "another run or tool publishes on this run's topics" in stderr
+    assert "2 publishers on /edge_3/sign" in stderr and "/intruder (gid " in stderr, stderr
+    assert processes_of(out) == []
+
+
 def test_the_recorder_records_no_foreign_message_and_stops_in_time(tmp_path, ros_domain):
+    """A foreign /clock publisher floods a running run: found within FOREIGN_CHECK_S, the
+    run ends naming it (exit 1), within the launcher's grace period whatever arrives, and
+    the bag holds none of its messages."""
     from rosgraph_msgs.msg import Clock
 
     scenario = shortened("a_leader_only", tmp_path, 60.0)
@@ -132,26 +157,20 @@ def test_the_recorder_records_no_foreign_message_and_stops_in_time(tmp_path, ros
     try:
         message = Clock()
         message.clock.sec = 1_000_000
-        deadline = time.monotonic() + 3.0
-        while time.monotonic() < deadline:
-            intruder.publisher.publish(message)
-            time.sleep(0.002)
-        stopped = time.monotonic()
-        run.send_signal(signal.SIGINT)
-        while run.poll() is None and time.monotonic() - stopped < 30:
+        started = time.monotonic()
+        while run.poll() is None and time.monotonic() - started < 60:
             intruder.publisher.publish(message)  # the traffic goes on while it stops
             time.sleep(0.002)
         _, stderr = run.communicate(timeout=30)
-        took = time.monotonic() - stopped
+        took = time.monotonic() - started
     finally:
         intruder.close()
         remove_stale_segments(before)
-    assert run.returncode == 130, stderr
-    assert took < 12.0  # the launcher's grace period (10 s): no SIGKILL was needed
+    assert run.returncode == 1, stderr
+    assert "2 publishers on /clock" in stderr and "/intruder (gid " in stderr, stderr
+    assert took < 15.0  # found within 0.5 s, then the launcher's grace period (10 s) at most
     counts = bag_counts(out / "bag")
     steps = [c for t, c in counts.items() if t != "/binform/scenario"]
     assert max(steps) <= min(steps) + 1  # /clock holds no extra (foreign) message
-    recorder_log = (out / "logs" / "recorder.log").read_text()
-    assert "not recorded: a message on /clock stamped 1000000.000000000 s" in recorder_log
     assert processes_of(out) == []
     assert os.path.isdir(out / "bag")

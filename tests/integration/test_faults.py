@@ -11,6 +11,7 @@ import shutil
 import signal
 import subprocess
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -34,11 +35,13 @@ pytestmark = pytest.mark.integration
 
 
 def assert_prefix_of_reference(bag: Path, scenario_file: Path) -> int:
-    """The bag's trajectory equals the reference run's first steps; their number."""
+    """The bag's trajectory equals the reference run's first steps; their number (the
+    reference is run only as far as the bag goes)."""
     _, traj = read_trajectory(bag)
     steps = traj.x.shape[0]
-    reference = run_reference(load_scenario(scenario_file))
     assert steps > 0
+    scenario = load_scenario(scenario_file)
+    reference = run_reference(replace(scenario, duration=max(steps - 1, 1) * scenario.dt))
     for field in ("x", "u", "v_r", "signs"):
         assert np.max(np.abs(getattr(traj, field) - getattr(reference, field)[:steps])) <= 1e-9
     return steps

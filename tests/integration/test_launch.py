@@ -50,7 +50,7 @@ def test_the_paper_run_a_script(tmp_path, ros_domain):
 
 
 def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_domain):
-    scenario = shortened("a_leader_only", tmp_path, 6.0)
+    scenario = shortened("a_leader_only", tmp_path, 3.0)
     out = tmp_path / "run"
     before = shm_files()
     result = subprocess.run(

@@ -77,6 +77,7 @@ LATCHED_QOS = QoSProfile(
 EXIT_OK, EXIT_FAILED, EXIT_TIMEOUT = 0, 1, 3
 _CLOCK = struct.Struct("<iI")
 RESCUE_AFTER_S = 1.0
+FOREIGN_CHECK_S = 0.5  # how often a stepping host looks for foreign publishers
 ACK_AFTER_STOP_S = 2.0
 TEARDOWN_S = 10.0
 
@@ -112,6 +113,8 @@ class Host:
         self.log = rclpy.logging.get_logger(name)
         self._until: Future | None = None
         self._done: Callable[[], bool] = lambda: False
+        self._check_foreign = False
+        self._foreign_checked = 0.0
 
     def add(self, node: LockstepNode) -> None:
         self.nodes.append(node)
@@ -148,6 +151,9 @@ class Host:
                 self.log.warning(f"{STALL_NOT_RUNNING}{now - iterated:.2f} s")
                 last_change = rescued_at = now  # not a wait for the others
             iterated = now
+            if self._check_foreign and now - self._foreign_checked > FOREIGN_CHECK_S:
+                self._foreign_checked = now
+                self.check_foreign_publishers()
             current = progress()
             if current != last:
                 if stalled:
@@ -186,6 +192,17 @@ class Host:
             self.log.warning(f"took {rescued} message(s) the executor had not announced")
         return rescued
 
+    def check_foreign_publishers(self) -> None:
+        """RunError naming every input of a hosted node that has more than its one
+        publisher (another run or a tool on this domain), with the publishers' GIDs."""
+        foreign = [text for n in self.nodes for text in n.foreign_publishers()]
+        if foreign:
+            raise RunError(
+                f"another run or tool publishes on this run's topics (ROS_DOMAIN_ID "
+                f"{self.context.get_domain_id()}): {'; '.join(foreign)}; choose another "
+                f"--domain-id, or leave it out for a free one"
+            )
+
     def _waiting_for(self, nodes: Sequence[LockstepNode]) -> str:
         return "; ".join(f"{n.name}: {n.waiting_for()}" for n in nodes)
 
@@ -206,13 +223,11 @@ class Host:
         )
         if self.stopping:
             return
-        foreign = [text for n in nodes for text in n.foreign_publishers()]
-        if foreign:
-            raise RunError(
-                f"another run or tool publishes on this run's topics (ROS_DOMAIN_ID "
-                f"{self.context.get_domain_id()}): {'; '.join(foreign)}; choose another "
-                f"--domain-id, or leave it out for a free one"
-            )
+        self.check_foreign_publishers()
+        # Discovery of a foreign participant may finish after the barrier: checked again
+        # every FOREIGN_CHECK_S while stepping (lockstep only: in realtime mode a restarted
+        # node's predecessor may still be listed for a moment).
+        self._check_foreign = all(n.mode == "lockstep" for n in nodes)
         for node in nodes:
             node.announce()
         self.log.info(f"matched after {time.monotonic() - started:.2f} s")

@@ -216,6 +216,15 @@ def view_problem(port: int | None) -> str | None:
     return f"--view {port}: give a TCP port 1..65535 (default {DEFAULT_PORT})"
 
 
+def placement_problem(description: LaunchDescription) -> str | None:
+    """A --placement that names no placement (RunOptions.placement)."""
+    try:
+        description.placement()
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
 def prefix_problem(description: LaunchDescription) -> str | None:
     """A --prefix (RunOptions.prefixes) that names no process the launcher starts."""
     started = [*description.placement(), *(n.name for n in description.started() if not n.in_loop)]
@@ -320,7 +329,8 @@ def launch(description: LaunchDescription) -> int:
     scenario, options = description.scenario, description.options
     out = options.out
     problem = (
-        prefix_problem(description)
+        placement_problem(description)
+        or prefix_problem(description)
         or out_problem(out, description.overwrite)
         or domain_problem(options.domain_id)
         or view_problem(options.view_port)

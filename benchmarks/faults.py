@@ -1,0 +1,139 @@
+"""Each fault of README "What happens when", once, with its measured detection time and what
+was left behind: the exit code, seconds from the fault to the launcher's exit (or, for a
+pause, to the run's end), complete steps in the bag, processes and Fast DDS files left.
+
+    .venv/bin/python benchmarks/faults.py [--out /tmp/binform_faults]
+
+A paper run A of 30 s is started per fault (4 s for the pause, which the run survives: its
+time is from the pause to the run's end); the fault is injected once 1500 steps are done.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+RUN_A = ROOT / "config" / "paper" / "a_leader_only.yaml"
+
+
+def scenario(tmp: Path, duration: float) -> Path:
+    doc = yaml.safe_load(RUN_A.read_text())
+    doc["time"]["duration"] = duration
+    path = tmp / f"a_{duration:g}s.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def pid_of(out: Path, node: str) -> int:
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if str(out).encode() in b" ".join(argv) and f"__node:={node}".encode() in argv:
+            return int(pid)
+    raise RuntimeError(f"no process of {node}")
+
+
+def leftovers(out: Path) -> int:
+    """Live processes whose command line names ``out``."""
+    count = 0
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            count += str(out).encode() in Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+    return count
+
+
+def shm() -> set[str]:
+    return {f for f in os.listdir("/dev/shm") if "fastrtps" in f or "fastdds" in f}
+
+
+def steps_in_bag(out: Path) -> str:
+    """Complete steps of the bag, or why it cannot be read."""
+    from rosbags.rosbag2 import Reader
+
+    if not (out / "bag" / "metadata.yaml").is_file():
+        return "not closed"
+    with Reader(out / "bag") as reader:
+        counts = [c.msgcount for c in reader.connections if c.topic != "/binform/scenario"]
+    return str(min(counts))
+
+
+def wait_steps(out: Path, steps: int, run: subprocess.Popen) -> None:
+    log = out / "logs" / "plant_sim.log"
+    while run.poll() is None:
+        if log.is_file():
+            lines = map(str.split, log.read_text().splitlines())
+            done = [int(words[1]) for words in lines if words[:1] == ["progress"]]
+            if done and done[-1] >= steps:
+                return
+        time.sleep(0.05)
+    raise RuntimeError("the run ended before the fault")
+
+
+def one(name: str, tmp: Path, fault: str) -> str:
+    out = tmp / name
+    before = shm()
+    duration = 4.0 if fault.startswith("SIGSTOP") else 30.0  # a pause: the run goes on
+    command = [sys.executable, "-m", "binform_sim.cli", "run", str(scenario(tmp, duration)),
+               "--out", str(out), "--quiet", "--timeout", "3"]  # fmt: skip
+    run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_steps(out, 1500, run)
+    node = fault.split()[-1]
+    started = time.monotonic()
+    if fault.startswith("SIGSTOP"):
+        pid = pid_of(out, node)
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(3.0)
+        os.kill(pid, signal.SIGCONT)
+    elif node == "launcher":
+        os.kill(run.pid, signal.SIGKILL)
+    else:
+        os.kill(pid_of(out, node), signal.SIGKILL)
+    _, stderr = run.communicate(timeout=300)
+    seconds = time.monotonic() - started
+    deadline = time.monotonic() + 20
+    while leftovers(out) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = leftovers(out)
+    files = len(shm() - before)
+    first = next((line for line in stderr.splitlines() if line.startswith(("error", "note"))), "")
+    return (
+        f"| {fault} | {run.returncode} | {seconds:.1f} | {steps_in_bag(out)} | {left} | {files} | "
+        f"{first[:110]} |"
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=None, help="a directory for the runs (default: temp)")
+    args = parser.parse_args()
+    tmp = Path(args.out or tempfile.mkdtemp(prefix="binform_faults_"))
+    tmp.mkdir(parents=True, exist_ok=True)
+    print(
+        "| fault | exit | s to exit | steps in bag | processes left | shm files left | first line |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    faults = ["SIGKILL agent_3", "SIGKILL coarse_sensor", "SIGKILL plant_sim",
+              "SIGKILL recorder", "SIGKILL launcher", "SIGSTOP 3 s agent_3"]  # fmt: skip
+    for k, fault in enumerate(faults):
+        print(one(f"fault_{k}", tmp, fault), flush=True)
+    if args.out is None:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
