@@ -141,16 +141,19 @@ class Host:
         waited for, how long it lasted) if ``stalls_count()`` says it is one (not start-up)."""
         last, last_change = progress(), time.monotonic()
         rescued_at = iterated = last_change
+        cpu_iterated = time.process_time()
         stalled = False
         self._done = done
         while not done():
             if self.stopping:
                 return
-            now = time.monotonic()
-            if now - iterated > RESCUE_AFTER_S:  # paused (SIGSTOP) or starved of CPU
+            now, cpu = time.monotonic(), time.process_time()
+            # Paused (SIGSTOP) or starved of CPU: a long gap in which this process hardly ran
+            # (a long gap spent in callbacks, e.g. a lagging recorder's backlog, is not one).
+            if now - iterated > RESCUE_AFTER_S and cpu - cpu_iterated < 0.1 * (now - iterated):
                 self.log.warning(f"{STALL_NOT_RUNNING}{now - iterated:.2f} s")
                 last_change = rescued_at = now  # not a wait for the others
-            iterated = now
+            iterated, cpu_iterated = now, cpu
             if self._check_foreign and now - self._foreign_checked > FOREIGN_CHECK_S:
                 self._foreign_checked = now
                 self.check_foreign_publishers()
