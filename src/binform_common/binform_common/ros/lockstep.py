@@ -533,8 +533,12 @@ class LockstepNode:
         if len(infos) <= 1:
             return ""
         named = ", ".join(
-            f"{info.node_namespace.rstrip('/')}/{info.node_name} (gid "
-            f"{'.'.join(f'{b:02x}' for b in info.endpoint_gid)})"
+            (
+                "a participant discovery has not named yet"
+                if info.node_name == "_NODE_NAME_UNKNOWN_"
+                else f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+            )
+            + f" (gid {'.'.join(f'{b:02x}' for b in info.endpoint_gid)})"
             for info in infos
         )
         return (
