@@ -431,19 +431,7 @@ class LockstepNode:
         name = self.name
 
         def receive(data: bytes) -> None:
-            try:
-                sec, nanosec, value = decode(data)
-            except (ValueError, struct.error) as exc:
-                raise RunError(
-                    f"{name}: {topic}: a message of {len(data)} bytes that is not one of this "
-                    f"run ({exc}){self.publishers_note(topic)}"
-                ) from None
-            problem = check(value)
-            if problem is not None:
-                raise RunError(
-                    f"{name}: {topic} carried {problem}; nothing was used"
-                    + self.publishers_note(topic)
-                )
+            sec, nanosec, value = self.checked(topic, decode, check, data)
             if (sec, nanosec) != self.stamp:
                 raise RunError(
                     f"{name}: {topic} stamped step {step_of(sec, nanosec, self.dt_ns)}"
@@ -467,6 +455,30 @@ class LockstepNode:
 
         self.subscription(msg_type, topic, receive)
 
+    def checked(
+        self,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None],
+        data: bytes,
+    ) -> tuple[int, int, Any]:
+        """(sec, nanosec, value) of a step input's message, or RunError naming the topic,
+        what was wrong and (if any besides this run's) its publishers; used by both drivers."""
+        try:
+            sec, nanosec, value = decode(data)
+        except (ValueError, struct.error) as exc:
+            raise RunError(
+                f"{self.name}: {topic}: a message of {len(data)} bytes that is not one of this "
+                f"run ({exc}){self.publishers_note(topic)}"
+            ) from None
+        problem = check(value)
+        if problem is not None:
+            raise RunError(
+                f"{self.name}: {topic} carried {problem}; nothing was used"
+                + self.publishers_note(topic)
+            )
+        return sec, nanosec, value
+
     def _realtime_input(
         self,
         msg_type: type,
@@ -478,19 +490,9 @@ class LockstepNode:
         assert self.realtime is not None
         self._step_topics.append(topic)
         hold = self.realtime.input(topic, initial)
-        name = self.name
 
         def receive(data: bytes) -> None:
-            try:
-                sec, nanosec, value = decode(data)
-            except (ValueError, struct.error) as exc:
-                raise RunError(
-                    f"{name}: {topic}: a message of {len(data)} bytes that is not one of this "
-                    f"run ({exc}); is another publisher on this topic?"
-                ) from None
-            problem = check(value)
-            if problem is not None:
-                raise RunError(f"{name}: {topic} carried {problem}; nothing was used")
+            sec, nanosec, value = self.checked(topic, decode, check, data)
             hold(sec * NS_PER_S + nanosec, value)
 
         self.subscription(msg_type, topic, receive)
