@@ -177,16 +177,23 @@ def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dic
         "max_lead": options.max_lead,
     }
     if options.record:
-        names, types = zip(*step_topics(s))
-        nodes[RECORDER] = {
-            **runtime,
-            "topics": list(names),
-            "types": list(types),
-            "bag": str(options.out / "bag"),
-            "scenario_yaml": scenario_text,
-            "compression": options.compression,
-        }
+        nodes[RECORDER] = {**runtime, **recorder_parameters(step_topics(s), options, scenario_text)}
     return nodes
+
+
+def recorder_parameters(
+    recorded: list[tuple[str, str]], options: RunOptions, scenario_text: str
+) -> Flat:
+    """What the recorder records (topics with their types), where, and the scenario text it
+    writes into the bag; the same in both modes."""
+    names, types = zip(*recorded)
+    return {
+        "topics": list(names),
+        "types": list(types),
+        "bag": str(options.out / "bag"),
+        "scenario_yaml": scenario_text,
+        "compression": options.compression,
+    }
 
 
 def realtime_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dict[str, Flat]:
@@ -232,13 +239,8 @@ def realtime_parameters(s: Scenario, options: RunOptions, scenario_text: str) ->
         "input_timeout_s": float(rates.command_timeout_s),  # then zero: a base's cmd timeout
     }
     if options.record:
-        names, types = zip(*realtime_topics(s))
         nodes[RECORDER] = {
             **timing(plant_dt, plant_dt),
-            "topics": list(names),
-            "types": list(types),
-            "bag": str(options.out / "bag"),
-            "scenario_yaml": scenario_text,
-            "compression": options.compression,
+            **recorder_parameters(realtime_topics(s), options, scenario_text),
         }
     return nodes
