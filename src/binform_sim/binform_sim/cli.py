@@ -169,6 +169,12 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
     )
     p.add_argument("--no-record", action="store_true", help="run without the recorder")
     p.add_argument(
+        "--no-analysis",
+        action="store_true",
+        help="end with the bag and run.json: no metrics, report or figures (run "
+        "`binform analyze DIR` later)",
+    )
+    p.add_argument(
         "--prefix",
         action="append",
         metavar="PROCESS=COMMAND",

@@ -121,9 +121,11 @@ class Host:
         self.executor.add_node(node.node)
 
     def notify(self) -> None:
-        """After a callback: end the current :meth:`spin_until` if its condition now holds."""
+        """After a callback: end the current :meth:`spin_until` if its condition now holds
+        or a stop signal arrived (nodes of one container keep each other's executor busy,
+        so its loop would not return to look at ``stopping`` by itself)."""
         until = self._until
-        if until is not None and not until.done() and self._done():
+        if until is not None and not until.done() and (self.stopping or self._done()):
             until.set_result(True)
 
     # -- spinning -----------------------------------------------------------------------
@@ -262,6 +264,7 @@ class Host:
         if self.stopping:  # a second Ctrl-C: stop waiting for anything
             raise KeyboardInterrupt
         self.stopping = True
+        self.notify()  # out of the executor's loop at the next callback
 
     # -- exit ---------------------------------------------------------------------------
     def close(self) -> None:
@@ -430,7 +433,11 @@ class LockstepNode:
         self._pending += 1
         name = self.name
 
+        host = self.host
+
         def receive(data: bytes) -> None:
+            if host.stopping:  # no step after a stop (a container's recorder still drains)
+                return
             sec, nanosec, value = self.checked(topic, decode, check, data)
             if (sec, nanosec) != self.stamp:
                 raise RunError(

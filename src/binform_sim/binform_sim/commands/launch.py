@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 from binform_common import topics
-from binform_sim.analysis.report import analyze_run
 from binform_sim.bag import recovery
 from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
 from binform_sim.commands.scenario_input import (
@@ -297,6 +296,12 @@ def realtime_text(stats: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def unanalyzed(out: Path) -> int:
+    """The end of a run asked not to be analysed (``--no-analysis``): where its bag is."""
+    print(f"bag: {out / 'bag'}\nnot analysed (--no-analysis): run `binform analyze {out}`")
+    return EXIT_OK
+
+
 def finish_realtime(description: LaunchDescription, summary: dict[str, Any], out: Path) -> int:
     """The end of a realtime run: its timing figures, then the analysis of its bag."""
     wall = summary["plant_wall_s"]
@@ -310,6 +315,10 @@ def finish_realtime(description: LaunchDescription, summary: dict[str, Any], out
     )
     if not description.options.record:
         return EXIT_OK
+    if not description.options.analyze:
+        return unanalyzed(out)
+    from binform_sim.analysis.report import analyze_run  # matplotlib: only when it is used
+
     started = time.monotonic()
     metrics = analyze_run(out, description.tolerance, run_info=summary)
     summary["analysis_s"] = time.monotonic() - started
@@ -443,6 +452,9 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
         )
         print(f"error: the bag lacks steps: {short}; see {out}/logs/{log}.log", file=sys.stderr)
         return EXIT_FAILED
+    if not options.analyze:
+        return unanalyzed(out)
+    from binform_sim.analysis.report import analyze_run  # matplotlib: only when it is used
 
     started = time.monotonic()
     try:

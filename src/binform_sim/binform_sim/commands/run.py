@@ -44,6 +44,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
         static_peers=args.static_peers,
         view_port=args.view,
         mode=args.mode,
+        analyze=not args.no_analysis,
     )
 
 

@@ -57,6 +57,7 @@ class RunOptions:
     compression: str = "zstd"  # MCAP chunk compression of the bag: zstd, lz4 or none
     view_port: int | None = None  # serve a live view (binform_sim.view) on this port
     mode: str = "lockstep"  # or "realtime": every node on its own timer (scenario.realtime)
+    analyze: bool = True  # metrics, report and figures at the end (else: `binform analyze DIR`)
 
 
 def step_topics(s: Scenario) -> list[tuple[str, str]]:
