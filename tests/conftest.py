@@ -6,7 +6,9 @@ at the live graph, an ordinary rclpy node on the same domain.
 
 from __future__ import annotations
 
+import subprocess
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -21,6 +23,16 @@ PAPER_RUNS = [
     "c_case2_harmonic_tree",
     "d_sec5_observer",
 ]
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """For pytest-xdist's ``--dist loadgroup`` (pytest.ini): the tests of one module run on
+    one worker, one after another, so that a module's fixtures (a shared run) are made once;
+    modules that share a session fixture name one ``xdist_group`` (e.g. paper_run_d)."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
 
 
 @pytest.fixture(scope="session")
@@ -38,3 +50,38 @@ def ros_domain(monkeypatch: pytest.MonkeyPatch) -> Iterator[int]:
         monkeypatch.setenv("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
         monkeypatch.setenv("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
         yield domain
+
+
+@dataclass(frozen=True)
+class RecordedRun:
+    """A finished ``binform run``: its scenario file, its --out, what it printed, and the
+    shared-memory segments its processes left behind (support.ShmWatch)."""
+
+    scenario_file: Path
+    out: Path
+    result: subprocess.CompletedProcess
+    left_behind: list[str]
+
+
+def record_run(scenario_file: Path, out: Path, *options: str) -> RecordedRun:
+    """``binform run`` of ``scenario_file`` into ``out`` on a domain of its own, watched;
+    fails the test if it does not exit 0."""
+    from support import ShmWatch, binform
+
+    with claimed_domain() as domain, ShmWatch(out) as shm:
+        result = binform(
+            "run", str(scenario_file), "--out", str(out), "--domain-id", str(domain),
+            "--quiet", *options,
+        )  # fmt: skip
+    return RecordedRun(scenario_file, out, result, shm.left_behind())
+
+
+@pytest.fixture(scope="session")
+def paper_run_d(tmp_path_factory: pytest.TempPathFactory) -> RecordedRun:
+    """Paper run D (Sec. 5: the observer; every kind of topic) for 0.5 s, one process per
+    node, recorded (zstd chunks, the default) and analysed: the one run that the equality,
+    bag-reader and compression tests all read (tests never change it)."""
+    from support import shortened
+
+    tmp = tmp_path_factory.mktemp("paper_run_d")
+    return record_run(shortened("d_sec5_observer", tmp, 0.5), tmp / "run")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -44,14 +45,25 @@ def shortened(name: str, tmp_path: Path, duration: float) -> Path:
     return path
 
 
+def steps_done(out: Path) -> int | None:
+    """The steps the plant sim of the run in ``out`` last reported (its ``progress`` lines,
+    in plant_sim.log or in the log of the container that hosts it), None before the first."""
+    for log in sorted((out / "logs").glob("*.log")):
+        done = [
+            int(w[1]) for w in map(str.split, log.read_text().splitlines()) if w[:1] == ["progress"]
+        ]
+        if done:
+            return done[-1]
+    return None
+
+
 def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float = 90) -> None:
     """Until the plant sim of the run ``run`` writing ``out`` logs its first progress line
     (the lockstep loop is running); fails if the run exits or takes longer."""
-    log = out / "logs" / "plant_sim.log"
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         assert run.poll() is None, f"the run exited early ({run.returncode})"
-        if log.is_file() and "progress" in log.read_text():
+        if steps_done(out) is not None:
             return
         time.sleep(0.2)
     raise AssertionError(f"the run did not start stepping within {timeout:g} s")
@@ -81,12 +93,65 @@ def processes_of(out: Path) -> list[str]:
     return found
 
 
-def shm_files() -> set[str]:
-    """Fast DDS's per-participant shared-memory segments. The ``port`` mailboxes are left
-    out: participants of every process share them and Fast DDS reclaims them itself."""
-    return {
-        f for f in os.listdir("/dev/shm") if ("fastrtps" in f or "fastdds" in f) and "port" not in f
-    }
+PARTICIPANT_SEGMENT = re.compile(r"(sem\.)?fastrtps_[0-9a-f]{16}(_el)?")  # not the ports
+
+
+def run_pids(out: Path) -> list[int]:
+    """Live processes whose command line mentions ``out`` (a run's launcher and nodes)."""
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            if str(out).encode() in Path(f"/proc/{pid}/cmdline").read_bytes():
+                found.append(int(pid))
+        except OSError:
+            continue
+    return found
+
+
+def mapped_segments(pids: list[int]) -> set[str]:
+    """The Fast DDS participant segments in /dev/shm that these processes map."""
+    names: set[str] = set()
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/maps") as maps:
+                names.update(
+                    line.rsplit("/", 1)[-1].strip() for line in maps if "/dev/shm/" in line
+                )
+        except OSError:
+            continue
+    return {n for n in names if PARTICIPANT_SEGMENT.fullmatch(n)}
+
+
+class ShmWatch:
+    """The shared-memory segments of one run's own processes, seen while it runs (sampled
+    every 0.1 s from /proc/PID/maps of every process that mentions ``out``), so that what
+    the run left behind is told apart from what other runs on the machine hold or leave:
+    ``left_behind()`` are the run's segments that still exist and no live process maps.
+    The shared port mailboxes are Fast DDS's to reclaim and are not counted."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self.seen: set[str] = set()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+
+    def _sample(self) -> None:
+        while not self._stop.wait(0.1):
+            self.seen |= mapped_segments(run_pids(self.out))
+
+    def __enter__(self) -> ShmWatch:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+
+    def left_behind(self) -> list[str]:
+        from binform_sim.run.shm import stale_segments
+
+        assert self.seen, f"no shared-memory segment of the run in {self.out} was seen"
+        return sorted(set(stale_segments()) & self.seen)
 
 
 def pid_of(out: Path, node: str) -> int:

@@ -14,16 +14,13 @@ from binform_sim.bag.reader import (
     read_trajectory,
     trajectory_from_raw,
 )
-from support import binform, shortened
+from conftest import RecordedRun
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("paper_run_d")]
 
 
-def test_a_recorded_bag_reads_from_its_indexes_as_rosbags_reads_it(tmp_path, ros_domain):
-    scenario_file = shortened("d_sec5_observer", tmp_path, 0.1)
-    out = tmp_path / "run"
-    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet")
-    bag = out / "bag"
+def test_a_recorded_bag_reads_from_its_indexes_as_rosbags_reads_it(paper_run_d: RecordedRun):
+    bag = paper_run_d.out / "bag"
     slow = read_raw_rosbags(bag)
     fast = read_raw_indexed(bag)  # raises mcap_index.Unsupported if it cannot
     assert list(fast) == list(slow) == list(read_raw(bag))

@@ -42,7 +42,15 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     scenario = shortened("a_leader_only", tmp, 1.0)
     out = tmp / "run"
     with claimed_domain() as domain:
-        run = background_run(scenario, out, domain, stderr=subprocess.STDOUT)
+        run = background_run(
+            scenario,
+            out,
+            domain,
+            "--placement",
+            "single",
+            "--no-analysis",
+            stderr=subprocess.STDOUT,
+        )
         try:
             output, _ = run.communicate(timeout=120)
         finally:

@@ -14,20 +14,22 @@ from mcap_ros2.decoder import DecoderFactory
 from binform_sim.bag import compression, mcap_index
 from binform_sim.bag.reader import read_raw, read_raw_rosbags
 from binform_sim.cli import COMPRESSIONS
-from support import bag_messages, binform, shortened
+from conftest import RecordedRun, record_run
+from support import bag_messages, binform
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("paper_run_d")]
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """The bag directory of a 0.5 s run of paper run D per compression."""
+def runs(paper_run_d: RecordedRun, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The bag directory of a 0.5 s run of paper run D per compression: the shared run
+    (zstd, one process per node) and the same scenario in one container with each other."""
     tmp = tmp_path_factory.mktemp("compression")
-    scenario = shortened("d_sec5_observer", tmp, 0.5)
-    bags = {}
-    for kind in COMPRESSIONS:
+    bags = {"zstd": paper_run_d.out / "bag"}
+    for kind in set(COMPRESSIONS) - {"zstd"}:
         out = tmp / kind
-        binform("run", str(scenario), "--out", str(out), "--compression", kind, "--quiet")
+        options = ("--compression", kind, "--placement", "single", "--no-analysis")
+        record_run(paper_run_d.scenario_file, out, *options)
         bags[kind] = out / "bag"
     return bags
 

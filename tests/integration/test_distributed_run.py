@@ -26,58 +26,44 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.plan import bag_topics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
+from conftest import RecordedRun, record_run
 from support import (
+    ShmWatch,
     background_run,
     bag_counts,
     binform,
     pid_of,
     processes_of,
-    shm_files,
     shortened,
     wait_until_stepping,
 )
 
-pytestmark = pytest.mark.integration
-PAPER_RUNS = [
-    "a_leader_only",
-    "b_case1_constant_disturbance",
-    "c_case2_harmonic_tree",
-    "d_sec5_observer",
-]
+pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("paper_run_d")]
 
 
-def check_run_equals_reference(
-    name: str, tmp_path: Path, ros_domain: int, *options: str, cubic: bool = False
-) -> dict[str, list[str]]:
-    """A 0.8 s distributed run of paper run ``name``: its bag holds every step of every
-    topic and equals the reference run; nothing is left behind. Returns its placement."""
-    scenario_file = shortened(name, tmp_path, duration=0.8)
+def run_of(name: str, tmp_path: Path, *options: str, cubic: bool = False) -> RecordedRun:
+    """A 0.4 s distributed run of paper run ``name`` (not analysed: these tests read its bag)."""
+    scenario_file = shortened(name, tmp_path, duration=0.4)
     if cubic:  # the cubic family (RK4) instead of the linear one (exact map)
         doc = yaml.safe_load(scenario_file.read_text())
         doc["plant"] = {**doc["plant"], "model": "cubic", "c": 5}
         scenario_file.write_text(yaml.safe_dump(doc))
-    out = tmp_path / "run"
-    before = shm_files()
-    binform(
-        "run",
-        str(scenario_file),
-        "--out",
-        str(out),
-        "--domain-id",
-        str(ros_domain),
-        "--quiet",
-        *options,
-    )
-    scenario = load_scenario(scenario_file)
+    return record_run(scenario_file, tmp_path / "run", "--no-analysis", *options)
+
+
+def check_run_equals_reference(run: RecordedRun) -> dict[str, list[str]]:
+    """The run's bag holds every step of every topic and equals the reference run; nothing
+    is left behind. Returns its placement."""
+    scenario = load_scenario(run.scenario_file)
     steps = scenario.steps + 1
 
-    counts = bag_counts(out / "bag")
+    counts = bag_counts(run.out / "bag")
     expected = {
         topic: (1 if topic == "/binform/scenario" else steps) for topic, _ in bag_topics(scenario)
     }
     assert counts == expected
 
-    _, distributed = read_trajectory(out / "bag")
+    _, distributed = read_trajectory(run.out / "bag")
     reference = run_reference(scenario)
     assert distributed.x.shape == reference.x.shape == (steps, scenario.n, scenario.p)
     for field in ("x", "xi", "u", "v_r", "signs"):
@@ -87,33 +73,42 @@ def check_run_equals_reference(
         assert np.array_equal(np.isnan(a), np.isnan(b))
         assert np.nanmax(np.abs(a - b), initial=0.0) <= 1e-9
 
-    metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["run"]["steps_per_s"] > 0 and metrics["run"]["failed"] == []
-    assert processes_of(out) == []
-    assert shm_files() <= before
-    return metrics["run"]["placement"]
+    summary = json.loads((run.out / "run.json").read_text())
+    assert summary["steps_per_s"] > 0 and summary["failed"] == []
+    assert processes_of(run.out) == []
+    assert run.left_behind == []
+    return summary["placement"]
 
 
-@pytest.mark.parametrize("name", PAPER_RUNS)
-def test_distributed_run_equals_reference_and_loses_nothing(name, tmp_path, ros_domain):
-    placement = check_run_equals_reference(name, tmp_path, ros_domain)
+def test_distributed_run_equals_reference_and_loses_nothing(paper_run_d: RecordedRun):
+    """Paper run D with every node in its own process (the run the bag tests read too)."""
+    placement = check_run_equals_reference(paper_run_d)
     assert all(hosted == [process] for process, hosted in placement.items())  # per node
+    metrics = json.loads((paper_run_d.out / "metrics.json").read_text())  # analysed
+    assert metrics["run"]["steps_per_s"] > 0 and metrics["run"]["failed"] == []
+
+
+ALL_NODES = sorted([f"agent_{i}" for i in range(1, 6)] + ["coarse_sensor", "plant_sim", "recorder"])
 
 
 @pytest.mark.parametrize(
-    ("placement", "processes", "cubic"),
-    [("single", 1, False), ("2", 2, False), ("single", 1, True)],
+    ("name", "placement", "processes", "cubic"),
+    [
+        ("a_leader_only", "single", 1, False),
+        ("b_case1_constant_disturbance", "single", 1, False),
+        ("c_case2_harmonic_tree", "single", 1, False),
+        ("d_sec5_observer", "2", 2, False),
+        ("d_sec5_observer", "single", 1, True),
+    ],
 )
-def test_grouped_runs_equal_reference(placement, processes, cubic, tmp_path, ros_domain):
-    """Nodes hosted together in component containers: the same run, bit for bit (with the
-    paper's linear plants and with cubic ones)."""
+def test_grouped_runs_equal_reference(name, placement, processes, cubic, tmp_path):
+    """Nodes hosted together in component containers: the same run, bit for bit (each of
+    the paper's other runs, with the paper's linear plants and with cubic ones)."""
     placed = check_run_equals_reference(
-        "d_sec5_observer", tmp_path, ros_domain, "--placement", placement, cubic=cubic
+        run_of(name, tmp_path, "--placement", placement, cubic=cubic)
     )
     assert len(placed) == processes and all(p.startswith("container_") for p in placed)
-    assert sorted(n for hosted in placed.values() for n in hosted) == sorted(
-        [f"agent_{i}" for i in range(1, 6)] + ["coarse_sensor", "plant_sim", "recorder"]
-    )
+    assert sorted(n for hosted in placed.values() for n in hosted) == ALL_NODES
 
 
 def _graph_probe(domain: int, seconds: float) -> dict:
@@ -143,13 +138,12 @@ node.create_subscription(Vector3Stamped, "/edge_1/sign", keep("/edge_1/sign"), q
 node.create_subscription(Odometry, "/agent_1/odom", keep("/agent_1/odom"), qos)
 node.create_subscription(TwistStamped, "/agent_2/cmd_vel", keep("/agent_2/cmd_vel"), qos)
 deadline = time.monotonic() + float(sys.argv[1])
-graph = {}
+graph, stable_since = {}, time.monotonic()
 while time.monotonic() < deadline:
     rclpy.spin_once(node, timeout_sec=0.1)
     names = node.get_node_names()
-    unknown = "_NODE_NAME_UNKNOWN_" in str(graph)  # discovery has not named a node yet
-    if all(f"agent_{i}" in names for i in range(1, 6)) and len(got) == 3 and (
-            not graph or unknown):
+    if all(f"agent_{i}" in names for i in range(1, 6)) and len(got) == 3:
+        before = dict(graph)
         for i in range(1, 6):
             subs = node.get_subscriber_names_and_types_by_node(f"agent_{i}", "/")
             pubs = node.get_publisher_names_and_types_by_node(f"agent_{i}", "/")
@@ -158,8 +152,10 @@ while time.monotonic() < deadline:
         graph["odom_subscribers"] = sorted(
             i.node_name for i in node.get_subscriptions_info_by_topic("/agent_1/odom")
             if i.node_name != "graph_probe")
+        if graph != before:  # discovery still adds endpoints or names nodes
+            stable_since = time.monotonic()
     if graph and "_NODE_NAME_UNKNOWN_" not in str(graph) and all(
-            v["n"] > 20 for v in got.values()):
+            v["n"] > 20 for v in got.values()) and time.monotonic() - stable_since > 1.0:
         break
 print(json.dumps({"graph": graph, "got": got}))
 node.destroy_node(); rclpy.shutdown()
@@ -209,16 +205,23 @@ def test_information_boundary_on_the_live_graph(placement, tmp_path, ros_domain)
     assert processes_of(out) == []
 
 
-def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain):
+@pytest.mark.parametrize(("placement", "stop"), [("per-node", "SIGINT"), ("single", "SIGTERM")])
+def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain, placement, stop):
+    """Ctrl-C (or SIGTERM) to `binform run`: every node stops within a few seconds, also
+    nodes that share a container and keep each other busy."""
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
-    before = shm_files()
-    run = background_run(scenario_file, out, ros_domain, "--transport", "shm")
-    wait_until_stepping(out, run)
-    time.sleep(1.0)
-    run.send_signal(signal.SIGINT)
-    _, stderr = run.communicate(timeout=60)
+    options = ("--transport", "shm", "--placement", placement)
+    with ShmWatch(out) as shm:
+        run = background_run(scenario_file, out, ros_domain, *options)
+        wait_until_stepping(out, run)
+        time.sleep(1.0)
+        run.send_signal(getattr(signal, stop))
+        stopped = time.monotonic()
+        _, stderr = run.communicate(timeout=60)
+        took = time.monotonic() - stopped
     assert run.returncode == 130, stderr
+    assert took < 8.0, f"{took:.1f} s to stop"  # well inside the launcher's 10 s grace
     assert "interrupted after" in stderr and "closed and readable" in stderr
     counts = bag_counts(out / "bag")
     steps = [c for t, c in counts.items() if t != "/binform/scenario"]
@@ -226,24 +229,25 @@ def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain):
     _, traj = read_trajectory(out / "bag")
     assert traj.x.shape[0] == min(steps)
     assert processes_of(out) == []
-    assert shm_files() <= before
+    assert shm.left_behind() == []
 
 
 def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
-    before = shm_files()
-    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
-    wait_until_stepping(out, run)
-    os.kill(pid_of(out, "agent_3"), signal.SIGKILL)
-    _, stderr = run.communicate(timeout=90)
+    with ShmWatch(out) as shm:
+        run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+        wait_until_stepping(out, run)
+        time.sleep(0.3)  # the agent's segments seen mapped
+        os.kill(pid_of(out, "agent_3"), signal.SIGKILL)
+        _, stderr = run.communicate(timeout=90)
     assert run.returncode == 1
     assert "agent_3" in stderr
     summary = json.loads((out / "run.json").read_text())
     assert "agent_3" in summary["failed"] or "plant_sim" in summary["failed"]
     assert (out / "bag" / "metadata.yaml").is_file()  # the recorder still closed its bag
     assert processes_of(out) == []
-    assert shm_files() <= before  # the killed agent's segment was removed by the launcher
+    assert shm.left_behind() == []  # the killed agent's segment was removed by the launcher
 
 
 def test_invalid_scenario_starts_nothing(tmp_path, ros_domain):
@@ -259,16 +263,14 @@ def test_invalid_scenario_starts_nothing(tmp_path, ros_domain):
     assert not (tmp_path / "run").exists()
 
 
-def test_bag_reads_with_independent_readers(tmp_path, ros_domain):
+def test_bag_reads_with_independent_readers(paper_run_d: RecordedRun):
     """The mcap package with mcap-ros2-support decodes every topic; rosbags' AnyReader
     deserializes every message; the schemas are ros2msg."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
     from rosbags.highlevel import AnyReader
 
-    scenario_file = shortened("d_sec5_observer", tmp_path, duration=0.2)
-    out = tmp_path / "run"
-    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet")
+    out = paper_run_d.out
     expected = bag_counts(out / "bag")
     (mcap_file,) = (out / "bag").glob("*.mcap")
     decoded: dict[str, int] = {}

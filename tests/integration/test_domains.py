@@ -21,25 +21,39 @@ from support import (
     background_run,
     bag_counts,
     binform,
-    pid_of,
     processes_of,
+    run_pids,
     shortened,
     wait_until_stepping,
 )
 
 pytestmark = pytest.mark.integration
+SINGLE = ("--placement", "single")  # one container: the checks are the host's, not per process
 
 
 def run_on_a_free_domain(scenario: Path, out: Path) -> subprocess.Popen:
     """``binform run`` without --domain-id: it picks and holds a free domain itself."""
-    command = [sys.executable, "-m", "binform_sim.cli", "run", str(scenario), "--out", str(out)]
+    command = [
+        sys.executable,
+        "-m",
+        "binform_sim.cli",
+        "run",
+        str(scenario),
+        "--out",
+        str(out),
+        *SINGLE,
+    ]
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def domain_of_run(out: Path) -> int:
-    """The ROS_DOMAIN_ID a running run's plant sim was started with."""
-    environ = Path(f"/proc/{pid_of(out, 'plant_sim')}/environ").read_bytes().split(b"\0")
-    return int(next(v for v in environ if v.startswith(b"ROS_DOMAIN_ID=")).split(b"=")[1])
+    """The ROS_DOMAIN_ID a running run's nodes were started with (the launcher picked it)."""
+    for pid in run_pids(out):
+        environ = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+        domain = next((v for v in environ if v.startswith(b"ROS_DOMAIN_ID=")), None)
+        if domain is not None:
+            return int(domain.split(b"=")[1])
+    raise AssertionError(f"no process of the run in {out} has a ROS_DOMAIN_ID")
 
 
 class Intruder(SpinningNode):
@@ -60,7 +74,14 @@ def test_a_domain_held_by_another_run_is_refused_before_anything_is_written(tmp_
         domain = domain_of_run(first)
         second = tmp_path / "second"
         result = binform(
-            "run", str(scenario), "--out", str(second), "--domain-id", str(domain), check=False
+            "run",
+            str(scenario),
+            "--out",
+            str(second),
+            "--domain-id",
+            str(domain),
+            *SINGLE,
+            check=False,
         )
         assert result.returncode == 2, result.stderr
         assert f"ROS_DOMAIN_ID {domain} is in use by another binform run" in result.stderr
@@ -87,7 +108,14 @@ def test_a_domain_whose_topics_are_published_is_refused_before_anything_is_writt
         out = tmp_path / "run"
         scenario = shortened("a_leader_only", tmp_path, 1.0)
         result = binform(
-            "run", str(scenario), "--out", str(out), "--domain-id", str(domain), check=False
+            "run",
+            str(scenario),
+            "--out",
+            str(out),
+            "--domain-id",
+            str(domain),
+            *SINGLE,
+            check=False,
         )
     finally:
         intruder.close()
@@ -107,7 +135,14 @@ def test_a_foreign_publisher_at_start_up_is_reported_as_a_collision(tmp_path, ro
         out = tmp_path / "run"
         scenario = shortened("a_leader_only", tmp_path, 30.0)  # found at start-up, or soon after
         result = binform(
-            "run", str(scenario), "--out", str(out), "--domain-id", str(ros_domain), check=False
+            "run",
+            str(scenario),
+            "--out",
+            str(out),
+            "--domain-id",
+            str(ros_domain),
+            *SINGLE,
+            check=False,
         )
     finally:
         intruder.close()
@@ -128,7 +163,7 @@ def test_a_foreign_publisher_joining_a_running_run_is_reported(tmp_path, ros_dom
     scenario = shortened("a_leader_only", tmp_path, 60.0)
     out = tmp_path / "run"
     before = fastdds_segments()
-    run = background_run(scenario, out, ros_domain, "--no-record")
+    run = background_run(scenario, out, ros_domain, "--no-record", *SINGLE)
     wait_until_stepping(out, run)
     intruder = Intruder("/edge_3/sign", Vector3Stamped)
     try:
@@ -151,7 +186,7 @@ def test_the_recorder_records_no_foreign_message_and_stops_in_time(tmp_path, ros
     scenario = shortened("a_leader_only", tmp_path, 60.0)
     out = tmp_path / "run"
     before = fastdds_segments()
-    run = background_run(scenario, out, ros_domain)
+    run = background_run(scenario, out, ros_domain, *SINGLE)
     wait_until_stepping(out, run)
     intruder = Intruder("/clock", Clock)
     try:

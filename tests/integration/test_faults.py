@@ -11,23 +11,25 @@ import shutil
 import signal
 import subprocess
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from binform_sim.bag.reader import read_trajectory
+from binform_sim.run.domains import claimed_domain
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
 from support import (
+    ShmWatch,
     background_run,
     bag_counts,
     binform,
     pid_of,
     processes_of,
-    shm_files,
     shortened,
+    steps_done,
     wait_until_stepping,
 )
 
@@ -48,34 +50,53 @@ def assert_prefix_of_reference(bag: Path, scenario_file: Path) -> int:
 
 
 def wait_for_steps(out: Path, steps: int, timeout: float = 60) -> None:
-    """Until the plant sim's log reports at least ``steps`` steps."""
-    log = out / "logs" / "plant_sim.log"
+    """Until the plant sim reports at least ``steps`` steps."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        done = [
-            int(w[1]) for w in map(str.split, log.read_text().splitlines()) if w[:1] == ["progress"]
-        ]
-        if done and done[-1] >= steps:
+        if (steps_done(out) or 0) >= steps:
             return
         time.sleep(0.2)
     raise AssertionError(f"fewer than {steps} steps within {timeout:g} s")
 
 
-def test_a_killed_recorder_leaves_a_bag_that_is_recovered(tmp_path, ros_domain):
-    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
-    out = tmp_path / "run"
-    before = shm_files()
-    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
-    wait_until_stepping(out, run)
-    wait_for_steps(out, 1500)  # several 1 MiB chunks written
-    os.kill(pid_of(out, "recorder"), signal.SIGKILL)
-    _, stderr = run.communicate(timeout=90)
-    assert run.returncode == 1, stderr
+@dataclass
+class KilledRecorder:
+    """A run whose recorder was killed mid-run (SIGKILL), as it ended."""
+
+    scenario_file: Path
+    out: Path
+    returncode: int
+    stderr: str
+    left_behind: list[str]
+
+
+@pytest.fixture(scope="module")
+def killed_recorder(tmp_path_factory: pytest.TempPathFactory) -> KilledRecorder:
+    """Paper run A, the recorder in a process of its own (``single+r``), killed with SIGKILL
+    once several 1 MiB chunks are written; the launcher recovers the bag and keeps the
+    original as bag.damaged."""
+    tmp = tmp_path_factory.mktemp("killed_recorder")
+    scenario_file = shortened("a_leader_only", tmp, duration=30.0)
+    out = tmp / "run"
+    with claimed_domain() as domain, ShmWatch(out) as shm:
+        run = background_run(
+            scenario_file, out, domain, "--timeout", "3", "--placement", "single+r"
+        )
+        wait_until_stepping(out, run)
+        wait_for_steps(out, 900)  # several 1 MiB chunks written
+        os.kill(pid_of(out, "recorder"), signal.SIGKILL)
+        _, stderr = run.communicate(timeout=90)
+    return KilledRecorder(scenario_file, out, run.returncode, stderr, shm.left_behind())
+
+
+def test_a_killed_recorder_leaves_a_bag_that_is_recovered(killed_recorder: KilledRecorder):
+    out, stderr = killed_recorder.out, killed_recorder.stderr
+    assert killed_recorder.returncode == 1, stderr
     assert "recorder failed (killed by SIGKILL)" in stderr
     assert "the recorder did not close the bag: recovered" in stderr
     summary = json.loads((out / "run.json").read_text())
     assert summary["bag_recovered"] is True and summary["steps_done_from"] == "bag"
-    steps = assert_prefix_of_reference(out / "bag", scenario_file)
+    steps = assert_prefix_of_reference(out / "bag", killed_recorder.scenario_file)
     assert summary["steps_done"] == steps > 500
     counts = bag_counts(out / "bag")
     assert min(c for t, c in counts.items() if t != "/binform/scenario") == steps
@@ -84,31 +105,42 @@ def test_a_killed_recorder_leaves_a_bag_that_is_recovered(tmp_path, ros_domain):
     again = binform("bag", "recover", str(out), check=False)
     assert again.returncode == 2 and "closed properly" in again.stderr
     assert processes_of(out) == []
-    assert shm_files() <= before
+    assert killed_recorder.left_behind == []
 
 
-def test_bag_recover_by_hand_and_what_bag_info_says_first(tmp_path, ros_domain):
-    """A bag left unclosed (here: the recorder killed with the launcher, so nobody recovers
-    it): bag info and analyze name `binform bag recover`; recover rebuilds it."""
-    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
+def test_bag_recover_by_hand_and_what_bag_info_says_first(
+    killed_recorder: KilledRecorder, tmp_path: Path
+):
+    """A bag left unclosed (here: the killed recorder's original, as it is when the launcher
+    dies with it and nobody recovers it): bag info and analyze name `binform bag recover`;
+    recover rebuilds it."""
     out = tmp_path / "run"
-    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
-    wait_until_stepping(out, run)
-    wait_for_steps(out, 1500)
-    os.kill(pid_of(out, "recorder"), signal.SIGKILL)
-    run.kill()  # the launcher too: its nodes get SIGTERM (PR_SET_PDEATHSIG)
-    run.communicate(timeout=30)
-    deadline = time.monotonic() + 30
-    while processes_of(out) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert processes_of(out) == []
+    out.mkdir()
+    shutil.copytree(killed_recorder.out / "bag.damaged", out / "bag")
+    shutil.copy(killed_recorder.out / "scenario.yaml", out / "scenario.yaml")
     assert not (out / "bag" / "metadata.yaml").exists()
     for command in (("bag", "info"), ("analyze",)):
         result = binform(*command, str(out), check=False)
         assert result.returncode == 2 and "binform bag recover" in result.stderr, result.stderr
     result = binform("bag", "recover", str(out))
     assert "recovered" in result.stdout and "bag.damaged" in result.stdout
-    assert assert_prefix_of_reference(out / "bag", scenario_file) > 500
+    assert assert_prefix_of_reference(out / "bag", killed_recorder.scenario_file) > 500
+
+
+def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
+    """SIGKILL of `binform run` itself: its nodes get SIGTERM (PR_SET_PDEATHSIG) and exit.
+    (The recorder closes its bag on the way in most runs, not in all: about one in six
+    killed at the first progress line left an empty bag.mcap; README, What happens when.)"""
+    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
+    out = tmp_path / "run"
+    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+    wait_until_stepping(out, run)
+    run.kill()
+    run.communicate(timeout=30)
+    deadline = time.monotonic() + 30
+    while processes_of(out) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert processes_of(out) == []
     binform("shm", "clean")  # the launcher was killed: nobody else removes its segments
 
 
@@ -116,25 +148,25 @@ def test_bag_recover_by_hand_and_what_bag_info_says_first(tmp_path, ros_domain):
 def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain, node):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
-    before = shm_files()
-    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
-    wait_until_stepping(out, run)
-    wait_for_steps(out, 300)
-    os.kill(pid_of(out, node), signal.SIGKILL)
-    _, stderr = run.communicate(timeout=90)
+    with ShmWatch(out) as shm:
+        run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+        wait_until_stepping(out, run)
+        wait_for_steps(out, 300)
+        os.kill(pid_of(out, node), signal.SIGKILL)
+        _, stderr = run.communicate(timeout=90)
     assert run.returncode == 1
     assert f"{node} failed (killed by SIGKILL)" in stderr
     summary = json.loads((out / "run.json").read_text())
     steps = assert_prefix_of_reference(out / "bag", scenario_file)
     assert summary["steps_done"] == steps and summary["steps_done_from"] == "bag"
     assert processes_of(out) == []
-    assert shm_files() <= before
+    assert shm.left_behind() == []
 
 
 def test_a_paused_agent_is_named_by_the_stall_note(tmp_path, ros_domain):
-    scenario_file = shortened("a_leader_only", tmp_path, duration=4.0)
+    scenario_file = shortened("a_leader_only", tmp_path, duration=1.5)  # goes on after it
     out = tmp_path / "run"
-    run = background_run(scenario_file, out, ros_domain)
+    run = background_run(scenario_file, out, ros_domain, "--no-analysis")
     wait_until_stepping(out, run)
     agent = pid_of(out, "agent_3")
     os.kill(agent, signal.SIGSTOP)
@@ -170,22 +202,24 @@ def test_a_full_disk_ends_the_run_with_one_line_and_a_recoverable_bag(
 ):
     scenario_file = shortened("a_leader_only", tmp_path, duration=20.0)
     out = small_disk / "run"
-    before = shm_files()
-    result = binform(
-        "run",
-        str(scenario_file),
-        "--out",
-        str(out),
-        "--domain-id",
-        str(ros_domain),
-        "--quiet",
-        "--timeout",
-        "3",
-        "--compression",
-        "none",
-        check=False,
-        timeout=300,
-    )
+    with ShmWatch(out) as shm:
+        result = binform(
+            "run",
+            str(scenario_file),
+            "--out",
+            str(out),
+            "--domain-id",
+            str(ros_domain),
+            "--quiet",
+            "--timeout",
+            "3",
+            "--compression",
+            "none",
+            "--placement",
+            "single",
+            check=False,
+            timeout=300,
+        )
     assert result.returncode == 1, result.stderr
     assert "Traceback" not in result.stderr + result.stdout
     assert "No space left on device" in result.stderr
@@ -193,7 +227,7 @@ def test_a_full_disk_ends_the_run_with_one_line_and_a_recoverable_bag(
     if (out / "run.json").exists():  # whole, or not at all
         json.loads((out / "run.json").read_text())
     assert processes_of(out) == []
-    assert shm_files() <= before
+    assert shm.left_behind() == []
     # With room again, the bag is rebuilt up to the last chunk that was written whole.
     subprocess.run(["mount", "-o", "remount,size=64m", str(small_disk)], check=True)
     if not (out / "bag" / "metadata.yaml").exists():

@@ -239,7 +239,9 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     scenario = shortened("a_leader_only", tmp_path, 20.0)
     out = tmp_path / "run"
     log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
-    run = background_run(scenario, out, ros_domain, stdout=log, stderr=subprocess.STDOUT)
+    run = background_run(
+        scenario, out, ros_domain, "--placement", "single", stdout=log, stderr=subprocess.STDOUT
+    )  # one container: the graph is the same (each node keeps its name and endpoints)
     try:
         wait_until_stepping(out, run, STARTUP_S)
         check_topic_list(scenario)

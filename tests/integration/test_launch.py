@@ -17,7 +17,7 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
 from conftest import ROOT
-from support import processes_of, shm_files, shortened
+from support import ShmWatch, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 LAUNCH = ROOT / "launch"
@@ -50,15 +50,15 @@ def test_the_paper_run_a_script(tmp_path, ros_domain):
 
 
 def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_domain):
-    scenario = shortened("a_leader_only", tmp_path, 3.0)
+    scenario = shortened("a_leader_only", tmp_path, 1.0)  # it prints at once, then each second
     out = tmp_path / "run"
-    before = shm_files()
-    result = subprocess.run(
-        script("run_a_with_monitor.py", "--scenario", str(scenario), "--out", str(out)),
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    with ShmWatch(out) as shm:
+        result = subprocess.run(
+            script("run_a_with_monitor.py", "--scenario", str(scenario), "--out", str(out)),
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
     assert result.returncode == 0, result.stderr
     lines = [
         line
@@ -72,7 +72,7 @@ def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_d
     assert summary["added_nodes_exit_codes"]["formation_monitor"] == 0  # stopped by SIGINT
     assert_equals_reference(out, scenario)  # the added node changes nothing of the run
     assert processes_of(out) == []
-    assert shm_files() <= before
+    assert shm.left_behind() == []
 
 
 @pytest.mark.parametrize("how", ["script", "cli"])

@@ -17,8 +17,9 @@ pytestmark = pytest.mark.integration
 
 def run(scenario: Path, out: Path, *options: str):
     return binform(
-        "run", str(scenario), "--out", str(out), "--quiet", *options, check=False, timeout=120
-    )
+        "run", str(scenario), "--out", str(out), "--quiet", "--placement", "single", *options,
+        check=False, timeout=120,
+    )  # fmt: skip
 
 
 def test_out_rules_and_early_refusals(tmp_path: Path) -> None:

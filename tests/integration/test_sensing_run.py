@@ -1,5 +1,5 @@
-"""Sensing models in a distributed lockstep run: real sensor and agent processes over Fast DDS,
-a real bag, against the reference run that applies the same models.
+"""Sensing models in a distributed lockstep run: real sensor and agent nodes over Fast DDS (in
+one container), a real bag, against the reference run that applies the same models.
 
 One run of paper run A with a different model on every edge (config/sensing/mixed.yaml:
 noise + hysteresis, random band + dropout, dead zone + fixed delay, adversarial band +
@@ -36,7 +36,10 @@ def test_a_run_with_every_model_equals_the_reference_bit_for_bit(tmp_path: Path,
     scenario_file = tmp_path / "mixed.yaml"
     scenario_file.write_text(yaml.safe_dump(doc, sort_keys=False))
     out = tmp_path / "run"
-    binform("run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet")
+    binform(
+        "run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
+        "--placement", "single", "--no-analysis",
+    )  # fmt: skip
     scenario = load_scenario(scenario_file)
     steps = scenario.steps + 1
 

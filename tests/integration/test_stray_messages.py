@@ -42,7 +42,7 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     scenario = shortened("a_leader_only", tmp_path, 30.0)
     out = tmp_path / "run"
     before = fastdds_segments()
-    run = background_run(scenario, out, ros_domain, "--timeout", "5")
+    run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", "single")
     wait_until_stepping(out, run)  # past the start-up check (test_domains: a publisher there)
     intruder = Intruder()
     try:

@@ -8,8 +8,12 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+import pytest
+
 from conftest import PAPER
 from support import binform, processes_of
+
+pytestmark = pytest.mark.integration
 
 SETS = ["--set", "time.dt=0.01,0.005,0.003", "--set", "time.duration=1"]
 

@@ -37,6 +37,7 @@ from binform_sim.view.config import ERROR_TOPIC, SCENE_TOPIC
 from binform_sim.view.scene import TOO_LARGE, TOO_SMALL, edge_errors
 from support import background_run, bag_messages, processes_of, shortened
 
+pytestmark = pytest.mark.integration
 STORE = get_typestore(Stores.ROS2_JAZZY)
 WATCHED = [SCENE_TOPIC, ERROR_TOPIC, "/clock", "/agent_1/odom", "/edge_1/sign", "/agent_1/force"]
 
@@ -77,12 +78,14 @@ def scene_class(channel: dict[str, Any]) -> Any:
 
 @pytest.fixture(scope="module")
 def live(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
-    """A 3 s run of paper run A with ``--view PORT``, watched by a client while it runs."""
+    """A 1.5 s run of paper run A with ``--view PORT``, watched by a client while it runs."""
     tmp = tmp_path_factory.mktemp("view")
-    scenario_file = shortened("a_leader_only", tmp, duration=3.0)
+    scenario_file = shortened("a_leader_only", tmp, duration=1.5)
     out, port = tmp / "run", free_port()
     with claimed_domain() as domain:
-        run = background_run(scenario_file, out, domain, "--view", str(port))
+        run = background_run(
+            scenario_file, out, domain, "--view", str(port), "--placement", "single"
+        )
         try:
             seen = sample(f"ws://127.0.0.1:{port}", WATCHED, per_topic=3, timeout=120)
             code = run.wait(timeout=600)

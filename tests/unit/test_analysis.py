@@ -1,6 +1,6 @@
 """Offline analysis: figures, report, metrics and comparison of shortened paper runs.
 
-Each of the four paper runs is shortened to 5 s and run with ``binform reference`` (in
+Each of the four paper runs is shortened to 2 s and run with ``binform reference`` (in
 process), which leaves trajectory.npz, metrics.json, report.md and figures/ behind.
 """
 
@@ -24,7 +24,7 @@ from binform_sim.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "config" / "paper"
-DURATION = 5.0
+DURATION = 2.0
 
 EXPECTED = {
     "a_leader_only": {"trajectories", "switching", "velocities", "formation_error"},
@@ -54,7 +54,7 @@ PAPER_FIGURE = {
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """run name -> directory of a 5 s `binform reference` run of that paper scenario."""
+    """run name -> directory of a 2 s `binform reference` run of that paper scenario."""
     base = tmp_path_factory.mktemp("analysis")
     out: dict[str, Path] = {}
     for name in EXPECTED:
@@ -74,7 +74,10 @@ def _png_ok(path: Path) -> None:
     assert image.ndim == 3 and image.shape[0] > 300 and image.shape[1] > 500
     rgb = image[..., :3]
     assert float(rgb.var()) > 1e-3, f"{path} is (nearly) blank"
-    colours = np.unique((rgb.reshape(-1, 3) * 255).astype(np.uint8), axis=0)
+    packed = (rgb.reshape(-1, 3) * 255).astype(np.uint32) @ np.array(
+        [1 << 16, 1 << 8, 1], np.uint32
+    )
+    colours = np.unique(packed)  # one integer per RGB colour
     assert len(colours) > 50, f"{path} has only {len(colours)} colours"
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from binform_agent.controller import AgentController, AgentState
@@ -108,7 +110,8 @@ def test_disturbance_internal_model_uses_measured_velocity_error():
     assert ctrl.config.state_layout() == (("eta", 2), ("theta", 2))
 
 
-def _observer_error_history(printed_erratum: bool, seconds: float = 60.0) -> list[float]:
+@functools.cache  # the correct history serves two tests
+def _observer_error_history(printed_erratum: bool, seconds: float = 60.0) -> tuple[float, ...]:
     """|(xi~, theta~)| of agent 2 of run D with its plant, signs held at +1.
 
     With ``printed_erratum`` the observer is fed g(u^ + Gamma theta) = g(u + 2 Gamma theta),
@@ -128,7 +131,7 @@ def _observer_error_history(printed_erratum: bool, seconds: float = 60.0) -> lis
         ps = plant.step(ps, cmd.u, cmd.v_r)
         xi_hat, theta = state.rejection["xi_hat"], state.rejection["theta"]
         errors.append(float(np.linalg.norm(np.concatenate([ps.xi - xi_hat, theta - ps.w]))))
-    return errors
+    return tuple(errors)
 
 
 def test_observer_error_decays_at_the_rate_of_its_slowest_mode():
@@ -180,10 +183,11 @@ def test_all_cubic_plants_at_once_agree_with_one_at_a_time():
 
 def test_rk4_substeps_from_the_accuracy_bound_match_a_fine_integration():
     """rk4_substeps: as few substeps as rate * h <= RK4_STEP allows (one at dt = 1 ms and
-    a = 30), and the result agrees with 200 substeps per step to 1e-9 over 1 s."""
+    a = 30), and the result agrees with 40 substeps per step (an RK4 error 40^4 = 2.6e6
+    times smaller than one substep's) to 1e-9 over 1 s."""
     model = PlantModel("cubic", a=30.0, b=10.0, c=5.0)
     coarse = AgentPlant(model, p=2, dt=1e-3)
-    fine = AgentPlant(model, p=2, dt=1e-3, substeps=200)
+    fine = AgentPlant(model, p=2, dt=1e-3, substeps=40)
     assert rk4_substeps(coarse.rate_bound(np.array([0.5, -0.2])), 1e-3) == 1
     assert rk4_substeps(coarse.rate_bound(np.array([3.0, 0.0])), 1e-3) == 4  # 165 x 1e-3 / 0.05
     a = b = coarse.initial_state(np.zeros(2), np.array([2.0, -1.0]))

@@ -78,13 +78,14 @@ def test_sign_of_z1_keeps_switching_in_the_band():
 
 def test_formation_band_is_first_order_in_dt():
     base = load_scenario(PAPER / "a_leader_only.yaml")
+    assert base.dt == 1e-3  # the paper's run: its metrics are those of the other tests
     steps = [4e-3, 2e-3, 1e-3]
     bands = [
         compute_metrics(run_reference(dataclasses.replace(base, dt=dt)))["formation_error"][
             "tail_max"
         ]
-        for dt in steps
-    ]
+        for dt in steps[:-1]
+    ] + [metrics_of("a_leader_only")["formation_error"]["tail_max"]]
     slope = np.polyfit(np.log(steps), np.log(bands), 1)[0]
     assert 0.7 <= slope <= 1.3, (bands, slope)
 

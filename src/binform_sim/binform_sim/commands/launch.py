@@ -296,6 +296,14 @@ def realtime_text(stats: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def analyzed(out: Path, tolerance: float, summary: dict[str, Any]) -> dict[str, Any]:
+    """The metrics of the finished run in ``out`` (metrics.json, figures, report.md written);
+    the analysis, and with it matplotlib, is imported only for a run that is analysed."""
+    from binform_sim.analysis.report import analyze_run  # noqa: PLC0415
+
+    return analyze_run(out, tolerance, run_info=summary)
+
+
 def unanalyzed(out: Path) -> int:
     """The end of a run asked not to be analysed (``--no-analysis``): where its bag is."""
     print(f"bag: {out / 'bag'}\nnot analysed (--no-analysis): run `binform analyze {out}`")
@@ -317,10 +325,8 @@ def finish_realtime(description: LaunchDescription, summary: dict[str, Any], out
         return EXIT_OK
     if not description.options.analyze:
         return unanalyzed(out)
-    from binform_sim.analysis.report import analyze_run  # matplotlib: only when it is used
-
     started = time.monotonic()
-    metrics = analyze_run(out, description.tolerance, run_info=summary)
+    metrics = analyzed(out, description.tolerance, summary)
     summary["analysis_s"] = time.monotonic() - started
     if not save_summary(out, summary):
         return EXIT_FAILED
@@ -454,11 +460,9 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
         return EXIT_FAILED
     if not options.analyze:
         return unanalyzed(out)
-    from binform_sim.analysis.report import analyze_run  # matplotlib: only when it is used
-
     started = time.monotonic()
     try:
-        metrics = analyze_run(out, description.tolerance, run_info=summary)
+        metrics = analyzed(out, description.tolerance, summary)
     except OSError as exc:
         print(
             f"error: cannot write the analysis ({exc.filename}: {exc.strerror}); the bag is "
