@@ -10,6 +10,7 @@ delivered nothing, and the sensor's per-edge counts match the bag's.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -67,8 +68,11 @@ def test_a_run_with_every_model_equals_the_reference_bit_for_bit(tmp_path: Path,
         allowed = {-1.0, 0.0, 1.0} if edge == 3 else {-1.0, 1.0}
         assert {c for v, m in zip(values, marker) if not m for c in (v.x, v.y)} <= allowed
 
-    # the coarse sensor's log: samples sent and delivered per edge, the bag's count delivered
-    log = (out / "logs" / "coarse_sensor.log").read_text()
+    # the coarse sensor's log (its container's): samples sent and delivered per edge, the
+    # bag's count delivered
+    placement = json.loads((out / "run.json").read_text())["placement"]
+    process = next(name for name, hosted in placement.items() if "coarse_sensor" in hosted)
+    log = (out / "logs" / f"{process}.log").read_text()  # the container that hosts it
     counts = dict(
         (int(k), (int(s), int(d))) for k, s, d in re.findall(r"edge_(\d+) (\d+)/(\d+)", log)
     )

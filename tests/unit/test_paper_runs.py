@@ -35,6 +35,11 @@ CONVERGENT = {  # what each run's result proves converges (besides z~)
 }
 SHRINKING = {"d_sec5_observer": ["theta_error", "xi_error"]}  # Sec. 5: slow observer mode
 _cache: dict[str, dict] = {}
+# Each paper run's tests in an xdist group of their own (tests/conftest.py): the four 30 s
+# reference runs are made on whichever worker is free, each once.
+RUNS = [
+    pytest.param(name, marks=pytest.mark.xdist_group(f"paper_run_{name}")) for name in PAPER_RUNS
+]
 
 
 def metrics_of(name: str) -> dict:
@@ -43,7 +48,7 @@ def metrics_of(name: str) -> dict:
     return _cache[name]
 
 
-@pytest.mark.parametrize("name", PAPER_RUNS)
+@pytest.mark.parametrize("name", RUNS)
 def test_formation_is_reached(name):
     fe = metrics_of(name)["formation_error"]
     assert fe["initial"] > 1.0  # the agents start far from the formation
@@ -51,7 +56,7 @@ def test_formation_is_reached(name):
     assert fe["settling_time"] is not None and fe["settling_time"] < 27.0
 
 
-@pytest.mark.parametrize("name", PAPER_RUNS)
+@pytest.mark.parametrize("name", RUNS)
 def test_proven_convergent_signals_end_well_below_their_peak(name):
     m = metrics_of(name)
     for signal in CONVERGENT[name]:
@@ -63,19 +68,21 @@ def test_proven_convergent_signals_end_well_below_their_peak(name):
         assert REL_CONVERGED < ratio <= REL_SHRINKING, (signal, ratio)
 
 
+@pytest.mark.xdist_group("paper_run_c_case2_harmonic_tree")
 def test_case_ii_has_no_velocity_model_and_keeps_disturbance_state():
     m = metrics_of("c_case2_harmonic_tree")
     assert m["eta_error"] is None  # v* known to all: no follower internal model
     assert m["theta_error"] is not None  # theta~ is recorded, but Cor. 2 claims nothing of it
 
 
-def test_sign_of_z1_keeps_switching_in_the_band():
+@pytest.mark.parametrize("name", RUNS)
+def test_sign_of_z1_keeps_switching_in_the_band(name):
     """Figs. 3/8/11/13: sign(z~_1) switches between +1 and -1 at a high rate."""
-    for name in PAPER_RUNS:
-        rate = metrics_of(name)["sign_switches"]["tail_per_edge_per_second"][0]
-        assert rate > 10.0, (name, rate)
+    rate = metrics_of(name)["sign_switches"]["tail_per_edge_per_second"][0]
+    assert rate > 10.0, (name, rate)
 
 
+@pytest.mark.xdist_group("paper_run_a_leader_only")
 def test_formation_band_is_first_order_in_dt():
     base = load_scenario(PAPER / "a_leader_only.yaml")
     assert base.dt == 1e-3  # the paper's run: its metrics are those of the other tests

@@ -112,6 +112,7 @@ class Host:
         self.rescued = 0
         self.log = rclpy.logging.get_logger(name)
         self._until: Future | None = None
+        self._wake_at = 0.0
         self._done: Callable[[], bool] = lambda: False
         self._check_foreign = False
         self._foreign_checked = 0.0
@@ -121,11 +122,17 @@ class Host:
         self.executor.add_node(node.node)
 
     def notify(self) -> None:
-        """After a callback: end the current :meth:`spin_until` if its condition now holds
-        or a stop signal arrived (nodes of one container keep each other's executor busy,
-        so its loop would not return to look at ``stopping`` by itself)."""
+        """After a callback: end the current wait of :meth:`spin_until` if its condition now
+        holds, a stop signal arrived, or its POLL is up. Nodes of one container keep each
+        other's executor busy, and its timeout is not honoured while callbacks keep coming:
+        without this, the loop would never look at ``stopping``, timeouts, stalls or
+        foreign publishers."""
         until = self._until
-        if until is not None and not until.done() and (self.stopping or self._done()):
+        if (
+            until is not None
+            and not until.done()
+            and (self.stopping or self._done() or time.monotonic() >= self._wake_at)
+        ):
             until.set_result(True)
 
     # -- spinning -----------------------------------------------------------------------
@@ -177,7 +184,7 @@ class Host:
                 rescued_at = now
             # Callbacks run inside the executor's C++ loop until a callback finds done()
             # true (see notify()), instead of one Python iteration per message.
-            self._until = Future()
+            self._until, self._wake_at = Future(), time.monotonic() + self.POLL
             if not done():
                 self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
             self._until = None

@@ -407,7 +407,7 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
         print(f"note: {bag_note}", file=sys.stderr)
     if summary["failed"]:
         for name in summary["failed"]:
-            tail = "\n    ".join(launcher.tail(name)[-8:])
+            tail = "\n    ".join(launcher.tail(name))
             print(
                 f"error: {launcher.label(name)} failed ({exit_text(summary['exit_codes'][name])}); "
                 f"last lines of {out}/logs/{name}.log:\n    {tail}",

@@ -53,7 +53,8 @@ class NodeProcess:
     command: list[str]
     log: Path
     process: subprocess.Popen | None = None
-    lines: list[str] = field(default_factory=list)
+    lines: list[str] = field(default_factory=list)  # the last 30
+    errors: list[str] = field(default_factory=list)  # its "error: ..." lines, the first 5
 
     @property
     def label(self) -> str:
@@ -181,6 +182,8 @@ class Launcher:
                         with contextlib.suppress(OSError):
                             log.close()
                 node.lines = (node.lines + [line.rstrip()])[-30:]
+                if line.startswith("error: ") and len(node.errors) < 5:
+                    node.errors.append(line.rstrip())
                 if line.startswith("cpu_s "):
                     self.cpu_s[node.name] = float(line.split()[1])
                 elif line.startswith("maxrss_kb "):
@@ -362,7 +365,12 @@ class Launcher:
         self.interrupted = True
 
     def tail(self, name: str) -> list[str]:
-        return next((n.lines for n in self.nodes + self.extras if n.name == name), [])
+        """What a failed process said last: its error lines (a container's may be followed
+        by many lines of the nodes it hosts), then the last lines of its output."""
+        node = next((n for n in self.nodes + self.extras if n.name == name), None)
+        if node is None:
+            return []
+        return node.errors + [line for line in node.lines[-8:] if line not in node.errors]
 
     def label(self, name: str) -> str:
         return next((n.label for n in self.nodes if n.name == name), name)
