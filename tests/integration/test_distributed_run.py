@@ -86,6 +86,7 @@ def test_distributed_run_equals_reference_and_loses_nothing(paper_run_d: Recorde
     assert all(hosted == [process] for process, hosted in placement.items())  # per node
     metrics = json.loads((paper_run_d.out / "metrics.json").read_text())  # analysed
     assert metrics["run"]["steps_per_s"] > 0 and metrics["run"]["failed"] == []
+    assert json.loads((paper_run_d.out / "run.json").read_text())["analysis_s"] > 0
 
 
 ALL_NODES = sorted([f"agent_{i}" for i in range(1, 6)] + ["coarse_sensor", "plant_sim", "recorder"])
@@ -315,8 +316,9 @@ def test_a_large_team_is_grouped_by_default_and_equals_reference(tmp_path, ros_d
     )
     out = tmp_path / "run"
     result = binform(
-        "run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet"
-    )
+        "run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
+        "--no-analysis",
+    )  # fmt: skip
     assert "in 1 component container (auto: more than 10 agents" in result.stderr
     scenario = load_scenario(scenario_file)
     _, distributed = read_trajectory(out / "bag")
@@ -325,4 +327,5 @@ def test_a_large_team_is_grouped_by_default_and_equals_reference(tmp_path, ros_d
         assert np.array_equal(getattr(distributed, field), getattr(reference, field))
     summary = json.loads((out / "run.json").read_text())
     assert len(summary["placement"]) == 1 and summary["startup_s"] > 0
-    assert summary["analysis_s"] > 0 and processes_of(out) == []
+    assert "analysis_s" not in summary and not (out / "metrics.json").exists()  # --no-analysis
+    assert processes_of(out) == []

@@ -82,8 +82,21 @@ def test_a_node_started_by_hand_joins_and_the_run_is_the_same(tmp_path, ros_doma
     if how == "script":
         command = script("run_a_agent_3_by_hand.py", "--scenario", str(scenario), "--out", str(out))
     else:
-        command = [sys.executable, "-m", "binform_sim.cli", "run", str(scenario), "--out",
-                   str(out), "--domain-id", str(ros_domain), "--external", "agent_3"]  # fmt: skip
+        command = [
+            sys.executable,
+            "-m",
+            "binform_sim.cli",
+            "run",
+            str(scenario),
+            "--out",
+            str(out),
+            "--domain-id",
+            str(ros_domain),
+            "--external",
+            "agent_3",
+            "--placement",
+            "single",
+        ]  # fmt: skip  (the others in one container)
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     start = out / "params" / "start_agent_3.sh"
     deadline = time.monotonic() + 120
