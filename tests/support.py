@@ -219,17 +219,12 @@ def background_run(
     stderr: Any = subprocess.PIPE,
 ) -> subprocess.Popen:
     """``binform run`` of ``scenario`` into ``out`` on ``domain``, not waited for."""
-    command = [
-        sys.executable,
-        "-m",
-        "binform_sim.cli",
-        "run",
-        str(scenario),
-        "--out",
-        str(out),
-        "--domain-id",
-        str(domain),
-        "--quiet",
-        *options,
-    ]
-    return subprocess.Popen(command, stdout=stdout, stderr=stderr, text=True, env=dict(os.environ))
+    command = cli("run", str(scenario), "--out", str(out), "--domain-id", str(domain), "--quiet")
+    return subprocess.Popen(
+        [*command, *options], stdout=stdout, stderr=stderr, text=True, env=dict(os.environ)
+    )
+
+
+def cli(*args: str) -> list[str]:
+    """The command line of ``binform ARGS...`` with this test's Python."""
+    return [sys.executable, "-m", "binform_sim.cli", *args]

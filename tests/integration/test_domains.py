@@ -8,7 +8,6 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from support import (
     background_run,
     bag_counts,
     binform,
+    cli,
     processes_of,
     run_pids,
     shortened,
@@ -33,16 +33,7 @@ SINGLE = ("--placement", "single")  # one container: the checks are the host's, 
 
 def run_on_a_free_domain(scenario: Path, out: Path) -> subprocess.Popen:
     """``binform run`` without --domain-id: it picks and holds a free domain itself."""
-    command = [
-        sys.executable,
-        "-m",
-        "binform_sim.cli",
-        "run",
-        str(scenario),
-        "--out",
-        str(out),
-        *SINGLE,
-    ]
+    command = cli("run", str(scenario), "--out", str(out), *SINGLE)
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

@@ -17,7 +17,7 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
 from conftest import ROOT
-from support import ShmWatch, processes_of, shortened
+from support import ShmWatch, cli, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 LAUNCH = ROOT / "launch"
@@ -82,21 +82,10 @@ def test_a_node_started_by_hand_joins_and_the_run_is_the_same(tmp_path, ros_doma
     if how == "script":
         command = script("run_a_agent_3_by_hand.py", "--scenario", str(scenario), "--out", str(out))
     else:
-        command = [
-            sys.executable,
-            "-m",
-            "binform_sim.cli",
-            "run",
-            str(scenario),
-            "--out",
-            str(out),
-            "--domain-id",
-            str(ros_domain),
-            "--external",
-            "agent_3",
-            "--placement",
-            "single",
-        ]  # fmt: skip  (the others in one container)
+        command = cli(
+            "run", str(scenario), "--out", str(out), "--domain-id", str(ros_domain),
+            "--external", "agent_3", "--placement", "single",  # the others in one container
+        )  # fmt: skip
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     start = out / "params" / "start_agent_3.sh"
     deadline = time.monotonic() + 120
