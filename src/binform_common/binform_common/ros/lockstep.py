@@ -438,9 +438,7 @@ class LockstepNode:
         self._step_topics.append(topic)
         self._held.append(None)
         self._pending += 1
-        name = self.name
-
-        host = self.host
+        name, host = self.name, self.host
 
         def receive(data: bytes) -> None:
             if host.stopping:  # no step after a stop (a container's recorder still drains)
