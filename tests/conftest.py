@@ -54,8 +54,8 @@ def ros_domain(monkeypatch: pytest.MonkeyPatch) -> Iterator[int]:
 
 @dataclass(frozen=True)
 class RecordedRun:
-    """A finished ``binform run``: its scenario file, its --out, what it printed, and the
-    shared-memory segments its processes left behind (support.ShmWatch)."""
+    """A finished ``binform run``: its scenario file, its --out, its exit code and what it
+    printed, and the shared-memory segments its processes left behind (support.ShmWatch)."""
 
     scenario_file: Path
     out: Path

@@ -11,7 +11,7 @@ import shutil
 import signal
 import subprocess
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +21,7 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
+from conftest import RecordedRun
 from support import (
     ShmWatch,
     background_run,
@@ -59,19 +60,8 @@ def wait_for_steps(out: Path, steps: int, timeout: float = 60) -> None:
     raise AssertionError(f"fewer than {steps} steps within {timeout:g} s")
 
 
-@dataclass
-class KilledRecorder:
-    """A run whose recorder was killed mid-run (SIGKILL), as it ended."""
-
-    scenario_file: Path
-    out: Path
-    returncode: int
-    stderr: str
-    left_behind: list[str]
-
-
 @pytest.fixture(scope="module")
-def killed_recorder(tmp_path_factory: pytest.TempPathFactory) -> KilledRecorder:
+def killed_recorder(tmp_path_factory: pytest.TempPathFactory) -> RecordedRun:
     """Paper run A, the recorder in a process of its own (``single+r``), killed with SIGKILL
     once several 1 MiB chunks are written; the launcher recovers the bag and keeps the
     original as bag.damaged."""
@@ -85,13 +75,14 @@ def killed_recorder(tmp_path_factory: pytest.TempPathFactory) -> KilledRecorder:
         wait_until_stepping(out, run)
         wait_for_steps(out, 900)  # several 1 MiB chunks written
         os.kill(pid_of(out, "recorder"), signal.SIGKILL)
-        _, stderr = run.communicate(timeout=90)
-    return KilledRecorder(scenario_file, out, run.returncode, stderr, shm.left_behind())
+        stdout, stderr = run.communicate(timeout=90)
+    result = subprocess.CompletedProcess(run.args, run.returncode, stdout, stderr)
+    return RecordedRun(scenario_file, out, result, shm.left_behind())
 
 
-def test_a_killed_recorder_leaves_a_bag_that_is_recovered(killed_recorder: KilledRecorder):
-    out, stderr = killed_recorder.out, killed_recorder.stderr
-    assert killed_recorder.returncode == 1, stderr
+def test_a_killed_recorder_leaves_a_bag_that_is_recovered(killed_recorder: RecordedRun):
+    out, stderr = killed_recorder.out, killed_recorder.result.stderr
+    assert killed_recorder.result.returncode == 1, stderr
     assert "recorder failed (killed by SIGKILL)" in stderr
     assert "the recorder did not close the bag: recovered" in stderr
     summary = json.loads((out / "run.json").read_text())
@@ -109,7 +100,7 @@ def test_a_killed_recorder_leaves_a_bag_that_is_recovered(killed_recorder: Kille
 
 
 def test_bag_recover_by_hand_and_what_bag_info_says_first(
-    killed_recorder: KilledRecorder, tmp_path: Path
+    killed_recorder: RecordedRun, tmp_path: Path
 ):
     """A bag left unclosed (here: the killed recorder's original, as it is when the launcher
     dies with it and nobody recovers it): bag info and analyze name `binform bag recover`;
@@ -129,7 +120,7 @@ def test_bag_recover_by_hand_and_what_bag_info_says_first(
 
 def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
     """SIGKILL of `binform run` itself: its nodes get SIGTERM (PR_SET_PDEATHSIG) and exit.
-    (The recorder closes its bag on the way in most runs, not in all: about one in six
+    (The recorder closes its bag on the way in most runs, not in all: 4 of 20 launchers
     killed at the first progress line left an empty bag.mcap; README, What happens when.)"""
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"

@@ -20,7 +20,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -42,7 +41,7 @@ from binform_sim.run.reference import run_reference
 from binform_sim.run.shm import fastdds_segments, stale_segments
 from binform_sim.scenario import load_scenario
 from conftest import ROOT
-from support import background_run, binform, processes_of
+from support import PARTICIPANT_SEGMENT, background_run, binform, processes_of
 
 pytestmark = pytest.mark.integration
 RATES = {
@@ -55,7 +54,6 @@ RATES = {
 DURATION = 15.0
 RESTART_DURATION = 20.0  # time to recover after the restart
 REALTIME_A = ROOT / "config" / "realtime" / "a_leader_only.yaml"
-PARTICIPANT_SEGMENT = re.compile(r"(sem\.)?fastrtps_[0-9a-f]{16}(_el)?")  # not ports, not others'
 ATTEMPTS = 3  # restarts of the killed agent (see the test)
 SAFETY = 1.5  # a loaded machine: ages vary within a run
 

@@ -270,8 +270,7 @@ class Host:
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         if self.stopping:  # a second Ctrl-C: stop waiting for anything
             raise KeyboardInterrupt
-        self.stopping = True
-        self.notify()  # out of the executor's loop at the next callback
+        self.stopping = True  # notify() ends the executor's wait at the next callback
 
     # -- exit ---------------------------------------------------------------------------
     def close(self) -> None:
