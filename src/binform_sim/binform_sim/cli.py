@@ -197,6 +197,12 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         "(default: per-node up to 10 agents, else one container)",
     )
     p.add_argument(
+        "--no-in-process",
+        action="store_true",
+        help="nodes of one container exchange their messages over DDS, as between processes "
+        "(default: in-process delivery; for comparison)",
+    )
+    p.add_argument(
         "--compression",
         choices=COMPRESSIONS,
         default="zstd",

@@ -2,9 +2,10 @@
 
 As in ROS 2 composition, each hosted node keeps its own name, parameters file, topics and
 place on the graph; only the process (one rclpy context, one EventsExecutor, one DDS
-participant) is shared, so messages between hosted nodes skip the shared-memory transport.
-Node classes are named ``module:Class`` and loaded when the container starts, the way a
-component container loads components:
+participant) is shared. Messages between hosted nodes go through the container's in-process
+bus (binform_common.ros.transport), not DDS, unless ``--no-in-process`` is given; DDS
+carries them to subscribers in other processes. Node classes are named ``module:Class``
+and loaded when the container starts, the way a component container loads components:
 
     python -m binform_common.ros.container --name group_1 \\
         --node binform_agent.node:AgentNode agent_1 DIR/params/agent_1.yaml \\
@@ -50,13 +51,19 @@ def main(argv: Sequence[str] | None = None) -> None:
         metavar=("CLASS", "NAME", "PARAMS"),
         help="a node to host",
     )
+    parser.add_argument(
+        "--no-in-process",
+        dest="in_process",
+        action="store_false",
+        help="messages between the hosted nodes go through DDS (for comparison)",
+    )
     args = parser.parse_args(argv)
     kinds = [(load(spec), name, params) for spec, name, params in args.node]
 
     def build(host: Host) -> list[LockstepNode]:
         return [kind(host, node_args(name, params)) for kind, name, params in kinds]
 
-    sys.exit(run_host(args.name, build, argv=[]))
+    sys.exit(run_host(args.name, build, argv=[], in_process=args.in_process))
 
 
 if __name__ == "__main__":

@@ -23,7 +23,9 @@ A node writes only what it computes from them. Every node is driven by its callb
 
 Placement: a :class:`Host` is one process's rclpy context and EventsExecutor. It holds one
 node (a node started as its own executable) or several (a component container, as in ROS 2
-composition: each node keeps its own name, parameters file and topics).
+composition: each node keeps its own name, parameters file and topics). Every endpoint is
+made through :class:`binform_common.ros.transport.Endpoints`; in a container, messages
+between its nodes go through its in-process bus, not DDS.
 
 Everything here is reliable and volatile with KEEP_ALL history: in lockstep at most one
 sample per topic is in flight between loop nodes, and the recorder (outside the loop) must
@@ -39,6 +41,7 @@ import struct
 import sys
 import time
 from collections.abc import Callable, Sequence
+from contextlib import nullcontext
 from types import FrameType
 from typing import Any
 
@@ -48,17 +51,18 @@ from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from rclpy.subscription import Subscription
 from rclpy.task import Future
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from binform_common import topics
+from binform_common.fastdds import participant_ignoring_local_endpoints
+from binform_common.local_bus import LocalBus
 from binform_common.ros.realtime import REALTIME_QOS, RealtimeDriver
+from binform_common.ros.transport import Endpoints, Inlet, Outlet
 from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STARTED
 from binform_common.stamps import NS_PER_S, stamp_of, step_ns, step_of
 
@@ -95,15 +99,19 @@ class Host:
 
     rclpy's own signal handler shuts the context down at once, which would lose the
     messages in flight; instead SIGINT/SIGTERM set ``stopping`` and the spin loops end
-    within ``POLL`` seconds.
+    within ``POLL`` seconds. With ``in_process`` its nodes exchange messages through a
+    :class:`LocalBus` (binform_common.ros.transport), drained by :meth:`spin_until`; the
+    process's participant must then ignore its own endpoints (:func:`run_host` sees to it).
     """
 
     POLL = 0.05
 
-    def __init__(self, name: str, argv: list[str] | None = None) -> None:
+    def __init__(self, name: str, argv: list[str] | None = None, in_process: bool = False) -> None:
         self.name = name
         self.stopping = False
         self.context = Context()
+        self.bus = LocalBus() if in_process else None
+        self.endpoints = Endpoints(self.bus)
         rclpy.init(args=argv, context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         signal.signal(signal.SIGINT, self._on_signal)
         signal.signal(signal.SIGTERM, self._on_signal)
@@ -123,15 +131,20 @@ class Host:
 
     def notify(self) -> None:
         """After a callback: end the current wait of :meth:`spin_until` if its condition now
-        holds, a stop signal arrived, or its POLL is up. Nodes of one container keep each
-        other's executor busy, and its timeout is not honoured while callbacks keep coming:
-        without this, the loop would never look at ``stopping``, timeouts, stalls or
-        foreign publishers."""
+        holds, a stop signal arrived, its POLL is up, or the bus has deliveries due. Nodes of
+        one container keep each other's executor busy, and its timeout is not honoured while
+        callbacks keep coming: without this, the loop would never look at ``stopping``,
+        timeouts, stalls or foreign publishers."""
         until = self._until
         if (
             until is not None
             and not until.done()
-            and (self.stopping or self._done() or time.monotonic() >= self._wake_at)
+            and (
+                self.stopping
+                or self._done()
+                or time.monotonic() >= self._wake_at
+                or (self.bus is not None and self.bus.queue)
+            )
         ):
             until.set_result(True)
 
@@ -182,14 +195,31 @@ class Host:
                     stalled = True
                 self.take_pending()
                 rescued_at = now
-            # Callbacks run inside the executor's C++ loop until a callback finds done()
-            # true (see notify()), instead of one Python iteration per message.
-            self._until, self._wake_at = Future(), time.monotonic() + self.POLL
-            if not done():
-                self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
-            self._until = None
+            self._wait(done)
         if stalled and not self.stopping:
             self._log_resumed(time.monotonic() - last_change)
+
+    def _wait(self, done: Callable[[], bool]) -> None:
+        """One slice of at most POLL s: hand over the bus's deliveries, then what DDS has
+        (without waiting while the bus has more); or, with nothing on the bus, run the
+        executor's callbacks inside its C++ loop until a callback finds done() true (see
+        notify()), instead of one Python iteration per message."""
+        self._until, self._wake_at = Future(), time.monotonic() + self.POLL
+        bus = self.bus
+        if bus is not None and bus.queue:
+            bus.drain(done, self._wake_at)
+            self.executor.spin_until_future_complete(self._until, timeout_sec=0)
+        elif not done():
+            self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
+        self._until = None
+
+    def spin_once(self, timeout: float) -> None:
+        """Hand over what the bus holds (for ``timeout`` s at most), then one executor event
+        (waiting up to ``timeout`` s for one if the bus was empty)."""
+        if self.bus is not None and self.bus.queue:
+            self.bus.drain(lambda: False, time.monotonic() + timeout)
+            timeout = 0.0
+        self.executor.spin_once(timeout_sec=timeout)
 
     def _log_resumed(self, seconds: float) -> None:
         self.log.warning(f"{STALL_RESUMED}{seconds:.2f} s")
@@ -240,6 +270,7 @@ class Host:
         # every FOREIGN_CHECK_S while stepping (lockstep only: in realtime mode a restarted
         # node's predecessor may still be listed for a moment).
         self._check_foreign = all(n.mode == "lockstep" for n in nodes)
+        self.endpoints.refresh()
         for node in nodes:
             node.announce()
         self.log.info(f"matched after {time.monotonic() - started:.2f} s")
@@ -294,7 +325,7 @@ class Host:
         )
         deadline = time.monotonic() + budget
         slice_ = Duration(nanoseconds=int(0.1 * 1e9))
-        pending = [pub for node in self.nodes for pub, _ in node.expected]
+        pending = [pub.dds for node in self.nodes for pub, _ in node.expected]
         while pending and time.monotonic() < deadline:
             pending = [pub for pub in pending if not pub.wait_for_all_acked(slice_)]
             if self.stopping and budget > ACK_AFTER_STOP_S:  # a signal arrived meanwhile
@@ -341,9 +372,9 @@ class LockstepNode:
         )
         self.name = self.node.get_name()
         # Created now so that it is discovered with everything else; published once matched.
-        self._ready = self.node.create_publisher(String, topics.READY, LATCHED_QOS)
-        self.expected: list[tuple[Publisher, int]] = []
-        self._inputs: list[Subscription] = []
+        self._ready = self.control_publisher(String, topics.READY)
+        self.expected: list[tuple[Outlet, int]] = []
+        self._inputs: list[Inlet] = []
         self.log = self.node.get_logger()
         self.steps = int(self.parameter("steps"))
         self.timeout = float(self.parameter("timeout_s"))
@@ -379,11 +410,11 @@ class LockstepNode:
     # -- endpoints ----------------------------------------------------------------------
     def publisher(
         self, msg_type: type, topic: str, subscribers: int, qos: QoSProfile = STEP_QOS
-    ) -> Publisher:
+    ) -> Outlet:
         """A publisher that start-up waits on until it has ``subscribers`` subscriptions."""
         if self.mode == "realtime" and qos is STEP_QOS:
             qos = REALTIME_QOS
-        pub = self.node.create_publisher(msg_type, topic, qos)
+        pub = self.host.endpoints.publisher(self.node, msg_type, topic, qos)
         self.expected.append((pub, subscribers))
         return pub
 
@@ -393,15 +424,45 @@ class LockstepNode:
         topic: str,
         callback: Callable[[bytes], None],
         qos: QoSProfile = STEP_QOS,
-    ) -> Subscription:
-        """A raw (serialized bytes) subscription that start-up waits on for a publisher."""
+    ) -> Inlet:
+        """A raw (serialized bytes) subscription that start-up waits on for a publisher, and
+        that must have no publisher besides this run's one."""
         if self.mode == "realtime" and qos is STEP_QOS:
             qos = REALTIME_QOS
-        sub = self.node.create_subscription(
-            msg_type, topic, self.notifying(callback), qos, raw=True
+        sub = self.host.endpoints.subscription(
+            self.node, msg_type, topic, callback, qos, raw=True, on_dds=self.notifying
         )
         self._inputs.append(sub)
         return sub
+
+    def control_publisher(
+        self, msg_type: type, topic: str, qos: QoSProfile = LATCHED_QOS
+    ) -> Outlet:
+        """A publisher of the run's control topics (/binform/ready, /binform/recorded,
+        realtime diagnostics): nothing waits on it."""
+        return self.host.endpoints.publisher(self.node, msg_type, topic, qos)
+
+    def control_subscription(
+        self,
+        msg_type: type,
+        topic: str,
+        callback: Callable[[Any], None],
+        qos: QoSProfile = LATCHED_QOS,
+    ) -> Inlet:
+        """A subscription (message objects) to a control topic, which many nodes may publish."""
+        return self.host.endpoints.subscription(
+            self.node, msg_type, topic, callback, qos, raw=False, on_dds=self.notifying
+        )
+
+    def timer(self, period_s: float, callback: Callable[[], None]) -> None:
+        """``callback`` every ``period_s`` (wall clock), then the host's :meth:`Host.notify`."""
+        notify = self.host.notify
+
+        def on_timer() -> None:
+            callback()
+            notify()
+
+        self.node.create_timer(period_s, on_timer)
 
     def notifying(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
         """``callback``, then let the host end its current wait if its condition holds."""
@@ -531,12 +592,12 @@ class LockstepNode:
     def unmatched(self) -> list[str]:
         """The endpoints that start-up still waits on."""
         missing = [
-            f"{p.topic_name} has {p.get_subscription_count()} of {n} subscribers"
+            f"{p.topic_name} has {p.subscription_count()} of {n} subscribers"
             for p, n in self.expected
-            if p.get_subscription_count() < n
+            if p.subscription_count() < n
         ]
         return missing + [
-            f"{s.topic_name} has no publisher" for s in self._inputs if s.get_publisher_count() < 1
+            f"{s.topic_name} has no publisher" for s in self._inputs if s.publisher_count() < 1
         ]
 
     def publishers_note(self, topic: str) -> str:
@@ -564,7 +625,7 @@ class LockstepNode:
         return [
             self.publishers_note(s.topic_name).removeprefix("; ")
             for s in self._inputs
-            if s.get_publisher_count() > 1
+            if s.publisher_count() > 1
         ]
 
     def announce(self) -> None:
@@ -574,7 +635,7 @@ class LockstepNode:
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event."""
         rescued = 0
-        for sub in self._inputs:
+        for sub in (inlet.dds for inlet in self._inputs):
             while True:
                 with sub.handle:
                     taken = sub.handle.take_message(sub.msg_type, sub.raw)
@@ -630,15 +691,19 @@ class LockstepNode:
 NodeFactory = Callable[[Host], Sequence[LockstepNode]]
 
 
-def run_host(name: str, build: NodeFactory, argv: list[str] | None = None) -> int:
+def run_host(
+    name: str, build: NodeFactory, argv: list[str] | None = None, in_process: bool = False
+) -> int:
     """main() of every binform process: host the nodes ``build`` makes, run them, always
     close; exit codes for the launcher (0, 1 failed, 3 a peer timed out, 130 interrupted)."""
     host = None
     code = EXIT_OK
     try:
-        host = Host(name, argv)
-        for node in build(host):
-            host.add(node)
+        # The participant is made with the first node, and reads its profiles then.
+        with participant_ignoring_local_endpoints() if in_process else nullcontext():
+            host = Host(name, argv, in_process)
+            for node in build(host):
+                host.add(node)
         host.run()
         if host.stopping:
             host.log.info("stopped by signal")

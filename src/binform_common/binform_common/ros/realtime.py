@@ -55,6 +55,8 @@ class TimedNode(Protocol):
 
     def parameter(self, name: str, default: Any = None) -> Any: ...
 
+    def control_publisher(self, msg_type: type, topic: str, qos: QoSProfile) -> Any: ...
+
     def on_step(self, values: list[Any]) -> None: ...
 
     def stepped(self) -> None: ...
@@ -115,7 +117,7 @@ class RealtimeDriver:
         self._next_report_ns = 0
         codec = wire.Float64ArrayCodec(list(DIAGNOSTICS), [1] * len(DIAGNOSTICS))
         self._codec = codec
-        self._diagnostics = node.node.create_publisher(
+        self._diagnostics = node.control_publisher(
             Float64MultiArray, topics.realtime_diagnostics(node.name), REALTIME_QOS
         )
 

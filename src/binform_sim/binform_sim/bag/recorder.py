@@ -32,7 +32,6 @@ from std_msgs.msg import UInt64
 
 from binform_common import topics, wire
 from binform_common.ros.lockstep import (
-    LATCHED_QOS,
     STEP_QOS,
     Host,
     LockstepNode,
@@ -92,9 +91,9 @@ class RecorderNode(LockstepNode):
             self.counts[topic] = 0
             callback = self._writer_for(topic, connection, stamp_reader(msgtype))
             self.subscription(message_class(msgtype), topic, callback, STEP_QOS)
-        self._progress = self.node.create_publisher(UInt64, topics.RECORDED, LATCHED_QOS)
+        self._progress = self.control_publisher(UInt64, topics.RECORDED)
         self._reported = -1
-        self.node.create_timer(REPORT_PERIOD_S, self._report)
+        self.timer(REPORT_PERIOD_S, self._report)
 
     def _writer_for(
         self, topic: str, connection: Connection, stamp: Callable[[bytes], int]
@@ -178,14 +177,14 @@ class RecorderNode(LockstepNode):
         it going)."""
         last_total, last_change = self.total, time.monotonic()
         deadline = last_change + DRAIN_MAX_S
-        executor = self.host.executor
+        host = self.host
         realtime = self.mode == "realtime"
         while (
             (realtime or not self.finished())
             and time.monotonic() - last_change < DRAIN_IDLE_S
             and time.monotonic() < deadline
         ):
-            executor.spin_once(timeout_sec=self.host.POLL)
+            host.spin_once(host.POLL)
             if self.total != last_total:
                 last_total, last_change = self.total, time.monotonic()
         self.take_pending()  # whatever the executor has not dispatched yet

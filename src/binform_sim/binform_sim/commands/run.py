@@ -45,6 +45,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
         view_port=args.view,
         mode=args.mode,
         analyze=not args.no_analysis,
+        in_process=not args.no_in_process,
     )
 
 

@@ -23,7 +23,7 @@ from std_msgs.msg import String, UInt64
 
 from binform_common import topics, wire
 from binform_common.inputs import finite_problem
-from binform_common.ros.lockstep import LATCHED_QOS, Host, LockstepNode, run_node
+from binform_common.ros.lockstep import Host, LockstepNode, run_node
 from binform_sim.plant.config import from_parameters
 from binform_sim.plant.dynamics import step_all
 
@@ -70,18 +70,11 @@ class PlantSimNode(LockstepNode):
         # realtime: odometry and velocity errors every odom_every plant steps
         self.odom_every = int(self.parameter("odom_every", 1))
         self._announced: set[str] = set()
-        self.node.create_subscription(
-            String,
-            topics.READY,
-            self.notifying(lambda msg: self._announced.add(msg.data)),
-            LATCHED_QOS,
-        )
+        self.control_subscription(String, topics.READY, lambda msg: self._announced.add(msg.data))
         self._recorder_done = -1
         self._published = -1  # the last step published
         if self.recorded and self.realtime is None:  # realtime never waits for it
-            self.node.create_subscription(
-                UInt64, topics.RECORDED, self.notifying(self._on_recorded), LATCHED_QOS
-            )
+            self.control_subscription(UInt64, topics.RECORDED, self._on_recorded)
         self._started = self._last_report = 0.0
 
     def _on_recorded(self, msg: UInt64) -> None:

@@ -23,7 +23,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-PROFILES_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"  # the name Fast DDS 2.x (Jazzy) reads
+from binform_common.fastdds import PROFILES_ENV
+
+__all__ = ["PROFILES_ENV", "lockstep_profiles", "write_profiles"]
 HEARTBEAT_PERIOD_NS = 50_000_000
 ANNOUNCEMENT_PERIOD_NS = 500_000_000
 

@@ -147,4 +147,6 @@ class LaunchDescription:
         args = [
             arg for node in hosted for arg in ("--node", class_of(node), node, str(files[node]))
         ]
+        if not self.options.in_process:
+            args.append("--no-in-process")
         return [sys.executable, "-m", CONTAINER_MODULE, "--name", process, *args]

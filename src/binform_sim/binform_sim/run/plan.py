@@ -58,6 +58,7 @@ class RunOptions:
     view_port: int | None = None  # serve a live view (binform_sim.view) on this port
     mode: str = "lockstep"  # or "realtime": every node on its own timer (scenario.realtime)
     analyze: bool = True  # metrics, report and figures at the end (else: `binform analyze DIR`)
+    in_process: bool = True  # a container's nodes exchange messages in-process, not over DDS
 
 
 def step_topics(s: Scenario) -> list[tuple[str, str]]:

@@ -1,0 +1,60 @@
+"""In-process delivery between the nodes of one process: topics, receivers and a queue.
+
+ROS-free: the host (binform_common.ros.lockstep) posts what a hosted node publishes and
+drains the queue in its loop; binform_common.ros.transport makes the endpoints that use it.
+Messages are handed over in the order they were posted, each to every receiver of its topic
+(in the order the receivers were added); a delivery that publishes more queues it behind,
+so a chain of nodes never becomes a chain of nested calls.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter, defaultdict, deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+DRAIN_CHECK_EVERY = 64  # deliveries between two looks at the clock
+
+
+@dataclass(frozen=True)
+class Receiver:
+    """A hosted subscription: its callback and what turns a posted message into the form
+    it takes (None: as posted)."""
+
+    callback: Callable[[Any], None]
+    form: Callable[[Any], Any] | None = None
+
+
+class LocalBus:
+    """Topic -> its hosted receivers and publishers, and the queue of deliveries due."""
+
+    def __init__(self) -> None:
+        self.receivers: defaultdict[str, list[Receiver]] = defaultdict(list)
+        self.publishers: Counter[str] = Counter()
+        self.queue: deque[tuple[Callable[[Any], None], Any]] = deque()
+        self.delivered = 0
+
+    def post(self, topic: str, message: Any) -> None:
+        """Queue ``message`` for every receiver of ``topic``."""
+        self.queue.extend(
+            (r.callback, message if r.form is None else r.form(message))
+            for r in self.receivers[topic]
+        )
+
+    def drain(self, stop: Callable[[], bool], deadline: float) -> int:
+        """Hand over queued messages until the queue is empty, ``stop()`` holds after a
+        delivery, or the monotonic clock has passed ``deadline`` (looked at every
+        DRAIN_CHECK_EVERY deliveries, so that the host still sees signals, timeouts and
+        DDS). Returns how many were handed over."""
+        queue, take = self.queue, self.queue.popleft
+        count = 0
+        while queue:
+            callback, message = take()
+            callback(message)
+            count += 1
+            if stop() or (not count % DRAIN_CHECK_EVERY and time.monotonic() >= deadline):
+                break
+        self.delivered += count
+        return count

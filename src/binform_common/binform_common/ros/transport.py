@@ -1,0 +1,129 @@
+"""The one seam through which every binform node makes its publishers and subscriptions,
+with in-process delivery between the nodes of one process.
+
+rclcpp has intra-process communication; rclpy has none, so without this every message
+between two nodes of one component container goes through Fast DDS. With a local bus
+(binform_common.local_bus; a container's default), a message published by a hosted node
+goes to the other hosted nodes' subscriptions on its topic directly: the same bytes (or
+message object), queued and handed over by the host's loop, never by a recursive call
+chain. DDS carries it only while a subscriber outside the process is
+matched (``binform topic echo``, a recorder or agents in another process).
+
+Every node still creates its real DDS publishers and subscriptions, so the ROS graph
+(``binform node info``, ``binform topic info -v``, any rclpy participant) is exactly what it
+is without the bus. The host's participant ignores its own endpoints
+(``fastdds.ignore_local_endpoints``, binform_common.fastdds): DDS never delivers a
+message between two of its nodes, so no subscription receives one twice, and DDS's matched
+counts are those of other processes, to which the counts of the bus are added.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.subscription import Subscription
+
+from binform_common.local_bus import LocalBus, Receiver
+
+
+class Outlet:
+    """A node's publisher: to the hosted subscriptions on its topic through the bus, and
+    through DDS while a subscriber in another process is matched (always without a bus)."""
+
+    def __init__(self, dds: Publisher, bus: LocalBus | None) -> None:
+        self.dds = dds
+        self.topic_name: str = dds.topic_name
+        self._bus = bus
+        self._local = bus.receivers[self.topic_name] if bus is not None else []
+        self.remote = bus is None or dds.get_subscription_count() > 0
+
+    def on_matched(self, status: Any) -> None:
+        """DDS's matched event: whether anyone outside the process now subscribes."""
+        self.remote = status.current_count > 0
+
+    def refresh(self) -> None:
+        """Re-read DDS's matched count (after the start-up barrier)."""
+        if self._bus is not None:
+            self.remote = self.dds.get_subscription_count() > 0
+
+    def publish(self, message: Any) -> None:
+        if self._local:
+            self._bus.post(self.topic_name, message)  # type: ignore[union-attr]
+        if self.remote:
+            self.dds.publish(message)
+
+    def subscription_count(self) -> int:
+        """Matched subscriptions: the hosted ones and those DDS matched in other processes."""
+        return len(self._local) + self.dds.get_subscription_count()
+
+
+class Inlet:
+    """A node's subscription: DDS delivers what other processes publish, the bus what the
+    host's own nodes publish."""
+
+    def __init__(self, dds: Subscription, bus: LocalBus | None) -> None:
+        self.dds = dds
+        self.topic_name: str = dds.topic_name
+        self._bus = bus
+
+    def publisher_count(self) -> int:
+        """Matched publishers: the hosted ones and those DDS matched in other processes."""
+        local = self._bus.publishers[self.topic_name] if self._bus is not None else 0
+        return local + self.dds.get_publisher_count()
+
+
+class Endpoints:
+    """Every publisher and subscription of a host's nodes, made through the bus if any."""
+
+    def __init__(self, bus: LocalBus | None) -> None:
+        self.bus = bus
+        self.outlets: list[Outlet] = []
+
+    def publisher(self, node: Node, msg_type: type, topic: str, qos: QoSProfile) -> Outlet:
+        bus = self.bus
+        if bus is None:
+            return Outlet(node.create_publisher(msg_type, topic, qos), None)
+        events = PublisherEventCallbacks(matched=lambda status: outlet.on_matched(status))
+        outlet = Outlet(node.create_publisher(msg_type, topic, qos, event_callbacks=events), bus)
+        bus.publishers[outlet.topic_name] += 1
+        self.outlets.append(outlet)
+        return outlet
+
+    def subscription(
+        self,
+        node: Node,
+        msg_type: type,
+        topic: str,
+        callback: Callable[[Any], None],
+        qos: QoSProfile,
+        raw: bool,
+        on_dds: Callable[[Callable[[Any], None]], Callable[[Any], None]] = lambda c: c,
+    ) -> Inlet:
+        """``callback`` for every message; those DDS brings are handed to ``on_dds(callback)``
+        (the host's wake-up after an executor callback)."""
+        dds = node.create_subscription(msg_type, topic, on_dds(callback), qos, raw=raw)
+        if self.bus is not None:
+            self.bus.receivers[dds.topic_name].append(Receiver(callback, _form(raw, msg_type)))
+        return Inlet(dds, self.bus)
+
+    def refresh(self) -> None:
+        for outlet in self.outlets:
+            outlet.refresh()
+
+
+def _form(raw: bool, msg_type: type) -> Callable[[Any], Any]:
+    """What turns a posted message (serialized bytes or a message object) into the form a
+    subscription takes: bytes if ``raw``, else a ``msg_type`` object."""
+
+    def form(message: Any) -> Any:
+        if raw == isinstance(message, bytes):
+            return message
+        return serialize_message(message) if raw else deserialize_message(message, msg_type)
+
+    return form
