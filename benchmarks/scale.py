@@ -1,13 +1,15 @@
 """Benchmark: speed and scale of the distributed run, every placement, in one invocation.
 
-For N = 5 (the paper's run A), 10, 20 and 50 agents (generated: random graph, p = 3,
+For N = 5 (the paper's run A), 20, 50, 100 and 200 agents (generated: random graph, p = 3,
 leader-only, seed 1) it measures the reference run, `binform run` in each placement
-(per-node up to 20 agents, single, 2 containers), recorded and not, and the no-math floor
-of the same placement (benchmarks/transport_floor.py): steps/s, the ratio to the floor,
-CPU ms per step (every process, start-up included), peak RSS per process, start-up time,
-messages per second. Prints a table and, with --json, writes every figure.
+(per-node up to 20 agents; one container with in-process delivery, and the same over DDS
+with --no-in-process; 2 containers), recorded and not, and for the placements where every
+message crosses DDS the no-math floor of the same placement (benchmarks/transport_floor.py):
+steps/s, the ratio to the reference run of the same invocation and to the floor, CPU ms per
+step (every process, start-up included), peak RSS per process, start-up time, messages per
+second. Prints a table and, with --json, writes every figure.
 
-    .venv/bin/python benchmarks/scale.py [--agents 5 10 20 50] [--json scale.json]
+    .venv/bin/python benchmarks/scale.py [--agents 5 20 50 100 200] [--json scale.json]
 """
 
 from __future__ import annotations
@@ -25,7 +27,14 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from harness import binform_run, reference_rate  # noqa: E402
 
-DURATION = {5: 3.0, 10: 2.0, 20: 1.5, 50: 1.0}  # simulated seconds per case
+DURATION = {5: 3.0, 10: 2.0, 20: 1.5, 50: 1.0, 100: 0.5, 200: 0.3}  # simulated s per case
+# (label, options of binform run, whether every message crosses DDS: then a floor applies)
+PLACEMENTS = {
+    "per-node": (["--placement", "per-node"], True),
+    "single": (["--placement", "single"], False),
+    "single/dds": (["--placement", "single", "--no-in-process"], True),
+    "2": (["--placement", "2"], False),
+}
 
 
 def scenario_for(n: int, tmp: Path) -> Path:
@@ -61,9 +70,9 @@ def scenario_for(n: int, tmp: Path) -> Path:
     return path
 
 
-def run_case(path: Path, out: Path, placement: str, record: bool) -> dict:
+def run_case(path: Path, out: Path, options: list[str], record: bool) -> dict:
     try:
-        run = binform_run(path, out, "--placement", placement, *([] if record else ["--no-record"]))
+        run = binform_run(path, out, *options, *([] if record else ["--no-record"]))
     except RuntimeError as exc:
         return {"error": str(exc).splitlines()[-1]}
     steps = run["steps_done"]
@@ -86,7 +95,7 @@ def main() -> int:
     from binform_sim.scenario import load_scenario
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--agents", type=int, nargs="+", default=[5, 10, 20, 50])
+    parser.add_argument("--agents", type=int, nargs="+", default=[5, 20, 50, 100, 200])
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     rows = []
@@ -94,9 +103,9 @@ def main() -> int:
         tmp = Path(tmp_dir)
         env = ros_environment(domain, RunOptions(out=tmp), write_profiles(tmp / "profiles.xml"))
         print(
-            f"{'N':>3} {'placement':>9} {'recorded':>8} {'steps/s':>8} {'floor':>6} "
-            f"{'ratio':>5} {'CPU ms/step':>11} {'peak RSS MB':>11} {'start-up s':>10} "
-            f"{'msg/s':>7}   (reference steps/s)",
+            f"{'N':>3} {'placement':>10} {'recorded':>8} {'steps/s':>8} {'/ref':>5} "
+            f"{'floor':>6} {'/floor':>6} {'CPU ms/step':>11} {'peak RSS MB':>11} "
+            f"{'start-up s':>10} {'msg/s':>7}   (reference steps/s)",
             flush=True,
         )
         for n in args.agents:
@@ -104,11 +113,16 @@ def main() -> int:
             s = load_scenario(path)
             reference = reference_rate(path)
             per_step = len(step_topics(s))
-            placements = (["per-node"] if n <= 20 else []) + ["single", "2"]
+            placements = [p for p in PLACEMENTS if n <= 20 or p != "per-node"]
             for placement in placements:
+                options, over_dds = PLACEMENTS[placement]
                 for record in (True, False):
-                    run = run_case(path, tmp / "run", placement, record)
-                    floor, _ = floor_rate(path, s.steps + 1, record, env, False, placement)
+                    run = run_case(path, tmp / "run", options, record)
+                    floor = (
+                        floor_rate(path, s.steps + 1, record, env, False, options[1])[0]
+                        if over_dds
+                        else None
+                    )
                     row = {
                         "agents": n,
                         "placement": placement,
@@ -120,12 +134,13 @@ def main() -> int:
                     }
                     rows.append(row)
                     if "error" in run:
-                        print(f"{n:3d} {placement:>9} {record!s:>8} error: {run['error']}")
+                        print(f"{n:3d} {placement:>10} {record!s:>8} error: {run['error']}")
                         continue
                     rate = run["steps_per_s"]
+                    floors = f"{floor:6.0f} {rate / floor:6.2f}" if floor else f"{'-':>6} {'-':>6}"
                     print(
-                        f"{n:3d} {placement:>9} {record!s:>8} {rate:8.0f} {floor:6.0f} "
-                        f"{rate / floor:5.2f} {run['cpu_ms_per_step']:11.2f} "
+                        f"{n:3d} {placement:>10} {record!s:>8} {rate:8.0f} "
+                        f"{rate / reference:5.2f} {floors} {run['cpu_ms_per_step']:11.2f} "
                         f"{run['peak_rss_mb']:11.0f} {run['startup_s']:10.1f} "
                         f"{rate * per_step:7.0f}   ({reference:.0f})",
                         flush=True,

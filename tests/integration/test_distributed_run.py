@@ -22,8 +22,9 @@ import numpy as np
 import pytest
 import yaml
 
+from binform_common.ros.lockstep import IN_PROCESS_LINE
 from binform_sim.bag.reader import read_trajectory
-from binform_sim.run.plan import bag_topics
+from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario
 from conftest import RecordedRun, record_run
@@ -92,10 +93,56 @@ def test_distributed_run_equals_reference_and_loses_nothing(paper_run_d: Recorde
 ALL_NODES = sorted([f"agent_{i}" for i in range(1, 6)] + ["coarse_sensor", "plant_sim", "recorder"])
 
 
+def bag_messages(bag: Path) -> list[tuple[str, int, bytes]]:
+    """(topic, stamp, bytes) of every message of a closed bag, in a canonical order."""
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as reader:
+        return sorted((c.topic, t, bytes(raw)) for c, t, raw in reader.messages())
+
+
+def in_process_deliveries(run: RecordedRun) -> list[int]:
+    """What each container of the run said it handed over in-process, from its log."""
+    return [
+        int(line.split(IN_PROCESS_LINE)[1].split()[0])
+        for log in sorted((run.out / "logs").glob("container_*.log"))
+        for line in log.read_text().splitlines()
+        if IN_PROCESS_LINE in line
+    ]
+
+
+def test_in_process_delivery_changes_no_byte_and_reaches_outside_subscribers_once(tmp_path):
+    """Paper run A in one container: every message between its nodes in-process, the
+    recorder with all of them; the loop in-process with the recorder in its own process
+    (an outside subscriber: DDS brings it every message exactly once); and everything over
+    DDS (--no-in-process). The three bags hold the same bytes, equal to the reference run."""
+    runs = {
+        options: run_of("a_leader_only", tmp_path / options[1], *options)
+        for options in (
+            ("--placement", "single"),
+            ("--placement", "1+r"),
+            ("--placement", "single", "--no-in-process"),
+        )
+    }
+    bags = []
+    for run in runs.values():
+        check_run_equals_reference(run)
+        logs = " ".join(log.read_text() for log in (run.out / "logs").glob("*.log"))
+        assert "not recorded" not in logs  # no duplicate and no foreign message arrived
+        bags.append(bag_messages(run.out / "bag"))
+    assert bags[0] == bags[1] == bags[2]
+    scenario = load_scenario(runs[("--placement", "single")].scenario_file)
+    recorded = len(step_topics(scenario)) * (scenario.steps + 1)
+    all_in_one, recorder_apart, over_dds = (in_process_deliveries(r) for r in runs.values())
+    assert len(all_in_one) == len(recorder_apart) == 1 and over_dds == []  # one container
+    # in one process with the loop the recorder takes every step in-process, else none
+    assert all_in_one[0] - recorder_apart[0] >= recorded > 0
+    assert recorder_apart[0] > 0  # the loop itself
+
+
 @pytest.mark.parametrize(
     ("name", "placement", "processes", "cubic"),
     [
-        ("a_leader_only", "single", 1, False),
         ("b_case1_constant_disturbance", "single", 1, False),
         ("c_case2_harmonic_tree", "single", 1, False),
         ("d_sec5_observer", "2", 2, False),

@@ -1,13 +1,20 @@
-"""The Fast DDS profile `binform run` gives its nodes, the environment that loads it, and the
-stall lines the launcher reads back from the nodes' logs."""
+"""The Fast DDS profile `binform run` gives its nodes (and a container's participant that
+ignores its own endpoints), the environment that loads it, and the stall lines the launcher
+reads back from the nodes' logs."""
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 
+from binform_common.fastdds import (
+    IGNORE_LOCAL,
+    ignoring_local_endpoints,
+    participant_ignoring_local_endpoints,
+)
 from binform_sim.run.dds_profile import PROFILES_ENV, write_profiles
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.plan import RunOptions
@@ -98,3 +105,60 @@ def test_a_stall_names_the_node_that_stopped_answering() -> None:
     recorder = "stall: no progress for 1 s, waiting for the recorder (at step 10) to catch up"
     assert stall_causes({"plant_sim": awaited(recorder, publishers)}) == ["recorder"]
     assert stall_causes({"a": {"b"}, "b": {"a"}}) == ["a", "b"]  # all waiting: name them all
+
+
+def properties(root: ET.Element) -> dict[str, str]:
+    """name -> value of the default participant profile's properties."""
+    default = [p for p in root.findall("p:participant", NS) if p.get("is_default_profile")]
+    assert len(default) == 1
+    found = default[0].findall("p:rtps/p:propertiesPolicy/p:properties/p:property", NS)
+    return {
+        p.findtext("p:name", namespaces=NS): p.findtext("p:value", namespaces=NS) for p in found
+    }
+
+
+def test_an_in_process_participant_ignores_its_own_endpoints_and_keeps_the_rest(
+    tmp_path: Path,
+) -> None:
+    """The run's profile gains the property; its discovery and writer settings stay."""
+    run_profile = write_profiles(tmp_path / "profiles.xml").read_text()
+    root = ET.fromstring(ignoring_local_endpoints(run_profile))
+    assert properties(root) == {IGNORE_LOCAL: "true"}
+    announcement = root.find(
+        "p:participant/p:rtps/p:builtin/p:discovery_config/p:leaseAnnouncement", NS
+    )
+    assert announcement is not None and nanoseconds(announcement) == 500_000_000
+    writer = root.find("p:data_writer/p:times/p:heartbeatPeriod", NS)
+    assert writer is not None and nanoseconds(writer) == 50_000_000
+    # no profiles file at all, or one whose participant is not the default one
+    assert properties(ET.fromstring(ignoring_local_endpoints(None))) == {IGNORE_LOCAL: "true"}
+    named = (
+        f'<profiles xmlns="{NS["p"]}"><participant profile_name="mine"><rtps><propertiesPolicy>'
+        "<properties><property><name>x</name><value>1</value></property></properties>"
+        "</propertiesPolicy></rtps></participant></profiles>"
+    )
+    root = ET.fromstring(ignoring_local_endpoints(named))
+    assert properties(root) == {IGNORE_LOCAL: "true"}
+    assert len(root.findall("p:participant", NS)) == 2  # the user's stays as it was
+
+
+def test_the_in_process_profile_lives_only_while_the_participant_is_made(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    own = tmp_path / "mine.xml"
+    own.write_text(
+        f'<profiles xmlns="{NS["p"]}"><participant profile_name="a" '
+        'is_default_profile="true"><rtps><propertiesPolicy><properties><property>'
+        "<name>y</name><value>2</value></property></properties></propertiesPolicy>"
+        "</rtps></participant></profiles>"
+    )
+    monkeypatch.setenv(PROFILES_ENV, str(own))
+    with participant_ignoring_local_endpoints():
+        written = Path(os.environ[PROFILES_ENV])
+        assert written != own
+        assert properties(ET.parse(written).getroot()) == {"y": "2", IGNORE_LOCAL: "true"}
+    assert os.environ[PROFILES_ENV] == str(own) and not written.exists()
+    monkeypatch.delenv(PROFILES_ENV)
+    with participant_ignoring_local_endpoints():
+        written = Path(os.environ[PROFILES_ENV])
+    assert PROFILES_ENV not in os.environ and not written.exists()

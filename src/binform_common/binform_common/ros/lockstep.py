@@ -77,6 +77,13 @@ LATCHED_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+# Every node announces itself once, and all of them may do so before the plant sim reads any:
+# a keep-last reader history (one instance: String has no key) would drop the oldest.
+READY_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 EXIT_OK, EXIT_FAILED, EXIT_TIMEOUT = 0, 1, 3
 _CLOCK = struct.Struct("<iI")
@@ -84,6 +91,7 @@ RESCUE_AFTER_S = 1.0
 FOREIGN_CHECK_S = 0.5  # how often a stepping host looks for foreign publishers
 ACK_AFTER_STOP_S = 2.0
 TEARDOWN_S = 10.0
+IN_PROCESS_LINE = "delivered in-process (not over DDS): "
 
 
 class RunError(RuntimeError):
@@ -318,6 +326,8 @@ class Host:
         for node in self.nodes:
             if node.realtime is not None:
                 node.realtime.print_stats()
+        if self.bus is not None:
+            self.log.info(f"{IN_PROCESS_LINE}{self.bus.delivered} messages")
         budget = (
             ACK_AFTER_STOP_S
             if self.stopping or any(n.mode == "realtime" for n in self.nodes)
@@ -372,7 +382,7 @@ class LockstepNode:
         )
         self.name = self.node.get_name()
         # Created now so that it is discovered with everything else; published once matched.
-        self._ready = self.control_publisher(String, topics.READY)
+        self._ready = self.control_publisher(String, topics.READY, READY_QOS)
         self.expected: list[tuple[Outlet, int]] = []
         self._inputs: list[Inlet] = []
         self.log = self.node.get_logger()

@@ -64,6 +64,15 @@ def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
     return _header_stamp  # Clock and every stamped type start with a builtin Time
 
 
+def incomplete_text(counts: dict[str, int], steps: int, shown: int = 5) -> str:
+    """One short line for the topics that do not hold all ``steps`` steps: the ``shown``
+    fewest, with their counts (a run of 200 agents has about 1,000 topics)."""
+    fewest = sorted(counts.items(), key=lambda item: (item[1], item[0]))[:shown]
+    listed = ", ".join(f"{topic} {count}" for topic, count in fewest)
+    more = f" (the fewest: {listed}, ...)" if len(counts) > shown else f": {listed}"
+    return f"{len(counts)} topics hold fewer than {steps} steps{more}"
+
+
 class RecorderNode(LockstepNode):
     TIMED = False  # realtime: it takes what arrives, on no timer of its own
 
@@ -202,7 +211,7 @@ class RecorderNode(LockstepNode):
         short = self._short() if self.mode != "realtime" else {}
         print(
             f"recorded {sum(self.counts.values()) + 1} messages"
-            + (f"; incomplete topics {short}" if short else "")
+            + (f"; {incomplete_text(short, self.steps + 1)}" if short else "")
             + (f"; not recorded (not of this run): {self.foreign}" if self.foreign else ""),
             flush=True,
         )

@@ -23,7 +23,7 @@ from std_msgs.msg import String, UInt64
 
 from binform_common import topics, wire
 from binform_common.inputs import finite_problem
-from binform_common.ros.lockstep import Host, LockstepNode, run_node
+from binform_common.ros.lockstep import READY_QOS, Host, LockstepNode, run_node
 from binform_sim.plant.config import from_parameters
 from binform_sim.plant.dynamics import step_all
 
@@ -70,7 +70,9 @@ class PlantSimNode(LockstepNode):
         # realtime: odometry and velocity errors every odom_every plant steps
         self.odom_every = int(self.parameter("odom_every", 1))
         self._announced: set[str] = set()
-        self.control_subscription(String, topics.READY, lambda msg: self._announced.add(msg.data))
+        self.control_subscription(
+            String, topics.READY, lambda msg: self._announced.add(msg.data), READY_QOS
+        )
         self._recorder_done = -1
         self._published = -1  # the last step published
         if self.recorded and self.realtime is None:  # realtime never waits for it

@@ -1,0 +1,56 @@
+"""The in-process bus of a container (binform_common.local_bus): what is posted is handed
+over once to every receiver of its topic, in order, without nested calls, and a drain stops
+when its condition holds or its time is up."""
+
+from __future__ import annotations
+
+import time
+
+from binform_common.local_bus import DRAIN_CHECK_EVERY, LocalBus, Receiver
+
+
+def test_every_receiver_of_a_topic_gets_each_message_once_in_order() -> None:
+    bus, got = LocalBus(), []
+    bus.receivers["/a"] += [
+        Receiver(lambda m: got.append(("first", m))),
+        Receiver(lambda m: got.append(("second", m)), form=lambda m: m.upper()),
+    ]
+    bus.receivers["/b"].append(Receiver(lambda m: got.append(("b", m))))
+    bus.post("/a", "x")
+    bus.post("/b", "y")
+    bus.post("/c", "nobody listens")
+    bus.post("/a", "z")
+    assert bus.drain(lambda: False, time.monotonic() + 10) == 5
+    assert got == [("first", "x"), ("second", "X"), ("b", "y"), ("first", "z"), ("second", "Z")]
+    assert not bus.queue and bus.delivered == 5
+
+
+def test_a_chain_of_nodes_is_a_queue_not_nested_calls() -> None:
+    """Each delivery publishes the next message (as the loop's nodes do, step after step):
+    every one is handed over from the drain itself, at the same call depth."""
+    bus, depth, seen = LocalBus(), 0, []
+
+    def relay(n: int) -> None:
+        nonlocal depth
+        depth += 1
+        seen.append((n, depth))
+        if n < 1000:
+            bus.post("/t", n + 1)
+        depth -= 1
+
+    bus.receivers["/t"].append(Receiver(relay))
+    bus.post("/t", 0)
+    bus.drain(lambda: False, time.monotonic() + 10)
+    assert [n for n, _ in seen] == list(range(1001))
+    assert {d for _, d in seen} == {1}
+
+
+def test_a_drain_stops_when_done_or_when_its_time_is_up() -> None:
+    bus, got = LocalBus(), []
+    bus.receivers["/t"].append(Receiver(got.append))
+    for i in range(10 * DRAIN_CHECK_EVERY):
+        bus.post("/t", i)
+    assert bus.drain(lambda: len(got) == 3, time.monotonic() + 10) == 3  # done after the 3rd
+    assert bus.drain(lambda: False, time.monotonic() - 1) == DRAIN_CHECK_EVERY  # past due
+    assert got == list(range(3 + DRAIN_CHECK_EVERY))
+    assert len(bus.queue) == 10 * DRAIN_CHECK_EVERY - len(got)  # the rest still queued
