@@ -116,14 +116,16 @@ def test_in_process_delivery_changes_no_byte_and_reaches_outside_subscribers_onc
     recorder with all of them; the loop in-process with the recorder in its own process
     (an outside subscriber: DDS brings it every message exactly once); and everything over
     DDS (--no-in-process). The three bags hold the same bytes, equal to the reference run."""
-    runs = {
-        options: run_of("a_leader_only", tmp_path / options[1], *options)
-        for options in (
+    runs = {}
+    for k, options in enumerate(
+        [
             ("--placement", "single"),
             ("--placement", "1+r"),
             ("--placement", "single", "--no-in-process"),
-        )
-    }
+        ]
+    ):
+        (tmp_path / str(k)).mkdir()
+        runs[options] = run_of("a_leader_only", tmp_path / str(k), *options)
     bags = []
     for run in runs.values():
         check_run_equals_reference(run)
