@@ -1,6 +1,7 @@
 """The recorder node: every topic of a run, as received (raw CDR), into a rosbag2/MCAP bag.
 
-Subscriptions are ``raw=True`` and the bytes go to rosbags' writer untouched. Each message is
+Subscriptions are ``raw=True`` and the bytes go to rosbags' writer untouched (through
+:func:`binform_sim.bag.fast_write.message_writer`). Each message is
 logged at its own simulation stamp (the header stamp; the clock value for /clock; the last
 element, the stamp, of a controller state), so a bag is the same on every run and replays on
 sim time. The recorder writes the scenario itself into the bag, as one /binform/scenario
@@ -40,6 +41,7 @@ from binform_common.ros.lockstep import (
 )
 from binform_common.ros.message_types import message_class
 from binform_sim.bag.compression import DEFAULT, set_chunk_compression
+from binform_sim.bag.fast_write import message_writer
 
 DRAIN_IDLE_S = 0.5
 DRAIN_MAX_S = 5.0  # within the launcher's grace period (GRACE_S)
@@ -107,7 +109,7 @@ class RecorderNode(LockstepNode):
     def _writer_for(
         self, topic: str, connection: Connection, stamp: Callable[[bytes], int]
     ) -> Callable[[bytes], None]:
-        write, counts, dt_ns = self.writer.write, self.counts, self.dt_ns
+        write, counts, dt_ns = message_writer(self.writer, connection), self.counts, self.dt_ns
         half_step = dt_ns // 2
         is_clock = topic == topics.CLOCK
         lockstep = self.mode != "realtime"  # realtime: topics at their own rates
@@ -120,7 +122,7 @@ class RecorderNode(LockstepNode):
                 self._foreign(topic, ns)
                 return
             try:
-                write(connection, ns, data)
+                write(ns, data)
             except OSError as exc:  # a full disk, a removed or read-only directory
                 self.write_error = exc
                 raise RunError(
