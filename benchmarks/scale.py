@@ -1,13 +1,14 @@
 """Benchmark: speed and scale of the distributed run, every placement, in one invocation.
 
 For N = 5 (the paper's run A), 20, 50, 100 and 200 agents (generated: random graph, p = 3,
-leader-only, seed 1) it measures the reference run, `binform run` in each placement
-(per-node up to 20 agents; one container with in-process delivery, and the same over DDS
-with --no-in-process; 2 containers), recorded and not, and for the placements where every
-message crosses DDS the no-math floor of the same placement (benchmarks/transport_floor.py):
-steps/s, the ratio to the reference run of the same invocation and to the floor, CPU ms per
-step (every process, start-up included), peak RSS per process, start-up time, messages per
-second. Prints a table and, with --json, writes every figure.
+leader-only, seed 1) it measures the reference run and `binform run` in each placement
+(per-node up to 10 agents, as auto places them; one container with in-process delivery,
+and the same over DDS with --no-in-process; 2 containers up to 50), recorded and not, and,
+where every message crosses DDS, the no-math floor of the same placement
+(benchmarks/transport_floor.py): steps/s, the ratio to the reference run of the same
+invocation and to the floor, CPU ms per step (every process, start-up included), peak RSS
+per process, start-up time, messages per second. Prints a table and, with --json, writes
+every figure.
 
     .venv/bin/python benchmarks/scale.py [--agents 5 20 50 100 200] [--json scale.json]
 """
@@ -91,7 +92,7 @@ def main() -> int:
     from binform_sim.run.dds_profile import write_profiles
     from binform_sim.run.domains import claimed_domain
     from binform_sim.run.environment import ros_environment
-    from binform_sim.run.plan import RunOptions, step_topics
+    from binform_sim.run.plan import AUTO_PER_NODE_MAX, RunOptions, step_topics
     from binform_sim.scenario import load_scenario
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -113,7 +114,11 @@ def main() -> int:
             s = load_scenario(path)
             reference = reference_rate(path)
             per_step = len(step_topics(s))
-            placements = [p for p in PLACEMENTS if n <= 20 or p != "per-node"]
+            placements = [
+                p
+                for p in PLACEMENTS
+                if (p != "per-node" or n <= AUTO_PER_NODE_MAX) and (p != "2" or n <= 50)
+            ]
             for placement in placements:
                 options, over_dds = PLACEMENTS[placement]
                 for record in (True, False):

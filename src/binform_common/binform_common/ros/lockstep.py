@@ -91,6 +91,10 @@ RESCUE_AFTER_S = 1.0
 FOREIGN_CHECK_S = 0.5  # how often a stepping host looks for foreign publishers
 ACK_AFTER_STOP_S = 2.0
 TEARDOWN_S = 10.0
+# rmw_fastrtps publishes the participant's whole list of endpoints whenever one is created or
+# destroyed, so tearing down E endpoints costs O(E^2): measured 1.4 s for 800 and 6.8 s for
+# 1,600 (one container at N = 200 holds about 4,800). The watchdog allows for that, twice.
+TEARDOWN_S_PER_KILO_ENDPOINTS_SQUARED = 5.0
 IN_PROCESS_LINE = "delivered in-process (not over DDS): "
 
 
@@ -346,12 +350,17 @@ class Host:
             )
         # rclpy's teardown has been seen to spin forever in destroy_when_not_in_use (holding
         # the GIL); faulthandler's C watchdog ends the process then.
-        faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
+        endpoints = sum(len([*n.node.publishers, *n.node.subscriptions]) for n in self.nodes)
+        watchdog = TEARDOWN_S + TEARDOWN_S_PER_KILO_ENDPOINTS_SQUARED * (endpoints / 1000) ** 2
+        faulthandler.dump_traceback_later(watchdog, exit=True)
+        started = time.monotonic()
         self.executor.shutdown()
         for node in self.nodes:
             node.node.destroy_node()
         self.context.try_shutdown()
         faulthandler.cancel_dump_traceback_later()
+        if endpoints > 1000:
+            self.log.info(f"tore down {endpoints} endpoints in {time.monotonic() - started:.1f} s")
 
 
 class LockstepNode:
