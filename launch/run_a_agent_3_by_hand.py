@@ -27,9 +27,15 @@ def main() -> int:
     parser.add_argument("--out", default="runs/a_by_hand", help="the run directory")
     parser.add_argument("--scenario", default=str(PAPER_RUN_A), help="scenario file")
     parser.add_argument("--startup-timeout", type=float, default=300.0, help="seconds to wait")
+    parser.add_argument(
+        "--no-analysis", action="store_true", help="end with the bag (as binform run --no-analysis)"
+    )
     args = parser.parse_args()
     run = LaunchDescription.from_scenario(
-        args.scenario, out=args.out, startup_timeout_s=args.startup_timeout
+        args.scenario,
+        out=args.out,
+        startup_timeout_s=args.startup_timeout,
+        analyze=not args.no_analysis,
     )
     run.external("agent_3")
     return launch(run)

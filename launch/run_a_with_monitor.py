@@ -25,8 +25,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="runs/a_monitored", help="the run directory")
     parser.add_argument("--scenario", default=str(PAPER_RUN_A), help="scenario file")
+    parser.add_argument(
+        "--no-analysis", action="store_true", help="end with the bag (as binform run --no-analysis)"
+    )
     args = parser.parse_args()
-    run = LaunchDescription.from_scenario(args.scenario, out=args.out)
+    run = LaunchDescription.from_scenario(args.scenario, out=args.out, analyze=not args.no_analysis)
     s = run.scenario
     run.add_node(
         "formation_monitor",

@@ -32,6 +32,7 @@ from support import (
     ShmWatch,
     background_run,
     bag_counts,
+    bag_messages,
     binform,
     pid_of,
     processes_of,
@@ -91,14 +92,6 @@ def test_distributed_run_equals_reference_and_loses_nothing(paper_run_d: Recorde
 
 
 ALL_NODES = sorted([f"agent_{i}" for i in range(1, 6)] + ["coarse_sensor", "plant_sim", "recorder"])
-
-
-def bag_messages(bag: Path) -> list[tuple[str, int, bytes]]:
-    """(topic, stamp, bytes) of every message of a closed bag, in a canonical order."""
-    from rosbags.rosbag2 import Reader
-
-    with Reader(bag) as reader:
-        return sorted((c.topic, t, bytes(raw)) for c, t, raw in reader.messages())
 
 
 def in_process_deliveries(run: RecordedRun) -> list[int]:

@@ -38,7 +38,7 @@ def test_the_paper_run_a_script(tmp_path, ros_domain):
     scenario = shortened("a_leader_only", tmp_path, 0.5)
     out = tmp_path / "run"
     result = subprocess.run(
-        script("paper_run_a.py", "--scenario", str(scenario), "--out", str(out)),
+        script("paper_run_a.py", "--scenario", str(scenario), "--out", str(out), "--no-analysis"),
         capture_output=True,
         text=True,
         timeout=300,
@@ -54,7 +54,14 @@ def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_d
     out = tmp_path / "run"
     with ShmWatch(out) as shm:
         result = subprocess.run(
-            script("run_a_with_monitor.py", "--scenario", str(scenario), "--out", str(out)),
+            script(
+                "run_a_with_monitor.py",
+                "--scenario",
+                str(scenario),
+                "--out",
+                str(out),
+                "--no-analysis",
+            ),  # fmt: skip
             capture_output=True,
             text=True,
             timeout=600,
@@ -80,11 +87,15 @@ def test_a_node_started_by_hand_joins_and_the_run_is_the_same(tmp_path, ros_doma
     scenario = shortened("a_leader_only", tmp_path, 0.5)
     out = tmp_path / "run"
     if how == "script":
-        command = script("run_a_agent_3_by_hand.py", "--scenario", str(scenario), "--out", str(out))
+        command = script(
+            "run_a_agent_3_by_hand.py", "--scenario", str(scenario), "--out", str(out),
+            "--no-analysis",
+        )  # fmt: skip
     else:
         command = cli(
             "run", str(scenario), "--out", str(out), "--domain-id", str(ros_domain),
             "--external", "agent_3", "--placement", "single",  # the others in one container
+            "--no-analysis",
         )  # fmt: skip
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     start = out / "params" / "start_agent_3.sh"

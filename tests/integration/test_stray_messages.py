@@ -1,5 +1,5 @@
 """A message that no node of the run sent, on a run's topic: the run ends naming the topic
-and what was wrong with it, and integrates nothing of it."""
+and what was wrong with it, integrates nothing of it, and its bag holds none of it."""
 
 from __future__ import annotations
 
@@ -9,8 +9,16 @@ from pathlib import Path
 
 import pytest
 
+from binform_common import wire
 from binform_sim.run.shm import fastdds_segments, remove_stale_segments, stale_segments
-from support import SpinningNode, background_run, processes_of, shortened, wait_until_stepping
+from support import (
+    SpinningNode,
+    background_run,
+    bag_messages,
+    processes_of,
+    shortened,
+    wait_until_stepping,
+)
 
 pytestmark = pytest.mark.integration
 
@@ -75,3 +83,13 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     assert "Traceback" not in stderr
     assert processes_of(out) == []
     assert stale_segments(before) == []
+    # The recorder shares the container with the topic's publisher: it records by publisher
+    # (only what the bus brings), so no intruder's message is in the bag, whatever its stamp.
+    codec = (
+        wire.vector3_stamped("world") if topic == "/edge_1/sign" else wire.twist_stamped("world")
+    )
+    recorded = [codec.decode(raw)[2] for _, raw in bag_messages(out / "bag")[topic]]
+    assert recorded, "the run recorded nothing on the topic"
+    assert all(math.isfinite(v) for values in recorded for v in values)
+    if topic == "/edge_1/sign":
+        assert all(abs(v) == 1.0 for values in recorded for v in values[:2])

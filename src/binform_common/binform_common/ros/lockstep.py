@@ -449,7 +449,14 @@ class LockstepNode:
         if self.mode == "realtime" and qos is STEP_QOS:
             qos = REALTIME_QOS
         sub = self.host.endpoints.subscription(
-            self.node, msg_type, topic, callback, qos, raw=True, on_dds=self.notifying
+            self.node,
+            msg_type,
+            topic,
+            callback,
+            qos,
+            raw=True,
+            on_dds=self.notifying,
+            foreign=lambda data: self.foreign_message(topic, data),
         )
         self._inputs.append(sub)
         return sub
@@ -646,6 +653,16 @@ class LockstepNode:
             for s in self._inputs
             if s.publisher_count() > 1
         ]
+
+    def foreign_message(self, topic: str, data: bytes) -> None:
+        """A message DDS brought on ``topic`` while this run's publisher of it is hosted in
+        this process: another participant's, whatever it holds. RunError naming the topic
+        and its publishers; nothing is used (the recorder leaves it out instead)."""
+        raise RunError(
+            f"{self.name}: {topic}: a message of {len(data)} bytes from another participant "
+            f"(this run's publisher of it is in this process): another run or tool publishes "
+            f"on this run's topics{self.publishers_note(topic)}; nothing was used"
+        )
 
     def announce(self) -> None:
         """Start-up barrier: this node's endpoints are matched."""

@@ -104,13 +104,24 @@ class Endpoints:
         qos: QoSProfile,
         raw: bool,
         on_dds: Callable[[Callable[[Any], None]], Callable[[Any], None]] = lambda c: c,
+        foreign: Callable[[Any], None] | None = None,
     ) -> Inlet:
         """``callback`` for every message; those DDS brings are handed to ``on_dds(callback)``
-        (the host's wake-up after an executor callback)."""
-        dds = node.create_subscription(msg_type, topic, on_dds(callback), qos, raw=raw)
-        if self.bus is not None:
-            self.bus.receivers[dds.topic_name].append(Receiver(callback, _form(raw, msg_type)))
-        return Inlet(dds, self.bus)
+        (the host's wake-up after an executor callback). With ``foreign``, a topic with one
+        publisher per run: while that publisher is hosted here, DDS can only bring another
+        participant's messages (never a hosted node's), and they go to ``foreign`` instead."""
+        bus = self.bus
+        from_dds = callback
+        if bus is not None and foreign is not None:
+            name = node.resolve_topic_name(topic)
+
+            def from_dds(message: Any) -> None:
+                (foreign if bus.publishers[name] else callback)(message)
+
+        dds = node.create_subscription(msg_type, topic, on_dds(from_dds), qos, raw=raw)
+        if bus is not None:
+            bus.receivers[dds.topic_name].append(Receiver(callback, _form(raw, msg_type)))
+        return Inlet(dds, bus)
 
     def refresh(self) -> None:
         for outlet in self.outlets:

@@ -97,10 +97,12 @@ class RecorderNode(LockstepNode):
         self._expected_total = len(names) * (self.steps + 1)
         self._end_ns = self.steps * self.dt_ns
         self._clock_ns = -1  # realtime: the last /clock recorded
+        self._stamps: dict[str, Callable[[bytes], int]] = {}
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
             self.counts[topic] = 0
-            callback = self._writer_for(topic, connection, stamp_reader(msgtype))
+            self._stamps[topic] = stamp_reader(msgtype)
+            callback = self._writer_for(topic, connection, self._stamps[topic])
             self.subscription(message_class(msgtype), topic, callback, STEP_QOS)
         self._progress = self.control_publisher(UInt64, topics.RECORDED)
         self._reported = -1
@@ -135,6 +137,15 @@ class RecorderNode(LockstepNode):
                 self._clock_ns = ns
 
         return record
+
+    def foreign_message(self, topic: str, data: bytes) -> None:
+        """Another participant's message on a topic whose publisher is hosted with the
+        recorder (binform_common.ros.transport): never recorded, whatever its stamp."""
+        try:
+            ns = self._stamps[topic](data)
+        except (struct.error, OverflowError):
+            ns = -1
+        self._foreign(topic, ns)
 
     def _foreign(self, topic: str, ns: int) -> None:
         """A message that is not this run's next step on ``topic`` (a foreign publisher on
