@@ -74,8 +74,9 @@ def scenario_for(n: int, tmp: Path) -> Path:
 def run_case(path: Path, out: Path, options: list[str], record: bool) -> dict:
     try:
         run = binform_run(path, out, *options, *([] if record else ["--no-record"]))
-    except RuntimeError as exc:
-        return {"error": str(exc).splitlines()[-1]}
+    except RuntimeError as exc:  # the launcher's own "error:" line names what failed
+        lines = str(exc).splitlines()
+        return {"error": next((line for line in lines if line.startswith("error:")), lines[-1])}
     steps = run["steps_done"]
     return {
         "steps_per_s": run["steps_per_s"],

@@ -42,6 +42,8 @@ class Outlet:
         self._bus = bus
         self._local = bus.receivers[self.topic_name] if bus is not None else []
         self.remote = bus is None or dds.get_subscription_count() > 0
+        # Without a bus, publishing is rclpy's own call, with nothing in between.
+        self.publish: Callable[[Any], None] = dds.publish if bus is None else self._publish
 
     def on_matched(self, status: Any) -> None:
         """DDS's matched event: whether anyone outside the process now subscribes."""
@@ -52,7 +54,7 @@ class Outlet:
         if self._bus is not None:
             self.remote = self.dds.get_subscription_count() > 0
 
-    def publish(self, message: Any) -> None:
+    def _publish(self, message: Any) -> None:
         if self._local:
             self._bus.post(self.topic_name, message)  # type: ignore[union-attr]
         if self.remote:
