@@ -217,11 +217,19 @@ def background_run(
     *options: str,
     stdout: Any = subprocess.PIPE,
     stderr: Any = subprocess.PIPE,
+    nice: int = 0,
 ) -> subprocess.Popen:
-    """``binform run`` of ``scenario`` into ``out`` on ``domain``, not waited for."""
+    """``binform run`` of ``scenario`` into ``out`` on ``domain``, not waited for. ``nice``:
+    the run and its nodes at that niceness, for a run that only has to be alive while a test
+    probes it (a lockstep run takes all the CPU it gets; the other tests need it more)."""
     command = cli("run", str(scenario), "--out", str(out), "--domain-id", str(domain), "--quiet")
     return subprocess.Popen(
-        [*command, *options], stdout=stdout, stderr=stderr, text=True, env=dict(os.environ)
+        [*command, *options],
+        stdout=stdout,
+        stderr=stderr,
+        text=True,
+        env=dict(os.environ),
+        preexec_fn=(lambda: os.nice(nice)) if nice else None,
     )
 
 

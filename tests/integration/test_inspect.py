@@ -240,7 +240,14 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     out = tmp_path / "run"
     log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
     run = background_run(
-        scenario, out, ros_domain, "--placement", "single", stdout=log, stderr=subprocess.STDOUT
+        scenario,
+        out,
+        ros_domain,
+        "--placement",
+        "single",
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        nice=10,
     )  # one container: the graph is the same (each node keeps its name and endpoints)
     try:
         wait_until_stepping(out, run, STARTUP_S)
