@@ -25,7 +25,7 @@ from typing import Any
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.publisher import Publisher
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.subscription import Subscription
 
@@ -34,25 +34,28 @@ from binform_common.local_bus import LocalBus, Receiver
 
 class Outlet:
     """A node's publisher: to the hosted subscriptions on its topic through the bus, and
-    through DDS while a subscriber in another process is matched (always without a bus)."""
+    through DDS while a subscriber in another process is matched (always without a bus, and
+    always when ``latched``: a transient-local writer keeps what it sent for subscribers that
+    match later, such as the plant sim's reader of /binform/ready in another container)."""
 
-    def __init__(self, dds: Publisher, bus: LocalBus | None) -> None:
+    def __init__(self, dds: Publisher, bus: LocalBus | None, latched: bool = False) -> None:
         self.dds = dds
         self.topic_name: str = dds.topic_name
         self._bus = bus
         self._local = bus.receivers[self.topic_name] if bus is not None else []
-        self.remote = bus is None or dds.get_subscription_count() > 0
+        self._latched = latched
+        self.remote = bus is None or latched or dds.get_subscription_count() > 0
         # Without a bus, publishing is rclpy's own call, with nothing in between.
         self.publish: Callable[[Any], None] = dds.publish if bus is None else self._publish
 
     def on_matched(self, status: Any) -> None:
         """DDS's matched event: whether anyone outside the process now subscribes."""
-        self.remote = status.current_count > 0
+        self.remote = self._latched or status.current_count > 0
 
     def refresh(self) -> None:
         """Re-read DDS's matched count (after the start-up barrier)."""
         if self._bus is not None:
-            self.remote = self.dds.get_subscription_count() > 0
+            self.remote = self._latched or self.dds.get_subscription_count() > 0
 
     def _publish(self, message: Any) -> None:
         if self._local:
@@ -92,7 +95,8 @@ class Endpoints:
         if bus is None:
             return Outlet(node.create_publisher(msg_type, topic, qos), None)
         events = PublisherEventCallbacks(matched=lambda status: outlet.on_matched(status))
-        outlet = Outlet(node.create_publisher(msg_type, topic, qos, event_callbacks=events), bus)
+        dds = node.create_publisher(msg_type, topic, qos, event_callbacks=events)
+        outlet = Outlet(dds, bus, latched=qos.durability == DurabilityPolicy.TRANSIENT_LOCAL)
         bus.publishers[outlet.topic_name] += 1
         self.outlets.append(outlet)
         return outlet
