@@ -112,7 +112,7 @@ class Host:
     rclpy's own signal handler shuts the context down at once, which would lose the
     messages in flight; instead SIGINT/SIGTERM set ``stopping`` and the spin loops end
     within ``POLL`` seconds. With ``in_process`` its nodes exchange messages through a
-    :class:`LocalBus` (binform_common.ros.transport), drained by :meth:`spin_until`; the
+    :class:`LocalBus` (binform_common.local_bus), drained by :meth:`spin_until`; the
     process's participant must then ignore its own endpoints (:func:`run_host` sees to it).
     """
 
