@@ -120,8 +120,10 @@ def test_in_process_delivery_changes_no_byte_and_reaches_outside_subscribers_onc
         (tmp_path / str(k)).mkdir()
         runs[options] = run_of("a_leader_only", tmp_path / str(k), *options)
     bags = []
-    for run in runs.values():
-        check_run_equals_reference(run)
+    for options, run in runs.items():
+        placed = check_run_equals_reference(run)
+        hosted = sorted(n for nodes in placed.values() for n in nodes)
+        assert hosted == ALL_NODES and len(placed) == (2 if "1+r" in options else 1), placed
         logs = " ".join(log.read_text() for log in (run.out / "logs").glob("*.log"))
         assert "not recorded" not in logs  # no duplicate and no foreign message arrived
         bags.append(bag_messages(run.out / "bag"))
