@@ -59,6 +59,28 @@ def test_unreadable_files_are_refused(tmp_path: Path, data: bytes | str, words: 
     refused(write(tmp_path, data), *words)
 
 
+@pytest.mark.parametrize(
+    ("text", "where"),
+    [
+        ("time: {dt: 0.001, duration: 30, dt: 0.01}\n", ("line 1, column 33", "line 1, column 8")),
+        ("plant: {model: linear}\nname: x\nplant: {model: cubic}\n", ("line 3", "line 1")),
+        ("graph:\n  edges: [[2, 1]]\n  z:\n    - {a: 1, a: 2}\n", ("line 4", "line 4")),
+    ],
+)
+def test_a_key_given_twice_is_refused_naming_both_lines(
+    tmp_path: Path, text: str, where: tuple[str, str]
+) -> None:
+    """YAML keeps the last of two equal keys: a typo would silently change the run."""
+    message = refused(write(tmp_path, text), "a second time", "keep one of the two")
+    second, first = where
+    assert message.index(second) < message.index(f"first at {first}"), message
+
+
+def test_an_empty_reference_velocity_is_named_not_asserted(tmp_path: Path) -> None:
+    """Found by the loader fuzz (issue 21): reference_velocity: {} ended in an assert."""
+    refused(with_change(tmp_path, reference_velocity={}), "reference_velocity", "missing or empty")
+
+
 def test_an_alias_bomb_is_refused_at_once(tmp_path: Path) -> None:
     lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x]"]
     lines += [f"a{k}: &a{k} [*a{k - 1}] " for k in range(1, 12)]

@@ -259,11 +259,26 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     if not isinstance(require, bool):
         r.problem("validation.require_guarantee", "must be true or false.")
 
+    read = {
+        "reference_velocity": velocity,
+        "controller.variant": variant,
+        "formation.z_star": z_star,
+        "initial.x": x0,
+        "initial.xi": xi0,
+        "controller.xi_hat0": xi_hat0,
+        "time.dt": dt,
+        "time.duration": duration,
+    }
+    if not r.problems:  # a value that came out empty without a problem of its own
+        for field, value in read.items():
+            if value is None:
+                r.problem(
+                    field, "is missing or empty.", "give it as config/paper/a_leader_only.yaml does"
+                )
     if r.problems:
         raise ScenarioError(source, r.problems)
-    # No problem recorded: every value was read.
-    assert velocity is not None and variant is not None and z_star is not None
-    assert x0 is not None and xi0 is not None and xi_hat0 is not None
+    assert velocity is not None and variant is not None and z_star is not None  # for mypy
+    assert x0 is not None and xi0 is not None and xi_hat0 is not None  # (checked above)
     assert dt is not None and duration is not None
     scenario = Scenario(
         name=name,

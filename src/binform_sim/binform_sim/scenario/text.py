@@ -3,8 +3,9 @@
 Checked before anything is built, so that no file can cost more than a moment and a few MB:
 its size, that it is UTF-8 text, YAML without aliases (an alias bomb expands exponentially;
 scenario files repeat values with matrix constructors instead), nesting depth and node count
-(measured on the parser's events, which never recurse). Each failure is a
-:class:`~binform_sim.scenario.model.Problem` naming the limit and the fix.
+(measured on the parser's events, which never recurse), and no key given twice in one
+mapping (YAML keeps the last one: a second ``dt`` would silently change the run). Each
+failure is a :class:`~binform_sim.scenario.model.Problem` naming the limit and the fix.
 """
 
 from __future__ import annotations
@@ -66,8 +67,32 @@ def _where(mark: Any) -> str:
     return f"line {mark.line + 1}, column {mark.column + 1}" if mark else "file"
 
 
+def _repeated_key(root: yaml.Node) -> Problem | None:
+    """The first key that a mapping of the document gives twice, naming both lines."""
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, yaml.MappingNode):
+            first: dict[str, Any] = {}
+            for key, value in node.value:
+                if isinstance(key, yaml.ScalarNode):
+                    if key.value in first:
+                        return Problem(
+                            _where(key.start_mark),
+                            f"gives the key {key.value!r} a second time (first at "
+                            f"{_where(first[key.value])}); YAML would keep only the last.",
+                            "keep one of the two",
+                        )
+                    first[key.value] = key.start_mark
+                stack.append(value)
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend(node.value)
+    return None
+
+
 def parse_yaml(text: str) -> tuple[Any, list[Problem]]:
-    """The YAML document, or the problems (syntax, aliases, depth, size) that refuse it."""
+    """The YAML document, or the problems (syntax, aliases, depth, size, a repeated key) that
+    refuse it."""
     depth = nodes = 0
     try:
         for event in yaml.parse(text, Loader=Loader):
@@ -101,7 +126,15 @@ def parse_yaml(text: str) -> tuple[Any, list[Problem]]:
                             "use matrix constructors and formation.positions",
                         )
                     ]
-        return yaml.load(text, Loader=Loader), []
+        loader = Loader(text)
+        try:
+            root = loader.get_single_node()
+            repeated = _repeated_key(root) if root is not None else None
+            if repeated is not None:
+                return None, [repeated]
+            return (loader.construct_document(root) if root is not None else None), []
+        finally:
+            loader.dispose()
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         reason = getattr(exc, "problem", None) or str(exc)
