@@ -150,6 +150,10 @@ def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain
     summary = json.loads((out / "run.json").read_text())
     steps = assert_prefix_of_reference(out / "bag", scenario_file)
     assert summary["steps_done"] == steps and summary["steps_done_from"] == "bag"
+    # the recorder's last line: how many topics are short, the fewest named, in one line
+    last = (out / "logs" / "recorder.log").read_text()
+    short = next(line for line in last.splitlines() if line.startswith("recorded "))
+    assert "topics hold fewer than 30001 steps (the fewest: " in short and len(short) < 400
     assert processes_of(out) == []
     assert shm.left_behind() == []
 
