@@ -3,6 +3,7 @@ no traceback, no memory blow-up."""
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -89,6 +90,10 @@ def test_an_alias_bomb_is_refused_at_once(tmp_path: Path) -> None:
 
 def test_a_directory_and_a_huge_file(tmp_path: Path) -> None:
     refused(tmp_path, "is a directory")
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)  # reading it would block forever
+    for special in (fifo, Path("/dev/zero")):
+        assert "does not exist" not in refused(special, "is not a regular file")
     big = tmp_path / "big.yaml"
     big.write_bytes(b"# " + b"x" * (5 * 2**20) + b"\n")
     refused(big, "more than the limit", "binform scenario generate")

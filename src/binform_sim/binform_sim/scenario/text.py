@@ -28,6 +28,14 @@ def read_text(path: Path) -> tuple[str | None, list[Problem]]:
     """The file's text, or the problems that keep it from being read as a scenario."""
     if path.is_dir():
         return None, [Problem("file", "is a directory.", "pass the path of a scenario YAML file")]
+    if path.exists() and not path.is_file():
+        return None, [
+            Problem(
+                "file",
+                "is not a regular file (a device, FIFO or socket).",
+                "pass the path of a scenario YAML file",
+            )
+        ]
     if not path.is_file():
         return None, [Problem("file", "does not exist.", "pass the path of a scenario YAML file")]
     size = path.stat().st_size
