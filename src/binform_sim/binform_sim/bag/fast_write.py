@@ -19,7 +19,7 @@ from collections.abc import Callable
 from typing import Any
 
 from rosbags.interfaces import Connection
-from rosbags.rosbag2 import Writer
+from rosbags.rosbag2 import CompressionMode, Writer
 
 _MESSAGE = struct.Struct("<BQHIQQ")  # opcode 0x05, record length, channel, sequence, 2 times
 _MESSAGE_FIELDS = _MESSAGE.size - 9  # the record's fields before the data
@@ -31,7 +31,7 @@ def message_writer(writer: Writer, connection: Connection) -> Callable[[int, byt
     storage, no per-message compression) added."""
     if connection not in writer.connections:
         raise ValueError(f"{connection.topic}: not a connection of this writer")
-    if writer.compression_mode.name == "MESSAGE":
+    if writer.compression_mode == CompressionMode.MESSAGE:
         raise ValueError("per-message compression is written by Writer.write only")
     storage: Any = writer.storage  # rosbags' McapWriter; its attributes are not typed
     cid = connection.id
