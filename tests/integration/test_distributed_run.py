@@ -182,12 +182,15 @@ def keep(topic):
 node.create_subscription(Vector3Stamped, "/edge_1/sign", keep("/edge_1/sign"), qos)
 node.create_subscription(Odometry, "/agent_1/odom", keep("/agent_1/odom"), qos)
 node.create_subscription(TwistStamped, "/agent_2/cmd_vel", keep("/agent_2/cmd_vel"), qos)
+EXPECTED_NODES = {f"agent_{i}" for i in range(1, 6)} | {"coarse_sensor", "recorder"}
 deadline = time.monotonic() + float(sys.argv[1])
 graph, stable_since = {}, time.monotonic()
 while time.monotonic() < deadline:
     rclpy.spin_once(node, timeout_sec=0.1)
-    names = node.get_node_names()
-    if all(f"agent_{i}" in names for i in range(1, 6)) and len(got) == 3:
+    names = set(node.get_node_names())
+    # every node of the run discovered (a participant's announcement can come seconds late
+    # on a loaded machine), and messages seen on each probed topic
+    if names >= EXPECTED_NODES and len(got) == 3:
         before = dict(graph)
         for i in range(1, 6):
             subs = node.get_subscriber_names_and_types_by_node(f"agent_{i}", "/")
