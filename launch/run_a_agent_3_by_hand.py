@@ -13,30 +13,19 @@ started agent_3. Same as ``binform run ... --external agent_3``.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
-from binform_sim.launch import LaunchDescription, launch
+from binform_sim.launch import launch, script_description, script_parser
 
 PAPER_RUN_A = Path(__file__).resolve().parent.parent / "config" / "paper" / "a_leader_only.yaml"
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="runs/a_by_hand", help="the run directory")
-    parser.add_argument("--scenario", default=str(PAPER_RUN_A), help="scenario file")
+    parser = script_parser(__doc__, out="runs/a_by_hand", scenario=PAPER_RUN_A)
     parser.add_argument("--startup-timeout", type=float, default=300.0, help="seconds to wait")
-    parser.add_argument(
-        "--no-analysis", action="store_true", help="end with the bag (as binform run --no-analysis)"
-    )
     args = parser.parse_args()
-    run = LaunchDescription.from_scenario(
-        args.scenario,
-        out=args.out,
-        startup_timeout_s=args.startup_timeout,
-        analyze=not args.no_analysis,
-    )
+    run = script_description(args, startup_timeout_s=args.startup_timeout)
     run.external("agent_3")
     return launch(run)
 

@@ -11,25 +11,18 @@ ROS_DOMAIN_ID, discovery settings) before the loop, and stops it after.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
-from binform_sim.launch import LaunchDescription, launch
+from binform_sim.launch import launch, script_description, script_parser
 
 HERE = Path(__file__).resolve().parent
 PAPER_RUN_A = HERE.parent / "config" / "paper" / "a_leader_only.yaml"
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="runs/a_monitored", help="the run directory")
-    parser.add_argument("--scenario", default=str(PAPER_RUN_A), help="scenario file")
-    parser.add_argument(
-        "--no-analysis", action="store_true", help="end with the bag (as binform run --no-analysis)"
-    )
-    args = parser.parse_args()
-    run = LaunchDescription.from_scenario(args.scenario, out=args.out, analyze=not args.no_analysis)
+    args = script_parser(__doc__, out="runs/a_monitored", scenario=PAPER_RUN_A).parse_args()
+    run = script_description(args)
     s = run.scenario
     run.add_node(
         "formation_monitor",

@@ -284,7 +284,9 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
     with ShmWatch(out) as shm:
-        run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+        run = background_run(
+            scenario_file, out, ros_domain, "--timeout", "3", "--placement", "single+agent_3"
+        )
         wait_until_stepping(out, run)
         time.sleep(0.3)  # the agent's segments seen mapped
         os.kill(pid_of(out, "agent_3"), signal.SIGKILL)

@@ -124,7 +124,9 @@ def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
     killed at the first progress line left an empty bag.mcap; README, What happens when.)"""
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
-    run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+    run = background_run(
+        scenario_file, out, ros_domain, "--timeout", "3", "--placement", "single+r"
+    )
     wait_until_stepping(out, run)
     run.kill()
     run.communicate(timeout=30)
@@ -140,7 +142,10 @@ def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
     with ShmWatch(out) as shm:
-        run = background_run(scenario_file, out, ros_domain, "--timeout", "3")
+        # the killed node alone in its process, the others in one container
+        run = background_run(
+            scenario_file, out, ros_domain, "--timeout", "3", "--placement", f"single+{node}"
+        )
         wait_until_stepping(out, run)
         wait_for_steps(out, 300)
         os.kill(pid_of(out, node), signal.SIGKILL)
@@ -151,8 +156,8 @@ def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain
     steps = assert_prefix_of_reference(out / "bag", scenario_file)
     assert summary["steps_done"] == steps and summary["steps_done_from"] == "bag"
     # the recorder's last line: how many topics are short, the fewest named, in one line
-    last = (out / "logs" / "recorder.log").read_text()
-    short = next(line for line in last.splitlines() if line.startswith("recorded "))
+    logs = "".join(log.read_text() for log in (out / "logs").glob("*.log"))  # its container's
+    short = next(line for line in logs.splitlines() if line.startswith("recorded "))
     assert "topics hold fewer than 30001 steps (the fewest: " in short and len(short) < 400
     assert processes_of(out) == []
     assert shm.left_behind() == []
@@ -161,7 +166,9 @@ def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain
 def test_a_paused_agent_is_named_by_the_stall_note(tmp_path, ros_domain):
     scenario_file = shortened("a_leader_only", tmp_path, duration=1.5)  # goes on after it
     out = tmp_path / "run"
-    run = background_run(scenario_file, out, ros_domain, "--no-analysis")
+    run = background_run(
+        scenario_file, out, ros_domain, "--no-analysis", "--placement", "single+agent_3"
+    )
     wait_until_stepping(out, run)
     agent = pid_of(out, "agent_3")
     os.kill(agent, signal.SIGSTOP)

@@ -38,7 +38,16 @@ def test_the_paper_run_a_script(tmp_path, ros_domain):
     scenario = shortened("a_leader_only", tmp_path, 0.5)
     out = tmp_path / "run"
     result = subprocess.run(
-        script("paper_run_a.py", "--scenario", str(scenario), "--out", str(out), "--no-analysis"),
+        script(
+            "paper_run_a.py",
+            "--scenario",
+            str(scenario),
+            "--out",
+            str(out),
+            "--no-analysis",
+            "--placement",
+            "single",
+        ),  # fmt: skip
         capture_output=True,
         text=True,
         timeout=300,
@@ -61,6 +70,8 @@ def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_d
                 "--out",
                 str(out),
                 "--no-analysis",
+                "--placement",
+                "single",
             ),  # fmt: skip
             capture_output=True,
             text=True,

@@ -32,6 +32,34 @@ def test_k_containers_deal_the_agents_and_host_every_node_once(k: int) -> None:
     assert "plant_sim" in list(placed.values())[-1]  # started last
 
 
+def test_nodes_named_after_a_plus_run_alone_and_the_rest_is_grouped() -> None:
+    assert processes(NODES, "single+r", 7) == {
+        "recorder": ["recorder"],
+        "container_1": NODES[:7] + ["coarse_sensor", "plant_sim"],
+    }
+    placed = processes(NODES, "single+agent_3+plant_sim", 7)
+    assert placed["agent_3"] == ["agent_3"] and placed["plant_sim"] == ["plant_sim"]
+    assert list(placed)[-1] == "plant_sim"  # still started last
+    others = [n for n in NODES[:7] if n != "agent_3"]
+    assert placed["container_1"] == others + ["recorder", "coarse_sensor"]
+    two = processes(NODES, "2+coarse_sensor", 7)
+    assert sorted(n for group in two.values() for n in group) == sorted(NODES)
+    assert two["coarse_sensor"] == ["coarse_sensor"] and len(two) == 3
+    assert processes(NODES, "per-node+agent_1", 7) == processes(NODES, "per-node", 7)
+    no_recorder = [n for n in NODES if n != "recorder"]  # --no-record: +r asks for nothing
+    assert processes(no_recorder, "single+r", 7) == processes(no_recorder, "single", 7)
+
+
+@pytest.mark.parametrize(
+    ("placement", "named"),
+    [("single+agent_9", "no node agent_9"), ("single+r+recorder", "a node twice")],
+)
+def test_a_node_after_a_plus_must_be_one_of_the_run(placement: str, named: str) -> None:
+    with pytest.raises(ValueError, match=named) as error:
+        processes(NODES, placement, 7)
+    assert "agent_1" in str(error.value) and "plant_sim" in str(error.value)  # what there is
+
+
 def test_auto_groups_beyond_the_documented_team_size() -> None:
     assert containers("auto", AUTO_PER_NODE_MAX) is None
     assert containers("auto", AUTO_PER_NODE_MAX + 1) == 1

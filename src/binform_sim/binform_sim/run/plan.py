@@ -115,20 +115,32 @@ def class_of(node: str) -> str:
     return f"{module_of(node)}:{CLASSES.get(node, AGENT_CLASS)}"
 
 
+ALONE_SEPARATOR = "+"
+RECORDER_ALIAS = "r"  # "single+r": the recorder alone
+
+
+def split_placement(placement: str) -> tuple[str, list[str]]:
+    """``"single+r+agent_3"`` -> ``("single", ["recorder", "agent_3"])``: the base placement
+    and the nodes that each get a process of their own ("r" names the recorder)."""
+    base, *alone = placement.split(ALONE_SEPARATOR)
+    return base, [RECORDER if name == RECORDER_ALIAS else name for name in alone]
+
+
 def containers(placement: str, agents: int) -> int | None:
     """How many containers a placement asks for (None: every node its own process)."""
-    placement = placement.removesuffix("+r")
-    if placement == "auto":
+    base, _ = split_placement(placement)
+    if base == "auto":
         return None if agents <= AUTO_PER_NODE_MAX else AUTO_CONTAINERS
-    if placement == "per-node":
+    if base == "per-node":
         return None
-    if placement == "single":
+    if base == "single":
         return 1
-    if placement.isdigit() and int(placement) >= 1:
-        return int(placement)
+    if base.isdigit() and int(base) >= 1:
+        return int(base)
     raise ValueError(
-        f"--placement {placement!r}: use auto, per-node, single or a number >= 1 (+r: the "
-        "recorder alone)"
+        f"--placement {placement!r}: use auto, per-node, single or a number >= 1, and after "
+        "it +NODE for each node to run alone in its own process (+r: the recorder), e.g. "
+        "single+r or single+agent_3"
     )
 
 
@@ -137,20 +149,32 @@ def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[s
 
     With K containers the agents are dealt round-robin over them; the plant sim and the
     coarse sensor share the first, the recorder joins the last (with K = 1 everything is in
-    one process: messages between its nodes never cross a process boundary), or, with a
-    "+r" suffix (e.g. "1+r"), runs alone in a process of its own, out of the loop's way."""
+    one process: messages between its nodes never cross a process boundary). Each node named
+    after a "+" (e.g. "1+r", "single+agent_3+plant_sim") runs alone in a process of its own,
+    named after it: the recorder out of the loop's way, or one node to pause, kill, debug
+    (``--prefix``) or move to another host while the others share containers."""
     count = containers(placement, agents)
+    base, alone = split_placement(placement)
+    unknown = [name for name in alone if name not in nodes and name != RECORDER]
+    if unknown or len(set(alone)) < len(alone):
+        problem = f"no node {', '.join(unknown)} in this run" if unknown else "a node twice"
+        raise ValueError(
+            f"--placement {placement!r}: {problem}; name each node at most once after a "
+            f"'+', out of {', '.join(sorted(nodes))} (r: the recorder)"
+        )
     if count is None:
         return {node: [node] for node in sorted(nodes, key=lambda n: n == PLANT)}
-    if placement.endswith("+r") and RECORDER in nodes:
-        loop = processes([n for n in nodes if n != RECORDER], placement[:-2], agents)
-        return {RECORDER: [RECORDER], **loop}
-    groups: list[list[str]] = [[] for _ in range(max(1, min(count, agents)))]
+    apart = [name for name in alone if name in nodes]
+    if apart:
+        grouped = processes([n for n in nodes if n not in apart], base, agents)
+        named = {**{name: [name] for name in apart}, **grouped}
+        return dict(sorted(named.items(), key=lambda item: PLANT in item[1]))
     agent_names = [n for n in nodes if n not in (PLANT, SENSOR, RECORDER)]
+    groups: list[list[str]] = [[] for _ in range(max(1, min(count, len(agent_names))))]
     for i, name in enumerate(agent_names):
-        groups[i % count].append(name)
+        groups[i % len(groups)].append(name)
     groups[-1] += [n for n in nodes if n == RECORDER]
-    groups[0] += [SENSOR, PLANT]
+    groups[0] += [n for n in (SENSOR, PLANT) if n in nodes]
     named = {f"container_{k + 1}": group for k, group in enumerate(groups) if group}
     return dict(sorted(named.items(), key=lambda item: PLANT in item[1]))
 
