@@ -270,3 +270,43 @@ def test_bag_without_clock_gets_a_synthesized_one(tmp_path: Path, ros_domain: in
     assert listener.data("/probe") == sent
     assert [clock_ns(d) for d in listener.data("/clock")] == stamps
     assert "/clock synthesized" in result.stderr, result.stderr
+
+
+class RefusingPublisher:
+    """A writer whose subscriber's history is full ``refusals`` times, as rmw reports it."""
+
+    topic_name = "/clock"
+
+    def __init__(self, refusals: int) -> None:
+        self.refusals, self.sent = refusals, []
+
+    def publish(self, data: bytes) -> None:
+        from rclpy._rclpy_pybind11 import RCLError
+
+        if self.refusals > 0:
+            self.refusals -= 1
+            raise RCLError("Failed to publish: cannot publish data, at rmw_publish.cpp:116")
+        self.sent.append(data)
+
+
+def test_bag_play_waits_for_a_slow_subscriber_and_names_a_stuck_one() -> None:
+    """A full subscriber history is waited out (the sample is sent once, when taken); one
+    that refuses for the whole patience fails the replay naming the topic; other rmw errors
+    are not hidden."""
+    from rclpy._rclpy_pybind11 import RCLError
+
+    from binform_sim.tools.bag_play import publish_waiting
+    from binform_sim.tools.graph import InspectError
+
+    slow = RefusingPublisher(refusals=3)
+    publish_waiting(slow, b"m")
+    assert slow.sent == [b"m"]
+    with pytest.raises(InspectError, match="/clock: a subscriber took no message for 0.2 s"):
+        publish_waiting(RefusingPublisher(refusals=10**9), b"m", patience_s=0.2)
+
+    class Broken(RefusingPublisher):
+        def publish(self, data: bytes) -> None:
+            raise RCLError("publisher's context is invalid")
+
+    with pytest.raises(RCLError, match="context is invalid"):
+        publish_waiting(Broken(0), b"m")

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -43,6 +44,7 @@ LATCHED_TOPICS = ("/binform/scenario", "/binform/ready", "/binform/recorded")
 PROGRESS_PERIOD_S = 1.0
 ACK_BUDGET_S = 5.0
 MATCH_GRACE_S = 0.5  # our side sees a match before the subscriber's side does
+PATIENCE_S = 30.0  # a subscriber that refuses every sample that long fails the replay
 
 
 def replay_qos(connection: Any) -> Any:
@@ -164,11 +166,12 @@ class Player:
             time.sleep(0.05)
 
     def play_once(self) -> int:
-        """One pass over the bag; the number of messages published."""
+        """One pass over the bag; the number of messages published (``sent`` counts every
+        pass's, also of a pass cut short by Ctrl-C)."""
         publishers, publish_clock, rate = self.publishers, self.clock, self.rate
         encode = self._clock_codec.encode
         t0, wall0 = self.play.start, time.monotonic()
-        last_stamp, next_report, sent = None, wall0 + PROGRESS_PERIOD_S, 0
+        last_stamp, next_report, before = None, wall0 + PROGRESS_PERIOD_S, self.sent
         total = sum(c.msgcount for c in self.play.connections)
         for connection, stamp, data in self.reader.messages(connections=self.play.connections):
             if stamp != last_stamp:
@@ -177,10 +180,11 @@ class Player:
                     if delay > 0:
                         time.sleep(delay)
                 if publish_clock is not None:
-                    publish_clock.publish(encode(*divmod(stamp, 1_000_000_000)))
+                    publish_waiting(publish_clock, encode(*divmod(stamp, 1_000_000_000)))
                 last_stamp = stamp
-            publishers[connection.id].publish(data)
-            sent += 1
+            publish_waiting(publishers[connection.id], data)
+            self.sent += 1
+            sent = self.sent - before
             if not self.quiet and sent % 256 == 0 and time.monotonic() >= next_report:
                 next_report = time.monotonic() + PROGRESS_PERIOD_S
                 print(
@@ -189,8 +193,7 @@ class Player:
                     file=sys.stderr,
                     flush=True,
                 )
-        self.sent += sent
-        return sent
+        return self.sent - before
 
     def wait_for_acks(self, budget: float = ACK_BUDGET_S) -> None:
         """Give subscribers the time to acknowledge the tail of the replay."""
@@ -202,6 +205,30 @@ class Player:
                 return
             if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
                 pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+
+
+def publish_waiting(publisher: Any, data: Any, patience_s: float = PATIENCE_S) -> None:
+    """Publish; while a reliable subscriber's full history refuses the sample (the writer
+    blocks for its max_blocking_time, then rmw raises "cannot publish data"), try again,
+    as ros2 bag play waits for a slow subscriber. InspectError after ``patience_s`` of
+    refusals in a row."""
+    refused_since = None
+    while True:
+        try:
+            publisher.publish(data)
+            return
+        except RCLError as exc:
+            if "cannot publish data" not in str(exc):
+                raise
+            now = time.monotonic()
+            refused_since = refused_since or now
+            if now - refused_since > patience_s:
+                raise InspectError(
+                    f"{publisher.topic_name}: a subscriber took no message for "
+                    f"{patience_s:g} s (its history is full); it is stuck or too slow for "
+                    f"--rate"
+                ) from None
+            time.sleep(0.001)  # rmw blocked already; do not spin if it did not
 
 
 def view_of(bag: Path, reader: Any, play: PlayPlan, port: int, quiet: bool) -> ViewProcess:

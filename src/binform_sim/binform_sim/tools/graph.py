@@ -18,6 +18,7 @@ import csv
 import faulthandler
 import math
 import os
+import signal
 import sys
 import time
 from collections import deque
@@ -45,6 +46,7 @@ UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint whose node is
 DEFAULT_TIMEOUT_S = 10.0
 DEFAULT_SETTLE_S = 2.0
 POLL_S = 0.1
+STOP_S = 20.0  # from Ctrl-C to the end of a command, teardown included
 ECHO_DEPTH = 100
 T = TypeVar("T")
 
@@ -61,6 +63,7 @@ def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Nam
     """Errors to stderr with the exit code of their kind (1 nothing found, 2 bad arguments)."""
 
     def run(args: argparse.Namespace) -> int:
+        previous = signal.signal(signal.SIGINT, _interrupted)
         try:
             return func(args)
         except UsageError as exc:
@@ -73,8 +76,17 @@ def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Nam
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
             return EXIT_OK
+        finally:
+            signal.signal(signal.SIGINT, previous)
 
     return run
+
+
+def _interrupted(signum: int, frame: Any) -> None:
+    """Ctrl-C: KeyboardInterrupt, as by default, and a deadline: a command that has not
+    ended STOP_S later (stuck in the middleware) prints every thread's stack and exits 1."""
+    faulthandler.dump_traceback_later(STOP_S, exit=True)
+    raise KeyboardInterrupt
 
 
 # -- ROS session -------------------------------------------------------------------------
