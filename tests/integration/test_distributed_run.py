@@ -138,22 +138,28 @@ def test_in_process_delivery_changes_no_byte_and_reaches_outside_subscribers_onc
 
 
 @pytest.mark.parametrize(
-    ("name", "placement", "processes", "cubic"),
+    ("name", "placement", "processes", "cubic", "pace"),
     [
-        ("b_case1_constant_disturbance", "single", 1, False),
-        ("c_case2_harmonic_tree", "single", 1, False),
-        ("d_sec5_observer", "2", 2, False),
-        ("d_sec5_observer", "single", 1, True),
+        ("b_case1_constant_disturbance", "single", 1, False, None),
+        ("c_case2_harmonic_tree", "single", 1, False, "0.5"),
+        ("d_sec5_observer", "2", 2, False, None),
+        ("d_sec5_observer", "single", 1, True, None),
     ],
 )
-def test_grouped_runs_equal_reference(name, placement, processes, cubic, tmp_path):
+def test_grouped_runs_equal_reference(name, placement, processes, cubic, pace, tmp_path):
     """Nodes hosted together in component containers: the same run, bit for bit (each of
-    the paper's other runs, with the paper's linear plants and with cubic ones)."""
-    placed = check_run_equals_reference(
-        run_of(name, tmp_path, "--placement", placement, cubic=cubic)
-    )
+    the paper's other runs, with the paper's linear plants and with cubic ones; one paced
+    with --pace, no faster than half the speed of the robots)."""
+    options = ("--placement", placement, *(("--pace", pace) if pace else ()))
+    run = run_of(name, tmp_path, *options, cubic=cubic)
+    placed = check_run_equals_reference(run)
     assert len(placed) == processes and all(p.startswith("container_") for p in placed)
     assert sorted(n for hosted in placed.values() for n in hosted) == ALL_NODES
+    if pace:
+        summary = json.loads((run.out / "run.json").read_text())
+        steps = load_scenario(run.scenario_file).steps
+        assert summary["pace"] == float(pace)
+        assert summary["plant_wall_s"] >= steps * 0.001 / float(pace)  # dt = 1 ms
 
 
 def _graph_probe(domain: int, seconds: float) -> dict:

@@ -1,6 +1,7 @@
 """`binform run` refuses what it cannot do before it writes or starts anything: an --out that
-holds a run, is a file, or cannot be written; a --domain-id out of range; a --prefix naming
-no process. And how a failure reads: signals by name."""
+holds a run, is a file, or cannot be written; a --domain-id out of range; a --prefix or a
+--placement naming no process or node; a --pace that is no pace or too slow for --timeout.
+And how a failure reads: signals by name."""
 
 from __future__ import annotations
 
@@ -56,6 +57,10 @@ def test_out_rules_and_early_refusals(tmp_path: Path) -> None:
         (["--prefix", "agent_9=true"], "no process 'agent_9'"),
         (["--prefix", "agent_1"], "PROCESS=COMMAND"),
         (["--placement", "0"], "--placement '0': use auto"),
+        (["--placement", "single+agent_9"], "no node agent_9 in this run"),
+        (["--pace", "-1"], "--pace -1: give a positive number"),
+        (["--pace", "1e-5"], "would take 100 s of wall time, over half of --timeout 30 s"),
+        (["--pace", "1", "--mode", "realtime"], "--pace is for lockstep runs"),
     ):
         result = run(scenario, fresh, *option)
         assert result.returncode == 2 and words in result.stderr, result.stderr

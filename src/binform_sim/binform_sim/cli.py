@@ -237,6 +237,15 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         "node on its own timer at the rates of the scenario's realtime: section)",
     )
     p.add_argument(
+        "--pace",
+        type=float,
+        default=0.0,
+        metavar="R",
+        help="lockstep: at most R simulated seconds per wall second, e.g. 1 to watch a run "
+        "live (--view) at the speed of the robots; the run is the same bit for bit "
+        "(default: as fast as possible)",
+    )
+    p.add_argument(
         "--real-time-factor",
         type=positive,
         default=None,

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import shutil
 import signal
@@ -215,6 +216,26 @@ def view_problem(port: int | None) -> str | None:
     return f"--view {port}: give a TCP port 1..65535 (default {DEFAULT_PORT})"
 
 
+def pace_problem(options: RunOptions, dt: float) -> str | None:
+    """--pace R: lockstep only, positive, and a step's wall time dt / R well inside the
+    time a node waits for its inputs (--timeout)."""
+    if options.pace == 0:
+        return None
+    if not options.pace > 0 or not math.isfinite(options.pace):
+        return (
+            f"--pace {options.pace:g}: give a positive number of simulated seconds per wall second"
+        )
+    if options.mode == "realtime":
+        return "--pace is for lockstep runs; a realtime run keeps time with --real-time-factor"
+    if dt / options.pace > options.timeout_s / 2:
+        return (
+            f"--pace {options.pace:g}: a step of dt = {dt:g} s would take {dt / options.pace:g} s "
+            f"of wall time, over half of --timeout {options.timeout_s:g} s; raise --pace or "
+            f"--timeout"
+        )
+    return None
+
+
 def placement_problem(description: LaunchDescription) -> str | None:
     """A --placement that names no placement (RunOptions.placement)."""
     try:
@@ -349,6 +370,7 @@ def launch(description: LaunchDescription) -> int:
         or out_problem(out, description.overwrite)
         or domain_problem(options.domain_id)
         or view_problem(options.view_port)
+        or pace_problem(options, description.scenario.dt)
         or capacity_problem(description)
     )
     if problem is not None:

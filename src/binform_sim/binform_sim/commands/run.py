@@ -46,6 +46,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
         mode=args.mode,
         analyze=not args.no_analysis,
         in_process=not args.no_in_process,
+        pace=args.pace,
     )
 
 

@@ -5,8 +5,9 @@ Step k: publish every /agent_i/odom (pose x_i, twist x_i' over the last step), e
 and /agent_i/force stamped t_k are in, integrate each plant over [t_k, t_k + dt) with them
 held (binform_sim.plant.dynamics) and publish step k+1. Before step 0 it waits until every
 expected node has announced itself on /binform/ready, and it never runs more than
-``max_lead`` steps ahead of the recorder. It prints ``progress K_DONE K`` lines on stdout
-for the launcher.
+``max_lead`` steps ahead of the recorder; with ``pace`` > 0 it publishes step k no earlier
+than k dt / pace wall seconds after step 0 (the same run, slower). It prints
+``progress K_DONE K`` lines on stdout for the launcher.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from binform_sim.plant.config import from_parameters
 from binform_sim.plant.dynamics import step_all
 
 PROGRESS_PERIOD_S = 0.25
+PACE_TICK_S = 0.01  # --pace: how late a paced step may be published, at most
 
 
 class PlantSimNode(LockstepNode):
@@ -37,6 +39,7 @@ class PlantSimNode(LockstepNode):
         super().__init__(host, "plant_sim", cli_args)
         self.cfg = cfg = from_parameters(self.parameters())
         self.max_lead = int(self.parameter("max_lead", 200))
+        self.pace = float(self.parameter("pace", 0.0))  # sim s per wall s at most; 0: none
         self.peers = set(self.parameter("peers"))
         self.recorded = bool(self.parameter("recorded", False))
         recorder = 1 if self.recorded else 0
@@ -98,14 +101,19 @@ class PlantSimNode(LockstepNode):
         self._started = self._last_report = time.monotonic()
         print(f"started {self.steps}", flush=True)
         if self.realtime is None:
+            if self.pace > 0:  # a step not yet due is published by this timer
+                self.timer(min(self.cfg.dt / self.pace, PACE_TICK_S), self._publish_if_due)
             self._publish_if_due()
 
     def _publish_if_due(self) -> None:
-        """Publish step k once the last one is answered and the recorder is close enough."""
+        """Publish step k once the last one is answered, the recorder is close enough and,
+        paced, its wall time k dt / pace has come."""
         if self._published == self.k or self.k > self.steps or self._started == 0.0:
             return
         if self.recorded and self.k - self._recorder_done > self.max_lead:
             return  # the recorder's next report (_on_recorded) publishes it
+        if self.pace > 0 and time.monotonic() < self._started + self.k * self.cfg.dt / self.pace:
+            return
         self._publish_state()
         self._clock.publish(self._clock_codec.encode(*self.stamp))
         self._published = self.k
@@ -174,6 +182,8 @@ class PlantSimNode(LockstepNode):
             return self.realtime.waiting_for()
         if self.recorded and self.k - self._recorder_done > self.max_lead:
             return f"the recorder (at step {self._recorder_done}) to catch up with step {self.k}"
+        if self._published != self.k:
+            return f"the wall time of step {self.k} (--pace {self.pace:g})"
         return "commands of " + super().waiting_for()
 
     def end(self) -> None:

@@ -310,6 +310,7 @@ class Launcher:
         return {
             "domain_id": domain,
             "placement": self.placement,
+            **({"pace": self.options.pace} if self.options.pace else {}),
             "exit_codes": codes,
             "external": [spec.name for spec in self.external],
             "added_nodes_exit_codes": {

@@ -58,6 +58,7 @@ class RunOptions:
     view_port: int | None = None  # serve a live view (binform_sim.view) on this port
     mode: str = "lockstep"  # or "realtime": every node on its own timer (scenario.realtime)
     analyze: bool = True  # metrics, report and figures at the end (else: `binform analyze DIR`)
+    pace: float = 0.0  # lockstep: at most this many simulated seconds per wall second (0: none)
     in_process: bool = True  # a container's nodes exchange messages in-process, not over DDS
 
 
@@ -201,6 +202,7 @@ def node_parameters(s: Scenario, options: RunOptions, scenario_text: str) -> dic
         **runtime,
         "peers": peers,
         "max_lead": options.max_lead,
+        "pace": float(options.pace),
     }
     if options.record:
         nodes[RECORDER] = {**runtime, **recorder_parameters(step_topics(s), options, scenario_text)}
