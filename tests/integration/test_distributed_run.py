@@ -231,7 +231,9 @@ def test_information_boundary_on_the_live_graph(placement, tmp_path, ros_domain)
     it runs in its own process or shares a container with every other node."""
     scenario_file = shortened("d_sec5_observer", tmp_path, duration=10.0)
     out = tmp_path / "run"
-    run = background_run(scenario_file, out, ros_domain, "--placement", placement, nice=10)
+    # paced (10 s take 200 s): alive while the probe looks, at a fraction of a core
+    options = ("--placement", placement, "--pace", "0.05")
+    run = background_run(scenario_file, out, ros_domain, *options, nice=10)
     try:
         probe = _graph_probe(ros_domain, seconds=40.0)
     finally:

@@ -29,11 +29,13 @@ from support import (
 
 pytestmark = pytest.mark.integration
 SINGLE = ("--placement", "single")  # one container: the checks are the host's, not per process
+# a run that only has to be alive while it is checked: a quarter of the robots' speed
+PACED = (*SINGLE, "--pace", "0.25")
 
 
 def run_on_a_free_domain(scenario: Path, out: Path) -> subprocess.Popen:
     """``binform run`` without --domain-id: it picks and holds a free domain itself."""
-    command = cli("run", str(scenario), "--out", str(out), *SINGLE)
+    command = cli("run", str(scenario), "--out", str(out), *PACED)
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -132,7 +134,7 @@ def test_a_foreign_publisher_at_start_up_is_reported_as_a_collision(tmp_path, ro
             str(out),
             "--domain-id",
             str(ros_domain),
-            *SINGLE,
+            *PACED,
             check=False,
         )
     finally:
@@ -154,7 +156,7 @@ def test_a_foreign_publisher_joining_a_running_run_is_reported(tmp_path, ros_dom
     scenario = shortened("a_leader_only", tmp_path, 60.0)
     out = tmp_path / "run"
     before = fastdds_segments()
-    run = background_run(scenario, out, ros_domain, "--no-record", *SINGLE)
+    run = background_run(scenario, out, ros_domain, "--no-record", *PACED)
     wait_until_stepping(out, run)
     intruder = Intruder("/edge_3/sign", Vector3Stamped)
     try:
@@ -177,7 +179,7 @@ def test_the_recorder_records_no_foreign_message_and_stops_in_time(tmp_path, ros
     scenario = shortened("a_leader_only", tmp_path, 60.0)
     out = tmp_path / "run"
     before = fastdds_segments()
-    run = background_run(scenario, out, ros_domain, *SINGLE)
+    run = background_run(scenario, out, ros_domain, *PACED)
     wait_until_stepping(out, run)
     intruder = Intruder("/clock", Clock)
     try:

@@ -1,11 +1,13 @@
 """Agents on separate hosts over DDS: Linux network namespaces joined by veth links stand in
-for hosts. The plant sim, the sensor and the recorder run in one namespace, the agents in two
-others; every namespace has only its link's address (no loopback shortcut to the others),
-discovery is by unicast to static peers, and the run equals the reference run. Needs root
-and iproute2 (`ip netns`); the namespaces and links are removed whatever happens."""
+for hosts, one component container on each (the plant sim and the sensor with two agents,
+two agents, one agent with the recorder); every namespace has only its link's address (no
+loopback shortcut to the others), discovery is by unicast to static peers, and the run
+equals the reference run. Needs root and iproute2 (`ip netns`); the namespaces and links are
+removed whatever happens."""
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -93,16 +95,10 @@ def test_agents_on_other_hosts_equal_the_reference_run(
 ) -> None:
     scenario_file = shortened("d_sec5_observer", tmp_path, duration=0.5)
     h0, h1, h2 = hosts
-    where = {
-        "plant_sim": h0,
-        "coarse_sensor": h0,
-        "recorder": h0,
-        "agent_1": h1,
-        "agent_2": h1,
-        "agent_3": h2,
-        "agent_4": h2,
-        "agent_5": h2,
-    }
+    # three containers (--placement 3), one per host: the plant sim, the sensor and agents 1
+    # and 4 on h0; agents 2 and 5 on h1; agent 3 and the recorder on h2. Within a host the
+    # nodes exchange messages in-process, across hosts over the links.
+    where = {"container_1": h0, "container_2": h1, "container_3": h2}
     prefixes = [
         arg for node, ns in where.items() for arg in ("--prefix", f"{node}=ip netns exec {ns}")
     ]
@@ -115,7 +111,7 @@ def test_agents_on_other_hosts_equal_the_reference_run(
         "--domain-id",
         str(ros_domain),
         "--placement",
-        "per-node",
+        "3",
         "--subnet",
         "--static-peers",
         ";".join(hosts.values()),
@@ -123,7 +119,12 @@ def test_agents_on_other_hosts_equal_the_reference_run(
         "--quiet",
         timeout=300,
     )
-    assert "8 nodes, each its own process" in result.stderr
+    summary = json.loads((out / "run.json").read_text())
+    assert summary["placement"] == {
+        "container_2": ["agent_2", "agent_5"],
+        "container_3": ["agent_3", "recorder"],
+        "container_1": ["agent_1", "agent_4", "coarse_sensor", "plant_sim"],
+    }, result.stderr
     scenario = load_scenario(scenario_file)
     _, distributed = read_trajectory(out / "bag")
     reference = run_reference(scenario)
@@ -131,7 +132,7 @@ def test_agents_on_other_hosts_equal_the_reference_run(
         assert np.array_equal(getattr(distributed, field), getattr(reference, field))
     # the nodes really ran in their namespaces, and talked over the links
     logs = out / "logs"
-    assert (logs / "agent_3.log").is_file()
+    assert (logs / "container_3.log").is_file()
     for ns in hosts:
         assert (
             subprocess.run(

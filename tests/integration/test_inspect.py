@@ -236,7 +236,7 @@ def check_node_info() -> None:
 
 
 def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
-    scenario = shortened("a_leader_only", tmp_path, 20.0)
+    scenario = shortened("a_leader_only", tmp_path, 30.0)  # 120 s at --pace 0.25
     out = tmp_path / "run"
     log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
     run = background_run(
@@ -245,10 +245,13 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
         ros_domain,
         "--placement",
         "single",
+        "--pace",
+        "0.25",
         stdout=log,
         stderr=subprocess.STDOUT,
         nice=10,
-    )  # one container: the graph is the same (each node keeps its name and endpoints)
+    )  # one container: the graph is the same (each node keeps its name and endpoints); paced:
+    # alive while the tools look, without taking a core from the rest of the suite
     try:
         wait_until_stepping(out, run, STARTUP_S)
         check_topic_list(scenario)

@@ -27,8 +27,9 @@ def test_distributed_sweep_points_equal_the_reference_engine(tmp_path):
     scenario = str(PAPER / "a_leader_only.yaml")
     dist, ref = tmp_path / "dist", tmp_path / "ref"
     result = binform(
-        "sweep", scenario, *SETS, "--engine", "distributed", "--jobs", "2", "--out", str(dist)
-    )
+        "sweep", scenario, *SETS, "--engine", "distributed", "--jobs", "2", "--out", str(dist),
+        "--placement", "single",  # each point one process: what the test needs of a run
+    )  # fmt: skip
     binform("sweep", scenario, *SETS, "--out", str(ref))
     got, want = rows(dist), rows(ref)
     assert [r["status"] for r in got] == ["ok", "ok", "failed"]
