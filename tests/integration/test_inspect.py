@@ -236,7 +236,7 @@ def check_node_info() -> None:
 
 
 def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
-    scenario = shortened("a_leader_only", tmp_path, 30.0)  # 120 s at --pace 0.25
+    scenario = shortened("a_leader_only", tmp_path, 20.0)
     out = tmp_path / "run"
     log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
     run = background_run(
@@ -245,13 +245,12 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
         ros_domain,
         "--placement",
         "single",
-        "--pace",
-        "0.25",
         stdout=log,
         stderr=subprocess.STDOUT,
         nice=10,
-    )  # one container: the graph is the same (each node keeps its name and endpoints); paced:
-    # alive while the tools look, without taking a core from the rest of the suite
+    )  # one container: the graph is the same (each node keeps its name and endpoints); not
+    # paced: topic hz is compared with a watch over a window of ~2 s, and a paced run
+    # catches up in bursts after a slowdown (as when hz's participant joins)
     try:
         wait_until_stepping(out, run, STARTUP_S)
         check_topic_list(scenario)

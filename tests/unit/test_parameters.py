@@ -70,7 +70,7 @@ def test_nest_builds_the_ros_parameters_tree():
 
 
 PLANT_KNOWS = re.compile(
-    r"(dt|steps|agents|x0(_shape)?|xi0(_shape)?|peers|max_lead|timeout_s|"
+    r"(dt|steps|agents|x0(_shape)?|xi0(_shape)?|peers|max_lead|pace|timeout_s|"
     r"startup_timeout_s|recorded|use_sim_time|agent_\d+\.(family|a|b|c|"
     r"disturbance\.(phi|gamma|w0)(_shape)?))"
 )

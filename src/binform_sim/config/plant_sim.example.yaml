@@ -72,3 +72,4 @@ plant_sim:
     - coarse_sensor
     - recorder
     max_lead: 200
+    pace: 0.0
