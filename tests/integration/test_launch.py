@@ -100,7 +100,7 @@ def test_a_node_started_by_hand_joins_and_the_run_is_the_same(tmp_path, ros_doma
     if how == "script":
         command = script(
             "run_a_agent_3_by_hand.py", "--scenario", str(scenario), "--out", str(out),
-            "--no-analysis",
+            "--no-analysis", "--placement", "single",  # the others in one container
         )  # fmt: skip
     else:
         command = cli(

@@ -33,8 +33,9 @@ def write(tmp_path: Path, data: bytes | str) -> Path:
     return path
 
 
-def with_change(tmp_path: Path, **changes: object) -> Path:
-    doc = yaml.safe_load(yaml.safe_dump(GOOD))
+def with_change(tmp_path: Path, base: dict | None = None, **changes: object) -> Path:
+    """Paper run A (or ``base``) with ``a__b=value`` setting field a.b."""
+    doc = yaml.safe_load(yaml.safe_dump(GOOD if base is None else base))
     for dotted, value in changes.items():
         node = doc
         *parents, leaf = dotted.split("__")
@@ -112,3 +113,39 @@ def test_a_directory_and_a_huge_file(tmp_path: Path) -> None:
 )
 def test_values_beyond_the_bounds_are_refused(tmp_path: Path, changes: dict, words: tuple) -> None:
     refused(with_change(tmp_path, **changes), *words)
+
+
+OBSERVER = yaml.safe_load((PAPER / "d_sec5_observer.yaml").read_text())
+REALTIME = yaml.safe_load((PAPER.parent / "realtime" / "a_leader_only.yaml").read_text())
+
+
+@pytest.mark.parametrize(
+    ("base", "changes", "words"),
+    [
+        (GOOD, {"time__duration": 1e308}, ("time.duration", "inf steps")),
+        (GOOD, {"time__dt": 1e-300}, ("time.duration", "limit")),
+        (GOOD, {"agents": 1e30}, ("agents", "from 2 to 10000")),
+        (GOOD, {"agents": 2**63}, ("agents", "from 2 to 10000")),
+        (REALTIME, {"realtime__control_rate_hz": 1e-300}, ("control_rate_hz", "too long")),
+        (REALTIME, {"realtime__plant_rate_hz": 1e308}, ("realtime.",)),
+        (
+            OBSERVER,
+            {"disturbance__Phi": [[1e308 * (i == j) for j in range(6)] for i in range(6)]},
+            ("(Gamma^d, Phi^d)", "too large to analyse"),
+        ),
+        (
+            OBSERVER,
+            {
+                "disturbance__w0": [1e308] * 6,
+                "disturbance__Gamma": [[1, 1, 1, 0, 0, 0], [0, 0, 0, 1, 1, 1]],
+            },
+            ("disturbance (agent 1).w0", "not a finite number"),
+        ),
+    ],
+)
+def test_extreme_numbers_are_refused_naming_the_field(
+    tmp_path: Path, base: dict, changes: dict, words: tuple
+) -> None:
+    """Issue 21: each of these ended in an OverflowError or LinAlgError traceback, or never
+    ended (a team of 10^30 agents was being built before any check)."""
+    refused(with_change(tmp_path, base, **changes), *words)

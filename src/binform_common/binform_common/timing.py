@@ -262,6 +262,8 @@ def period_ns(rate_hz: float) -> int:
     if rate_hz <= 0:
         raise ValueError(f"a rate must be positive, got {rate_hz}")
     exact = 1e9 / rate_hz
+    if not math.isfinite(exact):
+        raise ValueError(f"1/{rate_hz:g} Hz is too long a period")
     ns = round(exact)
     if ns <= 0 or abs(ns - exact) > 1e-6 * exact:
         raise ValueError(f"1/{rate_hz:g} Hz is not a whole number of nanoseconds")

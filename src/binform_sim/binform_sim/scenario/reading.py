@@ -7,6 +7,7 @@ checks what the paper's results need. Either step raises :class:`ScenarioError`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
@@ -37,6 +38,7 @@ from binform_sim.scenario.validation import validate
 
 T = TypeVar("T")
 MAX_STEPS = 10**8  # about 3 hours of the reference run of the paper's scenario
+MAX_AGENTS = 10**4  # read before anything per agent is built (a team of 10^30 never ends)
 C = TypeVar("C", bound=str)
 
 
@@ -109,7 +111,10 @@ def _non_negative(value: Any) -> float:
 def _whole(low: int, high: int | None = None) -> Callable[[Any], int]:
     def convert(value: Any) -> int:
         number = arrays.scalar(value)
-        if number != int(number) or number < low or (high is not None and number > high):
+        if not math.isfinite(number) or number < low or (high is not None and number > high):
+            bound = f"from {low} to {high}" if high is not None else f"at least {low}"
+            raise ValueError(f"must be a whole number {bound}, got {value!r}")
+        if number != int(number):
             bound = f"from {low} to {high}" if high is not None else f"at least {low}"
             raise ValueError(f"must be a whole number {bound}, got {value!r}")
         return int(number)
@@ -176,7 +181,14 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(source, r.problems or [Problem("scenario", "is empty.")])
     name = str(top.get("name") or Path(source).stem)
     p = r.value(top, "dimension", "", _whole(1, 3), fix="set dimension: 1, 2 or 3 (p)")
-    n = r.value(top, "agents", "", _whole(2), fix="set agents: N, the number of agents (N >= 2)")
+    n = r.value(
+        top,
+        "agents",
+        "",
+        _whole(2, MAX_AGENTS),
+        fix=f"set agents: N, the number of agents (2 <= N <= {MAX_AGENTS}; README Performance "
+        "has runs of up to 200)",
+    )
     if p is None or n is None:
         raise ScenarioError(source, r.problems)
 
@@ -237,19 +249,19 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
                 "use a dt such as 0.001 or 2.5e-4",
             )
     if dt is not None and duration is not None:
-        steps = duration / dt
-        if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
-            r.problem(
-                "time.duration",
-                f"is not a whole number of steps of dt={dt} ({steps:.6g} steps).",
-                "make duration a multiple of dt",
-            )
-        elif steps > MAX_STEPS:
+        steps = duration / dt  # inf when it overflows: too many, before rounding
+        if steps > MAX_STEPS:
             r.problem(
                 "time.duration",
                 f"is {steps:.3g} steps of dt={dt}, more than the limit of {MAX_STEPS:.0e} "
                 "(the reference run makes about 10^4 steps/s, a distributed run 10^2-10^3).",
                 "shorten the run or raise dt",
+            )
+        elif abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+            r.problem(
+                "time.duration",
+                f"is not a whole number of steps of dt={dt} ({steps:.6g} steps).",
+                "make duration a multiple of dt",
             )
     # an empty "sensing:" (null) is no section: the ideal sign, as without one
     sensing = _read_sensing(r, top["sensing"], m) if top.get("sensing") is not None else None

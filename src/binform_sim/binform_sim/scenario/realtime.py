@@ -9,6 +9,7 @@ runs ``real_time_factor`` times as fast as wall time. Lockstep runs ignore the s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -102,7 +103,15 @@ def realtime_problems(rates: RealtimeRates, duration: float) -> list[tuple[str, 
             )
         )
     steps = duration * plant
-    if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+    if not math.isfinite(steps):
+        out.append(
+            (
+                where + "plant_rate_hz",
+                f"makes {steps:g} plant steps in time.duration.",
+                "use a plant rate such as 500 or 1000",
+            )
+        )
+    elif abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
         out.append(
             (
                 where + "plant_rate_hz",

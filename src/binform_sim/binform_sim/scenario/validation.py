@@ -31,22 +31,50 @@ def is_skew(a: Array) -> bool:
 
 
 def observability_rank(c: Array, a: Array) -> int:
-    """Rank of [C; CA; ...; CA^{n-1}]."""
+    """Rank of [C; CA; ...; CA^{n-1}]; ValueError if its entries overflow."""
     n = a.shape[0]
     blocks, block = [], c
-    for _ in range(n):
-        blocks.append(block)
-        block = block @ a
-    return int(np.linalg.matrix_rank(np.vstack(blocks), tol=1e-9)) if n else 0
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(n):
+            blocks.append(block)
+            block = block @ a
+    stacked = np.vstack(blocks) if n else np.zeros((0, 0))
+    if not np.isfinite(stacked).all():
+        raise ValueError("[C; CA; ...] overflows: its entries are too large to analyse")
+    return int(np.linalg.matrix_rank(stacked, tol=1e-9)) if n else 0
 
 
 def validate(s: Scenario) -> list[Problem]:
     """Every reason the scenario must not run (empty when it may)."""
     problems = _graph_problems(s)
+    problems += _overflow_problems(s)
     problems += _velocity_problems(s)
     problems += _disturbance_problems(s)
     if s.require_guarantee:
         problems += _guarantee_problems(s)
+    return problems
+
+
+def _overflow_problems(s: Scenario) -> list[Problem]:
+    """Exosystem outputs at t = 0 (v*(0) = Gamma w(0), d_i(0) = Gamma^d w^d(0)) that are
+    not finite numbers: a run would end at its first step with a non-finite command."""
+    exosystems = [("reference_velocity", s.velocity)] + [
+        (f"disturbance (agent {i})", d.exosystem)
+        for i, d in enumerate(s.disturbances, start=1)
+        if d is not None
+    ]
+    problems = []
+    for where, e in exosystems:
+        with np.errstate(over="ignore", invalid="ignore"):
+            output = e.gamma @ e.w0
+        if not np.isfinite(output).all():
+            problems.append(
+                Problem(
+                    f"{where}.w0",
+                    "gives an output Gamma w0 at t = 0 that is not a finite number.",
+                    "scale w0 (or Gamma) down",
+                )
+            )
     return problems
 
 
@@ -160,7 +188,13 @@ def _disturbance_problems(s: Scenario) -> list[Problem]:
                 )
             )
         if s.variant == "observer":
-            rank = observability_rank(e.gamma, e.phi)
+            try:
+                rank = observability_rank(e.gamma, e.phi)
+            except ValueError as exc:
+                problems.append(
+                    Problem(where, f"(Gamma^d, Phi^d): {exc}.", "scale Phi^d and Gamma^d down")
+                )
+                continue
             if rank < e.phi.shape[0]:
                 problems.append(
                     Problem(
