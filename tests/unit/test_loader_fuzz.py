@@ -6,13 +6,14 @@ field anywhere in it replaced by a random value (the files a user really gets wr
 
 from __future__ import annotations
 
+import os
 import time
 import tracemalloc
 from pathlib import Path
 from typing import Any
 
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from binform_sim.scenario import ScenarioError, load_scenario
@@ -21,17 +22,25 @@ from conftest import PAPER
 GOOD = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
 SECONDS_PER_FILE = 5.0
 PEAK_MB = 200.0
+# The suite draws the same examples on every run (a submission must not pass or fail CI by
+# luck); BINFORM_FUZZ=N draws N new random ones per test instead (README, Scenario files):
+#   BINFORM_FUZZ=2000 .venv/bin/python -m pytest tests/unit/test_loader_fuzz.py -n 0
+RANDOM_EXAMPLES = int(os.environ.get("BINFORM_FUZZ", "0") or 0)
 FUZZ = settings(
-    max_examples=60,
+    max_examples=RANDOM_EXAMPLES or 60,
+    derandomize=not RANDOM_EXAMPLES,
+    database=None,  # no example store between runs either
     deadline=None,  # bounded below by SECONDS_PER_FILE, on the slowest CI machine too
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
+EXTREME = [0, -0.0, 5e-324, 1e-300, 1e308, -1e308, 2**63, 10**30, float("inf"), float("nan")]
 
 scalars = st.one_of(
     st.none(),
     st.booleans(),
     st.integers(min_value=-(10**12), max_value=10**12),
     st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from(EXTREME),
     st.text(max_size=30),
     st.sampled_from(["1e9", "eye 3", "zeros 2 2", "-1", "nan", "inf", "2*pi", "[1, 2]", ""]),
 )
@@ -102,6 +111,9 @@ def test_random_documents(tmp_path_factory, doc: Any) -> None:
 
 @FUZZ
 @given(where=st.sampled_from(GOOD_PATHS), value=documents)
+@example(where=("reference_velocity",), value={})  # an assert, found by this fuzz (issue 21)
+@example(where=("time", "duration"), value=1e308)  # OverflowError
+@example(where=("agents",), value=10**30)  # never ended
 def test_the_paper_run_with_one_field_replaced(tmp_path_factory, where: tuple, value: Any) -> None:
     path = tmp_path_factory.mktemp("fuzz") / "changed.yaml"
     path.write_text(yaml.safe_dump(replaced(GOOD, where, value)))

@@ -21,7 +21,7 @@ def test_single_hosts_everything_in_one_container() -> None:
     }
 
 
-@pytest.mark.parametrize("k", [2, 3, 7, 12])
+@pytest.mark.parametrize("k", [2, 3, 7])
 def test_k_containers_deal_the_agents_and_host_every_node_once(k: int) -> None:
     placed = processes(NODES, str(k), 7)
     hosted = [node for group in placed.values() for node in group]
@@ -58,6 +58,11 @@ def test_a_node_after_a_plus_must_be_one_of_the_run(placement: str, named: str) 
     with pytest.raises(ValueError, match=named) as error:
         processes(NODES, placement, 7)
     assert "agent_1" in str(error.value) and "plant_sim" in str(error.value)  # what there is
+
+
+def test_more_containers_than_agents_are_refused() -> None:
+    with pytest.raises(ValueError, match="12 containers for 7 agents; give at most 7"):
+        processes(NODES, "12", 7)
 
 
 def test_auto_groups_beyond_the_documented_team_size() -> None:

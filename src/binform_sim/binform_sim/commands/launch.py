@@ -5,9 +5,11 @@ sure of the bag (recover it if its recorder died), write run.json and analyse th
 from __future__ import annotations
 
 import contextlib
+import ipaddress
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -46,6 +48,9 @@ from binform_sim.run.progress import Progress
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.realtime import realtime_problems
 from binform_sim.view.config import DEFAULT_PORT
+
+LABEL = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
+HOST_NAME = re.compile(rf"(?=.{{1,253}}$){LABEL}(\.{LABEL})*")  # RFC 1123
 
 
 def placement_text(placement: dict[str, list[str]], asked: str) -> str:
@@ -254,7 +259,35 @@ def prefix_problem(description: LaunchDescription) -> str | None:
             f"--prefix {unknown[0]}=...: this run has no process {unknown[0]!r} (its "
             f"processes: {', '.join(started)})"
         )
+    for process, command in description.options.prefixes.items():
+        if command and shutil.which(command[0]) is None:
+            return (
+                f"--prefix {process}={' '.join(command)}: {command[0]!r} is not a program "
+                f"found on PATH; give its full path"
+            )
     return None
+
+
+def static_peers_problem(peers: str) -> str | None:
+    """--static-peers "IP;IP;...": every entry an IP address or a host name (ROS_STATIC_PEERS;
+    rmw ends every node with a traceback on anything else)."""
+    if not peers:
+        return None
+    for entry in peers.split(";"):
+        if not (_is_address(entry) or HOST_NAME.fullmatch(entry)):
+            return (
+                f"--static-peers {peers!r}: {entry!r} is not an IP address or a host name; "
+                f'give them separated by ";" without spaces, e.g. "10.0.0.2;10.0.0.3"'
+            )
+    return None
+
+
+def _is_address(text: str) -> bool:
+    try:
+        ipaddress.ip_address(text)
+    except ValueError:
+        return False
+    return True
 
 
 def with_factor(scenario: Scenario, factor: float | None) -> tuple[Scenario, str | None]:
@@ -370,6 +403,7 @@ def launch(description: LaunchDescription) -> int:
         or out_problem(out, description.overwrite)
         or domain_problem(options.domain_id)
         or view_problem(options.view_port)
+        or static_peers_problem(options.static_peers)
         or pace_problem(options, description.scenario.dt)
         or capacity_problem(description)
     )

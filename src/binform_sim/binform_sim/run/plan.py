@@ -155,6 +155,11 @@ def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[s
     named after it: the recorder out of the loop's way, or one node to pause, kill, debug
     (``--prefix``) or move to another host while the others share containers."""
     count = containers(placement, agents)
+    if count is not None and count > max(1, agents):
+        raise ValueError(
+            f"--placement {placement!r}: {count} containers for {agents} agents; give at most "
+            f"{agents} (each container hosts one agent or more)"
+        )
     base, alone = split_placement(placement)
     unknown = [name for name in alone if name not in nodes and name != RECORDER]
     if unknown or len(set(alone)) < len(alone):
