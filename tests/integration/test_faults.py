@@ -225,6 +225,9 @@ def test_a_full_disk_ends_the_run_with_one_line_and_a_recoverable_bag(
     assert result.returncode == 1, result.stderr
     assert "Traceback" not in result.stderr + result.stdout
     assert "No space left on device" in result.stderr
+    assert "recorder" in result.stderr  # the cause, also when run.json cannot be written
+    if not (out / "bag" / "metadata.yaml").exists():  # the way back, said
+        assert f"binform bag recover {out / 'bag'}" in result.stderr, result.stderr
     assert not (out / ".run.json.tmp").exists()
     if (out / "run.json").exists():  # whole, or not at all
         json.loads((out / "run.json").read_text())

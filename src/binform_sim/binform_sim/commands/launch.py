@@ -457,8 +457,7 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
     if options.mode == "realtime":
         summary.update(realtime_summary(scenario, plant_wall))
     bag_note = settle_bag(bag, scenario, summary, options.mode) if options.record else None
-    if not save_summary(out, summary):
-        return EXIT_FAILED
+    saved = save_summary(out, summary)  # if not (a full disk): every other cause still said
     if bag_note is not None:
         print(f"note: {bag_note}", file=sys.stderr)
     if summary["failed"]:
@@ -469,6 +468,8 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
                 f"last lines of {out}/logs/{name}.log:\n    {tail}",
                 file=sys.stderr,
             )
+        return EXIT_FAILED
+    if not saved:
         return EXIT_FAILED
     if summary["interrupted"]:
         print(
