@@ -34,6 +34,31 @@ def binform(
     return result
 
 
+def binform_all(*commands: list[str]) -> list[subprocess.CompletedProcess]:
+    """Several binform commands at once (each its own process); their results in order."""
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "binform_sim.cli", *args],
+            text=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            env=dict(os.environ),
+        )
+        for args in commands
+    ]
+    results = []
+    try:
+        for args, proc in zip(commands, procs):
+            out, err = proc.communicate(timeout=120)
+            results.append(subprocess.CompletedProcess(args, proc.returncode, out, err))
+    finally:
+        for proc in procs:  # never leave one behind, whatever failed
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    return results
+
+
 def shortened(name: str, tmp_path: Path, duration: float) -> Path:
     """config/paper/<name>.yaml with time.duration replaced."""
     import yaml

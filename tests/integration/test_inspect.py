@@ -15,10 +15,8 @@ each command runs as its own process, as a user would run it:
 from __future__ import annotations
 
 import math
-import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -31,6 +29,7 @@ from support import (
     SpinningNode,
     background_run,
     binform,
+    binform_all,
     processes_of,
     shortened,
     wait_until_stepping,
@@ -80,31 +79,6 @@ def sections(text: str) -> dict[str, dict[str, str]]:
             topic, _, msgtype = line.strip().partition(": ")
             out[current][topic] = msgtype
     return out
-
-
-def binform_all(*commands: list[str]) -> list[subprocess.CompletedProcess]:
-    """Several binform commands at once (each its own process); their results in order."""
-    procs = [
-        subprocess.Popen(
-            [sys.executable, "-m", "binform_sim.cli", *args],
-            text=True,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            env=dict(os.environ),
-        )
-        for args in commands
-    ]
-    results = []
-    try:
-        for args, proc in zip(commands, procs):
-            out, err = proc.communicate(timeout=120)
-            results.append(subprocess.CompletedProcess(args, proc.returncode, out, err))
-    finally:
-        for proc in procs:  # never leave one behind, whatever failed
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-    return results
 
 
 def check_topic_list(scenario: Path) -> None:

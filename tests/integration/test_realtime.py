@@ -181,8 +181,10 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
     scenario_file = realtime_a(tmp_path, RESTART_DURATION)
     out = tmp_path / "run"
     before = fastdds_segments()
-    # agents 2..5 alone in containers 2..5, agent 1 with the plant and sensor in container 1
-    run = background_run(scenario_file, out, ros_domain, "--mode", "realtime", "--placement", "5+r")
+    # agent 3 alone in its process (the one killed), the other nodes in one container, the
+    # recorder apart
+    options = ("--mode", "realtime", "--placement", "single+agent_3+r")
+    run = background_run(scenario_file, out, ros_domain, *options)
     restarted = None
     try:
         deadline = time.monotonic() + 120
@@ -190,7 +192,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
             assert run.poll() is None, run.communicate()
             assert time.monotonic() < deadline, "the run did not reach t = 2 s"
             time.sleep(0.1)
-        os.kill(_pid_of(out, "agent_3.yaml"), signal.SIGKILL)  # container_3
+        os.kill(_pid_of(out, "agent_3.yaml"), signal.SIGKILL)
         killed_at = _sim_time(out)
         # The user starts it again with its parameters file and the run's environment.
         env = ros_environment(
@@ -237,7 +239,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
                 proc.kill()
                 proc.wait()
     summary = json.loads((out / "run.json").read_text())
-    assert summary["departed"] == ["container_3"] and summary["failed"] == []
+    assert summary["departed"] == ["agent_3"] and summary["failed"] == []
     held = summary["realtime"]["plant_sim"]["inputs"]["/agent_3/cmd_vel"]
     assert held["stale"] > 0  # the plant held agent 3's last command while it was away
     again = log_path.read_text()

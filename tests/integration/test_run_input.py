@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from binform_sim.commands.launch import exit_text
-from support import binform, processes_of, shortened
+from support import binform, binform_all, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 
@@ -52,7 +52,7 @@ def test_out_rules_and_early_refusals(tmp_path: Path) -> None:
         assert "Traceback" not in result.stderr and len(result.stderr.splitlines()) == 1
 
     fresh = tmp_path / "fresh"
-    for option, words in (
+    refusals = (
         (["--domain-id", "999"], "outside 0..232"),
         (["--prefix", "agent_9=true"], "no process 'agent_9'"),
         (["--prefix", "agent_1"], "PROCESS=COMMAND"),
@@ -64,10 +64,16 @@ def test_out_rules_and_early_refusals(tmp_path: Path) -> None:
         (["--pace", "-1"], "--pace -1: give a positive number"),
         (["--pace", "1e-5"], "would take 100 s of wall time, over half of --timeout 30 s"),
         (["--pace", "1", "--mode", "realtime"], "--pace is for lockstep runs"),
-    ):
-        result = run(scenario, fresh, *option)
-        assert result.returncode == 2 and words in result.stderr, result.stderr
-        assert not fresh.exists()  # refused before the first byte was written
+    )
+    results = binform_all(  # each its own process, all at once
+        *(
+            ["run", str(scenario), "--out", str(fresh), "--quiet", "--placement", "single", *option]
+            for option, _ in refusals
+        )
+    )
+    for (option, words), result in zip(refusals, results):
+        assert result.returncode == 2 and words in result.stderr, (option, result.stderr)
+    assert not fresh.exists()  # refused before the first byte was written
     assert processes_of(fresh) == []
 
 
