@@ -23,8 +23,10 @@ pytestmark = pytest.mark.integration
 LAUNCH = ROOT / "launch"
 
 
-def script(name: str, *args: str) -> list[str]:
-    return [sys.executable, str(LAUNCH / name), *args]
+def script(name: str, scenario: Path, out: Path) -> list[str]:
+    """launch/NAME on a test's scenario, the run's nodes in one container, not analysed."""
+    options = ("--scenario", str(scenario), "--out", str(out), "--no-analysis")
+    return [sys.executable, str(LAUNCH / name), *options, "--placement", "single"]
 
 
 def assert_equals_reference(out: Path, scenario_file: Path) -> None:
@@ -38,16 +40,7 @@ def test_the_paper_run_a_script(tmp_path, ros_domain):
     scenario = shortened("a_leader_only", tmp_path, 0.5)
     out = tmp_path / "run"
     result = subprocess.run(
-        script(
-            "paper_run_a.py",
-            "--scenario",
-            str(scenario),
-            "--out",
-            str(out),
-            "--no-analysis",
-            "--placement",
-            "single",
-        ),  # fmt: skip
+        script("paper_run_a.py", scenario, out),
         capture_output=True,
         text=True,
         timeout=300,
@@ -63,16 +56,7 @@ def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_d
     out = tmp_path / "run"
     with ShmWatch(out) as shm:
         result = subprocess.run(
-            script(
-                "run_a_with_monitor.py",
-                "--scenario",
-                str(scenario),
-                "--out",
-                str(out),
-                "--no-analysis",
-                "--placement",
-                "single",
-            ),  # fmt: skip
+            script("run_a_with_monitor.py", scenario, out),
             capture_output=True,
             text=True,
             timeout=600,
@@ -98,10 +82,7 @@ def test_a_node_started_by_hand_joins_and_the_run_is_the_same(tmp_path, ros_doma
     scenario = shortened("a_leader_only", tmp_path, 0.5)
     out = tmp_path / "run"
     if how == "script":
-        command = script(
-            "run_a_agent_3_by_hand.py", "--scenario", str(scenario), "--out", str(out),
-            "--no-analysis", "--placement", "single",  # the others in one container
-        )  # fmt: skip
+        command = script("run_a_agent_3_by_hand.py", scenario, out)
     else:
         command = cli(
             "run", str(scenario), "--out", str(out), "--domain-id", str(ros_domain),

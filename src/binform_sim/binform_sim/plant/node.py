@@ -182,7 +182,7 @@ class PlantSimNode(LockstepNode):
             return self.realtime.waiting_for()
         if self.recorded and self.k - self._recorder_done > self.max_lead:
             return f"the recorder (at step {self._recorder_done}) to catch up with step {self.k}"
-        if self._published != self.k:
+        if self.pace > 0 and self._published != self.k:
             return f"the wall time of step {self.k} (--pace {self.pace:g})"
         return "commands of " + super().waiting_for()
 
