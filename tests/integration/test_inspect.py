@@ -210,7 +210,9 @@ def check_node_info() -> None:
 
 
 def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
-    scenario = shortened("a_leader_only", tmp_path, 20.0)
+    # long enough to outlast the checks on a fast, quiet machine (a 20 s one ended there
+    # after 12 s, CI); stopped by SIGINT when they are done
+    scenario = shortened("a_leader_only", tmp_path, 120.0)
     out = tmp_path / "run"
     log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
     run = background_run(
@@ -227,11 +229,10 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     # catches up in bursts after a slowdown (as when hz's participant joins)
     try:
         wait_until_stepping(out, run, STARTUP_S)
-        check_topic_list(scenario)
-        check_echo()
-        check_hz()
-        check_topic_info()
-        check_node_info()
+        checks = (lambda: check_topic_list(scenario), check_echo, check_hz, check_topic_info)
+        for check in (*checks, check_node_info):
+            assert run.poll() is None, "the run ended before the checks did: lengthen it"
+            check()
         assert run.poll() is None, "the run ended before the checks did: lengthen it"
         run.send_signal(signal.SIGINT)
         assert run.wait(timeout=60) == 130, (tmp_path / "run.out").read_text()

@@ -24,10 +24,14 @@ from binform_sim.scenario.model import Problem, Scenario
 from binform_sim.scenario.paper_results import TOLERANCE, covering
 
 
+def skew_defect(a: Array) -> float:
+    """max |A + A^T| (inf if it overflows)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return float(np.max(np.abs(a + a.T), initial=0.0))
+
+
 def is_skew(a: Array) -> bool:
-    return bool(
-        np.max(np.abs(a + a.T), initial=0.0) <= TOLERANCE * max(1.0, np.abs(a).max(initial=0.0))
-    )
+    return skew_defect(a) <= TOLERANCE * max(1.0, float(np.abs(a).max(initial=0.0)))
 
 
 def observability_rank(c: Array, a: Array) -> int:
@@ -174,8 +178,7 @@ def _disturbance_problems(s: Scenario) -> list[Problem]:
             problems.append(
                 Problem(
                     f"{where}.Phi",
-                    "is not skew-symmetric (max |Phi + Phi^T| "
-                    f"= {np.abs(e.phi + e.phi.T).max():.3g}).",
+                    f"is not skew-symmetric (max |Phi + Phi^T| = {skew_defect(e.phi):.3g}).",
                     "use Phi^d_i with Phi^T = -Phi (Prop. 3)",
                 )
             )
