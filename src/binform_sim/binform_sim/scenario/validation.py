@@ -124,7 +124,7 @@ def _velocity_problems(s: Scenario) -> list[Problem]:
         problems.append(
             Problem(
                 "reference_velocity.Phi",
-                f"is not skew-symmetric (max |Phi + Phi^T| = {np.abs(v.phi + v.phi.T).max():.3g}).",
+                f"is not skew-symmetric (max |Phi + Phi^T| = {skew_defect(v.phi):.3g}).",
                 "use Phi with Phi^T = -Phi (eq. Phi of Prop. 2)",
             )
         )
