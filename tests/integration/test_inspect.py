@@ -210,9 +210,10 @@ def check_node_info() -> None:
 
 
 def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
-    # long enough to outlast the checks on a fast, quiet machine (a 20 s one ended there
-    # after 12 s, CI); stopped by SIGINT when they are done
-    scenario = shortened("a_leader_only", tmp_path, 120.0)
+    # paced: alive for 120 s whatever the machine (unpaced, a 20 s one ended after 12 s in
+    # CI), at a quarter of the robots' speed instead of a whole core; stopped by SIGINT when
+    # the checks are done
+    scenario = shortened("a_leader_only", tmp_path, 30.0)
     out = tmp_path / "run"
     log = open(tmp_path / "run.out", "w")  # noqa: SIM115 - closed in finally
     run = background_run(
@@ -221,12 +222,12 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
         ros_domain,
         "--placement",
         "single",
+        "--pace",
+        "0.25",
         stdout=log,
         stderr=subprocess.STDOUT,
         nice=10,
-    )  # one container: the graph is the same (each node keeps its name and endpoints); not
-    # paced: topic hz is compared with a watch over a window of ~2 s, and a paced run
-    # catches up in bursts after a slowdown (as when hz's participant joins)
+    )  # one container: the graph is the same (each node keeps its name and endpoints)
     try:
         wait_until_stepping(out, run, STARTUP_S)
         checks = (lambda: check_topic_list(scenario), check_echo, check_hz, check_topic_info)

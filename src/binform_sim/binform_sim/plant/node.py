@@ -6,7 +6,8 @@ and /agent_i/force stamped t_k are in, integrate each plant over [t_k, t_k + dt)
 held (binform_sim.plant.dynamics) and publish step k+1. Before step 0 it waits until every
 expected node has announced itself on /binform/ready, and it never runs more than
 ``max_lead`` steps ahead of the recorder; with ``pace`` > 0 it publishes step k no earlier
-than k dt / pace wall seconds after step 0 (the same run, slower). It prints
+than k dt / pace wall seconds after step 0, and lets a late step move that schedule instead
+of catching up (the same run, slower). It prints
 ``progress K_DONE K`` lines on stdout for the launcher.
 """
 
@@ -80,7 +81,7 @@ class PlantSimNode(LockstepNode):
         self._published = -1  # the last step published
         if self.recorded and self.realtime is None:  # realtime never waits for it
             self.control_subscription(UInt64, topics.RECORDED, self._on_recorded)
-        self._started = self._last_report = 0.0
+        self._started = self._last_report = self._paced_from = 0.0
 
     def _on_recorded(self, msg: UInt64) -> None:
         self._recorder_done = int(msg.data) - 1  # last step fully recorded
@@ -98,7 +99,7 @@ class PlantSimNode(LockstepNode):
         )
         if self.host.stopping:
             return
-        self._started = self._last_report = time.monotonic()
+        self._started = self._last_report = self._paced_from = time.monotonic()
         print(f"started {self.steps}", flush=True)
         if self.realtime is None:
             if self.pace > 0:  # a step not yet due is published by this timer
@@ -112,11 +113,23 @@ class PlantSimNode(LockstepNode):
             return
         if self.recorded and self.k - self._recorder_done > self.max_lead:
             return  # the recorder's next report (_on_recorded) publishes it
-        if self.pace > 0 and time.monotonic() < self._started + self.k * self.cfg.dt / self.pace:
+        if self.pace > 0 and not self._paced_due():
             return
         self._publish_state()
         self._clock.publish(self._clock_codec.encode(*self.stamp))
         self._published = self.k
+
+    def _paced_due(self) -> bool:
+        """--pace: whether step k's wall time k dt / pace (from step 0) has come. A step more
+        than a tick late moves the schedule instead of being caught up at full speed, so the
+        run never goes faster than the pace over more than one tick (PACE_TICK_S)."""
+        due = self._paced_from + self.k * self.cfg.dt / self.pace
+        now = time.monotonic()
+        if now < due:
+            return False
+        if now > due + PACE_TICK_S:
+            self._paced_from += now - due
+        return True
 
     def _publish_state(self) -> None:
         """Every agent's odometry and velocity error at the current stamp."""
