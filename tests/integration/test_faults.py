@@ -20,6 +20,7 @@ import pytest
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.reference import run_reference
+from binform_sim.run.shm import SHM, stale_segments
 from binform_sim.scenario import load_scenario
 from conftest import RecordedRun
 from support import (
@@ -124,17 +125,21 @@ def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
     killed at the first progress line left an empty bag.mcap; README, What happens when.)"""
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
-    run = background_run(
-        scenario_file, out, ros_domain, "--timeout", "3", "--placement", "single+r"
-    )
-    wait_until_stepping(out, run)
-    run.kill()
-    run.communicate(timeout=30)
-    deadline = time.monotonic() + 30
-    while processes_of(out) and time.monotonic() < deadline:
-        time.sleep(0.2)
+    with ShmWatch(out) as shm:
+        run = background_run(
+            scenario_file, out, ros_domain, "--timeout", "3", "--placement", "single+r"
+        )
+        wait_until_stepping(out, run)
+        run.kill()
+        run.communicate(timeout=30)
+        deadline = time.monotonic() + 30
+        while processes_of(out) and time.monotonic() < deadline:
+            time.sleep(0.2)
     assert processes_of(out) == []
-    binform("shm", "clean")  # the launcher was killed: nobody else removes its segments
+    # The launcher was killed: nobody else removes the run's segments. Only this run's: a
+    # machine-wide `binform shm clean` would take other tests' files from under them.
+    for name in set(stale_segments()) & shm.seen:
+        (SHM / name).unlink(missing_ok=True)
 
 
 @pytest.mark.parametrize("node", ["plant_sim", "coarse_sensor"])

@@ -274,6 +274,7 @@ def test_bad_sensing_sections_are_refused(sensing: object, words: tuple) -> None
         parse_scenario(run_a(sensing))  # type: ignore[arg-type]
     for word in words:
         assert word in str(caught.value), str(caught.value)
+    assert all(problem.fix for problem in caught.value.problems), str(caught.value)  # how to
 
 
 def test_node_parameters_carry_the_models_and_nothing_without_them(tmp_path: Path) -> None:

@@ -59,7 +59,12 @@ class _Reader:
                 self.problem(where, "is missing.", f"add a '{where}:' section")
             return {}
         if not isinstance(doc, dict):
-            self.problem(where, f"must be a mapping, got {type(doc).__name__}.")
+            self.problem(
+                where,
+                f"must be a mapping, got {type(doc).__name__}.",
+                f"write it as 'key: value' lines under '{where.rsplit('.', 1)[-1]}:' "
+                f"(fields: {', '.join(sorted(allowed))})",
+            )
             return {}
         for key in doc:
             if key not in allowed:
@@ -568,7 +573,7 @@ def _read_sensing(r: _Reader, doc: Any, m: int) -> SensingConfig | None:
     ``per_edge: {k: model}`` (edge k gets exactly that model, not merged with the default)."""
     where = "sensing"
     top = r.section(doc, where, {"seed", "default", "per_edge"}, required=True)
-    seed = r.value(top, "seed", where, _seed, default=0)
+    seed = r.value(top, "seed", where, _seed, default=0, fix="give a whole number, e.g. seed: 1")
     default = _read_edge_model(r, top.get("default"), f"{where}.default")
     raw = top.get("per_edge") or {}
     overrides: dict[int, EdgeModel | None] = {}
@@ -602,7 +607,14 @@ def _read_edge_model(r: _Reader, doc: Any, where: str) -> EdgeModel | None:
     spec = r.section(doc, where, _EDGE_MODEL_KEYS)
     if not isinstance(doc, dict):
         return None
-    quantizer = r.value(spec, "quantizer", where, _choice(QUANTIZERS), default="sign")
+    quantizer = r.value(
+        spec,
+        "quantizer",
+        where,
+        _choice(QUANTIZERS),
+        default="sign",
+        fix=f"use one of {', '.join(QUANTIZERS)}",
+    )
     delta = 0.0
     if quantizer in ("hysteresis", "dead_zone"):
         delta = (
@@ -621,7 +633,17 @@ def _read_edge_model(r: _Reader, doc: Any, where: str) -> EdgeModel | None:
             "applies only to quantizer hysteresis or dead_zone.",
             "remove it, or choose one of those quantizers",
         )
-    noise = r.value(spec, "noise", where, _finite(_non_negative), default=0.0) or 0.0
+    noise = (
+        r.value(
+            spec,
+            "noise",
+            where,
+            _finite(_non_negative),
+            default=0.0,
+            fix="give sigma >= 0 of the noise on z~ (z^ = z~ + sigma n), e.g. noise: 0.01",
+        )
+        or 0.0
+    )
     band = 0.0
     choice: BandChoice | None = "random"
     band_doc = spec.get("band")
@@ -644,8 +666,25 @@ def _read_edge_model(r: _Reader, doc: Any, where: str) -> EdgeModel | None:
                 )
                 or 0.0
             )
-            choice = r.value(bd, "choice", f"{where}.band", _choice(BAND_CHOICES), default="random")
-    dropout = r.value(spec, "dropout", where, _probability, default=0.0) or 0.0
+            choice = r.value(
+                bd,
+                "choice",
+                f"{where}.band",
+                _choice(BAND_CHOICES),
+                default="random",
+                fix=f"use one of {', '.join(BAND_CHOICES)}",
+            )
+    dropout = (
+        r.value(
+            spec,
+            "dropout",
+            where,
+            _probability,
+            default=0.0,
+            fix="give the probability of losing a sample, e.g. dropout: 0.1 (1 would lose all)",
+        )
+        or 0.0
+    )
     delay = _read_delay(r, spec.get("delay"), f"{where}.delay")
     heartbeat = 0
     event = spec.get("event_triggered")
