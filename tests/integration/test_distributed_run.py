@@ -157,9 +157,9 @@ def test_grouped_runs_equal_reference(name, placement, processes, cubic, pace, t
     assert sorted(n for hosted in placed.values() for n in hosted) == ALL_NODES
     if pace:
         summary = json.loads((run.out / "run.json").read_text())
-        steps = load_scenario(run.scenario_file).steps
+        scenario = load_scenario(run.scenario_file)
         assert summary["pace"] == float(pace)
-        assert summary["plant_wall_s"] >= steps * 0.001 / float(pace)  # dt = 1 ms
+        assert summary["plant_wall_s"] >= scenario.duration / float(pace)
 
 
 def _graph_probe(domain: int, seconds: float) -> dict:

@@ -116,10 +116,8 @@ def _non_negative(value: Any) -> float:
 def _whole(low: int, high: int | None = None) -> Callable[[Any], int]:
     def convert(value: Any) -> int:
         number = arrays.scalar(value)
-        if not math.isfinite(number) or number < low or (high is not None and number > high):
-            bound = f"from {low} to {high}" if high is not None else f"at least {low}"
-            raise ValueError(f"must be a whole number {bound}, got {value!r}")
-        if number != int(number):
+        out_of_range = number < low or (high is not None and number > high)
+        if not math.isfinite(number) or number != int(number) or out_of_range:  # finite first
             bound = f"from {low} to {high}" if high is not None else f"at least {low}"
             raise ValueError(f"must be a whole number {bound}, got {value!r}")
         return int(number)
