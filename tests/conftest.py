@@ -68,7 +68,7 @@ def record_run(scenario_file: Path, out: Path, *options: str) -> RecordedRun:
     fails the test if it does not exit 0."""
     from support import ShmWatch, binform
 
-    with claimed_domain() as domain, ShmWatch(out) as shm:
+    with claimed_domain() as domain, ShmWatch() as shm:
         result = binform(
             "run", str(scenario_file), "--out", str(out), "--domain-id", str(domain),
             "--quiet", *options,

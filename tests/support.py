@@ -133,36 +133,28 @@ def run_pids(out: Path) -> list[int]:
     return found
 
 
-def mapped_segments(pids: list[int]) -> set[str]:
-    """The Fast DDS participant segments in /dev/shm that these processes map."""
-    names: set[str] = set()
-    for pid in pids:
-        try:
-            with open(f"/proc/{pid}/maps") as maps:
-                names.update(
-                    line.rsplit("/", 1)[-1].strip() for line in maps if "/dev/shm/" in line
-                )
-        except OSError:
-            continue
-    return {n for n in names if PARTICIPANT_SEGMENT.fullmatch(n)}
-
-
 class ShmWatch:
-    """The shared-memory segments of one run's own processes, seen while it runs (sampled
-    every 0.1 s from /proc/PID/maps of every process that mentions ``out``), so that what
-    the run left behind is told apart from what other runs on the machine hold or leave:
-    ``left_behind()`` are the run's segments that still exist and no live process maps.
-    The shared port mailboxes are Fast DDS's to reclaim and are not counted."""
+    """The Fast DDS files in /dev/shm that this test's processes (this pytest process and
+    every process it started) use, sampled every 0.1 s while it runs, so that what the test
+    left behind is told apart from what other tests on the machine hold or leave.
+    ``left_behind()`` are its participant segments that still exist and no live process maps
+    (the shared port mailboxes are Fast DDS's to reclaim); ``clean()`` removes every stale
+    file of the test's, ports included: ``binform shm clean`` for this test only."""
 
-    def __init__(self, out: Path) -> None:
-        self.out = out
-        self.seen: set[str] = set()
+    def __init__(self) -> None:
+        from binform_sim.run.shm import SegmentUse
+
+        self._use = SegmentUse(period_s=0.0)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._sample, daemon=True)
 
+    @property
+    def seen(self) -> set[str]:
+        return self._use.seen
+
     def _sample(self) -> None:
         while not self._stop.wait(0.1):
-            self.seen |= mapped_segments(run_pids(self.out))
+            self._use.sample(time.monotonic())
 
     def __enter__(self) -> ShmWatch:
         self._thread.start()
@@ -171,12 +163,18 @@ class ShmWatch:
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
         self._thread.join(timeout=5)
+        self._use.sample(time.monotonic())
 
     def left_behind(self) -> list[str]:
         from binform_sim.run.shm import stale_segments
 
-        assert self.seen, f"no shared-memory segment of the run in {self.out} was seen"
-        return sorted(set(stale_segments()) & self.seen)
+        assert self.seen, "no shared-memory segment of the test's processes was seen"
+        return [n for n in stale_segments(within=self.seen) if PARTICIPANT_SEGMENT.fullmatch(n)]
+
+    def clean(self) -> list[str]:
+        from binform_sim.run.shm import remove_stale_segments
+
+        return remove_stale_segments(within=self.seen)
 
 
 def pid_of(out: Path, node: str) -> int:

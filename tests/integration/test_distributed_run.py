@@ -268,7 +268,7 @@ def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain, 
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
     options = ("--transport", "shm", "--placement", placement)
-    with ShmWatch(out) as shm:
+    with ShmWatch() as shm:
         run = background_run(scenario_file, out, ros_domain, *options)
         wait_until_stepping(out, run)
         time.sleep(1.0)
@@ -291,7 +291,7 @@ def test_ctrl_c_stops_everything_and_keeps_a_readable_bag(tmp_path, ros_domain, 
 def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
-    with ShmWatch(out) as shm:
+    with ShmWatch() as shm:
         run = background_run(
             scenario_file, out, ros_domain, "--timeout", "3", "--placement", "single+agent_3"
         )

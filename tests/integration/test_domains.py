@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 
 from binform_sim.run.domains import claimed_domain
-from binform_sim.run.shm import fastdds_segments, remove_stale_segments
 from support import (
+    ShmWatch,
     SpinningNode,
     background_run,
     bag_counts,
@@ -95,24 +95,24 @@ def test_a_domain_whose_topics_are_published_is_refused_before_anything_is_writt
     with claimed_domain() as domain:  # a domain no binform run holds; released for the run
         pass
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
-    before = fastdds_segments()
-    intruder = Intruder("/edge_1/sign", Vector3Stamped)
-    try:
-        out = tmp_path / "run"
-        scenario = shortened("a_leader_only", tmp_path, 1.0)
-        result = binform(
-            "run",
-            str(scenario),
-            "--out",
-            str(out),
-            "--domain-id",
-            str(domain),
-            *SINGLE,
-            check=False,
-        )
-    finally:
-        intruder.close()
-        remove_stale_segments(before)
+    with ShmWatch() as shm:
+        intruder = Intruder("/edge_1/sign", Vector3Stamped)
+        try:
+            out = tmp_path / "run"
+            scenario = shortened("a_leader_only", tmp_path, 1.0)
+            result = binform(
+                "run",
+                str(scenario),
+                "--out",
+                str(out),
+                "--domain-id",
+                str(domain),
+                *SINGLE,
+                check=False,
+            )
+        finally:
+            intruder.close()
+            shm.clean()
     assert result.returncode == 2, result.stderr
     assert f"ROS_DOMAIN_ID {domain} is in use" in result.stderr
     assert "/edge_1/sign by /intruder" in result.stderr
@@ -122,24 +122,26 @@ def test_a_domain_whose_topics_are_published_is_refused_before_anything_is_writt
 def test_a_foreign_publisher_at_start_up_is_reported_as_a_collision(tmp_path, ros_domain):
     from geometry_msgs.msg import TwistStamped
 
-    before = fastdds_segments()
-    intruder = Intruder("/agent_2/cmd_vel", TwistStamped)
-    try:
-        out = tmp_path / "run"
-        scenario = shortened("a_leader_only", tmp_path, 30.0)  # found at start-up, or soon after
-        result = binform(
-            "run",
-            str(scenario),
-            "--out",
-            str(out),
-            "--domain-id",
-            str(ros_domain),
-            *PACED,
-            check=False,
-        )
-    finally:
-        intruder.close()
-        remove_stale_segments(before)
+    with ShmWatch() as shm:
+        intruder = Intruder("/agent_2/cmd_vel", TwistStamped)
+        try:
+            out = tmp_path / "run"
+            scenario = shortened(
+                "a_leader_only", tmp_path, 30.0
+            )  # found at start-up, or soon after
+            result = binform(
+                "run",
+                str(scenario),
+                "--out",
+                str(out),
+                "--domain-id",
+                str(ros_domain),
+                *PACED,
+                check=False,
+            )
+        finally:
+            intruder.close()
+            shm.clean()
     assert result.returncode == 1, result.stderr
     assert "another run or tool publishes on this run's topics" in result.stderr
     assert "2 publishers on /agent_2/cmd_vel" in result.stderr
@@ -155,15 +157,15 @@ def test_a_foreign_publisher_joining_a_running_run_is_reported(tmp_path, ros_dom
 
     scenario = shortened("a_leader_only", tmp_path, 60.0)
     out = tmp_path / "run"
-    before = fastdds_segments()
-    run = background_run(scenario, out, ros_domain, "--no-record", *PACED)
-    wait_until_stepping(out, run)
-    intruder = Intruder("/edge_3/sign", Vector3Stamped)
-    try:
-        _, stderr = run.communicate(timeout=60)
-    finally:
-        intruder.close()
-        remove_stale_segments(before)
+    with ShmWatch() as shm:
+        run = background_run(scenario, out, ros_domain, "--no-record", *PACED)
+        wait_until_stepping(out, run)
+        intruder = Intruder("/edge_3/sign", Vector3Stamped)
+        try:
+            _, stderr = run.communicate(timeout=60)
+        finally:
+            intruder.close()
+            shm.clean()
     assert run.returncode == 1, stderr
     assert "another run or tool publishes on this run's topics" in stderr
     assert "2 publishers on /edge_3/sign" in stderr and "(gid " in stderr, stderr
@@ -178,22 +180,22 @@ def test_the_recorder_records_no_foreign_message_and_stops_in_time(tmp_path, ros
 
     scenario = shortened("a_leader_only", tmp_path, 60.0)
     out = tmp_path / "run"
-    before = fastdds_segments()
-    run = background_run(scenario, out, ros_domain, *PACED)
-    wait_until_stepping(out, run)
-    intruder = Intruder("/clock", Clock)
-    try:
-        message = Clock()
-        message.clock.sec = 1_000_000
-        started = time.monotonic()
-        while run.poll() is None and time.monotonic() - started < 60:
-            intruder.publisher.publish(message)  # the traffic goes on while it stops
-            time.sleep(0.002)
-        _, stderr = run.communicate(timeout=30)
-        took = time.monotonic() - started
-    finally:
-        intruder.close()
-        remove_stale_segments(before)
+    with ShmWatch() as shm:
+        run = background_run(scenario, out, ros_domain, *PACED)
+        wait_until_stepping(out, run)
+        intruder = Intruder("/clock", Clock)
+        try:
+            message = Clock()
+            message.clock.sec = 1_000_000
+            started = time.monotonic()
+            while run.poll() is None and time.monotonic() - started < 60:
+                intruder.publisher.publish(message)  # the traffic goes on while it stops
+                time.sleep(0.002)
+            _, stderr = run.communicate(timeout=30)
+            took = time.monotonic() - started
+        finally:
+            intruder.close()
+            shm.clean()
     assert run.returncode == 1, stderr
     assert "2 publishers on /clock" in stderr and "(gid " in stderr, stderr
     assert took < 15.0  # found within 0.5 s, then the launcher's grace period (10 s) at most

@@ -20,7 +20,6 @@ import pytest
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.reference import run_reference
-from binform_sim.run.shm import SHM, stale_segments
 from binform_sim.scenario import load_scenario
 from conftest import RecordedRun
 from support import (
@@ -69,7 +68,7 @@ def killed_recorder(tmp_path_factory: pytest.TempPathFactory) -> RecordedRun:
     tmp = tmp_path_factory.mktemp("killed_recorder")
     scenario_file = shortened("a_leader_only", tmp, duration=30.0)
     out = tmp / "run"
-    with claimed_domain() as domain, ShmWatch(out) as shm:
+    with claimed_domain() as domain, ShmWatch() as shm:
         run = background_run(
             scenario_file, out, domain, "--timeout", "3", "--placement", "single+r"
         )
@@ -125,7 +124,7 @@ def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
     killed at the first progress line left an empty bag.mcap; README, What happens when.)"""
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
-    with ShmWatch(out) as shm:
+    with ShmWatch() as shm:
         run = background_run(
             scenario_file, out, ros_domain, "--timeout", "3", "--placement", "single+r"
         )
@@ -136,17 +135,16 @@ def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
         while processes_of(out) and time.monotonic() < deadline:
             time.sleep(0.2)
     assert processes_of(out) == []
-    # The launcher was killed: nobody else removes the run's segments. Only this run's: a
+    # The launcher was killed: nobody else removes the run's segments. Only this test's: a
     # machine-wide `binform shm clean` would take other tests' files from under them.
-    for name in set(stale_segments()) & shm.seen:
-        (SHM / name).unlink(missing_ok=True)
+    shm.clean()
 
 
 @pytest.mark.parametrize("node", ["plant_sim", "coarse_sensor"])
 def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain, node):
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
-    with ShmWatch(out) as shm:
+    with ShmWatch() as shm:
         # the killed node alone in its process, the others in one container
         run = background_run(
             scenario_file, out, ros_domain, "--timeout", "3", "--placement", f"single+{node}"
@@ -209,7 +207,7 @@ def test_a_full_disk_ends_the_run_with_one_line_and_a_recoverable_bag(
 ):
     scenario_file = shortened("a_leader_only", tmp_path, duration=20.0)
     out = small_disk / "run"
-    with ShmWatch(out) as shm:
+    with ShmWatch() as shm:
         result = binform(
             "run",
             str(scenario_file),

@@ -54,7 +54,7 @@ def test_the_paper_run_a_script(tmp_path, ros_domain):
 def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_domain):
     scenario = shortened("a_leader_only", tmp_path, 1.0)  # it prints at once, then each second
     out = tmp_path / "run"
-    with ShmWatch(out) as shm:
+    with ShmWatch() as shm:
         result = subprocess.run(
             script("run_a_with_monitor.py", scenario, out),
             capture_output=True,

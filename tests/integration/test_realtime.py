@@ -38,10 +38,9 @@ from binform_sim.run.environment import ros_environment
 from binform_sim.run.launcher import REALTIME_NICENESS
 from binform_sim.run.plan import RunOptions
 from binform_sim.run.reference import run_reference
-from binform_sim.run.shm import fastdds_segments, stale_segments
 from binform_sim.scenario import load_scenario
 from conftest import ROOT
-from support import PARTICIPANT_SEGMENT, background_run, binform, processes_of
+from support import ShmWatch, background_run, binform, processes_of
 
 pytestmark = pytest.mark.integration
 RATES = {
@@ -56,12 +55,6 @@ RESTART_DURATION = 20.0  # time to recover after the restart
 REALTIME_A = ROOT / "config" / "realtime" / "a_leader_only.yaml"
 ATTEMPTS = 3  # restarts of the killed agent (see the test)
 SAFETY = 1.5  # a loaded machine: ages vary within a run
-
-
-def left_behind(before: set[str]) -> list[str]:
-    """Fast DDS segments new since ``before`` that no live process maps (other runs on the
-    machine keep theirs); the shared port mailboxes are Fast DDS's to reclaim."""
-    return [n for n in stale_segments(before) if PARTICIPANT_SEGMENT.fullmatch(n)]
 
 
 def realtime_a(tmp_path: Path, duration: float = DURATION) -> Path:
@@ -104,21 +97,21 @@ def derived_tolerance(scenario_file: Path, nodes: dict) -> tuple[float, float, f
 def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_domain):
     scenario_file = realtime_a(tmp_path)
     out = tmp_path / "run"
-    before = fastdds_segments()
-    result = binform(
-        "run",
-        str(scenario_file),
-        "--out",
-        str(out),
-        "--mode",
-        "realtime",
-        "--placement",
-        "single+r",  # the loop in one process (at nice -5), the recorder in its own
-        "--domain-id",
-        str(ros_domain),
-        "--quiet",
-        timeout=240,
-    )
+    with ShmWatch() as shm:
+        result = binform(
+            "run",
+            str(scenario_file),
+            "--out",
+            str(out),
+            "--mode",
+            "realtime",
+            "--placement",
+            "single+r",  # the loop in one process (at nice -5), the recorder in its own
+            "--domain-id",
+            str(ros_domain),
+            "--quiet",
+            timeout=240,
+        )
     assert "realtime: 15 s simulated" in result.stderr, result.stderr
     summary = json.loads((out / "run.json").read_text())
     assert summary["mode"] == "realtime" and summary["failed"] == []
@@ -147,7 +140,7 @@ def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_
     assert metrics["realtime"]["effective_hold_s"] == pytest.approx(hold)
     assert "## Realtime timing" in (out / "report.md").read_text()
     assert processes_of(out) == []
-    assert left_behind(before) == []
+    assert shm.left_behind() == []
 
 
 def _sim_time(out: Path) -> float:
@@ -180,64 +173,64 @@ def _pid_of(out: Path, params: str) -> int:
 def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_domain):
     scenario_file = realtime_a(tmp_path, RESTART_DURATION)
     out = tmp_path / "run"
-    before = fastdds_segments()
     # agents 2..5 alone in containers 2..5, agent 1 with the plant and sensor in container 1
     # (single+agent_3+r took 40 CPU-s instead of 60, but failed 2 of 7 tries: to be found)
     options = ("--mode", "realtime", "--placement", "5+r")
-    run = background_run(scenario_file, out, ros_domain, *options)
-    restarted = None
-    try:
-        deadline = time.monotonic() + 120
-        while _sim_time(out) < 2.0:
-            assert run.poll() is None, run.communicate()
-            assert time.monotonic() < deadline, "the run did not reach t = 2 s"
-            time.sleep(0.1)
-        os.kill(_pid_of(out, "agent_3.yaml"), signal.SIGKILL)  # container_3
-        killed_at = _sim_time(out)
-        # The user starts it again with its parameters file and the run's environment.
-        env = ros_environment(
-            ros_domain, RunOptions(out=out), out / "params" / "fastdds_profiles.xml"
-        )
-        # As a user would: start it, and if it has not acted within 10 s of wall time, stop
-        # it and start it again. (Seen once in six restarts: the new process matched its
-        # peers but received nothing, as Fast DDS's shared-memory transport can do with a
-        # killed peer's port; README, Realtime mode.)
-        attempts = 0
-        while attempts < ATTEMPTS:
-            attempts += 1
-            log_path = tmp_path / f"agent_3_again_{attempts}.log"
-            restarted = subprocess.Popen(
-                [
-                    sys.executable,
-                    "-m",
-                    "binform_agent.node",
-                    "--ros-args",
-                    "-r",
-                    "__node:=agent_3",
-                    "--params-file",
-                    str(out / "params" / "agent_3.yaml"),
-                ],
-                env=env,
-                stdout=log_path.open("w"),
-                stderr=subprocess.STDOUT,
-                preexec_fn=_as_the_loop,
-            )
-            acting = time.monotonic() + 10.0
-            while time.monotonic() < acting and "acting from" not in log_path.read_text():
+    with ShmWatch() as shm:
+        run = background_run(scenario_file, out, ros_domain, *options)
+        restarted = None
+        try:
+            deadline = time.monotonic() + 120
+            while _sim_time(out) < 2.0:
+                assert run.poll() is None, run.communicate()
+                assert time.monotonic() < deadline, "the run did not reach t = 2 s"
                 time.sleep(0.1)
-            if "acting from" in log_path.read_text():
-                break
-            restarted.send_signal(signal.SIGINT)
-            restarted.wait(timeout=30)
-        print(f"restart attempts: {attempts}")
-        _, stderr = run.communicate(timeout=180)
-        assert run.returncode == 0, stderr
-        assert restarted.wait(timeout=60) == 0
-    finally:
-        for proc in (run, restarted):
-            if proc is not None and proc.poll() is None:
-                proc.kill()
-                proc.wait()
+            os.kill(_pid_of(out, "agent_3.yaml"), signal.SIGKILL)  # container_3
+            killed_at = _sim_time(out)
+            # The user starts it again with its parameters file and the run's environment.
+            env = ros_environment(
+                ros_domain, RunOptions(out=out), out / "params" / "fastdds_profiles.xml"
+            )
+            # As a user would: start it, and if it has not acted within 10 s of wall time, stop
+            # it and start it again. (Seen once in six restarts: the new process matched its
+            # peers but received nothing, as Fast DDS's shared-memory transport can do with a
+            # killed peer's port; README, Realtime mode.)
+            attempts = 0
+            while attempts < ATTEMPTS:
+                attempts += 1
+                log_path = tmp_path / f"agent_3_again_{attempts}.log"
+                restarted = subprocess.Popen(
+                    [
+                        sys.executable,
+                        "-m",
+                        "binform_agent.node",
+                        "--ros-args",
+                        "-r",
+                        "__node:=agent_3",
+                        "--params-file",
+                        str(out / "params" / "agent_3.yaml"),
+                    ],
+                    env=env,
+                    stdout=log_path.open("w"),
+                    stderr=subprocess.STDOUT,
+                    preexec_fn=_as_the_loop,
+                )
+                acting = time.monotonic() + 10.0
+                while time.monotonic() < acting and "acting from" not in log_path.read_text():
+                    time.sleep(0.1)
+                if "acting from" in log_path.read_text():
+                    break
+                restarted.send_signal(signal.SIGINT)
+                restarted.wait(timeout=30)
+            print(f"restart attempts: {attempts}")
+            _, stderr = run.communicate(timeout=180)
+            assert run.returncode == 0, stderr
+            assert restarted.wait(timeout=60) == 0
+        finally:
+            for proc in (run, restarted):
+                if proc is not None and proc.poll() is None:
+                    proc.kill()
+                    proc.wait()
     summary = json.loads((out / "run.json").read_text())
     assert summary["departed"] == ["container_3"] and summary["failed"] == []
     held = summary["realtime"]["plant_sim"]["inputs"]["/agent_3/cmd_vel"]
@@ -269,7 +262,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
     assert tail <= tolerance  # recovered
     assert tail < 0.5 * float(error[traj.t > stamps[gap]].max())
     assert processes_of(out) == []
-    assert left_behind(before) == []
+    assert shm.left_behind() == []
 
 
 def test_bad_realtime_options_are_refused_before_anything_is_written(tmp_path):

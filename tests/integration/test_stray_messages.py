@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from binform_common import wire
-from binform_sim.run.shm import fastdds_segments, remove_stale_segments, stale_segments
 from support import (
+    ShmWatch,
     SpinningNode,
     background_run,
     bag_messages,
@@ -49,31 +49,32 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
 
     scenario = shortened("a_leader_only", tmp_path, 30.0)
     out = tmp_path / "run"
-    before = fastdds_segments()
-    run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", "single")
-    wait_until_stepping(out, run)  # past the start-up check (test_domains: a publisher there)
-    intruder = Intruder()
-    try:
-        if topic == "/edge_1/sign":
-            message = Vector3Stamped()
-            message.header.frame_id = "world"
-            message.vector.x = value
-            publisher = intruder.sign
-        else:
-            message = TwistStamped()
-            message.header.frame_id = "world"
-            message.twist.linear.x = value
-            publisher = intruder.cmd
-        deadline = time.monotonic() + 10
-        while run.poll() is None and time.monotonic() < deadline:
-            publisher.publish(message)
-            time.sleep(0.2)
-        _, stderr = run.communicate(timeout=90)
-    finally:
-        intruder.close()
-        # The intruder outlived the run's nodes and kept their port files mapped, so the
-        # launcher could not remove them (README: Shared memory); what binform shm clean does:
-        remove_stale_segments(before)
+    with ShmWatch() as shm:
+        run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", "single")
+        wait_until_stepping(out, run)  # past the start-up check (test_domains: a publisher there)
+        intruder = Intruder()
+        try:
+            if topic == "/edge_1/sign":
+                message = Vector3Stamped()
+                message.header.frame_id = "world"
+                message.vector.x = value
+                publisher = intruder.sign
+            else:
+                message = TwistStamped()
+                message.header.frame_id = "world"
+                message.twist.linear.x = value
+                publisher = intruder.cmd
+            deadline = time.monotonic() + 10
+            while run.poll() is None and time.monotonic() < deadline:
+                publisher.publish(message)
+                time.sleep(0.2)
+            _, stderr = run.communicate(timeout=90)
+        finally:
+            intruder.close()
+            left = shm.left_behind()  # the run's participant segments: the launcher's to remove
+            # The intruder outlived the run's nodes and kept their port files mapped, so the
+            # launcher could not remove them (README: Shared memory): this test's, then.
+            shm.clean()
     assert run.returncode == 1, stderr
     # Whichever comes first: the bad message refused (what was wrong), or the intruder's
     # publisher found by the stepping nodes' check every 0.5 s (test_domains); either way
@@ -82,7 +83,7 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     assert "2 publishers on /" in stderr and "(gid " in stderr, stderr
     assert "Traceback" not in stderr
     assert processes_of(out) == []
-    assert stale_segments(before) == []
+    assert left == []
     # The recorder shares the container with the topic's publisher: it records by publisher
     # (only what the bus brings), so no intruder's message is in the bag, whatever its stamp.
     codec = (

@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -58,6 +60,43 @@ def test_shm_clean_prints_a_count_and_a_few_names_unless_verbose():
         assert all(p.name in verbose.stdout for p in paths) and "more" not in verbose.stdout
     finally:
         for path in paths:
+            path.unlink(missing_ok=True)
+
+
+HOLD = "import sys, time; f = open(sys.argv[1], 'rb'); print('holding', flush=True); time.sleep(60)"
+
+
+def test_a_run_removes_only_what_its_own_processes_used():
+    """What ``binform run`` does at its end (run.launcher): the files its processes mapped or
+    held and nobody holds now go; a file another user's process held meanwhile stays, though
+    it is as stale at the end (the suite's own test files were taken so once)."""
+    from binform_sim.run.shm import SegmentUse, remove_stale_segments
+
+    ours, theirs = (
+        SHM / f"fastrtps_binform_test_{os.getpid()}_{who}" for who in ("ours", "theirs")
+    )
+    for path in (ours, theirs):
+        path.write_bytes(b"\0" * 64)
+    child = subprocess.Popen([sys.executable, "-c", HOLD, str(ours)], stdout=subprocess.PIPE)
+    # an orphan (its shell exits at once): not started by this process, like another user's
+    shell = f'{sys.executable} -c "{HOLD}" {theirs} > /dev/null 2>&1 & echo $!'
+    other = int(subprocess.run(["sh", "-c", shell], capture_output=True, text=True).stdout)
+    try:
+        assert child.stdout is not None and child.stdout.readline() == b"holding\n"
+        use = SegmentUse(period_s=0.0)
+        deadline = time.monotonic() + 10
+        while ours.name not in use.seen and time.monotonic() < deadline:
+            use.sample(time.monotonic())
+        assert ours.name in use.seen and theirs.name not in use.seen
+    finally:
+        child.kill()
+        child.wait()
+        os.kill(other, signal.SIGKILL)
+    try:
+        assert remove_stale_segments(within=use.seen) == [ours.name]
+        assert not ours.exists() and theirs.exists()
+    finally:
+        for path in (ours, theirs):
             path.unlink(missing_ok=True)
 
 

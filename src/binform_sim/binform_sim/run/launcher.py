@@ -32,7 +32,7 @@ from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.plan import PLANT, RECORDER, SENSOR, publisher_of, step_topics
-from binform_sim.run.shm import fastdds_segments, remove_stale_segments
+from binform_sim.run.shm import SegmentUse, remove_stale_segments
 from binform_sim.run.stalls import awaited, not_running_seconds, stall_causes, stall_seconds
 from binform_sim.view.config import view_parameters
 from binform_sim.view.process import ViewProcess
@@ -259,7 +259,7 @@ class Launcher:
         self.started = time.monotonic()
         failed: list[str] = []
         plant = next((n for n in self.nodes if PLANT in n.nodes), None)
-        segments_before = fastdds_segments()
+        segments = SegmentUse()
         plant_done_at: float | None = None
         try:
             if self.view is not None:
@@ -286,6 +286,7 @@ class Launcher:
                 if failed or not self._alive(self.nodes):
                     break
                 self._follow_view()
+                segments.sample(time.monotonic())
                 if plant_done_at is None and plant and plant.process and plant.process.poll() == 0:
                     plant_done_at = time.monotonic()
                 # After the last step every node has timeout_s to deliver and exit.
@@ -297,10 +298,11 @@ class Launcher:
                     break
                 time.sleep(0.05)
         finally:
+            segments.sample(float("inf"))  # what the nodes still alive map
             self.stop(self.nodes)
             self.stop(self.extras)
             view_code = self.view.stop() if self.view is not None else None
-            self.removed_segments = remove_stale_segments(segments_before)
+            self.removed_segments = remove_stale_segments(within=segments.seen)
             signal.signal(signal.SIGINT, previous)
             signal.signal(signal.SIGTERM, previous_term)
         self.finished = time.monotonic()
