@@ -46,8 +46,8 @@ def serve(roles: list[str], scenario_path: Path, steps: int, record: bool) -> No
     from std_msgs.msg import Float64MultiArray, String
 
     from binform_common import topics, wire
-    from binform_common.ros.lockstep import LATCHED_QOS, STEP_QOS
     from binform_common.ros.message_types import message_class
+    from binform_common.ros.qos import LATCHED_QOS, STEP_QOS
     from binform_sim.run.plan import step_topics
     from binform_sim.scenario import load_scenario
 

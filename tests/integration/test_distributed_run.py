@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 import yaml
 
-from binform_common.ros.lockstep import IN_PROCESS_LINE
+from binform_common.ros.host import IN_PROCESS_LINE
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference

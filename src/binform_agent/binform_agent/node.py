@@ -19,10 +19,12 @@ from binform_agent.controller import AgentController
 from binform_agent.parameters import from_parameters
 from binform_common import topics, wire
 from binform_common.inputs import finite_problem, held_signs
-from binform_common.ros.lockstep import Host, LockstepNode, RunError, run_node
+from binform_common.ros.errors import RunError
+from binform_common.ros.host import Host, run_node
+from binform_common.ros.node import BinformNode
 
 
-class AgentNode(LockstepNode):
+class AgentNode(BinformNode):
     def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
         super().__init__(host, "agent", cli_args)
         cfg = from_parameters(self.parameters())

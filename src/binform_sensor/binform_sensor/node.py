@@ -21,13 +21,14 @@ from nav_msgs.msg import Odometry
 
 from binform_common import topics, wire
 from binform_common.inputs import finite_problem
-from binform_common.ros.lockstep import Host, LockstepNode, run_node
+from binform_common.ros.host import Host, run_node
+from binform_common.ros.node import BinformNode
 from binform_sensor.models import Sensing
 from binform_sensor.parameters import from_parameters
 from binform_sensor.quantizer import edge_errors, edge_signs
 
 
-class SensorNode(LockstepNode):
+class SensorNode(BinformNode):
     def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
         super().__init__(host, "coarse_sensor", cli_args)
         self.cfg = cfg = from_parameters(self.parameters())

@@ -20,7 +20,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import cast
 
-from binform_common.ros.lockstep import Host, LockstepNode, run_host
+from binform_common.ros.host import Host, run_host
+from binform_common.ros.node import BinformNode
 
 
 def node_args(name: str, params: str) -> list[str]:
@@ -28,14 +29,14 @@ def node_args(name: str, params: str) -> list[str]:
     return ["--ros-args", "-r", f"__node:={name}", "--params-file", params]
 
 
-NodeClass = Callable[[Host, list[str]], LockstepNode]  # a LockstepNode subclass: (host, cli_args)
+NodeClass = Callable[[Host, list[str]], BinformNode]  # a BinformNode subclass: (host, cli_args)
 
 
 def load(spec: str) -> NodeClass:
     """The node class named ``module:Class``."""
     module, _, cls = spec.partition(":")
     kind = getattr(importlib.import_module(module), cls, None)
-    if not (isinstance(kind, type) and issubclass(kind, LockstepNode)):
+    if not (isinstance(kind, type) and issubclass(kind, BinformNode)):
         raise SystemExit(f"error: {spec!r} names no binform node class (module:Class)")
     return cast(NodeClass, kind)
 
@@ -60,7 +61,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     kinds = [(load(spec), name, params) for spec, name, params in args.node]
 
-    def build(host: Host) -> list[LockstepNode]:
+    def build(host: Host) -> list[BinformNode]:
         return [kind(host, node_args(name, params)) for kind, name, params in kinds]
 
     sys.exit(run_host(args.name, build, argv=[], in_process=args.in_process))

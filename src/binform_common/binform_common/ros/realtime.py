@@ -1,10 +1,10 @@
 """The realtime driver: the same node-facing API as lockstep, driven by timers instead.
 
-A node in ``mode: realtime`` declares its inputs with the same
-:meth:`LockstepNode.step_input`; here each input keeps its latest sample (zero-order hold,
-with its stamp; :class:`binform_common.timing.HoldBook`) instead of gating a step, and a
+A node in ``mode: realtime`` declares its inputs with the same ``step_input``
+(binform_common.ros.node); here each input keeps its latest sample (zero-order hold, with its
+stamp; :class:`binform_common.timing.HoldBook`) instead of gating a step, and a
 timer at the node's own rate (its ``dt`` parameter is its period in simulation time) calls
-the same :meth:`LockstepNode.on_step` with the values held. Nothing ever waits for a message:
+the same ``on_step`` with the values held. Nothing ever waits for a message:
 a missing or late one is held, counted and aged.
 
 Time: the plant sim is the clock master. Its timer runs on the steady clock at the plant
@@ -34,16 +34,17 @@ from typing import Any, Protocol
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from std_msgs.msg import Float64MultiArray
 
 from binform_common import topics, wire
+from binform_common.ros.qos import REALTIME_QOS
 from binform_common.stamps import NS_PER_S
 from binform_common.timing import HoldBook, TickClock, steps_due, wall_period_ns
 
 
 class TimedNode(Protocol):
-    """What the driver uses of a :class:`binform_common.ros.lockstep.LockstepNode`."""
+    """What the driver uses of a :class:`binform_common.ros.node.BinformNode`."""
 
     name: str
     node: Node
@@ -64,12 +65,6 @@ class TimedNode(Protocol):
 
 # Realtime topics keep the last samples: a writer never blocks on a slow or dead reader
 # (KEEP_ALL would, once its history filled), and a loop node only needs the latest.
-REALTIME_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1000,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
 STATS_LINE = "realtime_stats "  # the launcher reads these lines back
 FIRST_TICK = "realtime: acting from t = "  # logged once, when a node first acts
 DIAGNOSTICS = (
@@ -93,7 +88,7 @@ MAX_CATCH_UP = 10  # plant steps one tick may integrate
 
 
 class RealtimeDriver:
-    """Zero-order-hold inputs and a steady-clock timer for one LockstepNode."""
+    """Zero-order-hold inputs and a steady-clock timer for one BinformNode."""
 
     def __init__(self, node: TimedNode, clock_master: bool = False) -> None:
         self.node = node
@@ -122,15 +117,19 @@ class RealtimeDriver:
         )
 
     # -- inputs -------------------------------------------------------------------------
-    def input(self, topic: str, initial: Any = None) -> Callable[[int, Any], None]:
-        """A held input; returns ``hold(stamp_ns, value)``."""
+    def input(
+        self, topic: str, checked: Callable[[bytes], tuple[int, int, Any]], initial: Any = None
+    ) -> Callable[[bytes], None]:
+        """The subscription callback of a held input (``checked``: its decoded, checked
+        (sec, nanosec, value)), held from ``initial`` at t = 0 if given."""
         slot = self.book.add(topic, self.input_period_ns, initial)
-        receive = self.book.receive
+        hold = self.book.receive
 
-        def hold(stamp_ns: int, value: Any) -> None:
-            receive(slot, stamp_ns, value)
+        def receive(data: bytes) -> None:
+            sec, nanosec, value = checked(data)
+            hold(slot, sec * NS_PER_S + nanosec, value)
 
-        return hold
+        return receive
 
     def on_clock(self, stamp_ns: int) -> None:
         """A /clock sample (nodes other than the plant sim)."""

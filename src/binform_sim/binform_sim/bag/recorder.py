@@ -32,14 +32,11 @@ from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import UInt64
 
 from binform_common import topics, wire
-from binform_common.ros.lockstep import (
-    STEP_QOS,
-    Host,
-    LockstepNode,
-    RunError,
-    run_node,
-)
+from binform_common.ros.errors import RunError
+from binform_common.ros.host import Host, run_node
 from binform_common.ros.message_types import message_class
+from binform_common.ros.node import BinformNode
+from binform_common.ros.qos import STEP_QOS
 from binform_sim.bag.compression import DEFAULT, set_chunk_compression
 from binform_sim.bag.fast_write import message_writer
 
@@ -75,7 +72,7 @@ def incomplete_text(counts: dict[str, int], steps: int, shown: int = 5) -> str:
     return f"{len(counts)} topics hold fewer than {steps} steps{more}"
 
 
-class RecorderNode(LockstepNode):
+class RecorderNode(BinformNode):
     TIMED = False  # realtime: it takes what arrives, on no timer of its own
 
     def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:

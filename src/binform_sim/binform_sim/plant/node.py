@@ -25,7 +25,9 @@ from std_msgs.msg import String, UInt64
 
 from binform_common import topics, wire
 from binform_common.inputs import finite_problem
-from binform_common.ros.lockstep import READY_QOS, Host, LockstepNode, run_node
+from binform_common.ros.host import Host, run_node
+from binform_common.ros.node import BinformNode
+from binform_common.ros.qos import READY_QOS
 from binform_sim.plant.config import from_parameters
 from binform_sim.plant.dynamics import step_all
 
@@ -33,7 +35,7 @@ PROGRESS_PERIOD_S = 0.25
 PACE_TICK_S = 0.01  # --pace: how late a paced step may be published, at most
 
 
-class PlantSimNode(LockstepNode):
+class PlantSimNode(BinformNode):
     CLOCK_MASTER = True  # realtime: its timer makes simulation time and publishes /clock
 
     def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
@@ -52,7 +54,7 @@ class PlantSimNode(LockstepNode):
         self._odom = [wire.OdometryCodec(topics.WORLD_FRAME, f"agent_{i}") for i in range(1, n + 1)]
         self._vector = wire.vector3_stamped(topics.WORLD_FRAME)
         self._pad = (0.0,) * (3 - p)
-        # N agents and the sensor follow /clock (LockstepNode.follow_sim_clock).
+        # N agents and the sensor follow /clock (BinformNode.follow_sim_clock).
         self._clock = self.publisher(Clock, topics.CLOCK, n + 1 + recorder)
         self._odom_pubs = [
             self.publisher(Odometry, topics.odom(i), 1 + recorder) for i in range(1, n + 1)
@@ -183,9 +185,7 @@ class PlantSimNode(LockstepNode):
             self._last_report = now
 
     def progress(self) -> object:
-        if self.realtime is not None:
-            return self.realtime.progress()
-        return self.k, self._pending, self._recorder_done
+        return super().progress(), self._recorder_done
 
     def stalls_count(self) -> bool:
         return self._started > 0.0

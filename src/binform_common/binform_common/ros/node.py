@@ -1,0 +1,338 @@
+"""The node API every binform node is written against, whatever drives it.
+
+Template method (after ChoiRbot's layering): a node declares its per-step inputs with
+:meth:`BinformNode.step_input` and computes in :meth:`BinformNode.on_step` from their values,
+in declaration order; it writes only what it computes from them. Its driver decides when
+on_step runs: the lockstep driver (binform_common.ros.lockstep) once every input of step k is
+held, the realtime driver (binform_common.ros.realtime) on the node's timer with the latest
+values held. Parameters, endpoints (made through the host's one seam,
+binform_common.ros.transport) and the checks of every message are the node's, the same in
+both modes.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from binform_common import topics
+from binform_common.ros.errors import RunError
+from binform_common.ros.lockstep import LockstepDriver
+from binform_common.ros.qos import LATCHED_QOS, READY_QOS, REALTIME_QOS, STEP_QOS
+from binform_common.ros.realtime import RealtimeDriver
+from binform_common.ros.transport import Inlet, Outlet
+from binform_common.stamps import NS_PER_S, stamp_of, step_ns
+
+if TYPE_CHECKING:
+    from binform_common.ros.host import Host
+
+_CLOCK = struct.Struct("<iI")
+
+
+class BinformNode:
+    """One binform node on a :class:`Host`: its parameters, endpoints and step inputs.
+
+    Its ``driver`` is a :class:`LockstepDriver`, or with the parameter ``mode: realtime`` a
+    :class:`RealtimeDriver` (also ``realtime``): its step inputs are then held (zero-order
+    hold) and :meth:`on_step` is called at the node's own rate with the latest values. Two
+    roles are the class's: CLOCK_MASTER (the plant: its timer makes simulation time) and
+    TIMED = False (an observer, the recorder: it takes what arrives, on no timer).
+
+    ``cli_args`` (``--ros-args -r __node:=NAME --params-file FILE``) give a node hosted with
+    others its own name and parameters; a node alone in its process takes them from the
+    process's command line instead."""
+
+    CLOCK_MASTER = False  # realtime: the node whose timer makes simulation time (the plant)
+    TIMED = True  # realtime: runs on a timer (the recorder only takes what arrives)
+
+    def __init__(self, host: Host, name: str, cli_args: list[str] | None = None) -> None:
+        self.host = host
+        # No rosout and no parameter services: fewer endpoints, faster discovery.
+        self.node = Node(
+            name,
+            context=host.context,
+            cli_args=cli_args,
+            use_global_arguments=cli_args is None,
+            automatically_declare_parameters_from_overrides=True,
+            enable_rosout=False,
+            start_parameter_services=False,
+        )
+        self.name = self.node.get_name()
+        # Created now so that it is discovered with everything else; published once matched.
+        self._ready = self.control_publisher(String, topics.READY, READY_QOS)
+        self.expected: list[tuple[Outlet, int]] = []
+        self._inputs: list[Inlet] = []
+        self.log = self.node.get_logger()
+        self.steps = int(self.parameter("steps"))
+        self.timeout = float(self.parameter("timeout_s"))
+        self.startup_timeout = float(self.parameter("startup_timeout_s", 60.0))
+        self.dt_ns = step_ns(float(self.parameter("dt")))
+        self.k = 0
+        self.stamp = stamp_of(0, self.dt_ns)
+        self.mode = mode = str(self.parameter("mode", "lockstep"))
+        if mode not in ("lockstep", "realtime"):
+            raise RunError(f"{self.name}: parameter mode is {mode!r}; use lockstep or realtime")
+        timed = mode == "realtime" and self.TIMED
+        self.realtime = RealtimeDriver(self, self.CLOCK_MASTER) if timed else None
+        self.driver: LockstepDriver | RealtimeDriver = self.realtime or LockstepDriver(self)
+
+    # -- parameters ---------------------------------------------------------------------
+    def parameters(self) -> dict[str, Any]:
+        """All parameters as a flat {dotted.name: value} dict."""
+        by_name: dict[str, Any] = self.node.get_parameters_by_prefix("")
+        return {name: p.value for name, p in by_name.items()}
+
+    def parameter(self, name: str, default: Any = None) -> Any:
+        if self.node.has_parameter(name):
+            return self.node.get_parameter(name).value
+        if default is None:
+            raise RunError(
+                f"{self.node.get_name()}: parameter {name!r} is missing; start the "
+                f"node with the parameters file that `binform run` writes"
+            )
+        return default
+
+    # -- endpoints ----------------------------------------------------------------------
+    def publisher(
+        self, msg_type: type, topic: str, subscribers: int, qos: QoSProfile = STEP_QOS
+    ) -> Outlet:
+        """A publisher that start-up waits on until it has ``subscribers`` subscriptions."""
+        if self.mode == "realtime" and qos is STEP_QOS:
+            qos = REALTIME_QOS
+        pub = self.host.endpoints.publisher(self.node, msg_type, topic, qos)
+        self.expected.append((pub, subscribers))
+        return pub
+
+    def subscription(
+        self,
+        msg_type: type,
+        topic: str,
+        callback: Callable[[bytes], None],
+        qos: QoSProfile = STEP_QOS,
+    ) -> Inlet:
+        """A raw (serialized bytes) subscription that start-up waits on for a publisher, and
+        that must have no publisher besides this run's one."""
+        if self.mode == "realtime" and qos is STEP_QOS:
+            qos = REALTIME_QOS
+        sub = self.host.endpoints.subscription(
+            self.node,
+            msg_type,
+            topic,
+            callback,
+            qos,
+            raw=True,
+            on_dds=self.notifying,
+            foreign=lambda data: self.foreign_message(topic, data),
+        )
+        self._inputs.append(sub)
+        return sub
+
+    def control_publisher(
+        self, msg_type: type, topic: str, qos: QoSProfile = LATCHED_QOS
+    ) -> Outlet:
+        """A publisher of the run's control topics (/binform/ready, /binform/recorded,
+        realtime diagnostics): nothing waits on it."""
+        return self.host.endpoints.publisher(self.node, msg_type, topic, qos)
+
+    def control_subscription(
+        self,
+        msg_type: type,
+        topic: str,
+        callback: Callable[[Any], None],
+        qos: QoSProfile = LATCHED_QOS,
+    ) -> Inlet:
+        """A subscription (message objects) to a control topic, which many nodes may publish."""
+        return self.host.endpoints.subscription(
+            self.node, msg_type, topic, callback, qos, raw=False, on_dds=self.notifying
+        )
+
+    def timer(self, period_s: float, callback: Callable[[], None]) -> None:
+        """``callback`` every ``period_s`` (wall clock), then the host's :meth:`Host.notify`."""
+        notify = self.host.notify
+
+        def on_timer() -> None:
+            callback()
+            notify()
+
+        self.node.create_timer(period_s, on_timer)
+
+    def notifying(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
+        """``callback``, then let the host end its current wait if its condition holds."""
+        notify = self.host.notify
+
+        def handle(message: Any) -> None:
+            callback(message)
+            notify()
+
+        return handle
+
+    def step_input(
+        self,
+        msg_type: type,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None] = lambda value: None,
+        initial: Any = None,
+    ) -> None:
+        """An input that arrives once per step, stamped t_k: ``decode(data)`` gives
+        (sec, nanosec, value), ``check(value)`` why the value is refused (binform_common.
+        inputs). A message that does not decode or fails its check ends the run (RunError
+        naming the topic) before anything uses it; what is done with the value is the
+        driver's (lockstep: gated by step k; realtime: held from ``initial`` at t = 0)."""
+
+        def checked(data: bytes) -> tuple[int, int, Any]:
+            return self.checked(topic, decode, check, data)
+
+        self.subscription(msg_type, topic, self.driver.input(topic, checked, initial))
+
+    def checked(
+        self,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None],
+        data: bytes,
+    ) -> tuple[int, int, Any]:
+        """(sec, nanosec, value) of a step input's message, or RunError naming the topic,
+        what was wrong and (if any besides this run's) its publishers."""
+        try:
+            sec, nanosec, value = decode(data)
+        except (ValueError, struct.error) as exc:
+            raise RunError(
+                f"{self.name}: {topic}: a message of {len(data)} bytes that is not one of this "
+                f"run ({exc}){self.publishers_note(topic)}"
+            ) from None
+        problem = check(value)
+        if problem is not None:
+            raise RunError(
+                f"{self.name}: {topic} carried {problem}; nothing was used"
+                + self.publishers_note(topic)
+            )
+        return sec, nanosec, value
+
+    def follow_sim_clock(self) -> None:
+        """Subscribe to /clock and drive this node's ROS clock from it (sim time).
+
+        This is what use_sim_time does, with a raw subscription: rclpy's TimeSource builds a
+        Clock message and a Time object for every step, which cost a quarter of the step
+        rate with six followers. Parameter files therefore set use_sim_time: false."""
+        clock: Any = self.node.get_clock()  # rclpy's Clock; its ROS-time setters are untyped
+        clock._set_ros_time_is_active(True)
+        override = clock.set_ros_time_override
+        unpack = _CLOCK.unpack_from
+        realtime = self.realtime
+
+        def on_clock(data: bytes) -> None:
+            sec, nanosec = unpack(data, 4)
+            override(Time(seconds=sec, nanoseconds=nanosec))
+            if realtime is not None:
+                realtime.on_clock(sec * NS_PER_S + nanosec)
+
+        self.subscription(Clock, topics.CLOCK, on_clock)
+
+    def unmatched(self) -> list[str]:
+        """The endpoints that start-up still waits on."""
+        missing = [
+            f"{p.topic_name} has {p.subscription_count()} of {n} subscribers"
+            for p, n in self.expected
+            if p.subscription_count() < n
+        ]
+        return missing + [
+            f"{s.topic_name} has no publisher" for s in self._inputs if s.publisher_count() < 1
+        ]
+
+    def publishers_note(self, topic: str) -> str:
+        """'; 2 publishers on TOPIC: /a (gid ..), /b (gid ..)' if the topic has more than
+        the one publisher the run gives it (a foreign participant), else ''."""
+        infos = self.node.get_publishers_info_by_topic(topic)
+        if len(infos) <= 1:
+            return ""
+        named = ", ".join(
+            (
+                "a participant discovery has not named yet"
+                if info.node_name == "_NODE_NAME_UNKNOWN_"
+                else f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+            )
+            + f" (gid {'.'.join(f'{b:02x}' for b in info.endpoint_gid)})"
+            for info in infos
+        )
+        return (
+            f"; {len(infos)} publishers on {topic}: {named}: another run or tool is on "
+            f"ROS_DOMAIN_ID {self.host.context.get_domain_id()}"
+        )
+
+    def foreign_publishers(self) -> list[str]:
+        """The inputs with more than their one publisher, each with its publishers."""
+        return [
+            self.publishers_note(s.topic_name).removeprefix("; ")
+            for s in self._inputs
+            if s.publisher_count() > 1
+        ]
+
+    def foreign_message(self, topic: str, data: bytes) -> None:
+        """A message DDS brought on ``topic`` while this run's publisher of it is hosted in
+        this process: another participant's, whatever it holds. RunError naming the topic
+        and its publishers; nothing is used (the recorder leaves it out instead)."""
+        raise RunError(
+            f"{self.name}: {topic}: a message of {len(data)} bytes from another participant "
+            f"(this run's publisher of it is in this process): another run or tool publishes "
+            f"on this run's topics{self.publishers_note(topic)}; nothing was used"
+        )
+
+    def announce(self) -> None:
+        """Start-up barrier: this node's endpoints are matched."""
+        self._ready.publish(String(data=self.name))
+
+    def take_pending(self) -> int:
+        """Take and handle what waits in the input queues without an executor event."""
+        rescued = 0
+        for sub in (inlet.dds for inlet in self._inputs):
+            while True:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                rescued += 1
+                sub.callback(taken[0])
+        return rescued
+
+    # -- what a node may override ---------------------------------------------------------
+    def on_step(self, values: list[Any]) -> None:
+        """What the node computes at step k from its step inputs (declaration order)."""
+        raise NotImplementedError
+
+    def stepped(self) -> None:
+        """After step k - 1 was handled and k advanced (the plant sim publishes step k)."""
+
+    def begin(self) -> None:
+        """After the start-up barrier, before the steps (the plant sim publishes step 0)."""
+
+    def start(self) -> None:
+        """After :meth:`begin`: realtime mode starts the node's timer."""
+        self.driver.start()
+
+    def finished(self) -> bool:
+        """Done with the run: every step handled (realtime: the run's end time reached)."""
+        return self.driver.finished()
+
+    def progress(self) -> object:
+        """Changes with every input taken (realtime: with simulation time)."""
+        return self.driver.progress()
+
+    def stalls_count(self) -> bool:
+        """A wait now is a stall (not start-up)."""
+        return self.k > 0
+
+    def waiting_for(self) -> str:
+        """What the node waits for (for timeouts and stall logs): lockstep, the inputs of
+        step k not yet held."""
+        return self.driver.waiting_for()
+
+    def end(self) -> None:
+        """After spinning, before the acknowledgement wait and teardown (always called)."""
