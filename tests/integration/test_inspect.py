@@ -18,6 +18,7 @@ import math
 import signal
 import subprocess
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -230,10 +231,14 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     )  # one container: the graph is the same (each node keeps its name and endpoints)
     try:
         wait_until_stepping(out, run, STARTUP_S)
-        checks = (lambda: check_topic_list(scenario), check_echo, check_hz, check_topic_info)
-        for check in (*checks, check_node_info):
-            assert run.poll() is None, "the run ended before the checks did: lengthen it"
-            check()
+        # The graph checks at once (each tool its own process), then hz alone: a participant
+        # joining slows the run for a moment, which hz would measure.
+        checks = (lambda: check_topic_list(scenario), check_echo, check_topic_info, check_node_info)
+        with ThreadPoolExecutor(len(checks)) as pool:
+            for future in [pool.submit(check) for check in checks]:
+                future.result()
+        assert run.poll() is None, "the run ended before the checks did: lengthen it"
+        check_hz()
         assert run.poll() is None, "the run ended before the checks did: lengthen it"
         run.send_signal(signal.SIGINT)
         assert run.wait(timeout=60) == 130, (tmp_path / "run.out").read_text()

@@ -173,9 +173,10 @@ def _pid_of(out: Path, params: str) -> int:
 def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_domain):
     scenario_file = realtime_a(tmp_path, RESTART_DURATION)
     out = tmp_path / "run"
-    # agents 2..5 alone in containers 2..5, agent 1 with the plant and sensor in container 1
-    # (single+agent_3+r took 40 CPU-s instead of 60, but failed 2 of 7 tries: to be found)
-    options = ("--mode", "realtime", "--placement", "5+r")
+    # agent 3 alone in its process, the rest (recorder too) in one container: 21 CPU-s
+    # where 5+r took 38 (2026-12-17; single+agent_3+r failed 2 of 7 tries on 2026-12-16,
+    # this placement passed 10 of 10)
+    options = ("--mode", "realtime", "--placement", "single+agent_3")
     with ShmWatch() as shm:
         run = background_run(scenario_file, out, ros_domain, *options)
         restarted = None
@@ -185,7 +186,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
                 assert run.poll() is None, run.communicate()
                 assert time.monotonic() < deadline, "the run did not reach t = 2 s"
                 time.sleep(0.1)
-            os.kill(_pid_of(out, "agent_3.yaml"), signal.SIGKILL)  # container_3
+            os.kill(_pid_of(out, "agent_3.yaml"), signal.SIGKILL)  # agent_3's own process
             killed_at = _sim_time(out)
             # The user starts it again with its parameters file and the run's environment.
             env = ros_environment(
@@ -232,7 +233,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
                     proc.kill()
                     proc.wait()
     summary = json.loads((out / "run.json").read_text())
-    assert summary["departed"] == ["container_3"] and summary["failed"] == []
+    assert summary["departed"] == ["agent_3"] and summary["failed"] == []
     held = summary["realtime"]["plant_sim"]["inputs"]["/agent_3/cmd_vel"]
     assert held["stale"] > 0  # the plant held agent 3's last command while it was away
     again = log_path.read_text()
