@@ -66,7 +66,7 @@ def test_nodes_load_the_profile_unless_the_user_has_one(
 
 
 def test_stall_lines_are_read_back_by_the_launcher() -> None:
-    """The lockstep node's stall log line (binform_common.ros.lockstep) and the launcher's parser
+    """The host's stall log line (binform_common.ros.host) and the launcher's parser
     agree: run.json's stalls_s is built from these."""
     assert stall_seconds("[WARN] [1797148891.6] [agent_1]: stall: resumed after 1.97 s") == 1.97
     assert (

@@ -1,6 +1,6 @@
 """In-process delivery between the nodes of one process: topics, receivers and a queue.
 
-ROS-free: the host (binform_common.ros.lockstep) posts what a hosted node publishes and
+ROS-free: the host (binform_common.ros.host) posts what a hosted node publishes and
 drains the queue in its loop; binform_common.ros.transport makes the endpoints that use it.
 Messages are handed over in the order they were posted, each to every receiver of its topic
 (in the order the receivers were added); a delivery that publishes more queues it behind,

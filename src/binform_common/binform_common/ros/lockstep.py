@@ -45,22 +45,26 @@ class LockstepDriver:
         self._pending = 0
 
     def input(
-        self, topic: str, checked: Callable[[bytes], tuple[int, int, Any]], initial: Any = None
+        self,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None],
+        initial: Any = None,
     ) -> Callable[[bytes], None]:
-        """The subscription callback of a step input (``checked``: its decoded, checked
-        (sec, nanosec, value)); a message stamped with another step, or a second one in
-        a step, ends the run (RunError naming the topic). ``initial`` is realtime's."""
+        """The subscription callback of a step input, its message decoded and checked by the
+        node (``BinformNode.checked``); a message stamped with another step, or a second one
+        in a step, ends the run (RunError naming the topic). ``initial`` is realtime's."""
         slot = len(self._topics)
         self._topics.append(topic)
         self._held.append(None)
         self._pending += 1
         node = self.node
-        name, host = node.name, node.host
+        name, host, checked = node.name, node.host, node.checked
 
         def receive(data: bytes) -> None:
             if host.stopping:  # no step after a stop (a container's recorder still drains)
                 return
-            sec, nanosec, value = checked(data)
+            sec, nanosec, value = checked(topic, decode, check, data)
             if (sec, nanosec) != node.stamp:
                 raise RunError(
                     f"{name}: {topic} stamped step {step_of(sec, nanosec, node.dt_ns)}"

@@ -184,13 +184,10 @@ class BinformNode:
         """An input that arrives once per step, stamped t_k: ``decode(data)`` gives
         (sec, nanosec, value), ``check(value)`` why the value is refused (binform_common.
         inputs). A message that does not decode or fails its check ends the run (RunError
-        naming the topic) before anything uses it; what is done with the value is the
-        driver's (lockstep: gated by step k; realtime: held from ``initial`` at t = 0)."""
-
-        def checked(data: bytes) -> tuple[int, int, Any]:
-            return self.checked(topic, decode, check, data)
-
-        self.subscription(msg_type, topic, self.driver.input(topic, checked, initial))
+        naming the topic) before anything uses it (:meth:`checked`); what is done with the
+        value is the driver's (lockstep: gated by step k; realtime: held from ``initial``
+        at t = 0)."""
+        self.subscription(msg_type, topic, self.driver.input(topic, decode, check, initial))
 
     def checked(
         self,

@@ -58,6 +58,14 @@ class TimedNode(Protocol):
 
     def control_publisher(self, msg_type: type, topic: str, qos: QoSProfile) -> Any: ...
 
+    def checked(
+        self,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None],
+        data: bytes,
+    ) -> tuple[int, int, Any]: ...
+
     def on_step(self, values: list[Any]) -> None: ...
 
     def stepped(self) -> None: ...
@@ -118,15 +126,19 @@ class RealtimeDriver:
 
     # -- inputs -------------------------------------------------------------------------
     def input(
-        self, topic: str, checked: Callable[[bytes], tuple[int, int, Any]], initial: Any = None
+        self,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None],
+        initial: Any = None,
     ) -> Callable[[bytes], None]:
-        """The subscription callback of a held input (``checked``: its decoded, checked
-        (sec, nanosec, value)), held from ``initial`` at t = 0 if given."""
+        """The subscription callback of a held input, its message decoded and checked by
+        the node (``BinformNode.checked``), held from ``initial`` at t = 0 if given."""
         slot = self.book.add(topic, self.input_period_ns, initial)
-        hold = self.book.receive
+        hold, checked = self.book.receive, self.node.checked
 
         def receive(data: bytes) -> None:
-            sec, nanosec, value = checked(data)
+            sec, nanosec, value = checked(topic, decode, check, data)
             hold(slot, sec * NS_PER_S + nanosec, value)
 
         return receive

@@ -1,7 +1,7 @@
 """Which node a stalled run waited on, from the nodes' ``stall:`` log lines (ROS-free).
 
 A node that makes no progress for a second logs ``stall: no progress for 1 s, waiting for
-...`` naming the topics it lacks (binform_common.ros.lockstep). When one node stops
+...`` naming the topics it lacks (binform_common.ros.host). When one node stops
 answering (paused, swapped out, on a slow host), every node downstream of it stalls too, but
 it does not wait itself: the one to name is the node that others wait on and that is not
 waiting itself. A node whose process did not run (SIGSTOP, starved of CPU) says so when it
