@@ -19,24 +19,23 @@ import time
 from collections.abc import Callable, Sequence
 from contextlib import nullcontext
 from types import FrameType
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import rclpy
 import rclpy.logging
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from binform_common.fastdds import participant_ignoring_local_endpoints
 from binform_common.local_bus import LocalBus
 from binform_common.ros.errors import EXIT_FAILED, EXIT_OK, EXIT_TIMEOUT, PeerTimeout, RunError
-from binform_common.ros.transport import Endpoints
+from binform_common.ros.realtime import RealtimeDriver
+from binform_common.ros.transport import Endpoints, Outlet
 from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STARTED
-
-if TYPE_CHECKING:
-    from binform_common.ros.node import BinformNode
 
 RESCUE_AFTER_S = 1.0
 FOREIGN_CHECK_S = 0.5  # how often a stepping host looks for foreign publishers
@@ -47,6 +46,40 @@ TEARDOWN_S = 10.0
 # 1,600 (one container at N = 200 holds about 4,800). The watchdog allows for that, twice.
 TEARDOWN_S_PER_KILO_ENDPOINTS_SQUARED = 5.0
 IN_PROCESS_LINE = "delivered in-process (not over DDS): "
+
+
+class HostedNode(Protocol):
+    """What a host uses of the nodes it spins (binform_common.ros.node.BinformNode)."""
+
+    name: str
+    mode: str
+    node: Node
+    startup_timeout: float
+    timeout: float
+    expected: list[tuple[Outlet, int]]
+    realtime: RealtimeDriver | None
+
+    def unmatched(self) -> list[str]: ...
+
+    def foreign_publishers(self) -> list[str]: ...
+
+    def announce(self) -> None: ...
+
+    def begin(self) -> None: ...
+
+    def start(self) -> None: ...
+
+    def finished(self) -> bool: ...
+
+    def progress(self) -> object: ...
+
+    def stalls_count(self) -> bool: ...
+
+    def waiting_for(self) -> str: ...
+
+    def end(self) -> None: ...
+
+    def take_pending(self) -> int: ...
 
 
 class Host:
@@ -71,7 +104,7 @@ class Host:
         signal.signal(signal.SIGINT, self._on_signal)
         signal.signal(signal.SIGTERM, self._on_signal)
         self.executor = EventsExecutor(context=self.context)
-        self.nodes: list[BinformNode] = []
+        self.nodes: list[HostedNode] = []
         self.rescued = 0
         self.log = rclpy.logging.get_logger(name)
         self._until: Future | None = None
@@ -80,7 +113,7 @@ class Host:
         self._check_foreign = False
         self._foreign_checked = 0.0
 
-    def add(self, node: BinformNode) -> None:
+    def add(self, node: HostedNode) -> None:
         self.nodes.append(node)
         self.executor.add_node(node.node)
 
@@ -200,7 +233,7 @@ class Host:
                 f"--domain-id, or leave it out for a free one"
             )
 
-    def _waiting_for(self, nodes: Sequence[BinformNode]) -> str:
+    def _waiting_for(self, nodes: Sequence[HostedNode]) -> str:
         return "; ".join(f"{n.name}: {n.waiting_for()}" for n in nodes)
 
     def run(self) -> None:
@@ -235,7 +268,7 @@ class Host:
                 return
             node.start()
 
-        def unfinished() -> list[BinformNode]:
+        def unfinished() -> list[HostedNode]:
             return [n for n in nodes if not n.finished()]
 
         waiting = list(nodes)
@@ -306,7 +339,7 @@ class Host:
             self.log.info(f"tore down {endpoints} endpoints in {time.monotonic() - started:.1f} s")
 
 
-NodeFactory = Callable[[Host], Sequence["BinformNode"]]
+NodeFactory = Callable[[Host], Sequence[HostedNode]]
 
 
 def run_host(
@@ -338,6 +371,6 @@ def run_host(
     return code
 
 
-def run_node(kind: Callable[[Host], BinformNode], argv: list[str] | None = None) -> int:
+def run_node(kind: Callable[[Host], HostedNode], argv: list[str] | None = None) -> int:
     """main() of a node started as its own executable (``--ros-args`` from ``argv``)."""
     return run_host("binform", lambda host: [kind(host)], sys.argv[1:] if argv is None else argv)

@@ -26,19 +26,41 @@ Every node is driven by its callbacks; the QoS is binform_common.ros.qos's STEP_
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from binform_common.ros.errors import RunError
 from binform_common.stamps import stamp_of, step_of
 
-if TYPE_CHECKING:
-    from binform_common.ros.node import BinformNode
+
+class SteppedNode(Protocol):
+    """What the driver uses of a :class:`binform_common.ros.node.BinformNode`."""
+
+    name: str
+    host: Any  # its Host: stopping
+    dt_ns: int
+    steps: int
+    k: int
+    stamp: tuple[int, int]
+
+    def checked(
+        self,
+        topic: str,
+        decode: Callable[[bytes], tuple[int, int, Any]],
+        check: Callable[[Any], str | None],
+        data: bytes,
+    ) -> tuple[int, int, Any]: ...
+
+    def publishers_note(self, topic: str) -> str: ...
+
+    def on_step(self, values: list[Any]) -> None: ...
+
+    def stepped(self) -> None: ...
 
 
 class LockstepDriver:
     """Step k's inputs of one node, gathered: on_step once every one is held, stamped t_k."""
 
-    def __init__(self, node: BinformNode) -> None:
+    def __init__(self, node: SteppedNode) -> None:
         self.node = node
         self._topics: list[str] = []
         self._held: list[Any] = []

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -24,14 +24,12 @@ from std_msgs.msg import String
 
 from binform_common import topics
 from binform_common.ros.errors import RunError
+from binform_common.ros.host import Host
 from binform_common.ros.lockstep import LockstepDriver
 from binform_common.ros.qos import LATCHED_QOS, READY_QOS, REALTIME_QOS, STEP_QOS
 from binform_common.ros.realtime import RealtimeDriver
 from binform_common.ros.transport import Inlet, Outlet
 from binform_common.stamps import NS_PER_S, stamp_of, step_ns
-
-if TYPE_CHECKING:
-    from binform_common.ros.host import Host
 
 _CLOCK = struct.Struct("<iI")
 
