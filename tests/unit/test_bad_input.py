@@ -3,6 +3,7 @@ no traceback, no memory blow-up."""
 
 from __future__ import annotations
 
+import copy
 import os
 import time
 from pathlib import Path
@@ -51,7 +52,11 @@ def with_change(tmp_path: Path, base: dict | None = None, **changes: object) -> 
         (bytes(range(256)) * 4, ("binary",)),
         ("name: x\n".encode("utf-16"), ("binary",)),  # UTF-16 holds NUL bytes
         (b"name: \xff\xfe caf\xe9\n", ("not UTF-8", "save the file as UTF-8")),
-        ("a: &x [1, 2]\nb: *x\n", ("alias",)),
+        ("a: &x [1, *x]\n", ("alias *x", "inside the value it names")),
+        (
+            "a: &x [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]\nb: [[[[[[[[[[[[[[*x]]]]]]]]]]]]]]\n",
+            ("nests",),
+        ),
         ("x: " + "[" * 5000 + "]" * 5000 + "\n", ("nest",)),
         ("x:\n" + "".join("  " * k + "- \n" for k in range(40)), ("nests deeper",)),
         ("x: [1, 2\n", ("not valid YAML",)),
@@ -84,9 +89,32 @@ def test_an_empty_reference_velocity_is_named_not_asserted(tmp_path: Path) -> No
 
 
 def test_an_alias_bomb_is_refused_at_once(tmp_path: Path) -> None:
+    """9^12 values from 13 short lines: refused from the aliases' counts, before anything
+    (the composer's node graph, a walk over it) is built."""
     lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x]"]
-    lines += [f"a{k}: &a{k} [*a{k - 1}] " for k in range(1, 12)]
-    refused(write(tmp_path, "\n".join(lines) + "\nname: *a11\n"), "alias")
+    lines += [f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 9)}]" for k in range(1, 12)]
+    refused(write(tmp_path, "\n".join(lines) + "\nname: *a11\n"), "more than", "alias counts")
+
+
+def test_a_file_with_the_anchors_safe_dump_writes_reads_as_written(tmp_path: Path) -> None:
+    """PyYAML writes an anchor and aliases for a value used twice; such a file is the same
+    scenario, and no two fields share one object."""
+    from binform_sim.scenario.text import parse_yaml
+
+    doc = yaml.safe_load(yaml.safe_dump(GOOD))
+    doc["reference_velocity"]["G"] = copy.deepcopy(doc["reference_velocity"]["Gamma"])
+    plain = write(tmp_path, yaml.safe_dump(doc))
+    doc["reference_velocity"]["G"] = doc["reference_velocity"]["Gamma"]  # one object
+    text = yaml.safe_dump(doc)
+    assert "&id001" in text and "*id001" in text and "*id" not in plain.read_text()
+    parsed, problems = parse_yaml(text)
+    assert problems == [] and parsed == yaml.safe_load(plain.read_text())
+    assert parsed["reference_velocity"]["G"] is not parsed["reference_velocity"]["Gamma"]
+    aliased = tmp_path / "aliased.yaml"
+    aliased.write_text(text)
+    assert repr(load_scenario(aliased).agent_config(2)) == repr(
+        load_scenario(plain).agent_config(2)
+    )
 
 
 def test_a_directory_and_a_huge_file(tmp_path: Path) -> None:

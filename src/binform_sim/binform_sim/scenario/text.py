@@ -1,10 +1,11 @@
 """A scenario file's text into a YAML document, within bounds a scenario never needs to pass.
 
 Checked before anything is built, so that no file can cost more than a moment and a few MB:
-its size, that it is UTF-8 text, YAML without aliases (an alias bomb expands exponentially;
-scenario files repeat values with matrix constructors instead), nesting depth and node count
-(measured on the parser's events, which never recurse), and no key given twice in one
-mapping (YAML keeps the last one: a second ``dt`` would silently change the run). Each
+its size, that it is UTF-8 text, nesting depth and node count with every alias counted as
+the value it stands for (measured on the parser's events, which never recurse, so an alias
+bomb, which expands exponentially, is refused before anything is built, while a file in which
+``yaml.safe_dump`` wrote anchors for repeated values reads as written), and no key given twice
+in one mapping (YAML keeps the last one: a second ``dt`` would silently change the run). Each
 failure is a :class:`~binform_sim.scenario.model.Problem` naming the limit and the fix.
 """
 
@@ -76,10 +77,14 @@ def _where(mark: Any) -> str:
 
 
 def _repeated_key(root: yaml.Node) -> Problem | None:
-    """The first key that a mapping of the document gives twice, naming both lines."""
-    stack = [root]
+    """The first key that a mapping of the document gives twice, naming both lines (a node
+    that aliases share is looked at once)."""
+    stack, seen = [root], set()
     while stack:
         node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
         if isinstance(node, yaml.MappingNode):
             first: dict[str, Any] = {}
             for key, value in node.value:
@@ -98,49 +103,96 @@ def _repeated_key(root: yaml.Node) -> Problem | None:
     return None
 
 
+def _too_many() -> Problem:
+    return Problem(
+        "file",
+        f"holds more than {MAX_NODES} YAML values (an alias counts as the value it stands for).",
+        "use matrix constructors and formation.positions",
+    )
+
+
+def _too_deep(event: Any) -> Problem:
+    return Problem(
+        _where(event.start_mark),
+        f"nests deeper than {MAX_DEPTH} levels (an alias counts as the value it stands for).",
+        "flatten the structure",
+    )
+
+
+def _bounds_problem(text: str) -> tuple[Problem | None, bool]:
+    """The first bound the document's events pass (MAX_DEPTH levels, MAX_NODES values; an
+    alias counts as the values and levels of the value its anchor names), and whether the
+    document uses an alias."""
+    anchored: dict[str, tuple[int, int]] = {}  # anchor -> (values, levels) of its value
+    open_: list[list[Any]] = []  # per open collection: [values, levels inside, anchor]
+    total, aliased = 0, False
+    for event in yaml.parse(text, Loader=Loader):
+        if isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            size, inside, anchor = open_.pop()
+            if anchor is not None:
+                anchored[anchor] = (size, inside + 1)
+            if open_:
+                open_[-1][0] += size
+                open_[-1][1] = max(open_[-1][1], inside + 1)
+            continue
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor not in anchored:  # undefined, or inside the value it names
+                return Problem(
+                    _where(event.start_mark),
+                    f"uses the alias *{event.anchor} inside the value it names.",
+                    "write the value out",
+                ), True
+            aliased = True
+            size, levels = anchored[event.anchor]
+        elif isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+            size, levels = 1, 1
+        elif isinstance(event, yaml.ScalarEvent):
+            size, levels = 1, 0
+        else:
+            continue
+        total += size
+        if total > MAX_NODES:
+            return _too_many(), aliased
+        if len(open_) + levels > MAX_DEPTH:
+            return _too_deep(event), aliased
+        if levels == 1 and not isinstance(event, yaml.AliasEvent):  # a collection opens
+            open_.append([1, 0, event.anchor])
+            continue
+        if isinstance(event, yaml.ScalarEvent) and event.anchor is not None:
+            anchored[event.anchor] = (1, 0)
+        if open_:
+            open_[-1][0] += size
+            open_[-1][1] = max(open_[-1][1], levels)
+    return None, aliased
+
+
+def _unshared(value: Any) -> Any:
+    """The document with every alias's value copied, so that no reader can change two places
+    at once (PyYAML gives an alias the same object as its anchor)."""
+    if isinstance(value, dict):
+        return {k: _unshared(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_unshared(v) for v in value]
+    return value
+
+
 def parse_yaml(text: str) -> tuple[Any, list[Problem]]:
-    """The YAML document, or the problems (syntax, aliases, depth, size, a repeated key) that
+    """The YAML document, or the problems (syntax, depth, size, a repeated key) that
     refuse it."""
-    depth = nodes = 0
     try:
-        for event in yaml.parse(text, Loader=Loader):
-            if isinstance(event, yaml.AliasEvent):
-                return None, [
-                    Problem(
-                        _where(event.start_mark),
-                        "uses a YAML alias (*name).",
-                        "write the value out, or use a matrix constructor",
-                    )
-                ]
-            if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
-                depth += 1
-                if depth > MAX_DEPTH:
-                    return None, [
-                        Problem(
-                            _where(event.start_mark),
-                            f"nests deeper than {MAX_DEPTH} levels.",
-                            "flatten the structure",
-                        )
-                    ]
-            elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
-                depth -= 1
-            if isinstance(event, yaml.NodeEvent):
-                nodes += 1
-                if nodes > MAX_NODES:
-                    return None, [
-                        Problem(
-                            "file",
-                            f"holds more than {MAX_NODES} YAML values.",
-                            "use matrix constructors and formation.positions",
-                        )
-                    ]
+        bounds, aliased = _bounds_problem(text)
+        if bounds is not None:
+            return None, [bounds]
         loader = Loader(text)
         try:
             root = loader.get_single_node()
             repeated = _repeated_key(root) if root is not None else None
             if repeated is not None:
                 return None, [repeated]
-            return (loader.construct_document(root) if root is not None else None), []
+            if root is None:
+                return None, []
+            document = loader.construct_document(root)
+            return (_unshared(document) if aliased else document), []
         finally:
             loader.dispose()
     except yaml.YAMLError as exc:
