@@ -82,6 +82,7 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     assert words in stderr or "another run or tool publishes on this run's topics" in stderr
     assert "2 publishers on /" in stderr and "(gid " in stderr, stderr
     assert "Traceback" not in stderr
+    assert 'File "' not in stderr and "Error occurred at" not in stderr  # no rclpy frames
     assert processes_of(out) == []
     assert left == []
     # The recorder shares the container with the topic's publisher: it records by publisher

@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable, Sequence
 from contextlib import nullcontext
 from types import FrameType
-from typing import Protocol
+from typing import Any, Protocol
 
 import rclpy
 import rclpy.logging
@@ -112,6 +112,29 @@ class Host:
         self._done: Callable[[], bool] = lambda: False
         self._check_foreign = False
         self._foreign_checked = 0.0
+        self.failure: RunError | None = None  # what a callback failed with (callback())
+
+    def callback(self, callback: Callable[..., None]) -> Callable[..., None]:
+        """``callback`` as an executor callback: then :meth:`notify`. A RunError it raises is
+        kept and raised by the host's loop (rclpy's executor would log it first, with a
+        stack of rclpy's frames, and the run's error would end in them)."""
+        notify = self.notify
+
+        def handle(*args: Any) -> None:
+            try:
+                callback(*args)
+            except RunError as exc:
+                if self.failure is None:
+                    self.failure = exc
+            notify()
+
+        return handle
+
+    def raise_failure(self) -> None:
+        """Raise what a callback failed with (once)."""
+        failure, self.failure = self.failure, None
+        if failure is not None:
+            raise failure
 
     def add(self, node: HostedNode) -> None:
         self.nodes.append(node)
@@ -129,6 +152,7 @@ class Host:
             and not until.done()
             and (
                 self.stopping
+                or self.failure is not None
                 or self._done()
                 or time.monotonic() >= self._wake_at
                 or (self.bus is not None and self.bus.queue)
@@ -155,6 +179,7 @@ class Host:
         stalled = False
         self._done = done
         while not done():
+            self.raise_failure()
             if self.stopping:
                 return
             now, cpu = time.monotonic(), time.process_time()
@@ -184,6 +209,7 @@ class Host:
                 self.take_pending()
                 rescued_at = now
             self._wait(done)
+        self.raise_failure()
         if stalled and not self.stopping:
             self._log_resumed(time.monotonic() - last_change)
 
@@ -208,6 +234,7 @@ class Host:
             self.bus.drain(lambda: False, time.monotonic() + timeout)
             timeout = 0.0
         self.executor.spin_once(timeout_sec=timeout)
+        self.raise_failure()
 
     def _log_resumed(self, seconds: float) -> None:
         self.log.warning(f"{STALL_RESUMED}{seconds:.2f} s")

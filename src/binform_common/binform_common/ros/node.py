@@ -152,24 +152,12 @@ class BinformNode:
         )
 
     def timer(self, period_s: float, callback: Callable[[], None]) -> None:
-        """``callback`` every ``period_s`` (wall clock), then the host's :meth:`Host.notify`."""
-        notify = self.host.notify
-
-        def on_timer() -> None:
-            callback()
-            notify()
-
-        self.node.create_timer(period_s, on_timer)
+        """``callback`` every ``period_s`` (wall clock), as :meth:`Host.callback`."""
+        self.node.create_timer(period_s, self.host.callback(callback))
 
     def notifying(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
-        """``callback``, then let the host end its current wait if its condition holds."""
-        notify = self.host.notify
-
-        def handle(message: Any) -> None:
-            callback(message)
-            notify()
-
-        return handle
+        """``callback`` as an executor callback (:meth:`Host.callback`)."""
+        return self.host.callback(callback)
 
     def step_input(
         self,

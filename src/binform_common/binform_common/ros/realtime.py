@@ -48,7 +48,7 @@ class TimedNode(Protocol):
 
     name: str
     node: Node
-    host: Any  # its Host: notify() after each tick
+    host: Any  # its Host: each tick is its callback()
     dt_ns: int
     steps: int
     k: int
@@ -165,12 +165,7 @@ class RealtimeDriver:
             self.node.stepped()  # publishes the state and /clock of t = 0
         period_s = self.clock.period_wall_ns * 1e-9
         tick = self._tick_master if self.clock_master else self._tick
-        notify = self.node.host.notify
-
-        def on_timer() -> None:
-            tick()
-            notify()
-
+        on_timer = self.node.host.callback(tick)
         self._timer = self.node.node.create_timer(period_s, on_timer, clock=steady)
 
     def _tick(self) -> None:
