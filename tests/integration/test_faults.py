@@ -154,7 +154,9 @@ def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain
         os.kill(pid_of(out, node), signal.SIGKILL)
         _, stderr = run.communicate(timeout=90)
     assert run.returncode == 1
-    assert f"{node} failed (killed by SIGKILL)" in stderr
+    errors = [line for line in stderr.splitlines() if line.startswith("error: ")]
+    assert errors[0].startswith(f"error: {node} failed (killed by SIGKILL)"), stderr
+    assert all(line.startswith("error: then stopped") for line in errors[1:]), stderr
     summary = json.loads((out / "run.json").read_text())
     steps = assert_prefix_of_reference(out / "bag", scenario_file)
     assert summary["steps_done"] == steps and summary["steps_done_from"] == "bag"
@@ -186,6 +188,41 @@ def test_a_paused_agent_is_named_by_the_stall_note(tmp_path, ros_domain):
     assert max(summary["not_running_s"]["agent_3"]) >= 2.5
     assert max(max(v) for v in summary["stalls_s"].values()) >= 1.5
     assert_prefix_of_reference(out / "bag", scenario_file)
+
+
+def test_an_agent_paused_past_the_timeout_is_named_as_the_cause(tmp_path, ros_domain):
+    """Every other node times out waiting on it (it does not fail itself): the error names
+    it first, with its log, and the others in one line, each with its own exit code."""
+    scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
+    out = tmp_path / "run"
+    run = background_run(
+        scenario_file, out, ros_domain, "--timeout", "2", "--placement", "single+agent_3"
+    )
+    wait_until_stepping(out, run)
+    agent = pid_of(out, "agent_3")
+    os.kill(agent, signal.SIGSTOP)
+    try:  # until the others have timed out and their container has exited
+        deadline = time.monotonic() + 60
+        while len(processes_of(out)) > 2 and time.monotonic() < deadline:  # launcher, agent_3
+            time.sleep(0.2)
+    finally:
+        os.kill(agent, signal.SIGCONT)  # it takes the launcher's stop signal then
+    _, stderr = run.communicate(timeout=60)
+    assert run.returncode == 1, stderr
+    errors = [line for line in stderr.splitlines() if line.startswith("error: ")]
+    assert errors[0].startswith("error: the run stalled waiting on agent_3: it stopped"), stderr
+    assert errors[1:] == [
+        f"error: then stopped (timed out waiting, or by the launcher): container_1 "
+        f"({', '.join(summary_nodes(out))}) (exit 3); their logs are in {out}/logs"
+    ], stderr
+    logs = "".join(log.read_text() for log in (out / "logs").glob("*.log"))
+    assert "Traceback" not in stderr + logs
+    assert processes_of(out) == []
+
+
+def summary_nodes(out: Path) -> list[str]:
+    """The nodes container_1 of the run in ``out`` hosted (run.json's placement)."""
+    return json.loads((out / "run.json").read_text())["placement"]["container_1"]
 
 
 @pytest.fixture

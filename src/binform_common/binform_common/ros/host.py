@@ -113,6 +113,7 @@ class Host:
         self._check_foreign = False
         self._foreign_checked = 0.0
         self.failure: RunError | None = None  # what a callback failed with (callback())
+        self._closing = False  # in close(): a signal only shortens its bounded waits
 
     def callback(self, callback: Callable[..., None]) -> Callable[..., None]:
         """``callback`` as an executor callback: then :meth:`notify`. A RunError it raises is
@@ -314,7 +315,7 @@ class Host:
         )
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
-        if self.stopping:  # a second Ctrl-C: stop waiting for anything
+        if self.stopping and not self._closing:  # a second Ctrl-C: stop waiting for anything
             raise KeyboardInterrupt
         self.stopping = True  # notify() ends the executor's wait at the next callback
 
@@ -324,7 +325,7 @@ class Host:
         what the nodes sent, let each node finish (the recorder closes its bag), then tear
         down. The wait is bounded by ``timeout_s`` after a normal end and by
         ACK_AFTER_STOP_S after a stop signal, and checked in short slices so that a signal
-        still ends it."""
+        shortens it (a second one no longer raises: the teardown has its own watchdog)."""
         for node in self.nodes:
             try:
                 node.end()
@@ -335,6 +336,7 @@ class Host:
                 node.realtime.print_stats()
         if self.bus is not None:
             self.log.info(f"{IN_PROCESS_LINE}{self.bus.delivered} messages")
+        self._closing = True
         budget = (
             ACK_AFTER_STOP_S
             if self.stopping or any(n.mode == "realtime" for n in self.nodes)
@@ -395,6 +397,10 @@ def run_host(
             host.close()
         print(f"cpu_s {time.process_time():.3f}", flush=True)
         print(f"maxrss_kb {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}", flush=True)
+        # The exit code is decided: a stop signal now (the launcher stops every node after a
+        # failure) would only replace it with "killed by SIGINT" as Python finalizes.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
     return code
 
 

@@ -438,6 +438,57 @@ def launch(description: LaunchDescription) -> int:
     return finish(description, launcher, summary)
 
 
+EXIT_PEER_TIMEOUT = 3  # a node's exit when a peer stopped answering (binform_common.ros.errors)
+# How a node ends that waited on another, or was stopped by the launcher after a failure
+# elsewhere (SIGINT, then SIGTERM): not a cause of its own.
+WAITED = {EXIT_PEER_TIMEOUT, EXIT_INTERRUPTED, -signal.SIGINT, -signal.SIGTERM}
+
+
+def report_failures(launcher: Launcher, summary: dict[str, Any], out: Path) -> None:
+    """The failed processes, the cause first with its last lines: the processes that failed
+    by themselves or, when every failed one only timed out waiting, the one their stalls
+    waited on (paused, hung, starved: it may not have failed at all); then one line naming
+    the processes that only waited or were stopped after it."""
+    failed, codes = summary["failed"], summary["exit_codes"]
+    process_of = {node: p.name for p in launcher.nodes for node in p.nodes}
+    killed = set(summary["killed_after_stop"])  # SIGKILLed by the stop: it did not stop
+
+    def ended(name: str) -> str:
+        if name in killed:
+            return "killed by the launcher: it did not stop"
+        return exit_text(codes.get(name))
+
+    causes = [n for n in failed if codes[n] not in WAITED and n not in killed]
+    if not causes:
+        stalled_on = sorted({process_of.get(n, n) for n in summary.get("stalls_waited_on", [])})
+        for name in stalled_on:
+            tail = "\n    ".join(launcher.tail(name))
+            print(
+                f"error: the run stalled waiting on {launcher.label(name)}: it stopped "
+                f"answering (paused, hung, or starved of CPU), and the nodes waiting on it "
+                f"timed out (--timeout)"
+                + (f"; it ended: {ended(name)}" if codes.get(name) else "")
+                + f"; last lines of {out}/logs/{name}.log:\n    {tail}",
+                file=sys.stderr,
+            )
+        causes = [] if stalled_on else failed
+        failed = [n for n in failed if n not in stalled_on]
+    for name in causes:
+        tail = "\n    ".join(launcher.tail(name))
+        print(
+            f"error: {launcher.label(name)} failed ({ended(name)}); "
+            f"last lines of {out}/logs/{name}.log:\n    {tail}",
+            file=sys.stderr,
+        )
+    after = [f"{launcher.label(n)} ({ended(n)})" for n in failed if n not in causes]
+    if after:
+        print(
+            f"error: then stopped (timed out waiting, or by the launcher): {', '.join(after)}; "
+            f"their logs are in {out}/logs",
+            file=sys.stderr,
+        )
+
+
 def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str, Any]) -> int:
     """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
     scenario, options = description.scenario, description.options
@@ -461,13 +512,7 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
     if bag_note is not None:
         print(f"note: {bag_note}", file=sys.stderr)
     if summary["failed"]:
-        for name in summary["failed"]:
-            tail = "\n    ".join(launcher.tail(name))
-            print(
-                f"error: {launcher.label(name)} failed ({exit_text(summary['exit_codes'][name])}); "
-                f"last lines of {out}/logs/{name}.log:\n    {tail}",
-                file=sys.stderr,
-            )
+        report_failures(launcher, summary, out)
         return EXIT_FAILED
     if not saved:
         return EXIT_FAILED

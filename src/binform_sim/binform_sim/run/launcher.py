@@ -143,6 +143,7 @@ class Launcher:
         self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
         self.realtime: dict[str, Any] = {}  # realtime mode: each timed node's statistics
         self.log_errors: set[str] = set()  # nodes whose log could not be written
+        self.killed: list[str] = []  # processes that a stop had to SIGKILL (they did not stop)
         self.publisher_of = publisher_of(scenario)
         self.waits: dict[str, set[str]] = {}  # stalled node -> the nodes it waited on
         self.not_running_s: dict[str, list[float]] = {}  # a process paused or starved
@@ -228,6 +229,8 @@ class Launcher:
         group = self.nodes if group is None else group
         for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0)):
             for node in self._alive(group):
+                if sig == signal.SIGKILL:
+                    self.killed.append(node.name)
                 with contextlib.suppress(ProcessLookupError):
                     os.killpg(node.process.pid, sig)  # type: ignore[union-attr]
             deadline = time.monotonic() + wait
@@ -320,6 +323,7 @@ class Launcher:
             },
             "interrupted": self.interrupted,
             "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0} - departed),
+            "killed_after_stop": sorted(self.killed),
             **({"departed": sorted(departed)} if self.options.mode == "realtime" else {}),
             "wall_time_s": self.finished - self.started,
             "startup_s": self.startup_s,
