@@ -63,6 +63,11 @@ def test_a_node_after_a_plus_must_be_one_of_the_run(placement: str, named: str) 
 def test_more_containers_than_agents_are_refused() -> None:
     with pytest.raises(ValueError, match="12 containers for 7 agents; give at most 7"):
         processes(NODES, "12", 7)
+    # the agents named after a '+' are not there to be dealt: 7 - 3 left for 5 containers
+    named = "5+agent_1+agent_2+agent_3"
+    with pytest.raises(ValueError, match="5 containers for the 4 agent.s. not named after"):
+        processes(NODES, named, 7)
+    assert len(processes(NODES, "4+agent_1+agent_2+agent_3", 7)) == 3 + 4
 
 
 def test_auto_groups_beyond_the_documented_team_size() -> None:

@@ -172,7 +172,19 @@ def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[s
         return {node: [node] for node in sorted(nodes, key=lambda n: n == PLANT)}
     apart = [name for name in alone if name in nodes]
     if apart:
-        grouped = processes([n for n in nodes if n not in apart], base, agents)
+        rest = [n for n in nodes if n not in apart]
+        rest_agents = len([n for n in rest if n not in (PLANT, SENSOR, RECORDER)])
+        if count > max(1, rest_agents):
+            fix = (
+                f"give at most {rest_agents} (each container hosts one of them or more)"
+                if rest_agents
+                else "give 1 (or single): the nodes not named share one container"
+            )
+            raise ValueError(
+                f"--placement {placement!r}: {count} containers for the {rest_agents} agent(s) "
+                f"not named after a '+'; {fix}"
+            )
+        grouped = processes(rest, base, agents)
         named = {**{name: [name] for name in apart}, **grouped}
         return dict(sorted(named.items(), key=lambda item: PLANT in item[1]))
     agent_names = [n for n in nodes if n not in (PLANT, SENSOR, RECORDER)]
