@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as installed
 
-EXIT_INTERRUPTED = 130
+from binform_common.exit_codes import EXIT_INTERRUPTED
 
 COMMANDS = {  # (command, subcommand) -> "module:function"
     ("validate",): "binform_sim.commands.validate:cmd_validate",

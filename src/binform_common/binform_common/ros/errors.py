@@ -1,8 +1,6 @@
-"""What ends a binform process: the run's errors and the exit codes the launcher reads."""
+"""What ends a binform process: the run's errors (their exit codes: binform_common.exit_codes)."""
 
 from __future__ import annotations
-
-EXIT_OK, EXIT_FAILED, EXIT_TIMEOUT = 0, 1, 3
 
 
 class RunError(RuntimeError):

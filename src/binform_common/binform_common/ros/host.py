@@ -30,9 +30,10 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_PEER_TIMEOUT
 from binform_common.fastdds import participant_ignoring_local_endpoints
 from binform_common.local_bus import LocalBus
-from binform_common.ros.errors import EXIT_FAILED, EXIT_OK, EXIT_TIMEOUT, PeerTimeout, RunError
+from binform_common.ros.errors import PeerTimeout, RunError
 from binform_common.ros.realtime import RealtimeDriver
 from binform_common.ros.transport import Endpoints, Outlet
 from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STARTED
@@ -375,7 +376,7 @@ def run_host(
     name: str, build: NodeFactory, argv: list[str] | None = None, in_process: bool = False
 ) -> int:
     """main() of every binform process: host the nodes ``build`` makes, run them, always
-    close; exit codes for the launcher (0, 1 failed, 3 a peer timed out, 130 interrupted)."""
+    close; its exit code for the launcher (binform_common.exit_codes)."""
     host = None
     code = EXIT_OK
     try:
@@ -389,9 +390,9 @@ def run_host(
             host.log.info("stopped by signal")
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
-        code = EXIT_TIMEOUT if isinstance(exc, PeerTimeout) else EXIT_FAILED
+        code = EXIT_PEER_TIMEOUT if isinstance(exc, PeerTimeout) else EXIT_FAILED
     except KeyboardInterrupt:
-        code = 130
+        code = EXIT_INTERRUPTED
     finally:
         if host is not None:
             host.close()

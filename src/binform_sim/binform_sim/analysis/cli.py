@@ -7,12 +7,11 @@ import sys
 import time
 from pathlib import Path
 
+from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
 from binform_sim.analysis.claims import secs
 from binform_sim.analysis.compare import compare_runs
 from binform_sim.analysis.report import analyze_run
 from binform_sim.analysis.runs import AnalysisError
-
-EXIT_OK, EXIT_INVALID = 0, 2
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:

@@ -14,9 +14,8 @@ from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
 
 from binform_common import topics
+from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
 from binform_sim.bag import mcap_index, recovery
-
-EXIT_OK, EXIT_INVALID = 0, 2
 
 
 class NotABag(ValueError):

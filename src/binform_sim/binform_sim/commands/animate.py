@@ -7,9 +7,9 @@ import sys
 import time
 from pathlib import Path
 
+from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
 from binform_sim.analysis.animation import AnimationError, default_name, write_animation
 from binform_sim.analysis.runs import AnalysisError, load_run
-from binform_sim.commands.scenario_input import EXIT_INVALID, EXIT_OK
 
 
 def cmd_animate(args: argparse.Namespace) -> int:

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from binform_sim.commands.scenario_input import EXIT_INVALID, EXIT_OK
+from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
 from binform_sim.scenario import ScenarioError, parse_scenario
 from binform_sim.scenario.generate import GeneratorOptions, generate, to_yaml
 

@@ -20,16 +20,16 @@ from pathlib import Path
 from typing import Any
 
 from binform_common import topics
-from binform_sim.bag import recovery
-from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
-from binform_sim.commands.scenario_input import (
+from binform_common.exit_codes import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_INVALID,
     EXIT_OK,
-    describe,
-    seconds,
+    EXIT_PEER_TIMEOUT,
 )
+from binform_sim.bag import recovery
+from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
+from binform_sim.commands.scenario_input import describe, seconds
 from binform_sim.run.capacity import available_mb, memory_problem
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
@@ -438,7 +438,6 @@ def launch(description: LaunchDescription) -> int:
     return finish(description, launcher, summary)
 
 
-EXIT_PEER_TIMEOUT = 3  # a node's exit when a peer stopped answering (binform_common.ros.errors)
 # How a node ends that waited on another, or was stopped by the launcher after a failure
 # elsewhere (SIGINT, then SIGTERM): not a cause of its own.
 WAITED = {EXIT_PEER_TIMEOUT, EXIT_INTERRUPTED, -signal.SIGINT, -signal.SIGTERM}

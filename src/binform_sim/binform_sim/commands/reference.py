@@ -7,8 +7,9 @@ import sys
 import time
 from pathlib import Path
 
+from binform_common.exit_codes import EXIT_OK
 from binform_sim.analysis.report import analyze_run
-from binform_sim.commands.scenario_input import EXIT_OK, describe, load_or_exit, seconds
+from binform_sim.commands.scenario_input import describe, load_or_exit, seconds
 from binform_sim.run.progress import Progress
 from binform_sim.run.reference import run_reference
 

@@ -8,8 +8,9 @@ import shlex
 import sys
 from pathlib import Path
 
+from binform_common.exit_codes import EXIT_INVALID
 from binform_sim.commands.launch import launch, with_factor
-from binform_sim.commands.scenario_input import EXIT_INVALID, load_or_exit
+from binform_sim.commands.scenario_input import load_or_exit
 from binform_sim.run.description import DescriptionError, LaunchDescription
 from binform_sim.run.plan import RunOptions
 

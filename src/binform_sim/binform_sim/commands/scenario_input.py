@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from binform_common.exit_codes import EXIT_INVALID
 from binform_sim.scenario import Scenario, ScenarioError, load_scenario
-
-EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 def load_or_exit(path: str) -> Scenario:

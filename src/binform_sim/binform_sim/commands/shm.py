@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from binform_sim.commands.scenario_input import EXIT_OK
+from binform_common.exit_codes import EXIT_OK
 from binform_sim.run.shm import remove_stale_segments, stale_segments
 
 SHOWN = 3  # names printed without -v

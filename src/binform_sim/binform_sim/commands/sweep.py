@@ -14,13 +14,8 @@ from typing import Any
 
 import yaml
 
-from binform_sim.commands.scenario_input import (
-    EXIT_FAILED,
-    EXIT_INTERRUPTED,
-    EXIT_INVALID,
-    EXIT_OK,
-    load_or_exit,
-)
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK
+from binform_sim.commands.scenario_input import load_or_exit
 from binform_sim.scenario import ScenarioError, parse_scenario
 from binform_sim.sweep.grid import Point, SweepInputError, axis_problems, grid_points, parse_axes
 from binform_sim.sweep.jobs import (

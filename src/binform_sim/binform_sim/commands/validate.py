@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from binform_sim.commands.scenario_input import EXIT_OK, describe, load_or_exit
+from binform_common.exit_codes import EXIT_OK
+from binform_sim.commands.scenario_input import describe, load_or_exit
 
 
 def cmd_validate(args: argparse.Namespace) -> int:

@@ -39,9 +39,9 @@ from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_namespace import validate_namespace
 from rclpy.validate_node_name import validate_node_name
 
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from binform_common.ros.message_types import message_class
 
-EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint whose node is not known yet
 DEFAULT_TIMEOUT_S = 10.0
 DEFAULT_SETTLE_S = 2.0

@@ -63,6 +63,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from binform_common import topics
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
 from binform_sensor.quantizer import binary_sign
@@ -84,7 +85,7 @@ VIEW_QOS = QoSProfile(
     reliability=ReliabilityPolicy.BEST_EFFORT,
     durability=DurabilityPolicy.VOLATILE,
 )
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
 _STAMP = struct.Struct("<iI")
 _DOUBLE = struct.Struct("<d")
 
@@ -305,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
             cfg = from_parameters(_parameters(node))
         except (ParameterError, ValueError, TypeError) as exc:
             print(f"error: {exc}", file=sys.stderr, flush=True)
-            return EXIT_USAGE
+            return EXIT_INVALID
         channels = foxglove.Context()
         view = View(node, cfg, channels)
         try:

@@ -1,0 +1,9 @@
+"""The exit codes of every binform process and command (ROS-free), in one place."""
+
+from __future__ import annotations
+
+EXIT_OK = 0
+EXIT_FAILED = 1  # the run or command failed; its error line says why
+EXIT_INVALID = 2  # bad input or usage, refused before anything was started or written
+EXIT_PEER_TIMEOUT = 3  # a node whose peer stopped answering within --timeout
+EXIT_INTERRUPTED = 130  # stopped by Ctrl-C or SIGTERM
