@@ -65,24 +65,12 @@ class Listener(SpinningNode):
     """Plain rclpy raw subscriptions in the test process, spun in a thread."""
 
     def __init__(self, topics: dict[str, str], latched: dict[str, str] | None = None) -> None:
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
         from binform_common.ros.message_types import message_class
+        from binform_common.ros.qos import LATCHED_QOS, STEP_QOS
 
         super().__init__("listener")
         self.received: dict[str, list[tuple[float, bytes]]] = {}
-        step = QoSProfile(
-            history=HistoryPolicy.KEEP_ALL,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.VOLATILE,
-        )
-        latch = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=10,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
-        for qos, group in ((step, topics), (latch, latched or {})):
+        for qos, group in ((STEP_QOS, topics), (LATCHED_QOS, latched or {})):
             for topic, msgtype in group.items():
                 self.received[topic] = []
                 self.node.create_subscription(

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from binform_sim.commands.launch import exit_text
+from binform_common.exit_codes import exit_text
 from support import binform, binform_all, processes_of, shortened
 
 pytestmark = pytest.mark.integration

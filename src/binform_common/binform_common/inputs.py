@@ -10,11 +10,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+Decode = Callable[[bytes], tuple[int, int, Any]]  # a message's bytes -> (sec, nanosec, value)
+Check = Callable[[Any], str | None]  # why a decoded value is refused, or None
 
 
 def signs_problem(values: Sequence[float]) -> str | None:

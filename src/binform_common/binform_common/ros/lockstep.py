@@ -28,6 +28,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, Protocol
 
+from binform_common.inputs import Check, Decode
 from binform_common.ros.errors import RunError
 from binform_common.stamps import stamp_of, step_of
 
@@ -45,8 +46,8 @@ class SteppedNode(Protocol):
     def checked(
         self,
         topic: str,
-        decode: Callable[[bytes], tuple[int, int, Any]],
-        check: Callable[[Any], str | None],
+        decode: Decode,
+        check: Check,
         data: bytes,
     ) -> tuple[int, int, Any]: ...
 
@@ -69,8 +70,8 @@ class LockstepDriver:
     def input(
         self,
         topic: str,
-        decode: Callable[[bytes], tuple[int, int, Any]],
-        check: Callable[[Any], str | None],
+        decode: Decode,
+        check: Check,
         initial: Any = None,
     ) -> Callable[[bytes], None]:
         """The subscription callback of a step input, its message decoded and checked by the

@@ -23,6 +23,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from binform_common import topics
+from binform_common.inputs import Check, Decode
 from binform_common.ros.errors import RunError
 from binform_common.ros.host import Host
 from binform_common.ros.lockstep import LockstepDriver
@@ -163,8 +164,8 @@ class BinformNode:
         self,
         msg_type: type,
         topic: str,
-        decode: Callable[[bytes], tuple[int, int, Any]],
-        check: Callable[[Any], str | None] = lambda value: None,
+        decode: Decode,
+        check: Check = lambda value: None,
         initial: Any = None,
     ) -> None:
         """An input that arrives once per step, stamped t_k: ``decode(data)`` gives
@@ -178,8 +179,8 @@ class BinformNode:
     def checked(
         self,
         topic: str,
-        decode: Callable[[bytes], tuple[int, int, Any]],
-        check: Callable[[Any], str | None],
+        decode: Decode,
+        check: Check,
         data: bytes,
     ) -> tuple[int, int, Any]:
         """(sec, nanosec, value) of a step input's message, or RunError naming the topic,

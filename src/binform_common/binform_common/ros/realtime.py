@@ -38,6 +38,7 @@ from rclpy.qos import QoSProfile
 from std_msgs.msg import Float64MultiArray
 
 from binform_common import topics, wire
+from binform_common.inputs import Check, Decode
 from binform_common.ros.qos import REALTIME_QOS
 from binform_common.stamps import NS_PER_S
 from binform_common.timing import HoldBook, TickClock, steps_due, wall_period_ns
@@ -61,8 +62,8 @@ class TimedNode(Protocol):
     def checked(
         self,
         topic: str,
-        decode: Callable[[bytes], tuple[int, int, Any]],
-        check: Callable[[Any], str | None],
+        decode: Decode,
+        check: Check,
         data: bytes,
     ) -> tuple[int, int, Any]: ...
 
@@ -128,8 +129,8 @@ class RealtimeDriver:
     def input(
         self,
         topic: str,
-        decode: Callable[[bytes], tuple[int, int, Any]],
-        check: Callable[[Any], str | None],
+        decode: Decode,
+        check: Check,
         initial: Any = None,
     ) -> Callable[[bytes], None]:
         """The subscription callback of a held input, its message decoded and checked by

@@ -26,6 +26,7 @@ from binform_common.exit_codes import (
     EXIT_INVALID,
     EXIT_OK,
     EXIT_PEER_TIMEOUT,
+    exit_text,
 )
 from binform_sim.bag import recovery
 from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
@@ -35,6 +36,7 @@ from binform_sim.run.description import LaunchDescription
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.launcher import Launcher
+from binform_sim.run.outdir import out_problem
 from binform_sim.run.plan import (
     AUTO_PER_NODE_MAX,
     RECORDER,
@@ -81,22 +83,10 @@ RUN_FILES = (
 )  # what a run writes into its --out
 
 
-def out_problem(out: Path, overwrite: bool) -> str | None:
+def run_out_problem(out: Path, overwrite: bool) -> str | None:
     """Why ``out`` cannot take this run's files (checked before anything is written)."""
-    if out.exists() and not out.is_dir():
-        return f"--out {out} is a file, not a directory; choose a directory"
     held = sorted(name for name in RUN_FILES if (out / name).exists())
-    if held and not overwrite:
-        return (
-            f"--out {out} already holds a run ({', '.join(held)}); choose another --out "
-            f"or pass --overwrite to replace it"
-        )
-    existing = out
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
-        return f"--out {out}: cannot write in {existing} (read-only or not permitted)"
-    return None
+    return out_problem(out, held, "run", overwrite)
 
 
 def write_atomically(path: Path, text: str) -> None:
@@ -117,16 +107,6 @@ def save_summary(out: Path, summary: dict[str, Any]) -> bool:
         print(f"error: cannot write {out / 'run.json'}: {exc.strerror}", file=sys.stderr)
         return False
     return True
-
-
-def exit_text(code: int | None) -> str:
-    """How a process ended: 'exit 3', or 'killed by SIGKILL' for a signal."""
-    if code is not None and code < 0:
-        try:
-            return f"killed by {signal.Signals(-code).name}"
-        except ValueError:
-            return f"killed by signal {-code}"
-    return f"exit {code}"
 
 
 def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any], mode: str) -> str | None:
@@ -400,7 +380,7 @@ def launch(description: LaunchDescription) -> int:
     problem = (
         placement_problem(description)
         or prefix_problem(description)
-        or out_problem(out, description.overwrite)
+        or run_out_problem(out, description.overwrite)
         or domain_problem(options.domain_id)
         or view_problem(options.view_port)
         or static_peers_problem(options.static_peers)

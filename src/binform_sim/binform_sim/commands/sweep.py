@@ -16,6 +16,7 @@ import yaml
 
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK
 from binform_sim.commands.scenario_input import load_or_exit
+from binform_sim.run.outdir import out_problem
 from binform_sim.scenario import ScenarioError, parse_scenario
 from binform_sim.sweep.grid import Point, SweepInputError, axis_problems, grid_points, parse_axes
 from binform_sim.sweep.jobs import (
@@ -52,23 +53,11 @@ def distributed_jobs() -> int:
     return max(2, cores() // 2)
 
 
-def out_problem(out: Path, overwrite: bool) -> str | None:
+def sweep_out_problem(out: Path, overwrite: bool) -> str | None:
     """Why ``out`` cannot take this sweep (checked before anything is written)."""
-    if out.exists() and not out.is_dir():
-        return f"--out {out} is a file, not a directory; choose a directory"
     held = sorted(n for n in SWEEP_FILES if (out / n).exists())
     held += sorted(p.name for p in out.glob("band_vs_*.png"))
-    if held and not overwrite:
-        return (
-            f"--out {out} already holds a sweep ({', '.join(held)}); choose another --out or "
-            "pass --overwrite to replace it"
-        )
-    existing = out
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
-        return f"--out {out}: cannot write in {existing} (read-only or not permitted)"
-    return None
+    return out_problem(out, held, "sweep", overwrite)
 
 
 def _clear(out: Path) -> None:
@@ -131,7 +120,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.jobs is not None and args.jobs < 1:
         print(f"error: --jobs {args.jobs}: give at least 1", file=sys.stderr)
         return EXIT_INVALID
-    problem = out_problem(out, args.overwrite)
+    problem = sweep_out_problem(out, args.overwrite)
     if problem is not None:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID

@@ -28,6 +28,7 @@ from typing import IO, Any, Protocol
 import numpy as np
 import yaml
 
+from binform_common.exit_codes import exit_text
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import ScenarioError, parse_scenario
@@ -127,15 +128,6 @@ def _reference_child(doc: Any, run_dir: Path, tolerance: float, send: Connection
         result = failed(f"{type(exc).__name__}: {exc} (traceback in {run_dir}/error.txt)")
     send.send(result)
     send.close()
-
-
-def exit_text(code: int | None) -> str:
-    if code is not None and code < 0:
-        try:
-            return f"killed by {signal.Signals(-code).name}"
-        except ValueError:
-            return f"killed by signal {-code}"
-    return f"exit {code}"
 
 
 class Job(Protocol):
