@@ -90,3 +90,15 @@ def test_string_message(text):
     assert data[: len(unpadded)] == unpadded and set(data[len(unpadded) :]) <= {0}
     assert len(data) % 4 == 0 and len(data) - len(unpadded) < 4
     assert deserialize_message(data, String).data == text
+
+
+def test_stamps_read_from_what_rclpy_writes():
+    """The stamp a recorder or view reads from the bytes of any step topic's message."""
+    clock = Clock()
+    clock.clock.sec, clock.clock.nanosec = 7, 250_000_000
+    odom = Odometry()
+    odom.header.stamp.sec, odom.header.stamp.nanosec = 2**31 - 1, 999_999_999
+    state = Float64MultiArray(data=[1.0, -2.0, 3.5])  # its stamp: the last double, in s
+    assert wire.header_stamp_ns(serialize_message(clock)) == 7_250_000_000
+    assert wire.header_stamp_ns(serialize_message(odom)) == (2**31 - 1) * 10**9 + 999_999_999
+    assert wire.last_double_stamp_ns(memoryview(serialize_message(state))) == 3_500_000_000

@@ -16,6 +16,20 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 ENCAPSULATION = b"\x00\x01\x00\x00"  # CDR_LE
+_STAMP = struct.Struct("<iI")
+_DOUBLE = struct.Struct("<d")
+
+
+def header_stamp_ns(data: bytes | memoryview) -> int:
+    """The stamp (ns) of a serialized Clock or stamped message: the builtin Time each starts
+    with, after the encapsulation."""
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+def last_double_stamp_ns(data: bytes | memoryview) -> int:
+    """The stamp (ns) of a serialized controller state: its last double, in seconds."""
+    return round(float(_DOUBLE.unpack_from(data, len(data) - 8)[0]) * 1e9)
 
 
 class _Layout:

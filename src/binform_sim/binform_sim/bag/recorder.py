@@ -43,24 +43,13 @@ from binform_sim.bag.fast_write import message_writer
 DRAIN_IDLE_S = 0.5
 DRAIN_MAX_S = 5.0  # within the launcher's grace period (GRACE_S)
 REPORT_PERIOD_S = 0.01
-_STAMP = struct.Struct("<iI")
-_DOUBLE = struct.Struct("<d")
-
-
-def _header_stamp(data: bytes) -> int:
-    sec, nanosec = _STAMP.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec
-
-
-def _last_double_stamp(data: bytes) -> int:
-    return round(_DOUBLE.unpack_from(data, len(data) - 8)[0] * 1e9)
 
 
 def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
     """The simulation time (ns) of a serialized message of a binform step topic of this type."""
     if msgtype == topics.ARRAY_TYPE:
-        return _last_double_stamp
-    return _header_stamp  # Clock and every stamped type start with a builtin Time
+        return wire.last_double_stamp_ns
+    return wire.header_stamp_ns  # Clock and every stamped type start with a builtin Time
 
 
 def incomplete_text(counts: dict[str, int], steps: int, shown: int = 5) -> str:

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import json
 import signal
-import struct
 import sys
 import time
 from dataclasses import dataclass
@@ -62,7 +61,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from binform_common import topics
+from binform_common import topics, wire
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
@@ -86,17 +85,13 @@ VIEW_QOS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 
-_STAMP = struct.Struct("<iI")
-_DOUBLE = struct.Struct("<d")
-
 
 def sim_time_ns(msgtype: str, data: bytes) -> int:
     """A step topic's simulation stamp, as the recorder logs it: the builtin Time at the
     start of Clock and of every stamped type; the last double of a controller state."""
     if msgtype == topics.ARRAY_TYPE:
-        return round(_DOUBLE.unpack_from(data, len(data) - 8)[0] * 1e9)
-    sec, nanosec = _STAMP.unpack_from(data, 4)
-    return int(sec) * 1_000_000_000 + int(nanosec)
+        return wire.last_double_stamp_ns(data)
+    return wire.header_stamp_ns(data)
 
 
 def _color(c: formation.Color) -> Color:
