@@ -141,7 +141,7 @@ def test_bag_play_delivers_every_message_in_order(run_dir: Path, ros_domain: int
             *LATCHED,
             timeout=120,
         )
-        listener.wait_for({t: len(real[t]) for t in [*PLAYED, *LATCHED]}, timeout=10)
+        listener.wait_for({t: len(real[t]) for t in [*PLAYED, *LATCHED]}, timeout=30)
         wall = time.monotonic() - started
     finally:
         listener.close()

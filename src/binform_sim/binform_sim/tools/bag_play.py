@@ -42,7 +42,7 @@ CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 SCENARIO_TOPIC = "/binform/scenario"
 LATCHED_TOPICS = ("/binform/scenario", "/binform/ready", "/binform/recorded")
 PROGRESS_PERIOD_S = 1.0
-ACK_BUDGET_S = 5.0
+ACK_BUDGET_S = 30.0  # a loaded subscriber may take this long to take the tail; 0 when it has
 MATCH_GRACE_S = 0.5  # our side sees a match before the subscriber's side does
 PATIENCE_S = 30.0  # a subscriber that refuses every sample that long fails the replay
 
@@ -196,15 +196,24 @@ class Player:
         return self.sent - before
 
     def wait_for_acks(self, budget: float = ACK_BUDGET_S) -> None:
-        """Give subscribers the time to acknowledge the tail of the replay."""
-
+        """Give subscribers the time to acknowledge the tail of the replay (a writer that
+        exits first takes what they have not received with it); say which topics are still
+        unacknowledged after ``budget`` s."""
         deadline = time.monotonic() + budget
+        late = []
         for pub in self.all_publishers():
-            left = deadline - time.monotonic()
-            if left <= 0:
-                return
-            if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
-                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            if pub.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
+                continue
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(pub.topic_name)
+        if late:
+            print(
+                f"note: after {budget:g} s a subscriber still had not acknowledged the last "
+                f"messages on {', '.join(sorted(late))}; it may miss them",
+                file=sys.stderr,
+                flush=True,
+            )
 
 
 def publish_waiting(publisher: Any, data: Any, patience_s: float = PATIENCE_S) -> None:
