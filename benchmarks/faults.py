@@ -1,11 +1,16 @@
-"""Each fault of README "What happens when", once, with its measured detection time and what
-was left behind: the exit code, seconds from the fault to the launcher's exit (or, for a
-pause, to the run's end), complete steps in the bag, processes and Fast DDS files left.
+"""Each fault of README "What happens when", once per placement (and in realtime mode),
+with its measured time to exit and what was left behind: the exit code, seconds from the
+fault to the launcher's exit (or, for a pause, to the run's end), complete steps in the bag,
+processes and Fast DDS files left, and the first line the launcher printed.
 
-    .venv/bin/python benchmarks/faults.py [--out /tmp/binform_faults]
+    .venv/bin/python benchmarks/faults.py [--placements per-node single 2] [--no-realtime]
+                                          [--out /tmp/binform_faults]
 
 A paper run A of 30 s is started per fault (4 s for the pause, which the run survives: its
-time is from the pause to the run's end); the fault is injected once 1500 steps are done.
+time is from the pause to the run's end), with --timeout 3; the fault is injected once 1500
+steps are done (realtime: config/realtime/a_leader_only.yaml, at t = 2 s). A node's fault
+goes to the process that hosts it: in a container, the whole container (``auto`` places
+more than 10 agents in one container, as ``single``).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 RUN_A = ROOT / "config" / "paper" / "a_leader_only.yaml"
+RUN_RT = ROOT / "config" / "realtime" / "a_leader_only.yaml"
 
 
 def scenario(tmp: Path, duration: float) -> Path:
@@ -72,10 +78,11 @@ def steps_in_bag(out: Path) -> str:
 
 
 def wait_steps(out: Path, steps: int, run: subprocess.Popen) -> None:
-    log = out / "logs" / "plant_sim.log"
+    """Until the plant sim's progress lines (in the log of the process hosting it) reach
+    ``steps``."""
     while run.poll() is None:
-        if log.is_file():
-            lines = map(str.split, log.read_text().splitlines())
+        for log in (out / "logs").glob("*.log"):
+            lines = map(str.split, log.read_text(errors="replace").splitlines())
             done = [int(words[1]) for words in lines if words[:1] == ["progress"]]
             if done and done[-1] >= steps:
                 return
@@ -83,23 +90,31 @@ def wait_steps(out: Path, steps: int, run: subprocess.Popen) -> None:
     raise RuntimeError("the run ended before the fault")
 
 
-def one(name: str, tmp: Path, fault: str) -> str:
+def one(name: str, tmp: Path, fault: str, options: list[str], realtime: bool) -> str:
     out = tmp / name
     before = shm()
-    duration = 4.0 if fault.startswith("SIGSTOP") else 30.0  # a pause: the run goes on
-    command = [sys.executable, "-m", "binform_sim.cli", "run", str(scenario(tmp, duration)),
-               "--out", str(out), "--quiet", "--timeout", "3"]  # fmt: skip
+    paused = fault.startswith("SIGSTOP")
+    if realtime:
+        doc = yaml.safe_load(RUN_RT.read_text())
+        doc["time"]["duration"] = 6.0 if paused else 30.0
+        source = tmp / f"rt_{doc['time']['duration']:g}s.yaml"
+        source.write_text(yaml.safe_dump(doc, sort_keys=False))
+        options = [*options, "--mode", "realtime"]
+    else:
+        source = scenario(tmp, 4.0 if paused else 30.0)  # a pause: the run goes on
+    command = [sys.executable, "-m", "binform_sim.cli", "run", str(source),
+               "--out", str(out), "--quiet", "--timeout", "3", *options]  # fmt: skip
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    wait_steps(out, 1500, run)
+    wait_steps(out, 1000 if realtime else 1500, run)
     node = fault.split()[-1]
     started = time.monotonic()
-    if fault.startswith("SIGSTOP"):
+    if paused:
         pid = pid_of(out, node)
         os.kill(pid, signal.SIGSTOP)
         time.sleep(3.0)
         os.kill(pid, signal.SIGCONT)
     elif node == "launcher":
-        os.kill(run.pid, signal.SIGKILL)
+        os.kill(run.pid, getattr(signal, fault.split()[0]))
     else:
         os.kill(pid_of(out, node), signal.SIGKILL)
     _, stderr = run.communicate(timeout=300)
@@ -110,26 +125,42 @@ def one(name: str, tmp: Path, fault: str) -> str:
     left = leftovers(out)
     files = len(shm() - before)
     first = next((line for line in stderr.splitlines() if line.startswith(("error", "note"))), "")
+    mode = "realtime" if realtime else "lockstep"
+    placement = options[options.index("--placement") + 1] if "--placement" in options else "auto"
     return (
-        f"| {fault} | {run.returncode} | {seconds:.1f} | {steps_in_bag(out)} | {left} | {files} | "
-        f"{first[:110]} |"
+        f"| {placement} | {mode} | {fault} | {run.returncode} | {seconds:.1f} | "
+        f"{steps_in_bag(out)} | {left} | {files} | {first[:100]} |"
     )
+
+
+FAULTS = ["SIGINT launcher", "SIGTERM launcher", "SIGKILL agent_3", "SIGKILL plant_sim",
+          "SIGKILL recorder", "SIGSTOP 3 s agent_3"]  # fmt: skip
+PER_NODE_ONLY = ["SIGKILL coarse_sensor", "SIGKILL launcher"]
+REALTIME_FAULTS = ["SIGINT launcher", "SIGKILL plant_sim", "SIGSTOP 3 s agent_3"]
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=None, help="a directory for the runs (default: temp)")
+    parser.add_argument("--placements", nargs="+", default=["per-node", "single", "2"])
+    parser.add_argument("--no-realtime", action="store_true", help="skip the realtime cases")
     args = parser.parse_args()
     tmp = Path(args.out or tempfile.mkdtemp(prefix="binform_faults_"))
     tmp.mkdir(parents=True, exist_ok=True)
     print(
-        "| fault | exit | s to exit | steps in bag | processes left | shm files left | first line |"
+        "| placement | mode | fault | exit | s to exit | steps in bag | processes left "
+        "| shm files left | first line |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- |")
-    faults = ["SIGKILL agent_3", "SIGKILL coarse_sensor", "SIGKILL plant_sim",
-              "SIGKILL recorder", "SIGKILL launcher", "SIGSTOP 3 s agent_3"]  # fmt: skip
-    for k, fault in enumerate(faults):
-        print(one(f"fault_{k}", tmp, fault), flush=True)
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    cases = [
+        (placement, fault, False)
+        for placement in args.placements
+        for fault in FAULTS + (PER_NODE_ONLY if placement == "per-node" else [])
+    ]
+    if not args.no_realtime:
+        cases += [("single+r", fault, True) for fault in REALTIME_FAULTS]
+    for k, (placement, fault, realtime) in enumerate(cases):
+        print(one(f"fault_{k}", tmp, fault, ["--placement", placement], realtime), flush=True)
     if args.out is None:
         shutil.rmtree(tmp, ignore_errors=True)
     return 0

@@ -169,7 +169,7 @@ def test_bag_play_rate_zero_is_fast_and_rate_two_takes_half_the_time(
 
     listener = Listener({"/clock": PLAYED["/clock"]})
     try:
-        binform(
+        paced = binform(
             "bag",
             "play",
             str(run_dir),
@@ -182,13 +182,14 @@ def test_bag_play_rate_zero_is_fast_and_rate_two_takes_half_the_time(
             "/clock",
             "--quiet",
         )
-        listener.wait_for({"/clock": STEPS}, timeout=10)
+        listener.wait_for({"/clock": STEPS}, timeout=30)
     finally:
         listener.close()
-    times = [t for t, _ in listener.received["/clock"]]
-    assert len(times) == STEPS
-    span = times[-1] - times[0]
-    assert 0.45 <= span <= 2.0, f"1 s of bag at --rate 2 took {span:.2f} s"
+    assert len(listener.received["/clock"]) == STEPS
+    # the player's own clock: a loaded receiver takes what was sent in bursts (0.39 s seen)
+    match = re.search(r"played \d+ messages on 1 topics of .* in ([\d.]+) s", paced.stderr)
+    assert match, paced.stderr
+    assert 0.45 <= float(match[1]) <= 2.0, f"1 s of bag at --rate 2 took {match[1]} s"
 
 
 def test_bag_play_loops_until_ctrl_c(run_dir: Path, ros_domain: int) -> None:
