@@ -41,12 +41,16 @@ def scenario(tmp: Path, duration: float) -> Path:
 
 
 def pid_of(out: Path, node: str) -> int:
+    """The process hosting ``node`` in the run in ``out`` (its own or a container)."""
     for pid in filter(str.isdigit, os.listdir("/proc")):
         try:
             argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
-        if str(out).encode() in b" ".join(argv) and f"__node:={node}".encode() in argv:
+        hosts = f"__node:={node}".encode() in argv or f"params/{node}.yaml".encode() in b" ".join(
+            argv
+        )
+        if str(out).encode() in b" ".join(argv) and hosts:  # alone, or in a container
             return int(pid)
     raise RuntimeError(f"no process of {node}")
 
@@ -92,6 +96,7 @@ def wait_steps(out: Path, steps: int, run: subprocess.Popen) -> None:
 
 def one(name: str, tmp: Path, fault: str, options: list[str], realtime: bool) -> str:
     out = tmp / name
+    shutil.rmtree(out, ignore_errors=True)  # an earlier invocation's (its logs would be read)
     before = shm()
     paused = fault.startswith("SIGSTOP")
     if realtime:

@@ -88,6 +88,8 @@ def test_a_run_removes_only_what_its_own_processes_used():
         while ours.name not in use.seen and time.monotonic() < deadline:
             use.sample(time.monotonic())
         assert ours.name in use.seen and theirs.name not in use.seen
+        # with its companions, which a participant maps only while it locks them
+        assert {f"{ours.name}_el", f"sem.{ours.name}_mutex"} <= use.seen
     finally:
         child.kill()
         child.wait()

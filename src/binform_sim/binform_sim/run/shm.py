@@ -61,10 +61,19 @@ def descendants(root: int) -> list[int]:
     return found
 
 
+def family(name: str) -> set[str]:
+    """A Fast DDS file's name and its companions: a segment or port ``fastrtps_X`` comes with
+    ``fastrtps_X_el`` and the named mutex ``sem.fastrtps_X_mutex``, which a participant maps
+    only while it locks them (a sample of what it maps may miss them)."""
+    base = name.removeprefix("sem.").removesuffix("_mutex").removesuffix("_el")
+    return {base, f"{base}_el", f"sem.{base}_mutex"}
+
+
 class SegmentUse:
     """The Fast DDS files that process ``root`` (this one by default) and the processes it
-    started have used, sampled at most every ``period_s``: a participant maps its files as
-    long as it lives, so these are what a participant of ``root``'s may have left."""
+    started have used, with their companions (:func:`family`), sampled at most every
+    ``period_s``: a participant maps its files as long as it lives, so these are what a
+    participant of ``root``'s may have left."""
 
     def __init__(self, root: int | None = None, period_s: float = 0.25) -> None:
         self.root = os.getpid() if root is None else root
@@ -77,7 +86,9 @@ class SegmentUse:
             return
         self._due = now + self.period_s
         used = shm_in_use([self.root, *descendants(self.root)])
-        self.seen |= {name for name in used if name.startswith(FASTDDS_PREFIXES)}
+        for name in used:
+            if name.startswith(FASTDDS_PREFIXES) and name not in self.seen:
+                self.seen |= family(name)
 
 
 def stale_segments(within: Set[str] | None = None) -> list[str]:
