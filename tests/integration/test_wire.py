@@ -102,3 +102,6 @@ def test_stamps_read_from_what_rclpy_writes():
     assert wire.header_stamp_ns(serialize_message(clock)) == 7_250_000_000
     assert wire.header_stamp_ns(serialize_message(odom)) == (2**31 - 1) * 10**9 + 999_999_999
     assert wire.last_double_stamp_ns(memoryview(serialize_message(state))) == 3_500_000_000
+    # by type, as the recorder and the view read them
+    assert wire.stamp_reader("rosgraph_msgs/msg/Clock") is wire.header_stamp_ns
+    assert wire.stamp_reader("std_msgs/msg/Float64MultiArray") is wire.last_double_stamp_ns

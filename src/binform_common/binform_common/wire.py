@@ -12,8 +12,10 @@ codec against rclpy's own serializer.
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+
+from binform_common.topics import ARRAY_TYPE
 
 ENCAPSULATION = b"\x00\x01\x00\x00"  # CDR_LE
 _STAMP = struct.Struct("<iI")
@@ -30,6 +32,14 @@ def header_stamp_ns(data: bytes | memoryview) -> int:
 def last_double_stamp_ns(data: bytes | memoryview) -> int:
     """The stamp (ns) of a serialized controller state: its last double, in seconds."""
     return round(float(_DOUBLE.unpack_from(data, len(data) - 8)[0]) * 1e9)
+
+
+def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
+    """The simulation time (ns) of a serialized message of a binform step topic of this
+    type, as the recorder logs it."""
+    if msgtype == ARRAY_TYPE:
+        return last_double_stamp_ns
+    return header_stamp_ns  # Clock and every stamped type start with a builtin Time
 
 
 class _Layout:

@@ -28,6 +28,8 @@ READY_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+# Realtime topics keep the last samples: a writer never blocks on a slow or dead reader
+# (KEEP_ALL would, once its history filled), and a loop node only needs the latest.
 REALTIME_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=1000,

@@ -72,8 +72,6 @@ class TimedNode(Protocol):
     def stepped(self) -> None: ...
 
 
-# Realtime topics keep the last samples: a writer never blocks on a slow or dead reader
-# (KEEP_ALL would, once its history filled), and a loop node only needs the latest.
 STATS_LINE = "realtime_stats "  # the launcher reads these lines back
 FIRST_TICK = "realtime: acting from t = "  # logged once, when a node first acts
 DIAGNOSTICS = (

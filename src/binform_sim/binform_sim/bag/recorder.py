@@ -45,13 +45,6 @@ DRAIN_MAX_S = 5.0  # within the launcher's grace period (GRACE_S)
 REPORT_PERIOD_S = 0.01
 
 
-def stamp_reader(msgtype: str) -> Callable[[bytes], int]:
-    """The simulation time (ns) of a serialized message of a binform step topic of this type."""
-    if msgtype == topics.ARRAY_TYPE:
-        return wire.last_double_stamp_ns
-    return wire.header_stamp_ns  # Clock and every stamped type start with a builtin Time
-
-
 def incomplete_text(counts: dict[str, int], steps: int, shown: int = 5) -> str:
     """One short line for the topics that do not hold all ``steps`` steps: the ``shown``
     fewest, with their counts (a run of 200 agents has about 1,000 topics)."""
@@ -87,7 +80,7 @@ class RecorderNode(BinformNode):
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
             self.counts[topic] = 0
-            self._stamps[topic] = stamp_reader(msgtype)
+            self._stamps[topic] = wire.stamp_reader(msgtype)
             callback = self._writer_for(topic, connection, self._stamps[topic])
             self.subscription(message_class(msgtype), topic, callback, STEP_QOS)
         self._progress = self.control_publisher(UInt64, topics.RECORDED)

@@ -439,7 +439,7 @@ def report_failures(launcher: Launcher, summary: dict[str, Any], out: Path) -> N
 
     causes = [n for n in failed if codes[n] not in WAITED and n not in killed]
     if not causes:
-        stalled_on = sorted({process_of.get(n, n) for n in summary.get("stalls_waited_on", [])})
+        stalled_on = sorted({process_of.get(n, n) for n in summary["stalls_waited_on"]})
         for name in stalled_on:
             tail = "\n    ".join(launcher.tail(name))
             print(

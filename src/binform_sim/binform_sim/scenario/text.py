@@ -142,12 +142,12 @@ def _bounds_problem(text: str) -> tuple[Problem | None, bool]:
                     f"uses the alias *{event.anchor} inside the value it names.",
                     "write the value out",
                 ), True
-            aliased = True
+            aliased, opens = True, False
             size, levels = anchored[event.anchor]
         elif isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
-            size, levels = 1, 1
+            size, levels, opens = 1, 1, True
         elif isinstance(event, yaml.ScalarEvent):
-            size, levels = 1, 0
+            size, levels, opens = 1, 0, False
         else:
             continue
         total += size
@@ -155,7 +155,7 @@ def _bounds_problem(text: str) -> tuple[Problem | None, bool]:
             return _too_many(), aliased
         if len(open_) + levels > MAX_DEPTH:
             return _too_deep(event), aliased
-        if levels == 1 and not isinstance(event, yaml.AliasEvent):  # a collection opens
+        if opens:
             open_.append([1, 0, event.anchor])
             continue
         if isinstance(event, yaml.ScalarEvent) and event.anchor is not None:

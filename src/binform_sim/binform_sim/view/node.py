@@ -86,14 +86,6 @@ VIEW_QOS = QoSProfile(
 )
 
 
-def sim_time_ns(msgtype: str, data: bytes) -> int:
-    """A step topic's simulation stamp, as the recorder logs it: the builtin Time at the
-    start of Clock and of every stamped type; the last double of a controller state."""
-    if msgtype == topics.ARRAY_TYPE:
-        return wire.last_double_stamp_ns(data)
-    return wire.header_stamp_ns(data)
-
-
 def _color(c: formation.Color) -> Color:
     return Color(r=c[0], g=c[1], b=c[2], a=c[3])
 
@@ -226,7 +218,7 @@ class View:
             if taken is None:
                 continue
             data = bytes(taken[0])
-            stamp = sim_time_ns(msgtype, data)
+            stamp = wire.stamp_reader(msgtype)(data)
             newest = max(newest, stamp)
             if watched:
                 channel.log(data, log_time=stamp)
