@@ -23,6 +23,7 @@ import pytest
 import yaml
 
 from binform_common.ros.host import IN_PROCESS_LINE
+from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference
@@ -74,6 +75,11 @@ def check_run_equals_reference(run: RecordedRun) -> dict[str, list[str]]:
         a, b = getattr(distributed, field), getattr(reference, field)
         assert np.array_equal(np.isnan(a), np.isnan(b))
         assert np.nanmax(np.abs(a - b), initial=0.0) <= 1e-9
+    # metrics of what the bag carries: the reference's to the last digit (v*, w^d and d are
+    # recomputed by the reader, so their metrics agree to rounding only)
+    ours, theirs = compute_metrics(distributed), compute_metrics(reference)
+    for key in ("tail_start", "formation_error", "xi", "communication", "sign_switches"):
+        assert ours[key] == theirs[key], key
 
     summary = json.loads((run.out / "run.json").read_text())
     assert summary["steps_per_s"] > 0 and summary["failed"] == []

@@ -18,6 +18,7 @@ import yaml
 
 from binform_sim.analysis.compare import compare_runs
 from binform_sim.analysis.figures import envelope, upper_envelope
+from binform_sim.analysis.metrics import rms_over_time
 from binform_sim.analysis.report import analyze_run
 from binform_sim.cli import main
 from binform_sim.trajectory import Trajectory
@@ -233,3 +234,17 @@ def test_envelope_keeps_the_band_of_a_chattering_signal() -> None:
     assert tu.size <= 1000 and yu.max() == np.abs(y).max()
     short_t, short_y = envelope(t[:100], y[:100])
     assert np.array_equal(short_y, y[:100])
+
+
+def test_per_edge_rms_has_the_same_digits_in_every_memory_layout() -> None:
+    """A bag's z~ (strided, from fancy indexing) and the reference's (C order) hold the same
+    values; their per-edge tail rms must agree to the last digit, and equal the plain rms."""
+    values = np.random.default_rng(4).normal(size=(3001, 6))
+    layouts = [values, np.asfortranarray(values), np.ascontiguousarray(values.T).T]
+    results = [rms_over_time(a) for a in layouts]
+    assert all(np.array_equal(r, results[0]) for r in results)
+    column_by_column = [np.sqrt(np.mean(np.square(values[:, e]))) for e in range(6)]
+    assert np.array_equal(results[0], column_by_column)
+    assert not all(  # what numpy does without it: the strided sum rounds differently
+        np.array_equal(np.mean(a**2, axis=0), np.mean(layouts[0] ** 2, axis=0)) for a in layouts
+    )

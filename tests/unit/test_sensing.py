@@ -135,8 +135,10 @@ def test_a_fixed_delay_shifts_the_signs_by_exactly_d_steps(d: int) -> None:
     ideal = np.where(z >= 0, 1.0, -1.0)
     out = one_edge(EdgeModel(delay=(d, d)), z)
     assert np.array_equal(out[0], ideal[0])  # the agents' first value
-    assert all(v is None for v in out[1:d])  # nothing has arrived yet: hold
-    assert np.array_equal(np.array(out[d:]), ideal[:-d])
+    assert all(v is None for v in out[1 : d + 1])  # nothing new yet (step 0's copy at d): hold
+    assert np.array_equal(np.array(out[d + 1 :]), ideal[1:-d])
+    held = [v for v in out if v is not None]  # each sample measured delivered once
+    assert len(held) == len(z) - d and np.array_equal(np.array(held), ideal[: len(z) - d])
 
 
 def test_random_delays_deliver_only_newer_samples_within_the_bounds() -> None:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import numpy as np
+from numpy.typing import NDArray
+
 NS_PER_S = 1_000_000_000
 
 
@@ -21,3 +24,9 @@ def stamp_of(step: int, dt_ns: int) -> tuple[int, int]:
 def step_of(sec: int, nanosec: int, dt_ns: int) -> int:
     """k from the stamp of t_k (inverse of :func:`stamp_of`)."""
     return (sec * NS_PER_S + nanosec) // dt_ns
+
+
+def seconds(stamps_ns: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Stamps in ns as times in s: the one conversion, so that a bag's t and the reference
+    run's t_k = k dt (as ``k * step_ns(dt)``) agree bit for bit."""
+    return np.asarray(np.asarray(stamps_ns, dtype=np.int64) * 1e-9, dtype=np.float64)

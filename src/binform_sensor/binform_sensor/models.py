@@ -20,9 +20,11 @@ step k to z~_k = z_k - z_k* (per axis unless said otherwise):
    [d_min, d_max]; at step k the newest sample arriving then is delivered, one older than a
    sample already delivered is discarded                           (:func:`delivered`)
 
-Step 0 always delivers its sample (the agents need a first value to hold; a delayed copy of
-it still arrives later). At a step where nothing is delivered the edge's agents hold the last
-value they received (:func:`binform_common.inputs.held_signs`).
+Step 0 always delivers its sample (the agents need a first value to hold); its delayed copy is
+discarded when it arrives, as any sample not newer than one delivered, so each sample is
+delivered (and counted by the communication cost) at most once. At a step where nothing is
+delivered the edge's agents hold the last value they received
+(:func:`binform_common.inputs.held_signs`).
 
 Randomness: every random law of edge k draws from its own stream, derived from
 (seed, k, law) with numpy's SeedSequence, once per step whether or not the draw is needed,
@@ -242,8 +244,8 @@ class EdgeSensor:
         out: Array | None = None
         if arrival is not None:
             newest, out = arrival
-        elif k == 0:  # the agents' first value
-            out = value
+        elif k == 0:  # the agents' first value, out of band: its delayed copy is not new
+            newest, out = 0, value
         if out is not None:
             received += 1
         self.state = EdgeState(

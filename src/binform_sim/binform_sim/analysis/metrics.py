@@ -38,6 +38,15 @@ def _worst(a: Array) -> Array:
     return np.asarray(np.max(norms[:, present], axis=1), dtype=float)
 
 
+def rms_over_time(a: Array) -> Array:
+    """sqrt(mean over samples of a^2) per entity of ``a`` (samples, E), summed in one order
+    whatever ``a``'s memory layout: numpy sums a contiguous axis pairwise and a strided one
+    row by row, so the same values from a bag and from a reference run gave different last
+    digits."""
+    per_entity = np.ascontiguousarray(np.square(a).T)  # (E, samples): samples contiguous
+    return np.asarray(np.sqrt(np.mean(per_entity, axis=1)), dtype=float)
+
+
 def formation_error(z_error: Array) -> Array:
     """e(t) = max_k |z~_k(t)|, shape (K+1,)."""
     return np.asarray(np.max(_norms(z_error), axis=1), dtype=float)
@@ -105,9 +114,7 @@ def compute_metrics(
             "tail_max": float(error[tail].max()),
             "tail_rms": float(np.sqrt(np.mean(error[tail] ** 2))),
             "per_edge_tail_max": [float(v) for v in edge_norms[tail].max(axis=0)],
-            "per_edge_tail_rms": [
-                float(v) for v in np.sqrt(np.mean(edge_norms[tail] ** 2, axis=0))
-            ],
+            "per_edge_tail_rms": [float(v) for v in rms_over_time(edge_norms[tail])],
             "time_to_tolerance": first,
             "settling_time": settle,
         },

@@ -26,6 +26,7 @@ from rosbags.rosbag2.metadata import parse_qos
 from binform_agent.rejection import InternalModelRejection, ObserverRejection
 from binform_common import topics
 from binform_common.discretize import Array, expm
+from binform_common.stamps import seconds
 from binform_common.wire import OdometryCodec, array_layout, vector3_stamped
 from binform_sim.bag import mcap_index, recovery
 from binform_sim.bag.resample import grid_ns, zero_order_hold
@@ -202,13 +203,13 @@ def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, 
     u = per(topics.force, 6, vec_offset, n)
     signs = per(topics.edge_sign, 3, vec_offset, m)
     sent, signs = held_over(signs)
-    t: Array = (_stamps_ns(raw[topics.CLOCK][:samples]) * 1e-9).astype(np.float64)
+    t = seconds(_stamps_ns(raw[topics.CLOCK][:samples]))
     heads = [h - 1 for h, _ in s.edges]
     tails = [tl - 1 for _, tl in s.edges]
     traj = _recomputed(s, samples)
     traj.t, traj.x, traj.xi, traj.u, traj.v_r, traj.signs = t, x, xi, u, v_r, signs
     traj.sent = sent
-    traj.z_error = x[:, heads] - x[:, tails] - s.z_star
+    traj.z_error = np.ascontiguousarray(x[:, heads] - x[:, tails] - s.z_star)
     for i in range(1, n + 1):
         msgs = raw.get(topics.controller_state(i))
         if msgs is None or len(msgs) == 0:
@@ -254,7 +255,7 @@ def realtime_trajectory(
         return zero_order_hold(_stamps_ns(msgs), _doubles(msgs, offset, count)[:, :p], grid)
 
     traj = _recomputed(sampled, samples)
-    traj.t = (grid * 1e-9).astype(np.float64)
+    traj.t = seconds(grid)
     traj.x = np.stack(
         [
             held(topics.odom(i), OdometryCodec(topics.WORLD_FRAME, f"agent_{i}").position_offset, 3)

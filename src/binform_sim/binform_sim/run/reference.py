@@ -15,6 +15,7 @@ import numpy as np
 
 from binform_agent.controller import AgentController
 from binform_common.inputs import held_signs
+from binform_common.stamps import seconds, step_ns
 from binform_sensor.models import Sensing
 from binform_sensor.quantizer import edge_errors, edge_signs
 from binform_sim.plant.dynamics import step_all
@@ -34,7 +35,7 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     edge_index = [[k - 1 for k in c.config.edges] for c in controllers]
     followers = [c.config.is_follower for c in controllers]
     out = Trajectory.blank(s, steps + 1)
-    out.t = np.arange(steps + 1, dtype=float) * s.dt
+    out.t = seconds(np.arange(steps + 1, dtype=np.int64) * step_ns(s.dt))  # as stamped
     exo = s.velocity
     w_v = exo.w0.copy()
     w_v_step = exo.discretize(s.dt).ad  # ground truth v*(t_k), for analysis only
