@@ -7,9 +7,12 @@ import math
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from binform_common import wire
+from binform_sim.run.reference import run_reference
+from binform_sim.scenario import load_scenario
 from support import (
     ShmWatch,
     SpinningNode,
@@ -17,6 +20,7 @@ from support import (
     bag_messages,
     processes_of,
     shortened,
+    steps_done,
     wait_until_stepping,
 )
 
@@ -36,38 +40,46 @@ class Intruder(SpinningNode):
 
 
 @pytest.mark.parametrize(
-    ("topic", "value", "words"),
+    ("topic", "value", "words", "placement"),
     [
-        ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1, not +1 or -1"),
-        ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan on axis 1"),
+        ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1", "single"),
+        ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan", "per-node"),
     ],
 )
 def test_a_stray_message_ends_the_run_with_what_was_wrong(
-    tmp_path: Path, ros_domain: int, topic: str, value: float, words: str
+    tmp_path: Path, ros_domain: int, topic: str, value: float, words: str, placement: str
 ) -> None:
+    """The intruder stamps its messages with the steps the run is at (bursts over a window
+    around the plant's last progress line), so that one arriving first at its step would be
+    recorded by its stamp: the bag holds only the run's own messages all the same, in a
+    container (by publisher) and per node (nothing DDS brings once a second publisher of the
+    topic matched)."""
     from geometry_msgs.msg import TwistStamped, Vector3Stamped
 
     scenario = shortened("a_leader_only", tmp_path, 30.0)
     out = tmp_path / "run"
     with ShmWatch() as shm:
-        run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", "single")
+        run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", placement)
         wait_until_stepping(out, run)  # past the start-up check (test_domains: a publisher there)
         intruder = Intruder()
         try:
             if topic == "/edge_1/sign":
                 message = Vector3Stamped()
-                message.header.frame_id = "world"
                 message.vector.x = value
                 publisher = intruder.sign
             else:
                 message = TwistStamped()
-                message.header.frame_id = "world"
                 message.twist.linear.x = value
                 publisher = intruder.cmd
+            message.header.frame_id = "world"
             deadline = time.monotonic() + 10
             while run.poll() is None and time.monotonic() < deadline:
-                publisher.publish(message)
-                time.sleep(0.2)
+                near = steps_done(out) or 0
+                for k in range(max(0, near - 200), near + 2000):  # dt = 1 ms
+                    stamp = message.header.stamp
+                    stamp.sec, stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+                    publisher.publish(message)
+                time.sleep(0.1)
             _, stderr = run.communicate(timeout=90)
         finally:
             intruder.close()
@@ -77,21 +89,24 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
             shm.clean()
     assert run.returncode == 1, stderr
     # Whichever comes first: the bad message refused (what was wrong), or the intruder's
-    # publisher found by the stepping nodes' check every 0.5 s (test_domains); either way
-    # the topic and its publishers with their GIDs are named and nothing is integrated.
+    # publisher found (a subscription matching a second publisher, or the stepping nodes'
+    # check every 0.5 s: test_domains); either way the topic and its publishers with their
+    # GIDs are named and nothing is integrated.
     assert words in stderr or "another run or tool publishes on this run's topics" in stderr
     assert "2 publishers on /" in stderr and "(gid " in stderr, stderr
     assert "Traceback" not in stderr
     assert 'File "' not in stderr and "Error occurred at" not in stderr  # no rclpy frames
     assert processes_of(out) == []
     assert left == []
-    # The recorder shares the container with the topic's publisher: it records by publisher
-    # (only what the bus brings), so no intruder's message is in the bag, whatever its stamp.
+    # Only the run's own messages: the bag's steps of the topic are the reference run's.
     codec = (
         wire.vector3_stamped("world") if topic == "/edge_1/sign" else wire.twist_stamped("world")
     )
-    recorded = [codec.decode(raw)[2] for _, raw in bag_messages(out / "bag")[topic]]
-    assert recorded, "the run recorded nothing on the topic"
-    assert all(math.isfinite(v) for values in recorded for v in values)
-    if topic == "/edge_1/sign":
-        assert all(abs(v) == 1.0 for values in recorded for v in values[:2])
+    recorded = np.array([codec.decode(raw)[2] for _, raw in bag_messages(out / "bag")[topic]])
+    assert len(recorded) > 0, "the run recorded nothing on the topic"
+    steps = len(recorded)
+    reference = run_reference(
+        load_scenario(shortened("a_leader_only", tmp_path, (steps + 1) * 1e-3))
+    )
+    own = reference.signs[:steps, 0] if topic == "/edge_1/sign" else reference.v_r[:steps, 1]
+    assert np.array_equal(recorded[:, :2], own)
