@@ -68,6 +68,13 @@ def test_more_containers_than_agents_are_refused() -> None:
     with pytest.raises(ValueError, match="5 containers for the 4 agent.s. not named after"):
         processes(NODES, named, 7)
     assert len(processes(NODES, "4+agent_1+agent_2+agent_3", 7)) == 3 + 4
+    # nor are the agents left to be started by hand (--external): 7 - 2 for 6 containers
+    started = [n for n in NODES if n not in ("agent_6", "agent_7")]
+    with pytest.raises(
+        ValueError, match="6 containers for the 5 agents started here; give at most 5"
+    ):
+        processes(started, "6", 7)
+    assert len(processes(started, "5", 7)) == 5
 
 
 def test_auto_groups_beyond_the_documented_team_size() -> None:

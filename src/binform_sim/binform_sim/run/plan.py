@@ -155,10 +155,12 @@ def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[s
     named after it: the recorder out of the loop's way, or one node to pause, kill, debug
     (``--prefix``) or move to another host while the others share containers."""
     count = containers(placement, agents)
-    if count is not None and count > max(1, agents):
+    placed = len([n for n in nodes if n not in (PLANT, SENSOR, RECORDER)])  # not --external
+    if count is not None and count > max(1, placed):
+        which = f"{placed} agents" if placed == agents else f"the {placed} agents started here"
         raise ValueError(
-            f"--placement {placement!r}: {count} containers for {agents} agents; give at most "
-            f"{agents} (each container hosts one agent or more)"
+            f"--placement {placement!r}: {count} containers for {which}; give at most "
+            f"{max(1, placed)} (each container hosts one agent or more)"
         )
     base, alone = split_placement(placement)
     unknown = [name for name in alone if name not in nodes and name != RECORDER]
