@@ -5,13 +5,15 @@ And how a failure reads: signals by name."""
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
 import pytest
 
 from binform_common.exit_codes import exit_text
-from support import binform, binform_all, processes_of, shortened
+from binform_sim.scenario import load_scenario
+from support import PAPER, bag_counts, binform, binform_all, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 
@@ -64,6 +66,9 @@ def test_out_rules_and_early_refusals(tmp_path: Path) -> None:
         (["--pace", "-1"], "--pace -1: give a positive number"),
         (["--pace", "1e-5"], "would take 100 s of wall time, over half of --timeout 30 s"),
         (["--pace", "1", "--mode", "realtime"], "--pace is for lockstep runs"),
+        (["--set", "time.dt=0.001,0.002"], "gives 2 values; a run takes one per field"),
+        (["--set", "time.dtt=1"], "time.dtt is not a field the scenario can hold"),
+        (["--set", "time.duration=-1"], "time.duration"),
     )
     results = binform_all(  # each its own process, all at once
         *(
@@ -78,16 +83,22 @@ def test_out_rules_and_early_refusals(tmp_path: Path) -> None:
 
 
 def test_overwrite_replaces_the_earlier_run_and_keeps_other_files(tmp_path: Path) -> None:
-    scenario = shortened("a_leader_only", tmp_path, 0.1)
+    """Also a run of a field changed on the command line (--set): it runs and records the
+    changed scenario, and run.json names the change."""
     out = tmp_path / "run"
     out.mkdir()
     (out / "report.md").write_text("stale")
     (out / "notes.txt").write_text("mine")
-    result = run(scenario, out, "--overwrite")
+    result = run(PAPER / "a_leader_only.yaml", out, "--overwrite", "--set", "time.duration=0.1")
     assert result.returncode == 0, result.stderr
     assert (out / "notes.txt").read_text() == "mine"
     assert (out / "report.md").read_text() != "stale" and (out / "bag").is_dir()
     assert not any(p.name.startswith(".run.json") for p in out.iterdir())  # atomic write
+    assert json.loads((out / "run.json").read_text())["set"] == ["time.duration=0.1"]
+    assert bag_counts(out / "bag")["/clock"] == 101  # 0.1 s at dt = 1 ms
+    recorded = load_scenario(out / "scenario.yaml")
+    assert recorded.duration == 0.1 and recorded.dt == 0.001
+    assert (out / "scenario.yaml").read_text().startswith("# ")  # says what was changed
 
 
 def test_signal_deaths_are_named() -> None:

@@ -20,7 +20,8 @@ from binform_sim.scenario.fields import (
     split_values,
     with_field,
 )
-from binform_sim.sweep.grid import SweepInputError, axis_problems, grid_points, parse_axes
+from binform_sim.scenario.overrides import axis_problems
+from binform_sim.sweep.grid import SweepInputError, grid_points, parse_axes
 from conftest import PAPER
 
 
@@ -109,14 +110,16 @@ def test_axes_on_known_missing_and_unknown_fields(run_a):
     axes = parse_axes(
         ["time.dt=0.004,0.002", "controller.observer_gain=10,20", "time.dtt=1", "initial.x[9]=0"]
     )
-    problems = axis_problems(run_a, axes, "a.yaml")
+    problems = [str(p) for p in axis_problems(run_a, axes, "a.yaml")]
     # time.dt exists; controller.observer_gain is absent from run A but a field the reader
     # knows (created); time.dtt is not a field; initial.x has no entry 9.
     assert len(problems) == 2, problems
     assert problems[0].startswith("--set 'time.dtt=1': time.dtt is not a field the scenario")
     assert "Fix: use one of: dt, duration" in problems[0]
     assert problems[1].startswith("--set 'initial.x[9]=0': initial.x has 5 entries")
-    top = axis_problems(run_a, parse_axes(["no_such_section.sigma=0.1"]), "a.yaml")
+    top = [
+        str(p) for p in axis_problems(run_a, parse_axes(["no_such_section.sigma=0.1"]), "a.yaml")
+    ]
     assert len(top) == 1 and "scenario.no_such_section is not a known field" in top[0]
 
 

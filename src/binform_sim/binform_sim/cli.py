@@ -90,8 +90,24 @@ def _parents() -> dict[str, argparse.ArgumentParser]:
         help="discovery is done when the answer stays the same this many "
         f"seconds (default {DEFAULT_SETTLE_S:g})",
     )
+    changes = parent()
+    changes.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="change a field of the scenario for this run, as binform sweep --set names it "
+        "(e.g. time.duration=5, initial.x[2][0]=1.5, 'sensing.default.noise=0.01'); "
+        "repeatable; the run records the changed scenario",
+    )
     graph = argparse.ArgumentParser(add_help=False, parents=[domain, discovery])
-    return {"tolerance": tolerance, "quiet": quiet, "domain": domain, "graph": graph}
+    return {
+        "tolerance": tolerance,
+        "quiet": quiet,
+        "domain": domain,
+        "graph": graph,
+        "changes": changes,
+    }
 
 
 def _add(
@@ -124,7 +140,7 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         "reference",
         "centralized ROS-free reference run",
         "binform reference config/paper/a_leader_only.yaml --out runs/a_ref",
-        [par["tolerance"], par["quiet"]],
+        [par["tolerance"], par["quiet"], par["changes"]],
     )
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="output directory")
@@ -132,8 +148,9 @@ def _run_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.Argum
         sub,
         "run",
         "distributed run: one process per node, recorded to MCAP",
-        "binform run config/paper/a_leader_only.yaml --out runs/a",
-        [par["tolerance"], par["quiet"]],
+        "binform run config/paper/a_leader_only.yaml --out runs/a\n"
+        "         binform run config/paper/a_leader_only.yaml --set time.duration=5 --out runs/a5",
+        [par["tolerance"], par["quiet"], par["changes"]],
     )
     p.add_argument("scenario", help="scenario YAML file")
     p.add_argument("--out", required=True, help="output directory (bag, params, logs, metrics)")

@@ -484,6 +484,8 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
             "steps_per_s": steps / plant_wall if plant_wall else None,
         }
     )
+    if description.changes:
+        summary["set"] = list(description.changes)
     if options.mode == "realtime":
         summary.update(realtime_summary(scenario, plant_wall))
     bag_note = settle_bag(bag, scenario, summary, options.mode) if options.record else None

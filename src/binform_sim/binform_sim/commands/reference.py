@@ -7,16 +7,22 @@ import sys
 import time
 from pathlib import Path
 
-from binform_common.exit_codes import EXIT_OK
+from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
 from binform_sim.analysis.report import analyze_run
-from binform_sim.commands.scenario_input import describe, load_or_exit, seconds
+from binform_sim.commands.scenario_input import describe, seconds
 from binform_sim.run.progress import Progress
 from binform_sim.run.reference import run_reference
+from binform_sim.scenario import ScenarioError
+from binform_sim.scenario.overrides import load_changed
 
 
 def cmd_reference(args: argparse.Namespace) -> int:
 
-    scenario = load_or_exit(args.scenario)
+    try:
+        scenario, text = load_changed(args.scenario, args.set)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(describe(scenario), file=sys.stderr)
@@ -25,7 +31,7 @@ def cmd_reference(args: argparse.Namespace) -> int:
         trajectory = run_reference(scenario, progress=bar.update)
     wall = time.perf_counter() - started
     trajectory.save(out / "trajectory.npz")
-    (out / "scenario.yaml").write_text(Path(args.scenario).read_text())
+    (out / "scenario.yaml").write_text(text)
 
     metrics = analyze_run(
         out,
@@ -38,6 +44,7 @@ def cmd_reference(args: argparse.Namespace) -> int:
             "steps": scenario.steps,
             "wall_time_s": wall,
             "steps_per_s": scenario.steps / wall,
+            **({"set": list(args.set)} if args.set else {}),
         },
     )
     fe = metrics["formation_error"]

@@ -10,9 +10,9 @@ from pathlib import Path
 
 from binform_common.exit_codes import EXIT_INVALID
 from binform_sim.commands.launch import launch, with_factor
-from binform_sim.commands.scenario_input import load_or_exit
 from binform_sim.run.description import DescriptionError, LaunchDescription
 from binform_sim.run.plan import RunOptions
+from binform_sim.scenario.overrides import load_changed
 
 
 def prefixes_of(args: argparse.Namespace) -> dict[str, list[str]]:
@@ -53,7 +53,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
 
 def description_of(args: argparse.Namespace) -> LaunchDescription:
     """The launch description ``binform run`` makes of its arguments (ValueError if bad)."""
-    scenario = load_or_exit(args.scenario)
+    scenario, text = load_changed(args.scenario, args.set)  # ScenarioError: a ValueError
     if args.real_time_factor is not None and args.mode != "realtime":
         raise ValueError("--real-time-factor needs --mode realtime")
     if args.mode == "realtime":
@@ -62,10 +62,11 @@ def description_of(args: argparse.Namespace) -> LaunchDescription:
             raise ValueError(problem)
     description = LaunchDescription.of(
         scenario,
-        Path(args.scenario).read_text(),
+        text,
         run_options(args),
         overwrite=args.overwrite,
         tolerance=args.tolerance,
+        changes=tuple(args.set),
     )
     description.external(*(args.external or []))
     return description

@@ -18,7 +18,8 @@ from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALI
 from binform_sim.commands.scenario_input import load_or_exit
 from binform_sim.run.outdir import out_problem
 from binform_sim.scenario import ScenarioError, parse_scenario
-from binform_sim.sweep.grid import Point, SweepInputError, axis_problems, grid_points, parse_axes
+from binform_sim.scenario.overrides import axis_problems
+from binform_sim.sweep.grid import Point, SweepInputError, grid_points, parse_axes
 from binform_sim.sweep.jobs import (
     DistributedJob,
     Job,
@@ -109,7 +110,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = Path(args.out)
     try:
         axes = parse_axes(args.set or [])
-        problems = axis_problems(base, axes, args.scenario)
+        problems = [str(p) for p in axis_problems(base, axes, args.scenario)]
         if problems:
             raise SweepInputError("\n".join(problems))
         points = grid_points(base, axes)

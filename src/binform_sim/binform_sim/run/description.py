@@ -20,6 +20,7 @@ command are written, the command is printed, and the run waits for it at start-u
 from __future__ import annotations
 
 import sys
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,8 +34,8 @@ from binform_sim.run.plan import (
     node_parameters,
     processes,
 )
-from binform_sim.scenario import load_scenario
 from binform_sim.scenario.model import Scenario
+from binform_sim.scenario.overrides import changes, load_changed
 
 
 class DescriptionError(ValueError):
@@ -73,18 +74,25 @@ class LaunchDescription:
     nodes: dict[str, NodeSpec] = field(default_factory=dict)
     overwrite: bool = False
     tolerance: float = 0.05
+    changes: tuple[str, ...] = ()  # the fields changed from the file's (PATH=VALUE)
 
     @classmethod
     def from_scenario(
-        cls, scenario: str | Path, out: str | Path, **options: Any
+        cls,
+        scenario: str | Path,
+        out: str | Path,
+        set: Mapping[str, Any] | Sequence[str] = (),
+        **options: Any,
     ) -> LaunchDescription:
         """The run of a scenario file as ``binform run FILE --out OUT`` would make it;
-        ``options``: fields of :class:`RunOptions` (placement, record, timeout_s, ...) and
-        ``overwrite``, ``tolerance``. ScenarioError for an invalid file."""
-        path = Path(scenario)
+        ``set``: fields to change, ``{"time.duration": 5}`` or ``["time.duration=5"]`` (as
+        ``--set``); ``options``: fields of :class:`RunOptions` (placement, record,
+        timeout_s, ...) and ``overwrite``, ``tolerance``. ScenarioError for an invalid file
+        or change."""
         extra = {k: options.pop(k) for k in ("overwrite", "tolerance") if k in options}
+        loaded, text = load_changed(scenario, set)
         return cls.of(
-            load_scenario(path), path.read_text(), RunOptions(Path(out), **options), **extra
+            loaded, text, RunOptions(Path(out), **options), changes=tuple(changes(set)), **extra
         )
 
     @classmethod

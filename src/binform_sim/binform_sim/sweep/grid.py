@@ -1,10 +1,9 @@
-"""The grid of a sweep: ``--set`` axes checked against the scenario, and one point per cell.
+"""The grid of a sweep: ``--set`` axes, and one point per cell.
 
-An axis may name a field the scenario holds, or one it does not hold yet if the scenario
-reader accepts it there (an optional section such as ``disturbance``, or ``sensing`` once the
-reader knows it): the check sets the axis's first value on the base document and asks the
-reader whether the field is known. Values that are not valid for the field are not refused
-here: their points run, fail, and are reported in the table with the reader's message.
+Each axis is checked against the scenario as ``binform run --set`` checks a field
+(:func:`binform_sim.scenario.overrides.axis_problems`): a field the scenario holds, or one the
+reader accepts there. Values that are not valid for the field are not refused here: their
+points run, fail, and are reported in the table with the reader's message.
 """
 
 from __future__ import annotations
@@ -14,17 +13,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from binform_sim.scenario import ScenarioError, parse_scenario
-from binform_sim.scenario.fields import (
-    Axis,
-    FieldPathError,
-    has_field,
-    parse_axis,
-    path_text,
-    with_field,
-)
+from binform_sim.scenario.fields import Axis, FieldPathError, parse_axis, path_text, with_field
 
-UNKNOWN_FIELD = "is not a known field."
 MAX_POINTS = 10_000
 
 
@@ -65,39 +55,6 @@ def parse_axes(options: list[str]) -> list[Axis]:
     if problems:
         raise SweepInputError("\n".join(problems))
     return axes
-
-
-def _relates(field: str, path: str) -> bool:
-    """True if a reader problem at ``field`` is about ``path`` or a section above it."""
-    field = field.removeprefix("scenario.")
-    return path == field or path.startswith((f"{field}.", f"{field}["))
-
-
-def axis_problems(base: Any, axes: list[Axis], source: str) -> list[str]:
-    """Why each axis cannot address the scenario ``base`` (empty: every axis can)."""
-    problems = []
-    for axis in axes:
-        if has_field(base, axis.tokens):
-            continue
-        try:
-            doc = with_field(base, axis.tokens, axis.values[0])
-        except FieldPathError as exc:
-            problems.append(f"--set {axis.option!r}: {exc}. Fix: give a path the scenario holds")
-            continue
-        try:
-            parse_scenario(doc, source)
-        except ScenarioError as exc:
-            unknown = [
-                p
-                for p in exc.problems
-                if p.message == UNKNOWN_FIELD and _relates(p.field, axis.path)
-            ]
-            problems += [
-                f"--set {axis.option!r}: {axis.path} is not a field the scenario can hold "
-                f"({p.field} {p.message[:-1]}). Fix: {p.fix or 'check the spelling'}"
-                for p in unknown[:1]
-            ]
-    return problems
 
 
 def _slug(value: Any) -> str:
