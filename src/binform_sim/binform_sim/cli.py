@@ -27,6 +27,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("scenario", "generate"): "binform_sim.commands.generate:cmd_generate",
     ("analyze",): "binform_sim.analysis.cli:cmd_analyze",
     ("compare",): "binform_sim.analysis.cli:cmd_compare",
+    ("export",): "binform_sim.analysis.cli:cmd_export",
     ("sweep",): "binform_sim.commands.sweep:cmd_sweep",
     ("animate",): "binform_sim.commands.animate:cmd_animate",
     ("topic", "list"): "binform_sim.tools.graph:cmd_topic_list",
@@ -335,6 +336,23 @@ def _analysis_commands(
         help="run directory: DIR/bag (binform run) or DIR/trajectory.npz "
         "+ DIR/scenario.yaml (binform reference)",
     )
+    p = _add(
+        sub,
+        "export",
+        "a run's signals as tables (CSV or Parquet), one file per signal with the simulation "
+        "time t as the first column, for pandas, a notebook or a spreadsheet",
+        "binform export runs/a --format parquet --signals x z_error signs",
+    )
+    p.add_argument("dir", help="run directory (binform run or binform reference)")
+    p.add_argument("--format", choices=["csv", "parquet"], default="csv", help="default csv")
+    p.add_argument(
+        "--signals",
+        nargs="+",
+        metavar="SIGNAL",
+        help="only these (default: every signal the run has): x xi u u_hat v_r d d_hat "
+        "xi_hat eta theta w_d z_error signs sent v_star w_v",
+    )
+    p.add_argument("--out", help="output folder (default DIR/export)")
     p = _add(
         sub,
         "compare",

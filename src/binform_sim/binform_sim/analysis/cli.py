@@ -1,4 +1,4 @@
-"""``binform analyze`` and ``binform compare``."""
+"""``binform analyze``, ``binform compare`` and ``binform export``."""
 
 from __future__ import annotations
 
@@ -49,4 +49,36 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print(result.markdown, end="")
     if result.files:
         print("wrote " + ", ".join(map(str, result.files)), file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from binform_sim.analysis.export import FORMATS, SIGNALS, open_run  # noqa: PLC0415
+
+    unknown = [s for s in args.signals or [] if s not in SIGNALS]
+    if unknown:
+        print(
+            f"error: --signals: no signal {', '.join(unknown)}; use any of {', '.join(SIGNALS)}",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    if args.format == "parquet":
+        try:
+            import pyarrow  # noqa: F401, PLC0415 - checked before the run is read
+        except ImportError:
+            print("error: --format parquet needs pyarrow: pip install pyarrow", file=sys.stderr)
+            return EXIT_INVALID
+    assert args.format in FORMATS  # argparse's choices
+    try:
+        run = open_run(Path(args.dir))
+    except AnalysisError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    out = Path(args.out) if args.out else Path(args.dir) / "export"
+    written = run.export(out, args.format, args.signals)
+    rows = run.trajectory.t.size
+    print(
+        f"wrote {len(written)} tables of {rows} rows ({run.source} run) to {out}: "
+        + ", ".join(p.name for p in written)
+    )
     return EXIT_OK
