@@ -222,6 +222,20 @@ def test_validate_does_not_import_matplotlib() -> None:
     assert out == "False"
 
 
+def test_run_refuses_a_bad_file_before_it_imports_the_pipeline(tmp_path: Path) -> None:
+    """``binform run`` reads the scenario before it imports bags, analysis and figures, so a
+    bad file is refused as fast as ``binform validate`` refuses it."""
+    code = (
+        "import sys; from binform_sim.cli import main; "
+        f"code = main(['run', 'missing.yaml', '--out', {str(tmp_path / 'out')!r}]); "
+        "print(code, sorted(m for m in ('matplotlib', 'binform_sim.commands.launch', "
+        "'binform_sim.bag.recovery') if m in sys.modules))"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.stdout.strip() == "2 []", result.stdout + result.stderr
+    assert "missing.yaml" in result.stderr and not (tmp_path / "out").exists()
+
+
 def test_envelope_keeps_the_band_of_a_chattering_signal() -> None:
     t = np.arange(300_001) * 1e-4
     y = np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0) * np.exp(-t / 10)

@@ -67,6 +67,18 @@ def test_dt_sweep_shows_the_first_order_law(dt_sweep):
     ok = [r for r in rows(out) if r["status"] == "ok"]
     bands = [float(r["band"]) for r in sorted(ok, key=lambda r: -float(r["time.dt"]))]
     assert bands == sorted(bands, reverse=True)  # a smaller dt, a thinner band
+    assert "Warning" not in md  # the law is shown
+
+
+def test_a_slope_that_shows_no_law_is_flagged(tmp_path, capsys) -> None:
+    """Run A at T = 8 s, not settled before its tail (slope 0.10, -0.69 .. 0.88 in the
+    issue): the fit says that it shows no law, in sweep.md and on stderr."""
+    out = tmp_path / "short"
+    args = ["sweep", str(PAPER / "a_leader_only.yaml"), "--set", "time.dt=0.008,0.004,0.002"]
+    assert main([*args, "--set", "time.duration=8", "--out", str(out)]) == 0
+    said = "the band against time.dt has a slope indistinguishable from 0"
+    assert f"warning: {said}" in capsys.readouterr().err
+    assert f"**Warning:** {said}" in (out / "sweep.md").read_text()
 
 
 def test_each_row_is_its_run_directory_measured_again(dt_sweep):

@@ -284,11 +284,12 @@ def with_factor(scenario: Scenario, factor: float | None) -> tuple[Scenario, str
 
 
 def progress_steps(scenario: Scenario, mode: str) -> tuple[int, float]:
-    """The progress bar's steps and step length: the plant's, in either mode."""
+    """The progress bar's steps and step length: the plant's, in either mode (a run of K
+    steps shows K, and T = K dt, though the plant publishes K + 1 samples)."""
     if mode != "realtime":
-        return scenario.steps + 1, scenario.dt
+        return scenario.steps, scenario.dt
     rates = scenario.rates
-    return rates.plant_steps(scenario.duration) + 1, 1.0 / rates.plant_rate_hz
+    return rates.plant_steps(scenario.duration), 1.0 / rates.plant_rate_hz
 
 
 def realtime_summary(scenario: Scenario, plant_wall: float | None) -> dict[str, Any]:
@@ -399,15 +400,17 @@ def launch(description: LaunchDescription) -> int:
                 return EXIT_INVALID
             prepare_out(out, description.scenario_text)
             print(describe(scenario), file=sys.stderr)
+            launcher = Launcher(description)  # its placement said before the bar shows
+            print(placement_text(launcher.placement, options.placement), file=sys.stderr)
+            if options.mode == "realtime":
+                print(
+                    f"realtime on ROS_DOMAIN_ID {domain}: an agent that dies may be "
+                    f"started again from {out}/params (README, Realtime mode)",
+                    file=sys.stderr,
+                )
             with Progress(*progress_steps(scenario, options.mode), quiet=options.quiet) as bar:
-                launcher = Launcher(description, on_progress=bar.update)
-                print(placement_text(launcher.placement, options.placement), file=sys.stderr)
-                if options.mode == "realtime":
-                    print(
-                        f"realtime on ROS_DOMAIN_ID {domain}: an agent that dies may be "
-                        f"started again from {out}/params (README, Realtime mode)",
-                        file=sys.stderr,
-                    )
+                # the plant reports samples done of K + 1; the bar shows steps and t of the last
+                launcher.on_progress = lambda done, total: bar.update(max(0, done - 1), total - 1)
                 summary = launcher.run(domain)
     except RuntimeError as exc:  # the domain: held by another run, or none free
         print(f"error: {exc}", file=sys.stderr)
@@ -472,7 +475,7 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
     """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
     scenario, options = description.scenario, description.options
     out, bag = options.out, options.out / "bag"
-    steps = scenario.steps + 1
+    steps = scenario.steps  # K steps: the plant publishes K + 1 samples, t_0 .. t_K
     plant_wall = summary["plant_wall_s"]
     summary.update(
         {
@@ -499,7 +502,7 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
         return EXIT_FAILED
     if summary["interrupted"]:
         print(
-            f"interrupted after {summary['steps_done']} of {steps} steps"
+            f"interrupted after {max(0, summary['steps_done'] - 1)} of {steps} steps"
             + (f"; the bag in {bag} is closed and readable" if options.record else ""),
             file=sys.stderr,
         )

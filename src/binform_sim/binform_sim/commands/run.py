@@ -1,5 +1,7 @@
 """``binform run``: the command line into a launch description, run by the pipeline that
-launch scripts use too (binform_sim.commands.launch)."""
+launch scripts use too (binform_sim.commands.launch). The pipeline (bags, analysis) is
+imported only once the scenario and options are read, so that a bad one is refused as fast
+as ``binform validate`` refuses it."""
 
 from __future__ import annotations
 
@@ -9,7 +11,6 @@ import sys
 from pathlib import Path
 
 from binform_common.exit_codes import EXIT_INVALID
-from binform_sim.commands.launch import launch, with_factor
 from binform_sim.run.description import DescriptionError, LaunchDescription
 from binform_sim.run.plan import RunOptions
 from binform_sim.scenario.overrides import load_changed
@@ -57,6 +58,8 @@ def description_of(args: argparse.Namespace) -> LaunchDescription:
     if args.real_time_factor is not None and args.mode != "realtime":
         raise ValueError("--real-time-factor needs --mode realtime")
     if args.mode == "realtime":
+        from binform_sim.commands.launch import with_factor  # noqa: PLC0415 - after the file
+
         scenario, problem = with_factor(scenario, args.real_time_factor)
         if problem is not None:
             raise ValueError(problem)
@@ -78,4 +81,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     except (ValueError, DescriptionError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    from binform_sim.commands.launch import launch  # noqa: PLC0415 - the heavy part, once valid
+
     return launch(description)

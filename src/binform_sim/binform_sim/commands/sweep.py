@@ -202,6 +202,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for f in fits:
         fixed = "".join(f", {a} = {v}" for a, v in f.fixed)
         print(f"  slope of band against {f.axis}{fixed}: {f.fit.text()}", file=sys.stderr)
+        if (warning := f.warning()) is not None:
+            print(f"  warning: {warning}", file=sys.stderr)
     for r in rows:
         if r["status"] == "failed":
             print(f"  failed: {r['point']}: {one_line(r['error'] or '')}", file=sys.stderr)

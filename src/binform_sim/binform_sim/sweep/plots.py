@@ -81,7 +81,7 @@ def band_plot(axis: str, fits: list[SlopeFit], rows: list[dict[str, Any]], out: 
     ax.set_title(f"Tail band against {axis} (log-log)", fontsize=10)
     fig.subplots_adjust(left=0.13, right=0.97, bottom=0.11, top=0.93)
     path = out / f"band_vs_{file_stem(axis)}.png"
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")  # every label inside the picture
     return path
 
 
@@ -122,5 +122,5 @@ def communication_plot(
     ax.set_title("Communication against accuracy", fontsize=10)
     fig.subplots_adjust(left=0.13, right=0.97, bottom=0.11, top=0.93)
     path = out / "communication.png"
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")  # every label inside the picture
     return path

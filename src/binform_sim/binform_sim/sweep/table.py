@@ -42,6 +42,20 @@ class SlopeFit:
     band: tuple[float, ...]
     fit: PowerLawFit
 
+    def warning(self) -> str | None:
+        """Why this slope may not be a law: its interval holds 0, so the band does not
+        measurably change with the field over these points, as when the runs have not
+        settled into their band before the tail (paper run A at T = 8 s: slope 0.10,
+        -0.69 .. 0.88) or the points lie too close together."""
+        if math.isnan(self.fit.ci_low) or not self.fit.ci_low <= 0 <= self.fit.ci_high:
+            return None
+        return (
+            f"the band against {self.axis} has a slope indistinguishable from 0 "
+            f"({self.fit.ci_low:.2f} .. {self.fit.ci_high:.2f}): no law is shown. If the runs "
+            "had not settled before their tail (the error still shrinking there), their band "
+            "is the transient: give them a longer time.duration"
+        )
+
 
 def rows_of(points: list[Point], results: dict[int, dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per point in grid order: its name, its values, then RESULT_COLUMNS."""
@@ -91,9 +105,8 @@ def fit_slopes(axes: list[str], rows: list[dict[str, Any]]) -> list[SlopeFit]:
             if len(set(x)) < 2:
                 continue
             fixed = tuple((a, group[0][a]) for a in others)
-            fits.append(
-                SlopeFit(axis, fixed, tuple(x), tuple(band), fit_power_law(x, band, CONFIDENCE))
-            )
+            fit = fit_power_law(x, band, CONFIDENCE)
+            fits.append(SlopeFit(axis, fixed, tuple(x), tuple(band), fit))
     return fits
 
 
@@ -139,7 +152,8 @@ def slopes_table(fits: list[SlopeFit]) -> str:
             f"| {f.axis} | {fixed} | {f.fit.points} | {f.fit.slope:.3f} | {ci} | "
             f"{f.fit.r_squared:.4f} | {pairs} |"
         )
-    return "\n".join(lines) + "\n"
+    warnings = [w for f in fits if (w := f.warning()) is not None]
+    return "\n".join(lines) + "\n" + "".join(f"\n**Warning:** {w}.\n" for w in warnings)
 
 
 def to_markdown(
