@@ -266,11 +266,18 @@ def test_nothing_to_inspect_and_bad_arguments(ros_domain: int) -> None:
         ["topic", "info", "/clock"],
         ["node", "info", "/agent_2"],
     ]
-    for result in binform_all(*([*args, "--timeout", "1.5"] for args in empty)):
+    # an empty domain is said after --empty-after (default 3 s), not after --timeout (10 s)
+    for result in binform_all(*([*args, "--empty-after", "1"] for args in empty)):
         assert result.returncode == 1, (result.args, result.returncode, result.stderr)
         assert (
             f"ROS_DOMAIN_ID {ros_domain}" in result.stderr and "Traceback" not in result.stderr
         ), result.stderr
+        said = (
+            "not found within 1 s"
+            if "info" in result.args and "node" in result.args
+            else "no node at all on"
+        )
+        assert said in result.stderr and "within 1 s" in result.stderr, result.stderr
     bad = [
         ["topic", "echo", "not a topic"],
         ["topic", "echo", "/clock", "--count", "0"],

@@ -43,6 +43,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
 COMPRESSIONS = ("zstd", "lz4", "none")  # binform_sim.bag.compression.COMPRESSIONS
 DEFAULT_TIMEOUT_S = 10.0
 DEFAULT_SETTLE_S = 2.0
+DEFAULT_EMPTY_AFTER_S = 3.0
 DEFAULT_VIEW_PORT = 8765  # binform_sim.view.config.DEFAULT_PORT (checked by a unit test)
 
 
@@ -100,6 +101,13 @@ def _parents() -> dict[str, argparse.ArgumentParser]:
         help="change a field of the scenario for this run, as binform sweep --set names it "
         "(e.g. time.duration=5, initial.x[2][0]=1.5, 'sensing.default.noise=0.01'); "
         "repeatable; the run records the changed scenario",
+    )
+    discovery.add_argument(
+        "--empty-after",
+        type=positive,
+        default=DEFAULT_EMPTY_AFTER_S,
+        help="give up after this many seconds if no other node is on the domain at all "
+        f"(default {DEFAULT_EMPTY_AFTER_S:g}; --timeout is the wait for what is asked)",
     )
     graph = argparse.ArgumentParser(add_help=False, parents=[domain, discovery])
     return {

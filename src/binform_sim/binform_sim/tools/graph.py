@@ -111,6 +111,7 @@ def domain_of(domain_id: int | None) -> int:
 
 
 TEARDOWN_S = 10.0
+TOOL_PREFIX = "_binform_"  # the hidden node of every inspection tool
 
 
 @contextmanager
@@ -128,7 +129,7 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
     node = None
     try:
         node = Node(
-            f"_binform_{role}_{os.getpid()}",
+            f"{TOOL_PREFIX}{role}_{os.getpid()}",
             context=context,
             enable_rosout=False,
             start_parameter_services=False,
@@ -146,13 +147,20 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
 
 
 def settled(
-    fetch: Callable[[], T], timeout: float, settle: float, ready: Callable[[T], bool] = bool
+    fetch: Callable[[], T],
+    timeout: float,
+    settle: float,
+    ready: Callable[[T], bool] = bool,
+    empty: tuple[Callable[[], bool], float] | None = None,
 ) -> T | None:
     """Poll ``fetch()`` until it is ``ready`` and unchanged for ``settle`` s. At ``timeout``:
-    the last ready answer (discovery may still be trickling in), or None if none was."""
-    deadline = time.monotonic() + timeout
+    the last ready answer (discovery may still be trickling in), or None if none was. With
+    ``empty = (alone, after)``: None as soon as ``after`` s passed and ``alone()`` (nothing
+    else on the domain at all), instead of waiting the whole ``timeout``."""
+    start = time.monotonic()
+    deadline = start + timeout
     last: T | None = None
-    since = time.monotonic()
+    since = start
     while True:
         now = time.monotonic()
         value = fetch()
@@ -164,16 +172,38 @@ def settled(
             return value
         if now >= deadline:
             return last
+        if last is None and empty is not None and now - start >= empty[1] and empty[0]():
+            return None
         time.sleep(POLL_S)
 
 
-def nothing_found(what: str, timeout: float) -> InspectError:
+def alone(node: Node) -> bool:
+    """No node on the domain but binform's inspection tools (this one, and others that
+    look at the same time): nothing there to inspect."""
+    return all(name.startswith(TOOL_PREFIX) for name, _ in node.get_node_names_and_namespaces())
+
+
+def discovered(
+    node: Node, args: argparse.Namespace, fetch: Callable[[], T], ready: Callable[[T], bool] = bool
+) -> T | None:
+    """:func:`settled` with the command's ``--timeout`` and ``--settle``, giving up after
+    ``--empty-after`` s on a domain where no other node is discovered at all."""
+    return settled(fetch, args.timeout, args.settle, ready, (lambda: alone(node), args.empty_after))
+
+
+def nothing_found(
+    what: str, timeout: float, node: Node | None = None, after: float = 0
+) -> InspectError:
+    """What a command says when discovery found nothing: on an empty domain (no other node
+    after ``after`` s), or within ``timeout``."""
     domain = os.environ.get("ROS_DOMAIN_ID", "0")
+    if node is not None and alone(node):
+        what, timeout = f"{what}: no node at all", after
     return InspectError(
         f"{what} on ROS_DOMAIN_ID {domain} within {timeout:g} s. Is a run "
         f"active there (binform run SCENARIO --out DIR --domain-id {domain})? "
         f"Check ROS_DOMAIN_ID (or --domain-id) and ROS_AUTOMATIC_DISCOVERY_RANGE, "
-        f"or wait longer with --timeout"
+        f"or wait longer with --timeout (--empty-after on an empty domain)"
     )
 
 
@@ -250,14 +280,14 @@ def graph_nodes(node: Node) -> list[tuple[str, str]]:
 @guarded
 def cmd_topic_list(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "topic_list") as node:
-        found = settled(
+        found = discovered(
+            node,
+            args,
             lambda: (topics_and_types(node, args.include_hidden_topics), graph_nodes(node)),
-            args.timeout,
-            args.settle,
             ready=lambda v: bool(v[0]),
         )
-    if not found:
-        raise nothing_found("no topics discovered", args.timeout)
+        if not found:
+            raise nothing_found("no topics discovered", args.timeout, node, args.empty_after)
     for name, types in found[0]:
         print(f"{name} [{', '.join(types)}]" if args.show_types else name)
     return EXIT_OK
@@ -312,7 +342,9 @@ def _endpoint_key(info: Any) -> tuple:
 def cmd_topic_info(args: argparse.Namespace) -> int:
     topic = full_topic(args.topic)
     with ros_session(args.domain_id, "topic_info") as node:
-        found = settled(
+        found = discovered(
+            node,
+            args,
             lambda: (
                 sorted(foreign(node, node.get_publishers_info_by_topic(topic)), key=_endpoint_key),
                 sorted(
@@ -320,12 +352,11 @@ def cmd_topic_info(args: argparse.Namespace) -> int:
                 ),
                 graph_nodes(node),
             ),
-            args.timeout,
-            args.settle,
             ready=lambda v: bool(v[0] or v[1]),
         )
-    if found is None:
-        raise nothing_found(f"no publisher or subscription of {topic} discovered", args.timeout)
+        if found is None:
+            what = f"no publisher or subscription of {topic} discovered"
+            raise nothing_found(what, args.timeout, node, args.empty_after)
     pubs, subs, _ = found
     types = sorted({i.topic_type for i in [*pubs, *subs]})
     if not args.verbose:
@@ -375,16 +406,19 @@ def adapted_qos(publishers: Sequence[Any], depth: int) -> QoSProfile:
     )
 
 
-def wait_for_publishers(node: Node, topic: str, timeout: float, settle: float) -> list[Any]:
+def wait_for_publishers(
+    node: Node, topic: str, timeout: float, settle: float, empty_after: float
+) -> list[Any]:
     """The publishers of ``topic`` once at least one is discovered (and the set settled a
-    little); InspectError after ``timeout``."""
+    little); InspectError after ``timeout``, or ``empty_after`` on an empty domain."""
     found = settled(
         lambda: sorted(node.get_publishers_info_by_topic(topic), key=_endpoint_key),
         timeout,
         min(settle, 0.3),
+        empty=(lambda: alone(node), empty_after),
     )
     if not found:
-        raise nothing_found(f"no publisher of {topic} discovered", timeout)
+        raise nothing_found(f"no publisher of {topic} discovered", timeout, node, empty_after)
     return found
 
 
@@ -474,7 +508,7 @@ def cmd_topic_echo(args: argparse.Namespace) -> int:
     if count is not None and count < 1:
         raise UsageError(f"--count {count}: give at least 1")
     with ros_session(args.domain_id, "topic_echo") as node:
-        publishers = wait_for_publishers(node, topic, args.timeout, args.settle)
+        publishers = wait_for_publishers(node, topic, args.timeout, args.settle, args.empty_after)
         msg_class = resolve_type(topic, publishers, args.type)
         printer = EchoPrinter(args.csv)
         node.create_subscription(msg_class, topic, printer, adapted_qos(publishers, ECHO_DEPTH))
@@ -540,7 +574,7 @@ def cmd_topic_hz(args: argparse.Namespace) -> int:
     if args.duration is not None and args.duration <= 0:
         raise UsageError(f"--duration {args.duration:g}: give a positive number of seconds")
     with ros_session(args.domain_id, "topic_hz") as node:
-        publishers = wait_for_publishers(node, topic, args.timeout, args.settle)
+        publishers = wait_for_publishers(node, topic, args.timeout, args.settle, args.empty_after)
         msg_class = resolve_type(topic, publishers, args.type)
         meter = RateMeter(args.window)
         node.create_subscription(
@@ -589,9 +623,9 @@ def visible_nodes(node: Node, include_hidden: bool) -> list[str]:
 @guarded
 def cmd_node_list(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "node_list") as node:
-        found = settled(lambda: visible_nodes(node, args.all), args.timeout, args.settle)
-    if not found:
-        raise nothing_found("no nodes discovered", args.timeout)
+        found = discovered(node, args, lambda: visible_nodes(node, args.all))
+        if not found:
+            raise nothing_found("no nodes discovered", args.timeout, node, args.empty_after)
     print("\n".join(found))
     return EXIT_OK
 
@@ -640,16 +674,17 @@ def cmd_node_info(args: argparse.Namespace) -> int:
     namespace, name = split_node_name(args.node)
     full = full_node_name(namespace, name)
     with ros_session(args.domain_id, "node_info") as node:
-        found = settled(
+        found = discovered(
+            node,
+            args,
             lambda: node_interfaces(node, name, namespace, args.include_hidden),
-            args.timeout,
-            args.settle,
             ready=lambda v: v is not None,
         )
         if found is None:
             others = visible_nodes(node, False)
+            waited = args.empty_after if alone(node) else args.timeout
             raise InspectError(
-                f"node {full} not found within {args.timeout:g} s on "
+                f"node {full} not found within {waited:g} s on "
                 f"ROS_DOMAIN_ID {os.environ.get('ROS_DOMAIN_ID', '0')}; "
                 f"nodes seen: {', '.join(others) or 'none'} (binform node list)"
             )
