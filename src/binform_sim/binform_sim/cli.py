@@ -352,7 +352,9 @@ def _analysis_commands(
         "binform export runs/a --format parquet --signals x z_error signs",
     )
     p.add_argument("dir", help="run directory (binform run or binform reference)")
-    p.add_argument("--format", choices=["csv", "parquet"], default="csv", help="default csv")
+    p.add_argument(  # binform_sim.analysis.export.FORMATS (not imported: a light parser)
+        "--format", choices=["csv", "parquet"], default="csv", help="default csv"
+    )
     p.add_argument(
         "--signals",
         nargs="+",

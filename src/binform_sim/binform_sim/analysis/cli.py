@@ -53,7 +53,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from binform_sim.analysis.export import FORMATS, SIGNALS, open_run  # noqa: PLC0415
+    from binform_sim.analysis.export import SIGNALS, open_run  # noqa: PLC0415
 
     unknown = [s for s in args.signals or [] if s not in SIGNALS]
     if unknown:
@@ -68,7 +68,6 @@ def cmd_export(args: argparse.Namespace) -> int:
         except ImportError:
             print("error: --format parquet needs pyarrow: pip install pyarrow", file=sys.stderr)
             return EXIT_INVALID
-    assert args.format in FORMATS  # argparse's choices
     try:
         run = open_run(Path(args.dir))
     except AnalysisError as exc:
