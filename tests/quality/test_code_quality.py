@@ -144,3 +144,16 @@ def test_a_cycle_is_found(tmp_path: Path) -> None:
     cycle = "['binform_sim.scenario.graph', 'binform_sim.scenario.model']"
     assert f"CYCLES [{cycle}]" in result.stdout, result.stdout + result.stderr
     assert "The scenario room" in result.stdout and "BROKEN" in result.stdout, result.stdout
+
+
+def test_every_test_module_has_a_name_of_its_own() -> None:
+    """The test folders are not packages, so pytest imports each module by its file name:
+    two modules of one name (tests/unit/x.py, tests/integration/x.py) fail the whole suite's
+    collection, though each folder passes alone."""
+    names: dict[str, list[str]] = {}
+    for path in (ROOT / "tests").rglob("*.py"):
+        if path.name in ("conftest.py", "__init__.py"):  # pytest's own per folder
+            continue
+        names.setdefault(path.name, []).append(str(path.relative_to(ROOT)))
+    twice = {name: paths for name, paths in names.items() if len(paths) > 1}
+    assert twice == {}, twice
