@@ -210,6 +210,59 @@ def check_node_info() -> None:
     }, info
 
 
+def dotted(nested: dict, prefix: str = "") -> list[str]:
+    """Parameter names as rclpy declares them from a nested ros__parameters mapping."""
+    names = []
+    for key, value in nested.items():
+        name = f"{prefix}{key}"
+        names += dotted(value, f"{name}.") if isinstance(value, dict) else [name]
+    return names
+
+
+def check_params(out: Path) -> None:
+    """param dump gives back what the run's parameters file gave the node; get and list in
+    ros2's words; a change is refused with the reason, to an independent rclpy client too."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    listed, got, dumped, missing = binform_all(
+        ["param", "list", "/agent_2"],
+        ["param", "get", "/agent_2", "dt"],
+        ["param", "dump", "/agent_2"],
+        ["param", "get", "/agent_2", "no_such_parameter"],
+    )
+    given = yaml.safe_load((out / "params" / "agent_2.yaml").read_text())["agent_2"][
+        "ros__parameters"
+    ]
+    dump = yaml.safe_load(dumped.stdout)
+    assert list(dump) == ["/agent_2"], dumped.stdout + dumped.stderr
+    served = dump["/agent_2"]["ros__parameters"]
+    assert {name: served.get(name) for name in given} == given  # every value as given
+    assert set(served) - set(given) == {"start_type_description_service"}  # rclpy's own
+    names = [line.strip() for line in listed.stdout.splitlines()]
+    assert names == sorted(dotted(served)) and listed.stdout.startswith("  "), names
+    assert got.stdout == f"Double value is: {given['dt']}\n", got.stdout
+    assert missing.returncode == 1 and "has no parameter no_such_parameter" in missing.stderr
+
+    client = SpinningNode("param_setter")
+    setter = client.node.create_client(SetParameters, "/agent_2/set_parameters")
+    client.start()
+    try:
+        assert setter.wait_for_service(timeout_sec=30)
+        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.5)
+        request = SetParameters.Request(parameters=[Parameter(name="dt", value=value)])
+        future = setter.call_async(request)
+        deadline = time.monotonic() + 30
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        result = future.result().results[0]
+    finally:
+        client.close()
+    assert not result.successful and "reads its parameters once" in result.reason, result
+    again = binform("param", "get", "/agent_2", "dt")
+    assert again.stdout == got.stdout  # unchanged
+
+
 def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     # paced: alive for 120 s whatever the machine (unpaced, a 20 s one ended after 12 s in
     # CI), at a quarter of the robots' speed instead of a whole core; stopped by SIGINT when
@@ -222,18 +275,24 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
         out,
         ros_domain,
         "--placement",
-        "single",
+        "single+agent_2",  # agent_2 alone: it serves its parameters (check_params)
         "--pace",
         "0.25",
         stdout=log,
         stderr=subprocess.STDOUT,
         nice=10,
-    )  # one container: the graph is the same (each node keeps its name and endpoints)
+    )  # containers: the graph is the same (each node keeps its name and endpoints)
     try:
         wait_until_stepping(out, run, STARTUP_S)
         # The graph checks at once (each tool its own process), then hz alone: a participant
         # joining slows the run for a moment, which hz would measure.
-        checks = (lambda: check_topic_list(scenario), check_echo, check_topic_info, check_node_info)
+        checks = (
+            lambda: check_topic_list(scenario),
+            check_echo,
+            check_topic_info,
+            check_node_info,
+            lambda: check_params(out),
+        )
         with ThreadPoolExecutor(len(checks)) as pool:
             for future in [pool.submit(check) for check in checks]:
                 future.result()

@@ -36,6 +36,9 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("topic", "info"): "binform_sim.tools.graph:cmd_topic_info",
     ("node", "list"): "binform_sim.tools.graph:cmd_node_list",
     ("node", "info"): "binform_sim.tools.graph:cmd_node_info",
+    ("param", "list"): "binform_sim.tools.params:cmd_param_list",
+    ("param", "get"): "binform_sim.tools.params:cmd_param_get",
+    ("param", "dump"): "binform_sim.tools.params:cmd_param_dump",
     ("bag", "info"): "binform_sim.bag.info:cmd_bag_info",
     ("bag", "play"): "binform_sim.tools.bag_play:cmd_bag_play",
     ("bag", "recover"): "binform_sim.bag.info:cmd_bag_recover",
@@ -539,6 +542,22 @@ def _graph_commands(
     )
     p.add_argument("node", help="node name, e.g. /agent_2")
     p.add_argument("--include-hidden", action="store_true", help="also hidden topics and services")
+    param = _add(
+        sub,
+        "param",
+        "the parameters of a live node, read-only (ros2 param)",
+        "binform param dump /agent_2",
+    )
+    psub = param.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    for name, what, example in (
+        ("list", "names of a node's parameters", "binform param list /agent_2"),
+        ("get", "one parameter's value", "binform param get /agent_2 dt"),
+        ("dump", "every parameter as a ros__parameters YAML file", "binform param dump /plant_sim"),
+    ):
+        p = _add(psub, name, what, example, graph)
+        p.add_argument("node", help="node name, e.g. /agent_2")
+        if name == "get":
+            p.add_argument("name", help="parameter name, e.g. dt")
 
 
 def _bag_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:

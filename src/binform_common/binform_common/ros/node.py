@@ -16,7 +16,9 @@ import struct
 from collections.abc import Callable
 from typing import Any
 
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
@@ -33,6 +35,18 @@ from binform_common.ros.transport import Inlet, Outlet
 from binform_common.stamps import NS_PER_S, stamp_of, step_ns
 
 _CLOCK = struct.Struct("<iI")
+
+
+FIXED_PARAMETERS = (
+    "a binform node reads its parameters once, at start-up, from the run's parameters file "
+    "(the lockstep loop and the bag depend on them): change the scenario instead "
+    "(binform run SCENARIO --set PATH=VALUE)"
+)
+
+
+def refuse_changes(parameters: list[Parameter]) -> SetParametersResult:
+    """The nodes' parameters are read-only while they run (say why to ``ros2 param set``)."""
+    return SetParametersResult(successful=False, reason=FIXED_PARAMETERS)
 
 
 class BinformNode:
@@ -53,16 +67,21 @@ class BinformNode:
 
     def __init__(self, host: Host, name: str, cli_args: list[str] | None = None) -> None:
         self.host = host
-        # No rosout and no parameter services: fewer endpoints, faster discovery.
+        # No rosout (fewer endpoints, faster discovery). Parameter services, read-only, so
+        # that `binform param` (or ros2 param) can ask a node what it was given, for a node
+        # alone in its process: in a container their six services per node cost more than
+        # they tell (N = 200: start-up 3.5 -> 4.8 s and teardown 17 s longer, measured).
+        alone = cli_args is None
         self.node = Node(
             name,
             context=host.context,
             cli_args=cli_args,
-            use_global_arguments=cli_args is None,
+            use_global_arguments=alone,
             automatically_declare_parameters_from_overrides=True,
             enable_rosout=False,
-            start_parameter_services=False,
+            start_parameter_services=alone,
         )
+        self.node.add_on_set_parameters_callback(refuse_changes)
         self.name = self.node.get_name()
         # Created now so that it is discovered with everything else; published once matched.
         self._ready = self.control_publisher(String, topics.READY, READY_QOS)

@@ -1,0 +1,141 @@
+"""``binform param list/get/dump NODE``: what a running node was given, as ``ros2 param``
+prints it, through the node's parameter services (rcl_interfaces ListParameters and
+GetParameters). binform's nodes that have a process of their own serve their parameters,
+read-only (binform_common.ros.node.refuse_changes): ``ros2 param set`` gets the reason why.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from typing import Any
+
+import yaml
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, ListParameters
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from binform_common.exit_codes import EXIT_OK
+from binform_sim.tools.graph import (
+    InspectError,
+    full_node_name,
+    guarded,
+    ros_session,
+    split_node_name,
+)
+
+_VALUES = {  # ParameterValue type -> (field, ros2 param get's words)
+    ParameterType.PARAMETER_BOOL: ("bool_value", "Boolean value is"),
+    ParameterType.PARAMETER_INTEGER: ("integer_value", "Integer value is"),
+    ParameterType.PARAMETER_DOUBLE: ("double_value", "Double value is"),
+    ParameterType.PARAMETER_STRING: ("string_value", "String value is"),
+    ParameterType.PARAMETER_BYTE_ARRAY: ("byte_array_value", "Byte values are"),
+    ParameterType.PARAMETER_BOOL_ARRAY: ("bool_array_value", "Boolean values are"),
+    ParameterType.PARAMETER_INTEGER_ARRAY: ("integer_array_value", "Integer values are"),
+    ParameterType.PARAMETER_DOUBLE_ARRAY: ("double_array_value", "Double values are"),
+    ParameterType.PARAMETER_STRING_ARRAY: ("string_array_value", "String values are"),
+}
+
+
+def plain(value: ParameterValue) -> Any:
+    """A ParameterValue as a Python value (None if not set)."""
+    if value.type not in _VALUES:
+        return None
+    got = getattr(value, _VALUES[value.type][0])
+    return got if value.type <= ParameterType.PARAMETER_STRING else list(got)
+
+
+def get_text(value: ParameterValue) -> str:
+    """``ros2 param get``'s line: ``Double value is: 0.001``."""
+    if value.type not in _VALUES:
+        return "Parameter not set."
+    field, words = _VALUES[value.type]
+    got = getattr(value, field)
+    return f"{words}: {got if value.type <= ParameterType.PARAMETER_STRING else list(got)}"
+
+
+def nested(values: dict[str, Any]) -> dict[str, Any]:
+    """{"a.b": 1} -> {"a": {"b": 1}}, as ``ros2 param dump`` writes dotted names."""
+    out: dict[str, Any] = {}
+    for name in sorted(values):
+        *parents, leaf = name.split(".")
+        level = out
+        for part in parents:
+            level = level.setdefault(part, {})
+        level[leaf] = values[name]
+    return out
+
+
+def _call(node: Node, service: type, name: str, request: Any, timeout: float) -> Any:
+    """One service call, waited for at most ``timeout`` s; InspectError if no answer."""
+    client = node.create_client(service, name)
+    try:
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise InspectError(
+                f"no node serves {name} within {timeout:g} s on ROS_DOMAIN_ID "
+                f"{os.environ.get('ROS_DOMAIN_ID', '0')} (binform node list shows the nodes; "
+                f"nodes that share a component container serve no parameters: give the node "
+                f"a process of its own, e.g. --placement single+agent_2)"
+            )
+        executor = SingleThreadedExecutor(context=node.context)
+        executor.add_node(node)
+        future = client.call_async(request)
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
+        executor.shutdown(timeout_sec=0)
+        if not future.done() or future.result() is None:
+            raise InspectError(f"{name} did not answer within {timeout:g} s")
+        return future.result()
+    finally:
+        node.destroy_client(client)
+
+
+def parameters_of(
+    node: Node, target: str, timeout: float, names: list[str] | None = None
+) -> dict[str, ParameterValue]:
+    """{name: value} of node ``target`` (every parameter, or ``names``)."""
+    if names is None:
+        listed = _call(
+            node, ListParameters, f"{target}/list_parameters", ListParameters.Request(), timeout
+        )
+        names = sorted(listed.result.names)
+    got = _call(
+        node, GetParameters, f"{target}/get_parameters", GetParameters.Request(names=names), timeout
+    )
+    if len(got.values) != len(names):  # a name the node does not have: no values at all
+        raise InspectError(
+            f"{target} has no parameter {', '.join(names)} (binform param list {target})"
+        )
+    return dict(zip(names, got.values))
+
+
+def _target(args: argparse.Namespace) -> str:
+    return full_node_name(*split_node_name(args.node))
+
+
+@guarded
+def cmd_param_list(args: argparse.Namespace) -> int:
+    with ros_session(args.domain_id, "param_list") as node:
+        target = _target(args)
+        values = parameters_of(node, target, args.timeout)
+    for name in sorted(values):
+        print(f"  {name}")
+    return EXIT_OK
+
+
+@guarded
+def cmd_param_get(args: argparse.Namespace) -> int:
+    with ros_session(args.domain_id, "param_get") as node:
+        target = _target(args)
+        value = parameters_of(node, target, args.timeout, [args.name])[args.name]
+    print(get_text(value))
+    return EXIT_OK
+
+
+@guarded
+def cmd_param_dump(args: argparse.Namespace) -> int:
+    with ros_session(args.domain_id, "param_dump") as node:
+        target = _target(args)
+        values = {n: plain(v) for n, v in parameters_of(node, target, args.timeout).items()}
+    print(yaml.safe_dump({target: {"ros__parameters": nested(values)}}, sort_keys=False), end="")
+    return EXIT_OK
