@@ -338,6 +338,10 @@ def test_nothing_to_inspect_and_bad_arguments(ros_domain: int) -> None:
         )
         assert said in result.stderr and "within 1 s" in result.stderr, result.stderr
     bad = [
+        ["topic", "pub", "/poke", "std_msgs/msg/String", "{dat: hi}", "--once"],
+        ["topic", "pub", "/poke", "geometry_msgs/msg/Vector3", "{x: abc}", "--once"],
+        ["topic", "pub", "/poke", "no_msgs/msg/Nothing", "--once"],
+        ["topic", "pub", "/poke", "std_msgs/msg/String", "--rate", "0"],
         ["topic", "echo", "not a topic"],
         ["topic", "echo", "/clock", "--count", "0"],
         ["topic", "hz", "/clock", "--window", "0"],
@@ -349,3 +353,23 @@ def test_nothing_to_inspect_and_bad_arguments(ros_domain: int) -> None:
     for result in binform_all(*bad):
         assert result.returncode == 2, (result.args, result.returncode, result.stderr)
         assert "error" in result.stderr and "Traceback" not in result.stderr, result.stderr
+
+
+def test_topic_pub_reaches_a_subscriber(ros_domain: int) -> None:
+    """``topic pub --times 3`` waits for the subscriber, and it gets all three, as given."""
+    from std_msgs.msg import String
+
+    received: list[str] = []
+    listener = SpinningNode("listener")
+    listener.node.create_subscription(String, "/poke", lambda m: received.append(m.data), 10)
+    listener.start()
+    try:
+        result = binform("topic", "pub", "/poke", "std_msgs/msg/String", "{data: hi}",
+                         "--times", "3", "--rate", "20")  # fmt: skip
+        deadline = time.monotonic() + 10
+        while len(received) < 3 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        listener.close()
+    assert received == ["hi", "hi", "hi"], (received, result.stdout)
+    assert result.stdout.splitlines()[-1] == "publishing #3: {'data': 'hi'}"

@@ -34,6 +34,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("topic", "echo"): "binform_sim.tools.graph:cmd_topic_echo",
     ("topic", "hz"): "binform_sim.tools.graph:cmd_topic_hz",
     ("topic", "info"): "binform_sim.tools.graph:cmd_topic_info",
+    ("topic", "pub"): "binform_sim.tools.publish:cmd_topic_pub",
     ("node", "list"): "binform_sim.tools.graph:cmd_node_list",
     ("node", "info"): "binform_sim.tools.graph:cmd_node_info",
     ("param", "list"): "binform_sim.tools.params:cmd_param_list",
@@ -460,6 +461,27 @@ def _graph_commands(
         sub, "topic", "inspect the live topics of a run (ros2 topic)", "binform topic list -t"
     )
     tsub = topic.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    p = _add(
+        tsub,
+        "pub",
+        "publish a message on a topic (ros2 topic pub): at --rate Hz until Ctrl-C, --once, or "
+        "--times N; on a running binform run's topic this ends the run (a foreign publisher)",
+        "binform topic pub /poke std_msgs/msg/String '{data: hello}' --once",
+        [par["domain"]],
+    )
+    p.add_argument("topic", help="topic name")
+    p.add_argument("type", help="message type, e.g. geometry_msgs/msg/TwistStamped")
+    p.add_argument("values", nargs="?", default="", help="the fields as YAML, e.g. '{data: hello}'")
+    p.add_argument("--rate", type=float, default=1.0, help="messages per second (default 1)")
+    count = p.add_mutually_exclusive_group()
+    count.add_argument("--once", action="store_true", help="one message, then exit")
+    count.add_argument("--times", type=int, default=None, help="N messages, then exit")
+    p.add_argument(
+        "--timeout",
+        type=positive,
+        default=DEFAULT_TIMEOUT_S,
+        help=f"--once/--times: seconds to wait for a subscriber (default {DEFAULT_TIMEOUT_S:g})",
+    )
     p = _add(
         tsub,
         "list",
