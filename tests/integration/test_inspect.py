@@ -31,6 +31,7 @@ from support import (
     background_run,
     binform,
     binform_all,
+    cli,
     processes_of,
     shortened,
     wait_until_stepping,
@@ -355,15 +356,28 @@ def test_nothing_to_inspect_and_bad_arguments(ros_domain: int) -> None:
         assert "error" in result.stderr and "Traceback" not in result.stderr, result.stderr
 
 
-def test_topic_pub_reaches_a_subscriber(ros_domain: int) -> None:
-    """``topic pub --times 3`` waits for the subscriber, and it gets all three, as given."""
+def test_topic_pub_reaches_a_subscriber_and_bag_record_keeps_it(
+    ros_domain: int, tmp_path: Path
+) -> None:
+    """``topic pub --times 3`` waits for a subscriber and a test subscription gets all three,
+    as given; ``bag record -e`` records them too, and Ctrl-C ends it with a closed bag."""
+    from rosbags.highlevel import AnyReader
     from std_msgs.msg import String
 
+    bag = tmp_path / "poke_bag"
+    recorder = subprocess.Popen(
+        [*cli("bag", "record", "-e", "^/poke$", "-o", str(bag))],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     received: list[str] = []
     listener = SpinningNode("listener")
     listener.node.create_subscription(String, "/poke", lambda m: received.append(m.data), 10)
     listener.start()
     try:
+        deadline = time.monotonic() + 30
+        while not listener.node.count_subscribers("/poke") >= 2 and time.monotonic() < deadline:
+            time.sleep(0.1)  # the recorder subscribes once it sees the topic: wait for both
         result = binform("topic", "pub", "/poke", "std_msgs/msg/String", "{data: hi}",
                          "--times", "3", "--rate", "20")  # fmt: skip
         deadline = time.monotonic() + 10
@@ -371,5 +385,11 @@ def test_topic_pub_reaches_a_subscriber(ros_domain: int) -> None:
             time.sleep(0.05)
     finally:
         listener.close()
+        recorder.send_signal(signal.SIGINT)
+        _, said = recorder.communicate(timeout=30)
     assert received == ["hi", "hi", "hi"], (received, result.stdout)
     assert result.stdout.splitlines()[-1] == "publishing #3: {'data': 'hi'}"
+    assert recorder.returncode == 0 and "recorded 3 messages on 1 topics" in said, said
+    with AnyReader([bag]) as reader:
+        texts = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()]
+    assert texts == ["hi", "hi", "hi"]

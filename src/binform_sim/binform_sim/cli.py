@@ -43,6 +43,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("bag", "info"): "binform_sim.bag.info:cmd_bag_info",
     ("bag", "play"): "binform_sim.tools.bag_play:cmd_bag_play",
     ("bag", "recover"): "binform_sim.bag.info:cmd_bag_recover",
+    ("bag", "record"): "binform_sim.tools.bag_record:cmd_bag_record",
 }
 COMPRESSIONS = ("zstd", "lz4", "none")  # binform_sim.bag.compression.COMPRESSIONS
 DEFAULT_TIMEOUT_S = 10.0
@@ -585,6 +586,21 @@ def _graph_commands(
 def _bag_commands(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
     bag = _add(sub, "bag", "inspect and replay recorded runs (ros2 bag)", "binform bag info runs/a")
     bsub = bag.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    p = _add(
+        bsub,
+        "record",
+        "record topics of any live system into an MCAP bag (ros2 bag record)",
+        "binform bag record -e '^/agent_1/' -o runs/agent_1_only --duration 10",
+        [par["domain"]],
+    )
+    p.add_argument("topics", nargs="*", metavar="TOPIC", help="the topics to record")
+    p.add_argument("-a", "--all", action="store_true", help="every topic (hidden ones not)")
+    p.add_argument("-e", "--regex", help="the topics that this regular expression matches")
+    p.add_argument("-o", "--output", required=True, help="the bag directory (a new one)")
+    p.add_argument(
+        "--compression", choices=COMPRESSIONS, default="zstd", help="MCAP chunk compression"
+    )
+    p.add_argument("--duration", type=float, help="stop after this many seconds (else Ctrl-C)")
     p = _add(bsub, "info", "files, duration, message counts per topic", "binform bag info runs/a")
     p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
     p = _add(
