@@ -375,11 +375,9 @@ def test_topic_pub_reaches_a_subscriber_and_bag_record_keeps_it(
     listener.node.create_subscription(String, "/poke", lambda m: received.append(m.data), 10)
     listener.start()
     try:
-        deadline = time.monotonic() + 30
-        while not listener.node.count_subscribers("/poke") >= 2 and time.monotonic() < deadline:
-            time.sleep(0.1)  # the recorder subscribes once it sees the topic: wait for both
+        # the recorder subscribes once it sees the publisher: pub waits for both (-w 2)
         result = binform("topic", "pub", "/poke", "std_msgs/msg/String", "{data: hi}",
-                         "--times", "3", "--rate", "20")  # fmt: skip
+                         "--times", "3", "--rate", "20", "-w", "2", "--timeout", "60")  # fmt: skip
         deadline = time.monotonic() + 10
         while len(received) < 3 and time.monotonic() < deadline:
             time.sleep(0.05)

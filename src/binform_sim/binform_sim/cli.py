@@ -478,10 +478,18 @@ def _graph_commands(
     count.add_argument("--once", action="store_true", help="one message, then exit")
     count.add_argument("--times", type=int, default=None, help="N messages, then exit")
     p.add_argument(
+        "-w",
+        "--wait-matching-subscriptions",
+        type=int,
+        default=None,
+        metavar="N",
+        help="first wait for N matched subscriptions (default 1 with --once/--times, else 0)",
+    )
+    p.add_argument(
         "--timeout",
         type=positive,
         default=DEFAULT_TIMEOUT_S,
-        help=f"--once/--times: seconds to wait for a subscriber (default {DEFAULT_TIMEOUT_S:g})",
+        help=f"seconds to wait for the subscriptions of -w (default {DEFAULT_TIMEOUT_S:g})",
     )
     p = _add(
         tsub,

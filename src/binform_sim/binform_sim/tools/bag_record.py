@@ -1,12 +1,13 @@
 """``binform bag record``: topics of any live system into an MCAP bag, like ``ros2 bag record``.
 
 Every topic (``-a``), the topics named, or those a regular expression matches (``-e``),
-subscribed as they are discovered (every 0.5 s, so topics that appear later are recorded
-too), raw: the CDR bytes go into the bag untouched, stamped with their receive time (ns,
-the system clock: what ``ros2 bag record`` does without ``--use-sim-time``). The bag is the
-one ``binform run`` writes (rosbags' MCAP writer, zstd chunks by default), so every reader
-of those reads it and ``binform bag recover`` rebuilds it after a crash. It stops on Ctrl-C
-or after ``--duration`` s and closes the bag either way.
+subscribed once a publisher of it is discovered (looked for every 0.5 s, so topics that
+appear later are recorded too), with the publishers' reliability and durability. The CDR
+bytes go into the bag untouched, stamped with their receive time (ns, the system clock: what
+``ros2 bag record`` does without ``--use-sim-time``). The bag is the one ``binform run``
+writes (rosbags' MCAP writer, zstd chunks by default), so every reader of those reads it and
+``binform bag recover`` rebuilds it after a crash. It stops on Ctrl-C or after
+``--duration`` s and closes the bag either way.
 """
 
 from __future__ import annotations
@@ -59,6 +60,9 @@ class TopicRecorder:
                 continue
             if not self._wants(topic) or (isinstance(self.wanted, re.Pattern) and hidden(topic)):
                 continue
+            publishers = self.node.get_publishers_info_by_topic(topic)
+            if not publishers:  # only subscribers so far: its QoS is the publishers' to say
+                continue
             try:
                 connection = self.writer.add_connection(topic, types[0], typestore=self.typestore)
                 msg_type = message_class(types[0])
@@ -68,7 +72,6 @@ class TopicRecorder:
                 continue
             write = message_writer(self.writer, connection)
             self.counts[topic] = 0
-            publishers = self.node.get_publishers_info_by_topic(topic)
 
             def record(data: bytes, topic: str = topic, write: Writes = write) -> None:
                 write(time.time_ns(), data)

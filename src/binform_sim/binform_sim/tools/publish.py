@@ -1,9 +1,10 @@
 """``binform topic pub TOPIC TYPE VALUES``: publish a message, like ``ros2 topic pub``.
 
 VALUES is YAML (a mapping of the message's fields, nested for nested messages, e.g.
-``"{twist: {linear: {x: 0.1}}}"``; empty for the defaults); ``--once`` publishes one message
-(after waiting up to ``--timeout`` s for a subscriber), ``--times N`` N of them, otherwise it
-publishes at ``--rate`` Hz until Ctrl-C. Publishing on a running binform run's topics ends that
+``"{twist: {linear: {x: 0.1}}}"``; empty for the defaults); ``--once`` publishes one message,
+``--times N`` N of them, otherwise it publishes at ``--rate`` Hz until Ctrl-C. It first waits
+up to ``--timeout`` s for ``-w N`` matched subscriptions (default: 1 with --once/--times, else
+0), as ros2 topic pub does. Publishing on a running binform run's topics ends that
 run: every node checks that its topics have no publisher but the run's own
 (README, What happens when), which is one way to test a run's fault handling by hand.
 """
@@ -125,9 +126,10 @@ def cmd_topic_pub(args: argparse.Namespace) -> int:
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         publisher = node.create_publisher(type(msg), topic, qos)
         deadline = time.monotonic() + args.timeout
-        if times is not None:  # a counted burst: wait for a subscriber first
-            while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
-                time.sleep(POLL_S)
+        wait = args.wait_matching_subscriptions
+        wanted = (1 if times is not None else 0) if wait is None else wait
+        while publisher.get_subscription_count() < wanted and time.monotonic() < deadline:
+            time.sleep(POLL_S)
         print("publisher: beginning loop", flush=True)
         sent = 0
         while times is None or sent < times:
