@@ -16,4 +16,9 @@ setup(
     maintainer_email="binform@example.org",
     description="binform: the lockstep protocol shared by all binform nodes",
     license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "component_container = binform_common.ros.container:main",
+        ],
+    },
 )

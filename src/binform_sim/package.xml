@@ -19,6 +19,16 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-argcomplete</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
+  <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-websockets</exec_depend>
+  <exec_depend>python3-protobuf</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-pyarrow</exec_depend>
+  <!-- From PyPI only (requirements.txt has the tested versions): foxglove-sdk (the live view),
+       mcap-ros2-support, backports.zstd (MCAP chunk compression). -->
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -3,6 +3,7 @@ from glob import glob
 from setuptools import find_packages, setup
 
 package_name = "binform_sim"
+REPO = "../.."  # this package's folder is src/binform_sim of the repository
 
 setup(
     name=package_name,
@@ -12,6 +13,18 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
+        # The repository's scenarios, Foxglove layout and launch scripts, for a colcon
+        # install (`ros2 run binform_sim binform run $(ros2 pkg prefix binform_sim)/share/...`)
+        *(
+            (f"share/{package_name}/{folder}", sorted(glob(f"{REPO}/{folder}/*.*")))
+            for folder in (
+                "config/paper",
+                "config/sensing",
+                "config/realtime",
+                "config/foxglove",
+                "launch",
+            )
+        ),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -24,6 +37,7 @@ setup(
             "plant_sim = binform_sim.plant.node:main",
             "binform = binform_sim.cli:main",
             "recorder = binform_sim.bag.recorder:main",
+            "view_node = binform_sim.view.node:main",
         ],
     },
 )
