@@ -77,17 +77,15 @@ def test_every_node_and_tool_is_an_executable_of_its_package(install: Path) -> N
 
 
 def test_scenarios_layout_and_launch_scripts_are_installed(install: Path) -> None:
+    """Every tracked file of config/ and launch/, at the same place under share/binform_sim."""
     share = install / "binform_sim" / "share" / "binform_sim"
-    for folder in (
-        "config/paper",
-        "config/sensing",
-        "config/realtime",
-        "config/foxglove",
-        "launch",
-    ):
-        given = sorted(p.name for p in (ROOT / folder).iterdir() if p.is_file())
-        assert sorted(p.name for p in (share / folder).iterdir()) == given, folder
-    assert (share / "config" / "foxglove" / "binform_layout.json").stat().st_size > 1000
+    tracked = subprocess.run(
+        ["git", "ls-files", "config", "launch"], cwd=ROOT, capture_output=True, text=True,
+        check=True,
+    ).stdout.split()  # fmt: skip
+    assert len(tracked) > 20 and "config/foxglove/binform_layout.json" in tracked
+    missing = [name for name in tracked if not (share / name).is_file()]
+    assert missing == [], f"not installed: {missing}"
 
 
 def test_each_package_xml_declares_what_its_code_imports(install: Path) -> None:
