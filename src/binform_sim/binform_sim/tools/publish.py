@@ -65,6 +65,7 @@ def _primitive(kind: str, value: Any, path: str) -> Any:
 def _value(kind: str, value: Any, path: str) -> Any:
     """A primitive field's value, or a sequence's or array's elements each checked."""
     base = kind.removeprefix("sequence<").split("[")[0].split(",")[0].rstrip(">")
+    base = base.split("<=")[0]  # a bounded string: string<=10
     if kind.startswith("sequence<") or kind.endswith("]"):
         if not isinstance(value, list):
             raise UsageError(f"{path}: give a list for a {kind}, e.g. [1.0, 2.0]")
