@@ -75,3 +75,13 @@ def test_export_refuses_what_it_cannot_do(reference_dir: Path, tmp_path: Path, c
     assert main(["export", str(tmp_path / "nothing")]) == 2
     assert "is not a directory" in capsys.readouterr().err
     assert not (reference_dir / "export").exists()  # nothing written by a refusal
+
+
+def test_the_help_lists_every_signal(capsys) -> None:
+    """The parser stays light (it does not import the export module): its list is a copy,
+    held to SIGNALS here."""
+    with pytest.raises(SystemExit):
+        main(["export", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    listed = help_text.split("only these, out of: ")[1].split(" (default")[0].split()
+    assert listed == list(SIGNALS)

@@ -364,8 +364,8 @@ def _analysis_commands(
         "--signals",
         nargs="+",
         metavar="SIGNAL",
-        help="only these (default: every signal the run has): x xi u u_hat v_r d d_hat "
-        "xi_hat eta theta w_d z_error signs sent v_star w_v",
+        help="only these, out of: x xi u u_hat v_r d d_hat xi_hat eta theta w_d z_error "
+        "signs sent v_star w_v (default: every signal the run has)",
     )
     p.add_argument("--out", help="output folder (default DIR/export)")
     p = _add(

@@ -86,15 +86,12 @@ def _background() -> None:
 class Launcher:
     """Starts, follows and stops the nodes of one run."""
 
-    def __init__(
-        self,
-        description: LaunchDescription,
-        on_progress: Callable[[int, int], None] | None = None,
-    ) -> None:
+    def __init__(self, description: LaunchDescription) -> None:
         self.description = description
         self.scenario = scenario = description.scenario
         self.options = options = description.options
-        self.on_progress = on_progress
+        # (samples done, samples) from each progress line of the plant sim, once set
+        self.on_progress: Callable[[int, int], None] | None = None
         self.interrupted = False
         self.nodes: list[NodeProcess] = []  # the loop's processes, the plant sim's last
         self.extras: list[NodeProcess] = []  # added nodes, outside the loop

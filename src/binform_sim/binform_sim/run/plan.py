@@ -145,6 +145,28 @@ def containers(placement: str, agents: int) -> int | None:
     )
 
 
+def check_container_count(
+    placement: str, count: int, nodes: list[str], alone: list[str], agents: int
+) -> None:
+    """ValueError if ``count`` containers are more than the agents they would be dealt: those
+    among ``nodes`` (the others are --external) not named after a '+'."""
+    named = [n for n in alone if n in nodes and n not in (PLANT, SENSOR, RECORDER)]
+    dealt = len([n for n in nodes if n not in (PLANT, SENSOR, RECORDER, *named)])
+    if count <= max(1, dealt):
+        return
+    if named:
+        fix = (
+            f"give at most {dealt} (each container hosts one of them or more)"
+            if dealt
+            else "give 1 (or single): the nodes not named share one container"
+        )
+        which = f"the {dealt} agent(s) not named after a '+'; {fix}"
+    else:
+        started = f"{dealt} agents" if dealt == agents else f"the {dealt} agents started here"
+        which = f"{started}; give at most {max(1, dealt)} (each container hosts one agent or more)"
+    raise ValueError(f"--placement {placement!r}: {count} containers for {which}")
+
+
 def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[str]]:
     """Process name -> the nodes it hosts, in start order (the plant sim's process last).
 
@@ -155,14 +177,9 @@ def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[s
     named after it: the recorder out of the loop's way, or one node to pause, kill, debug
     (``--prefix``) or move to another host while the others share containers."""
     count = containers(placement, agents)
-    placed = len([n for n in nodes if n not in (PLANT, SENSOR, RECORDER)])  # not --external
-    if count is not None and count > max(1, placed):
-        which = f"{placed} agents" if placed == agents else f"the {placed} agents started here"
-        raise ValueError(
-            f"--placement {placement!r}: {count} containers for {which}; give at most "
-            f"{max(1, placed)} (each container hosts one agent or more)"
-        )
     base, alone = split_placement(placement)
+    if count is not None:
+        check_container_count(placement, count, nodes, alone, agents)
     unknown = [name for name in alone if name not in nodes and name != RECORDER]
     if unknown or len(set(alone)) < len(alone):
         problem = f"no node {', '.join(unknown)} in this run" if unknown else "a node twice"
@@ -174,19 +191,7 @@ def processes(nodes: list[str], placement: str, agents: int) -> dict[str, list[s
         return {node: [node] for node in sorted(nodes, key=lambda n: n == PLANT)}
     apart = [name for name in alone if name in nodes]
     if apart:
-        rest = [n for n in nodes if n not in apart]
-        rest_agents = len([n for n in rest if n not in (PLANT, SENSOR, RECORDER)])
-        if count > max(1, rest_agents):
-            fix = (
-                f"give at most {rest_agents} (each container hosts one of them or more)"
-                if rest_agents
-                else "give 1 (or single): the nodes not named share one container"
-            )
-            raise ValueError(
-                f"--placement {placement!r}: {count} containers for the {rest_agents} agent(s) "
-                f"not named after a '+'; {fix}"
-            )
-        grouped = processes(rest, base, agents)
+        grouped = processes([n for n in nodes if n not in apart], base, agents)
         named = {**{name: [name] for name in apart}, **grouped}
         return dict(sorted(named.items(), key=lambda item: PLANT in item[1]))
     agent_names = [n for n in nodes if n not in (PLANT, SENSOR, RECORDER)]

@@ -191,13 +191,11 @@ def discovered(
     return settled(fetch, args.timeout, args.settle, ready, (lambda: alone(node), args.empty_after))
 
 
-def nothing_found(
-    what: str, timeout: float, node: Node | None = None, after: float = 0
-) -> InspectError:
+def nothing_found(what: str, timeout: float, node: Node, after: float) -> InspectError:
     """What a command says when discovery found nothing: on an empty domain (no other node
     after ``after`` s), or within ``timeout``."""
     domain = os.environ.get("ROS_DOMAIN_ID", "0")
-    if node is not None and alone(node):
+    if alone(node):
         what, timeout = f"{what}: no node at all", after
     return InspectError(
         f"{what} on ROS_DOMAIN_ID {domain} within {timeout:g} s. Is a run "

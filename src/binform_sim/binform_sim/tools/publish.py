@@ -16,6 +16,7 @@ import time
 from typing import Any
 
 import yaml
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from binform_common.exit_codes import EXIT_OK
@@ -140,11 +141,5 @@ def cmd_topic_pub(args: argparse.Namespace) -> int:
             if times is None or sent < times:
                 time.sleep(1.0 / args.rate)
         if times is not None:  # let reliable subscribers have the last one
-            publisher.wait_for_all_acked(timeout=_duration(args.timeout))
+            publisher.wait_for_all_acked(timeout=Duration(nanoseconds=int(args.timeout * 1e9)))
     return EXIT_OK
-
-
-def _duration(seconds: float) -> Any:
-    from rclpy.duration import Duration  # noqa: PLC0415
-
-    return Duration(nanoseconds=int(seconds * 1e9))
