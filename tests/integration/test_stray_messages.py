@@ -40,26 +40,26 @@ class Intruder(SpinningNode):
 
 
 @pytest.mark.parametrize(
-    ("topic", "value", "words", "placement"),
+    ("topic", "value", "words"),
     [
-        ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1", "single"),
-        ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan", "per-node"),
+        ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1"),
+        ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan"),
     ],
 )
 def test_a_stray_message_ends_the_run_with_what_was_wrong(
-    tmp_path: Path, ros_domain: int, topic: str, value: float, words: str, placement: str
+    tmp_path: Path, ros_domain: int, topic: str, value: float, words: str
 ) -> None:
     """The intruder stamps its messages with the steps the run is at (bursts over a window
     around the plant's last progress line), so that one arriving first at its step would be
-    recorded by its stamp: the bag holds only the run's own messages all the same, in a
-    container (by publisher) and per node (nothing DDS brings once a second publisher of the
-    topic matched)."""
+    recorded by its stamp: in a container the recorder takes a hosted publisher's messages
+    from the bus only, so the bag holds only the run's own (per node it cannot tell them
+    apart: README, What happens when)."""
     from geometry_msgs.msg import TwistStamped, Vector3Stamped
 
     scenario = shortened("a_leader_only", tmp_path, 30.0)
     out = tmp_path / "run"
     with ShmWatch() as shm:
-        run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", placement)
+        run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", "single")
         wait_until_stepping(out, run)  # past the start-up check (test_domains: a publisher there)
         intruder = Intruder()
         try:
@@ -89,9 +89,8 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
             shm.clean()
     assert run.returncode == 1, stderr
     # Whichever comes first: the bad message refused (what was wrong), or the intruder's
-    # publisher found (a subscription matching a second publisher, or the stepping nodes'
-    # check every 0.5 s: test_domains); either way the topic and its publishers with their
-    # GIDs are named and nothing is integrated.
+    # publisher found by the stepping nodes' check every 0.5 s (test_domains); either way the
+    # topic and its publishers with their GIDs are named and nothing is integrated.
     assert words in stderr or "another run or tool publishes on this run's topics" in stderr
     assert "2 publishers on /" in stderr and "(gid " in stderr, stderr
     assert "Traceback" not in stderr

@@ -148,7 +148,6 @@ class BinformNode:
             raw=True,
             on_dds=self.notifying,
             foreign=lambda data: self.foreign_message(topic, data),
-            one_publisher=self.mode != "realtime",  # realtime: a restarted node rejoins
         )
         self._inputs.append(sub)
         return sub
@@ -280,14 +279,13 @@ class BinformNode:
         ]
 
     def foreign_message(self, topic: str, data: bytes) -> None:
-        """A message DDS brought on ``topic`` that may be another participant's, whatever it
-        holds (binform_common.ros.transport: this run's publisher of it is in this process,
-        or the topic has a second publisher). RunError naming the topic and its publishers;
-        nothing is used (the recorder leaves it out instead)."""
+        """A message DDS brought on ``topic`` while this run's publisher of it is hosted in
+        this process: another participant's, whatever it holds. RunError naming the topic
+        and its publishers; nothing is used (the recorder leaves it out instead)."""
         raise RunError(
-            f"{self.name}: {topic}: a message of {len(data)} bytes that may be another "
-            f"participant's: another run or tool publishes on this run's topics"
-            f"{self.publishers_note(topic)}; nothing was used"
+            f"{self.name}: {topic}: a message of {len(data)} bytes from another participant "
+            f"(this run's publisher of it is in this process): another run or tool publishes "
+            f"on this run's topics{self.publishers_note(topic)}; nothing was used"
         )
 
     def announce(self) -> None:

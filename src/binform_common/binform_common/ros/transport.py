@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -111,36 +111,20 @@ class Endpoints:
         raw: bool,
         on_dds: Callable[[Callable[[Any], None]], Callable[[Any], None]] = lambda c: c,
         foreign: Callable[[Any], None] | None = None,
-        one_publisher: bool = False,
     ) -> Inlet:
         """``callback`` for every message; those DDS brings are handed to ``on_dds(callback)``
         (the host's wake-up after an executor callback). With ``foreign``, a topic with one
-        publisher per run, what DDS brings that cannot be this run's goes to ``foreign``
-        instead: while that publisher is hosted here, every message (never a hosted node's);
-        with ``one_publisher`` (lockstep: a run's publisher never leaves and comes back),
-        every message from the moment DDS matched a second publisher, even after the first
-        left (a run's last steps drain while an intruder's arrive), since a message does not
-        say whose it is (rclpy gives no publisher GID with it). DDS matches a writer before
-        it delivers any of its messages, so none of the second's comes before."""
+        publisher per run: while that publisher is hosted here, DDS can only bring another
+        participant's messages (never a hosted node's), and they go to ``foreign`` instead."""
         bus = self.bus
         from_dds = callback
-        shared = False  # DDS has matched a publisher besides the run's one
-
-        def on_matched(status: Any) -> None:
-            nonlocal shared
-            shared = shared or status.total_count > 1
-
-        if foreign is not None:
+        if bus is not None and foreign is not None:
             name = node.resolve_topic_name(topic)
 
             def from_dds(message: Any) -> None:
-                hosted = bus is not None and bus.publishers[name]
-                (foreign if shared or hosted else callback)(message)
+                (foreign if bus.publishers[name] else callback)(message)
 
-        events = SubscriptionEventCallbacks(matched=on_matched) if one_publisher else None
-        dds = node.create_subscription(
-            msg_type, topic, on_dds(from_dds), qos, raw=raw, event_callbacks=events
-        )
+        dds = node.create_subscription(msg_type, topic, on_dds(from_dds), qos, raw=raw)
         if bus is not None:
             bus.receivers[dds.topic_name].append(Receiver(callback, _form(raw, msg_type)))
         return Inlet(dds, bus)

@@ -118,9 +118,8 @@ class RecorderNode(BinformNode):
         return record
 
     def foreign_message(self, topic: str, data: bytes) -> None:
-        """A message that may be another participant's (its topic's publisher is hosted with
-        the recorder, or the topic has a second publisher: binform_common.ros.transport):
-        never recorded, whatever its stamp."""
+        """Another participant's message on a topic whose publisher is hosted with the
+        recorder (binform_common.ros.transport): never recorded, whatever its stamp."""
         try:
             ns = self._stamps[topic](data)
         except (struct.error, OverflowError):
