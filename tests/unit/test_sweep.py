@@ -10,9 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import signal
-import time
 from pathlib import Path
 
 import pytest
@@ -20,8 +17,6 @@ import yaml
 
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.cli import main
-from binform_sim.sweep.grid import Point
-from binform_sim.sweep.jobs import ReferenceJob
 from binform_sim.trajectory import Trajectory
 from conftest import PAPER
 
@@ -147,20 +142,3 @@ def test_a_bad_set_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, option
     assert code == 2
     assert says in capsys.readouterr().err
     assert not out.exists()
-
-
-def test_a_killed_point_is_a_failed_row(tmp_path):
-    doc = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
-    doc["time"] = {"dt": 1e-4, "duration": 30}  # 300,000 steps: still running when killed
-    job = ReferenceJob(Point(0, (("time.dt", 1e-4),), doc, "000"), tmp_path / "000", 0.05)
-    assert job.poll() is None
-    os.kill(job.pid, signal.SIGKILL)
-    deadline = time.monotonic() + 30
-    row = None
-    while row is None and time.monotonic() < deadline:
-        row = job.poll()
-        time.sleep(0.05)
-    assert row == {
-        "status": "failed",
-        "error": "the point's process ended without a result (killed by SIGKILL)",
-    }

@@ -72,6 +72,13 @@ class EdgeModel:
         return self == EdgeModel()
 
     @property
+    def random(self) -> bool:
+        """Some law draws from the edge's random streams: noise, dropout, a random band's
+        coin or a delay that varies (so the seed changes what is sensed)."""
+        coin = bool(self.band) and self.band_choice == "random"
+        return bool(self.noise or self.dropout or coin or self.delay[0] != self.delay[1])
+
+    @property
     def may_send_zero(self) -> bool:
         """The dead zone's 0 can reach the agents."""
         return self.quantizer == "dead_zone"

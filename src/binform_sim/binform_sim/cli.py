@@ -396,7 +396,9 @@ def _sweep_commands(
         "         binform sweep S.yaml --set time.dt=0.002,0.001 --set time.duration=10,20 "
         "--out runs/grid\n"
         "         binform sweep S.yaml --set time.dt=0.002,0.001 --engine distributed "
-        "--out runs/dt_dist",
+        "--out runs/dt_dist\n"
+        "         binform sweep config/sensing/noise.yaml --set time.dt=0.004,0.002 --seeds 5 "
+        "--out runs/mc --scheduler tcp://HOST:8786",
         [par["tolerance"]],
     )
     p.add_argument("scenario", help="scenario YAML file (the base of every point)")
@@ -422,12 +424,35 @@ def _sweep_commands(
         type=int,
         default=None,
         help="points run at once (default: the core count for reference; for distributed "
-        "2, or one per 2 cores beyond 4)",
+        "2, or one per 2 cores beyond 4; with --scheduler, the cluster's worker threads); "
+        "a local cluster gets this many workers",
     )
     p.add_argument(
         "--placement",
         default="auto",
         help="distributed engine: binform run --placement of every point (default auto)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run the points on the Dask cluster of this scheduler (tcp://HOST:PORT; workers "
+        "started with `dask worker ADDRESS`) instead of a local cluster sized to this machine",
+    )
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        metavar="K",
+        help="repeat every point with K seeds of its random sensing models (sensing.seed = "
+        "the scenario's seed and the K - 1 after it): sweep.md gives the mean band and its "
+        "95 %% interval per point, the slopes fit every seed",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="run only the points of the sweep in --out that have no ok row (the same "
+        "scenario, --set, --seeds and options; a different grid is refused)",
     )
     p.add_argument("--overwrite", action="store_true", help="replace an earlier sweep in --out")
     p = _add(

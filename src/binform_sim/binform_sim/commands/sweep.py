@@ -1,5 +1,6 @@
-"""``binform sweep``: one scenario over a grid of field values, run in parallel, tabulated,
-with the band's fitted power laws and plots."""
+"""``binform sweep``: one scenario over a grid of field values, its points run as tasks on a
+Dask cluster (a local one by default), tabulated as rows arrive, with the band's fitted power
+laws, the spread across seeds, and plots."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import shlex
 import shutil
 import sys
 import time
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -18,28 +20,30 @@ from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALI
 from binform_sim.commands.scenario_input import load_or_exit
 from binform_sim.run.outdir import out_problem
 from binform_sim.scenario import ScenarioError, parse_scenario
+from binform_sim.scenario.fields import parse_axis, path_text
 from binform_sim.scenario.overrides import axis_problems
+from binform_sim.sweep import state
+from binform_sim.sweep.cluster import Cluster, ClusterError, connect
 from binform_sim.sweep.grid import Point, SweepInputError, grid_points, parse_axes
-from binform_sim.sweep.jobs import (
-    DistributedJob,
-    Job,
-    ReferenceJob,
-    failed,
-    one_line,
-    refusal,
-)
+from binform_sim.sweep.jobs import failed, one_line
 from binform_sim.sweep.plots import band_plot, communication_plot
+from binform_sim.sweep.progress import Progress
 from binform_sim.sweep.schedule import run_points
 from binform_sim.sweep.table import (
+    SEED_PATH,
+    design_axes,
     fit_slopes,
     numeric_axes,
     rows_of,
+    seed_groups,
     to_csv,
     to_markdown,
-    varied_axes,
 )
+from binform_sim.sweep.tasks import PointTask
 
-SWEEP_FILES = ("sweep.csv", "sweep.md", "communication.png", "runs", "scenarios")
+SWEEP_FILES = ("sweep.csv", "sweep.md", state.STATE_FILE, "communication.png", "runs", "scenarios")
+MAX_SEEDS = 1000
+WRITE_EVERY_S = 1.0  # sweep.json, sweep.csv and sweep.md as rows arrive, at most this often
 
 
 def cores() -> int:
@@ -78,6 +82,8 @@ def rerun_command(args: argparse.Namespace) -> str:
     words = ["binform", "sweep", args.scenario]
     for option in args.set:
         words += ["--set", option]
+    if args.seeds is not None:
+        words += ["--seeds", str(args.seeds)]
     words += ["--out", args.out, "--engine", args.engine]
     if args.engine == "distributed" and args.placement != "auto":
         words += ["--placement", args.placement]
@@ -86,34 +92,74 @@ def rerun_command(args: argparse.Namespace) -> str:
     return shlex.join([*words, "--overwrite"])
 
 
-def _progress(total: int) -> Any:
-    count = 0
+def _has_random_sensing(doc: Any) -> bool:
+    try:
+        sensing = parse_scenario(doc, "").sensing
+    except ScenarioError:
+        return False
+    return sensing is not None and any(model.random for model in sensing.edges)
 
-    def done(point: Point, row: dict[str, Any]) -> None:
-        nonlocal count
-        count += 1
-        head = f"[{count}/{total}] {point.name}:"
-        if row["status"] == "ok":
-            print(
-                f"{head} ok, band {row['band']:.4g} m, {row['steps']} steps in "
-                f"{row['wall_s']:.1f} s",
-                flush=True,
+
+def seed_option(base: Any, seeds: int, points: list[Point]) -> str:
+    """``sensing.seed=S,S+1,...``: K seeds from the scenario's own (``sensing.seed``, 0 if
+    it gives none); SweepInputError if K is out of range or no point has a random sensing
+    law (every seed would give the same run)."""
+    if not 2 <= seeds <= MAX_SEEDS:
+        raise SweepInputError(
+            f"--seeds {seeds}: give from 2 to {MAX_SEEDS} seeds (2 at least for an interval)"
+        )
+    if not any(p.doc is not None and _has_random_sensing(p.doc) for p in points):
+        raise SweepInputError(
+            f"--seeds {seeds}: no point of this sweep has a random sensing law (noise, "
+            "dropout, a random band or a random delay), so every seed gives the same run; "
+            "add one to the scenario's sensing: section or sweep one with --set"
+        )
+    sensing = base.get("sensing") if isinstance(base, dict) else None
+    first = sensing.get("seed", 0) if isinstance(sensing, dict) else 0
+    first = first if type(first) is int and first >= 0 else 0
+    return f"{SEED_PATH}=" + ",".join(str(first + n) for n in range(seeds))
+
+
+def _grid(args: argparse.Namespace, base: Any) -> tuple[list[Any], list[Point]]:
+    """The axes and the points of the grid (SweepInputError naming every fault)."""
+    options = list(args.set or [])
+    axes = parse_axes(options)
+    if args.seeds is not None:
+        if any(path_text(a.tokens) == SEED_PATH for a in axes):
+            raise SweepInputError(
+                f"--seeds and --set {SEED_PATH}=... both give the seeds; give one of them"
             )
-        else:
-            print(f"{head} {row['status']}: {row.get('error', '')}", flush=True)
+        axes.append(parse_axis(seed_option(base, args.seeds, grid_points(base, axes))))
+    problems = [str(p) for p in axis_problems(base, axes, args.scenario)]
+    if problems:
+        raise SweepInputError("\n".join(problems))
+    return axes, grid_points(base, axes)
 
-    return done
+
+def _cluster(args: argparse.Namespace, jobs: int | None) -> Cluster:
+    """The cluster the points run on; ClusterError naming the fault."""
+    default = cores() if args.engine == "reference" else distributed_jobs()
+    cluster = connect(args.scheduler, jobs or default)
+    if cluster.threads == 0:
+        cluster.close()
+        raise ClusterError(
+            f"--scheduler {args.scheduler}: the scheduler has no workers; start some with "
+            f"`dask worker {args.scheduler}`"
+        )
+    return cluster
+
+
+def _where(args: argparse.Namespace, cluster: Cluster) -> str:
+    if args.scheduler is None:
+        return f"a local Dask cluster of {cluster.threads} workers"
+    return f"the Dask cluster at {args.scheduler} ({cluster.threads} worker threads)"
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     base = load_or_exit(args.scenario).document
     out = Path(args.out)
     try:
-        axes = parse_axes(args.set or [])
-        problems = [str(p) for p in axis_problems(base, axes, args.scenario)]
-        if problems:
-            raise SweepInputError("\n".join(problems))
-        points = grid_points(base, axes)
+        axes, points = _grid(args, base)
     except SweepInputError as exc:
         for line in str(exc).splitlines():
             print(f"error: {line}", file=sys.stderr)
@@ -121,13 +167,67 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.jobs is not None and args.jobs < 1:
         print(f"error: --jobs {args.jobs}: give at least 1", file=sys.stderr)
         return EXIT_INVALID
-    problem = sweep_out_problem(out, args.overwrite)
-    if problem is not None:
+    if args.resume and args.overwrite:
+        print(
+            "error: --resume keeps the sweep in --out, --overwrite replaces it: give one",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
+    options = {"placement": args.placement, "tolerance": args.tolerance}
+    if args.engine == "reference":
+        options.pop("placement")
+    sweep = state.spec(
+        args.scenario, base, [(a.path, list(a.values)) for a in axes], args.engine, options
+    )
+    kept: dict[int, dict[str, Any]] = {}
+    if args.resume:
+        try:
+            old, old_rows = state.read(out)
+        except state.StateError as exc:
+            print(f"error: --resume: {exc}", file=sys.stderr)
+            return EXIT_INVALID
+        if differences := state.differences(old, sweep):
+            print(f"error: --resume: {out} holds another sweep:", file=sys.stderr)
+            for line in differences:
+                print(f"error:   {line}", file=sys.stderr)
+            print(
+                "error: give the same scenario and options, or sweep into a new --out",
+                file=sys.stderr,
+            )
+            return EXIT_INVALID
+        kept = {
+            p.index: old_rows[p.name]
+            for p in points
+            if old_rows.get(p.name, {}).get("status") == "ok"
+        }
+    elif (problem := sweep_out_problem(out, args.overwrite)) is not None:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
-    jobs = args.jobs or (cores() if args.engine == "reference" else distributed_jobs())
     try:
-        _clear(out)
+        cluster = _cluster(args, args.jobs)
+    except ClusterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    try:
+        return _sweep(args, cluster, base, out, axes, points, sweep, kept)
+    finally:
+        cluster.close()
+
+
+def _sweep(
+    args: argparse.Namespace,
+    cluster: Cluster,
+    base: Any,
+    out: Path,
+    axes: list[Any],
+    points: list[Point],
+    sweep: dict[str, Any],
+    kept: dict[int, dict[str, Any]],
+) -> int:
+    jobs = args.jobs or cluster.threads
+    try:
+        if not args.resume:
+            _clear(out)
         (out / "scenarios").mkdir(parents=True, exist_ok=True)
         (out / "runs").mkdir(exist_ok=True)
         for point in points:
@@ -137,48 +237,80 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"error: cannot write {exc.filename or out}: {exc.strerror}", file=sys.stderr)
         return EXIT_FAILED
-    options = ["--placement", args.placement, "--tolerance", str(args.tolerance)]
+    paths = [a.path for a in axes]
+    stop_event = f"binform-sweep-{uuid.uuid4().hex[:12]}"
+    where = out.resolve()
+    placement = ["--placement", args.placement, "--tolerance", str(args.tolerance)]
 
-    def start(point: Point) -> Job | dict[str, Any]:
-        run_dir = out / "runs" / point.name
+    def task_of(point: Point) -> PointTask | dict[str, Any]:
         if point.doc is None:
             return failed(point.error or "the values cannot be set together")
-        if args.engine == "reference":
-            job: Job = ReferenceJob(point, run_dir, args.tolerance)
-            return job
-        scenario_file = out / "scenarios" / f"{point.name}.yaml"
-        try:  # refused values fail here, as in the reference engine, with nothing started
-            parse_scenario(point.doc, str(scenario_file))
-        except ScenarioError as exc:
-            return failed(refusal(exc))
-        return DistributedJob(scenario_file, run_dir, options)
+        return PointTask(
+            args.engine, point.doc, str(where), point.name, args.tolerance, tuple(placement),
+            stop_event,
+        )  # fmt: skip
 
+    results = dict(kept)
+    last_write = 0.0
+
+    def save(final: bool = False) -> None:
+        nonlocal last_write
+        if not final and time.monotonic() - last_write < WRITE_EVERY_S:
+            return
+        last_write = time.monotonic()
+        by_name = {p.name: results[p.index] for p in points if p.index in results}
+        state.write(out, sweep, by_name)
+        pending = rows_of(points, results, {"status": "pending"})
+        (out / "sweep.csv").write_text(to_csv(paths, pending))
+        if not final:
+            title = f"Sweep of {Path(args.scenario).name} (running)"
+            fits = fit_slopes(paths, pending)
+            (out / "sweep.md").write_text(to_markdown(title, [], paths, pending, fits, []))
+
+    progress = Progress(len(points), before=len(kept))
+
+    def done(point: Point, row: dict[str, Any]) -> None:
+        if (out / "runs" / point.name).is_dir():
+            row["run_dir"] = f"runs/{point.name}"
+        elif "host" in row:  # a worker that does not share this filesystem
+            row["run_dir"] = f"{row['host']}:{where / 'runs' / point.name}"
+        results[point.index] = row
+        progress.done(point, row)
+        save()
+
+    todo = [p for p in points if p.index not in kept]
     print(
-        f"sweep of {args.scenario}: {len(points)} points, engine {args.engine}, "
-        f"{jobs} at a time, into {out}",
+        f"sweep of {args.scenario}: {len(points)} points"
+        + (f" ({len(kept)} done before, {len(todo)} to run)" if args.resume else "")
+        + f", engine {args.engine}, {jobs} at a time on {_where(args, cluster)}, into {out}",
         file=sys.stderr,
     )
+    if cluster.dashboard is not None:
+        print(f"dashboard: {cluster.dashboard}", file=sys.stderr)
     started = time.monotonic()
-    outcome = run_points(points, start, jobs, _progress(len(points)))
+    try:
+        outcome = run_points(
+            cluster.client, todo, task_of, jobs, done, stop_event, progress.running
+        )
+    finally:
+        progress.close()
     wall = time.monotonic() - started
-    for point in points:
-        row = outcome.rows.get(point.index)
-        if row is not None and (out / "runs" / point.name).is_dir():
-            row["run_dir"] = f"runs/{point.name}"
-    paths = [a.path for a in axes]
-    rows = rows_of(points, outcome.rows)
+    results.update(outcome.rows)
+    save(final=True)
+    rows = rows_of(points, results)
     fits = fit_slopes(paths, rows)
     numeric = numeric_axes(paths, rows)
     plots = [band_plot(axis, fits, rows, out) for axis in numeric]
-    series = [a for a in varied_axes(paths, rows) if a not in numeric]
+    series = [a for a in design_axes(paths, rows) if a not in numeric]
     trade = communication_plot(series, rows, out)
     plots += [trade] if trade else []
     ok = sum(r["status"] == "ok" for r in rows)
     bad = sum(r["status"] == "failed" for r in rows)
     preamble = [
-        f"Scenario `{args.scenario}`, engine `{args.engine}`, {jobs} point(s) at a time; "
-        f"{len(rows)} points: {ok} ok, {bad} failed"
+        f"Scenario `{args.scenario}`, engine `{args.engine}`, {jobs} point(s) at a time on "
+        f"{_where(args, cluster)}; {len(rows)} points: {ok} ok, {bad} failed"
         + (", the rest interrupted" if outcome.interrupted else "")
+        + (f"; {len(kept)} kept from before (--resume)" if kept else "")
         + f"; {wall:.1f} s in all. Rerun:",
         "",
         "```",
@@ -199,6 +331,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         + f", in {wall:.1f} s",
         file=sys.stderr,
     )
+    for group in seed_groups(paths, rows):
+        print(f"  {group.text()}", file=sys.stderr)
     for f in fits:
         fixed = "".join(f", {a} = {v}" for a, v in f.fixed)
         print(f"  slope of band against {f.axis}{fixed}: {f.fit.text()}", file=sys.stderr)
@@ -207,6 +341,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for r in rows:
         if r["status"] == "failed":
             print(f"  failed: {r['point']}: {one_line(r['error'] or '')}", file=sys.stderr)
+    if outcome.interrupted:
+        print(
+            f"  resume with: {rerun_command(args).removesuffix(' --overwrite')} --resume",
+            file=sys.stderr,
+        )
     print(f"wrote {out}/sweep.csv, {out}/sweep.md" + "".join(f", {p}" for p in plots))
     if outcome.interrupted:
         return EXIT_INTERRUPTED

@@ -1,29 +1,33 @@
-"""One point of a sweep run by an engine, in a process of its own, and its row of results.
+"""One point of a sweep run by an engine, and its row of results. This runs on a Dask worker
+(:mod:`.tasks`); it knows nothing of Dask: ``stopped()`` says when the sweep asks it to stop.
 
 - reference: the centralized ROS-free run (:func:`binform_sim.run.reference.run_reference`)
-  in a forked child process; it writes ``scenario.yaml``, ``trajectory.npz`` and
+  in the worker's process; it writes ``scenario.yaml``, ``trajectory.npz`` and
   ``metrics.json`` (what ``binform analyze``, ``compare`` and ``animate`` read back).
-- distributed: ``binform run`` as a child process on a ROS domain of its own (it claims a
-  free one, :mod:`binform_sim.run.domains`), with its bag, logs, metrics and figures.
+- distributed: ``binform run`` as a child process on a ROS domain of its own on the worker's
+  host (it claims a free one, :mod:`binform_sim.run.domains`), with its bag, logs, metrics
+  and figures.
 
 Either way a point that cannot run (an invalid value, a crash, a killed process) ends as a
-row with status ``failed`` and the error text; it never stops the sweep. Each child gets
-SIGTERM if the sweep dies (PR_SET_PDEATHSIG), so none outlives it.
+row with status ``failed`` and the error text; it never stops the sweep. A stopped point is
+a row with status ``interrupted`` (a distributed one has closed its bag). A ``binform run``
+child gets SIGTERM if its worker dies (PR_SET_PDEATHSIG), so none outlives it.
 """
 
 from __future__ import annotations
 
 import ctypes
 import json
-import multiprocessing
+import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
 import traceback
-from multiprocessing.connection import Connection
+from collections.abc import Callable
 from pathlib import Path
-from typing import IO, Any, Protocol
+from typing import IO, Any
 
 import numpy as np
 import yaml
@@ -32,16 +36,24 @@ from binform_common.exit_codes import exit_text
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import ScenarioError, parse_scenario
-from binform_sim.sweep.grid import Point
 
 PR_SET_PDEATHSIG = 1
 STOP_GRACE_S = 30.0  # a distributed point stops its nodes and closes its bag in this time
+POLL_S = 0.1  # how often a distributed point's process is looked at
 EDGE_SIGN = "/edge_"  # /edge_<k>/sign: the sensor's messages, one per edge
+_prctl = ctypes.CDLL(None, use_errno=True).prctl  # looked up before any fork
 
 
-def die_with_parent() -> None:
-    """In a child: get SIGTERM when the sweep dies, however it dies."""
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+class Stopped(Exception):
+    """The sweep asked a running point to stop."""
+
+
+def child_setup() -> None:
+    """In a ``binform run`` child, before it starts: SIGTERM when the thread that started it
+    dies (its worker, however it dies), and SIGINT back to its default, since a local
+    cluster's workers ignore it (:mod:`.cluster`) and binform run stops on it."""
+    _prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def one_line(text: str) -> str:
@@ -89,14 +101,21 @@ def measured(metrics: dict[str, Any], duration: float, steps: int) -> dict[str, 
     }
 
 
-def run_reference_point(doc: Any, run_dir: Path, tolerance: float) -> dict[str, Any]:
+def run_reference_point(
+    doc: Any, run_dir: Path, tolerance: float, stopped: Callable[[], bool] = lambda: False
+) -> dict[str, Any]:
     """The reference run of one point's document into ``run_dir``; its row's numbers.
-    Raises ScenarioError for a document the reader refuses."""
+    Raises ScenarioError for a document the reader refuses, Stopped once ``stopped()``."""
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "scenario.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
     scenario = parse_scenario(doc, str(run_dir / "scenario.yaml"))
+
+    def progress(k: int, steps: int) -> None:
+        if k < steps and stopped():
+            raise Stopped
+
     started = time.perf_counter()
-    trajectory = run_reference(scenario)
+    trajectory = run_reference(scenario, progress)
     wall = time.perf_counter() - started
     trajectory.save(run_dir / "trajectory.npz")
     metrics = compute_metrics(trajectory, tolerance=tolerance)
@@ -116,69 +135,10 @@ def run_reference_point(doc: Any, run_dir: Path, tolerance: float) -> dict[str, 
     return row
 
 
-def _reference_child(doc: Any, run_dir: Path, tolerance: float, send: Connection) -> None:
-    die_with_parent()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the sweep stops its children itself
-    try:
-        result = run_reference_point(doc, run_dir, tolerance)
-    except ScenarioError as exc:
-        result = failed(refusal(exc))
-    except Exception as exc:  # a crashed point is a row, not the end of the sweep
-        (run_dir / "error.txt").write_text(traceback.format_exc())
-        result = failed(f"{type(exc).__name__}: {exc} (traceback in {run_dir}/error.txt)")
-    send.send(result)
-    send.close()
-
-
-class Job(Protocol):
-    """A point being run: ``poll`` returns its row once it has ended, ``stop`` ends it."""
-
-    def poll(self) -> dict[str, Any] | None: ...
-
-    def stop(self) -> None: ...
-
-
-class ReferenceJob:
-    """A point's reference run in a forked child process."""
-
-    def __init__(self, point: Point, run_dir: Path, tolerance: float) -> None:
-        context = multiprocessing.get_context("fork")
-        self._receive, send = context.Pipe(duplex=False)
-        self._process = context.Process(
-            target=_reference_child, args=(point.doc, run_dir, tolerance, send), daemon=True
-        )
-        self._process.start()
-        send.close()
-
-    @property
-    def pid(self) -> int | None:
-        return self._process.pid
-
-    def poll(self) -> dict[str, Any] | None:
-        if self._receive.poll() or not self._process.is_alive():
-            try:
-                result: dict[str, Any] = self._receive.recv()
-            except EOFError:  # ended without a word: killed, or crashed in C
-                self._process.join()
-                result = failed(
-                    f"the point's process ended without a result "
-                    f"({exit_text(self._process.exitcode)})"
-                )
-            self._process.join()
-            self._receive.close()
-            return result
-        return None
-
-    def stop(self) -> None:
-        if self._process.is_alive():
-            self._process.terminate()
-        self._process.join()
-        self._receive.close()
-
-
 class DistributedJob:
     """A point as ``binform run`` in a child process (its own session: a terminal's Ctrl-C
-    reaches the sweep, which stops it), logging to ``run_dir/sweep.log``."""
+    reaches the sweep, which stops it through :meth:`stop`), logging to
+    ``run_dir/sweep.log``."""
 
     def __init__(self, scenario_file: Path, run_dir: Path, options: list[str]) -> None:
         run_dir.mkdir(parents=True, exist_ok=True)
@@ -193,7 +153,7 @@ class DistributedJob:
             stderr=subprocess.STDOUT,
             text=True,
             start_new_session=True,
-            preexec_fn=die_with_parent,
+            preexec_fn=child_setup,
         )
 
     def _error(self, code: int | None) -> str:
@@ -228,3 +188,59 @@ class DistributedJob:
                 self._process.kill()
                 self._process.wait()
         self._log.close()
+
+
+def interrupted() -> dict[str, Any]:
+    return {"status": "interrupted", "error": "stopped by Ctrl-C"}
+
+
+def _distributed_point(
+    doc: Any, scenario_file: Path, run_dir: Path, options: list[str], stopped: Callable[[], bool]
+) -> dict[str, Any]:
+    try:  # refused values fail here, as in the reference engine, with nothing started
+        parse_scenario(doc, str(scenario_file))
+    except ScenarioError as exc:
+        return failed(refusal(exc))
+    scenario_file.parent.mkdir(parents=True, exist_ok=True)
+    scenario_file.write_text(yaml.safe_dump(doc, sort_keys=False))
+    job = DistributedJob(scenario_file, run_dir, options)
+    while (row := job.poll()) is None:
+        if stopped():
+            job.stop()
+            return interrupted()
+        time.sleep(POLL_S)
+    return row
+
+
+def run_point(
+    engine: str,
+    doc: Any,
+    out: Path,
+    name: str,
+    tolerance: float,
+    options: list[str],
+    stopped: Callable[[], bool],
+) -> dict[str, Any]:
+    """Point ``name`` of the sweep in ``out`` by ``engine``: its run in ``out/runs/name``
+    (an earlier try's files there go first), a distributed point's scenario file in
+    ``out/scenarios/name.yaml``; the row, with the host it ran on and its wall time."""
+    run_dir = out / "runs" / name
+    shutil.rmtree(run_dir, ignore_errors=True)
+    began = time.monotonic()
+    if engine == "reference":
+        try:
+            row = run_reference_point(doc, run_dir, tolerance, stopped)
+        except Stopped:
+            row = interrupted()
+        except ScenarioError as exc:
+            row = failed(refusal(exc))
+        except Exception as exc:  # a crashed point is a row, not the end of the sweep
+            run_dir.mkdir(parents=True, exist_ok=True)
+            (run_dir / "error.txt").write_text(traceback.format_exc())
+            row = failed(f"{type(exc).__name__}: {exc} (traceback in {run_dir}/error.txt)")
+    else:
+        scenario_file = out / "scenarios" / f"{name}.yaml"
+        row = _distributed_point(doc, scenario_file, run_dir, options, stopped)
+    row["wall_s"] = time.monotonic() - began
+    row["host"] = socket.gethostname()
+    return row

@@ -1,8 +1,12 @@
-"""Points run in parallel: at most ``jobs`` at a time, a callback per finished point.
+"""Points run as tasks on a Dask cluster: at most ``jobs`` at a time, a callback per
+finished point, as rows come back (in the order they end).
 
-Ctrl-C (KeyboardInterrupt) stops every running point (its engine's way: a reference child is
-terminated, ``binform run`` gets SIGINT and closes its bag) and marks it, and every point not
-started, ``interrupted``; the results so far are returned with ``interrupted=True``.
+A task whose worker dies is given to another worker by the scheduler (:mod:`.cluster`); if
+that one dies too, the point is a failed row naming the last worker; the sweep goes on.
+Ctrl-C (KeyboardInterrupt) sets the sweep's stop event: every running point stops its
+engine's way (a reference run at its next progress step, ``binform run`` by SIGINT, closing
+its bag) and comes back ``interrupted``, within STOP_WAIT_S; every point not started is
+``interrupted`` too; a second Ctrl-C stops the wait.
 """
 
 from __future__ import annotations
@@ -12,10 +16,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from binform_sim.sweep.grid import Point
-from binform_sim.sweep.jobs import Job
+from distributed import Client, Event, Future, as_completed
+from distributed.scheduler import KilledWorker
 
-POLL_S = 0.05
+from binform_sim.sweep.grid import Point
+from binform_sim.sweep.jobs import STOP_GRACE_S, failed
+from binform_sim.sweep.tasks import STOP_CHECK_S, PointTask, run_task
+
+STOP_WAIT_S = STOP_GRACE_S + 2 * STOP_CHECK_S + 5.0
 
 
 @dataclass
@@ -26,50 +34,84 @@ class Outcome:
     interrupted: bool
 
 
+def row_of(future: Future[Any]) -> dict[str, Any]:
+    """A finished task's row; a failed row for a task the cluster could not finish."""
+    try:
+        row: dict[str, Any] = future.result()
+    except KilledWorker as exc:
+        return failed(
+            f"its worker died while running it, on {exc.allowed_failures + 1} workers "
+            f"(the last: {exc.last_worker.address})"
+        )
+    except Exception as exc:  # a lost task is a row, not the end of the sweep
+        return failed(f"the cluster did not finish it: {type(exc).__name__}: {exc}")
+    return row
+
+
 def run_points(
+    client: Client,
     points: list[Point],
-    start: Callable[[Point], Job | dict[str, Any]],
+    task_of: Callable[[Point], PointTask | dict[str, Any]],
     jobs: int,
     done: Callable[[Point, dict[str, Any]], None],
+    stop_event: str,
+    running: Callable[[int], None] = lambda count: None,
 ) -> Outcome:
-    """Run ``points`` in grid order, ``jobs`` at a time. ``start`` returns a running
-    :class:`Job`, or a row at once for a point that cannot start; ``done(point, row)`` is
-    called as each point ends (row gets its ``wall_s``: start to end, as the sweep saw it)."""
+    """Run ``points`` in grid order, ``jobs`` at a time. ``task_of`` gives a point's task,
+    or its row at once for a point that cannot start; ``done(point, row)`` is called as
+    each point ends, ``running(count)`` when the number of running points changes."""
     waiting = list(points)
-    running: dict[int, tuple[Point, Job, float]] = {}
+    started: dict[Future[Any], Point] = {}
     rows: dict[int, dict[str, Any]] = {}
+    finished = as_completed()
 
-    def finish(point: Point, row: dict[str, Any], began: float) -> None:
-        row.setdefault("wall_s", time.monotonic() - began)
+    def finish(point: Point, row: dict[str, Any]) -> None:
         rows[point.index] = row
         done(point, row)
 
+    def submit() -> None:
+        while waiting and len(started) < jobs:
+            point = waiting.pop(0)
+            task = task_of(point)
+            if isinstance(task, dict):
+                finish(point, task)
+                continue
+            future = client.submit(run_task, task, key=f"{stop_event}-{point.name}", pure=False)
+            started[future] = point
+            finished.add(future)
+        running(len(started))
+
     try:
-        while waiting or running:
-            while waiting and len(running) < jobs:
-                point = waiting.pop(0)
-                began = time.monotonic()
-                started = start(point)
-                if isinstance(started, dict):
-                    finish(point, started, began)
-                else:
-                    running[point.index] = (point, started, began)
-            for index, (point, job, began) in list(running.items()):
-                row = job.poll()
-                if row is not None:
-                    del running[index]
-                    finish(point, row, began)
-            if running:
-                time.sleep(POLL_S)
+        submit()
+        for future in finished:
+            finish(started.pop(future), row_of(future))
+            submit()
     except KeyboardInterrupt:
-        for point, job, began in running.values():
-            job.stop()
-            rows[point.index] = {
-                "status": "interrupted",
-                "error": "stopped by Ctrl-C",
-                "wall_s": time.monotonic() - began,
-            }
+        _stop(client, stop_event, started, finish)
         for point in waiting:
             rows[point.index] = {"status": "interrupted", "error": "not run (Ctrl-C)"}
         return Outcome(rows, interrupted=True)
     return Outcome(rows, interrupted=False)
+
+
+def _stop(
+    client: Client,
+    stop_event: str,
+    started: dict[Future[Any], Point],
+    finish: Callable[[Point, dict[str, Any]], None],
+) -> None:
+    """Ctrl-C: ask every running point to stop and take the rows they come back with."""
+    Event(stop_event, client=client).set()
+    deadline = time.monotonic() + STOP_WAIT_S
+    for future, point in list(started.items()):
+        row = None
+        try:
+            row = future.result(timeout=max(0.0, deadline - time.monotonic()))
+        except KeyboardInterrupt:  # a second Ctrl-C: no more waiting
+            deadline = 0.0
+        except Exception:  # not back in time, or lost: interrupted all the same
+            pass
+        if row is None:
+            future.cancel()
+            row = {"status": "interrupted", "error": "stopped by Ctrl-C (no word from its worker)"}
+        finish(point, row)

@@ -2,7 +2,10 @@
 
 A slope is fitted for every swept field whose values are positive numbers: the tail band
 against that field on log-log axes (:func:`binform_sim.analysis.powerlaw.fit_power_law`),
-once per combination of the other swept fields' values, over the points that ran.
+once per combination of the other swept fields' values, over the points that ran. The seed
+of the sensing models (``sensing.seed``, swept by ``--seeds K``) is no such field: the points
+that differ only in their seed are repeats, summarised by their mean band and its 95 %
+interval (:func:`seed_groups`), and every seed's point goes into the same fit.
 """
 
 from __future__ import annotations
@@ -13,8 +16,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from binform_sim.analysis.powerlaw import PowerLawFit, fit_power_law
+from binform_sim.analysis.powerlaw import PowerLawFit, fit_power_law, student_t_quantile
 from binform_sim.sweep.grid import Point
+
+SEED_PATH = "sensing.seed"
 
 RESULT_COLUMNS: list[tuple[str, str]] = [
     ("status", "status"),
@@ -27,6 +32,7 @@ RESULT_COLUMNS: list[tuple[str, str]] = [
     ("messages_per_edge_per_s", "sensor msgs/edge/s"),
     ("on_change_per_edge_per_s", "on-change msgs/edge/s"),
     ("run_dir", "run dir"),
+    ("host", "host"),
     ("error", "error"),
 ]
 CONFIDENCE = 0.95
@@ -57,11 +63,17 @@ class SlopeFit:
         )
 
 
-def rows_of(points: list[Point], results: dict[int, dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per point in grid order: its name, its values, then RESULT_COLUMNS."""
+NOT_RUN = {"status": "interrupted", "error": "not run"}
+
+
+def rows_of(
+    points: list[Point], results: dict[int, dict[str, Any]], missing: dict[str, Any] = NOT_RUN
+) -> list[dict[str, Any]]:
+    """One row per point in grid order: its name, its values, then RESULT_COLUMNS (a point
+    without a result yet: ``missing``)."""
     rows = []
     for point in points:
-        result = results.get(point.index, {"status": "interrupted", "error": "not run"})
+        result = results.get(point.index, missing)
         row: dict[str, Any] = {"point": point.name, **dict(point.values)}
         row.update({key: result.get(key) for key, _ in RESULT_COLUMNS})
         rows.append(row)
@@ -82,9 +94,15 @@ def varied_axes(axes: list[str], rows: list[dict[str, Any]]) -> list[str]:
     return [a for a in axes if len({repr(r[a]) for r in rows}) > 1]
 
 
+def design_axes(axes: list[str], rows: list[dict[str, Any]]) -> list[str]:
+    """The varied fields but the seed: what tells the points of a sweep apart beyond their
+    repeats."""
+    return [a for a in varied_axes(axes, rows) if a != SEED_PATH]
+
+
 def numeric_axes(axes: list[str], rows: list[dict[str, Any]]) -> list[str]:
     """The varied fields whose every value is a number (the ones a slope is fitted for)."""
-    return [a for a in varied_axes(axes, rows) if all(is_number(r[a]) for r in rows)]
+    return [a for a in design_axes(axes, rows) if all(is_number(r[a]) for r in rows)]
 
 
 def fit_slopes(axes: list[str], rows: list[dict[str, Any]]) -> list[SlopeFit]:
@@ -93,7 +111,7 @@ def fit_slopes(axes: list[str], rows: list[dict[str, Any]]) -> list[SlopeFit]:
     and band (at least 2 distinct values)."""
     fits = []
     for axis in numeric_axes(axes, rows):
-        others = [a for a in varied_axes(axes, rows) if a != axis]
+        others = [a for a in design_axes(axes, rows) if a != axis]
         groups: dict[str, list[dict[str, Any]]] = {}
         for row in rows:
             usable = is_positive_number(row[axis]) and is_positive_number(row["band"])
@@ -108,6 +126,86 @@ def fit_slopes(axes: list[str], rows: list[dict[str, Any]]) -> list[SlopeFit]:
             fit = fit_power_law(x, band, CONFIDENCE)
             fits.append(SlopeFit(axis, fixed, tuple(x), tuple(band), fit))
     return fits
+
+
+@dataclass(frozen=True)
+class SeedGroup:
+    """The points that differ only in their seed: the other fields' values, the seeds that
+    ran, and their bands' mean with its two-sided CONFIDENCE t interval (NaN with fewer
+    than 2 seeds)."""
+
+    fixed: tuple[tuple[str, Any], ...]
+    seeds: tuple[Any, ...]
+    bands: tuple[float, ...]
+    mean: float
+    low: float
+    high: float
+
+    def text(self) -> str:
+        fixed = ", ".join(f"{a} = {v}" for a, v in self.fixed)
+        where = f" at {fixed}" if fixed else ""
+        interval = (
+            "no interval (fewer than 2 seeds ran)"
+            if math.isnan(self.low)
+            else f"{100 * CONFIDENCE:g} % interval {self.low:.4g} .. {self.high:.4g}"
+        )
+        return f"band over {len(self.seeds)} seeds{where}: mean {self.mean:.4g} m, {interval}"
+
+
+def mean_interval(
+    values: list[float], confidence: float = CONFIDENCE
+) -> tuple[float, float, float]:
+    """The mean and its two-sided t interval, mean -+ t_{n-1} s / sqrt(n)."""
+    n = len(values)
+    mean = math.fsum(values) / n
+    if n < 2:
+        return mean, math.nan, math.nan
+    sd = math.sqrt(math.fsum((v - mean) ** 2 for v in values) / (n - 1))
+    half = student_t_quantile(0.5 + confidence / 2, n - 1) * sd / math.sqrt(n)
+    return mean, mean - half, mean + half
+
+
+def seed_groups(axes: list[str], rows: list[dict[str, Any]]) -> list[SeedGroup]:
+    """Per combination of the other fields' values, the band over the seeds that ran
+    (none unless the seed takes at least two values)."""
+    if SEED_PATH not in varied_axes(axes, rows):
+        return []
+    others = design_axes(axes, rows)
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault(repr([row[a] for a in others]), []).append(row)
+    found = []
+    for group in groups.values():
+        ran = [r for r in group if r["status"] == "ok" and is_number(r["band"])]
+        if not ran:
+            continue
+        mean, low, high = mean_interval([float(r["band"]) for r in ran])
+        found.append(
+            SeedGroup(
+                tuple((a, group[0][a]) for a in others),
+                tuple(r[SEED_PATH] for r in ran),
+                tuple(float(r["band"]) for r in ran),
+                mean,
+                low,
+                high,
+            )
+        )
+    return found
+
+
+def seeds_table(groups: list[SeedGroup]) -> str:
+    """The markdown table of the bands across seeds."""
+    level = f"{100 * CONFIDENCE:g} %"
+    lines = [
+        f"| other fields | seeds | mean band (m) | {level} interval | bands |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for g in groups:
+        fixed = ", ".join(f"{a} = {v}" for a, v in g.fixed) or "-"
+        ci = "-" if math.isnan(g.low) else f"{g.low:.4g} .. {g.high:.4g}"
+        bands = ", ".join(f"{s}: {b:.4g}" for s, b in zip(g.seeds, g.bands))
+        lines.append(f"| {fixed} | {len(g.seeds)} | {g.mean:.4g} | {ci} | {bands} |")
+    return "\n".join(lines) + "\n"
 
 
 def _cell(value: Any) -> str:
@@ -164,8 +262,19 @@ def to_markdown(
     fits: list[SlopeFit],
     plots: list[str],
 ) -> str:
-    """sweep.md: what ran and how to rerun it, the fitted slopes, every point, the plots."""
+    """sweep.md: what ran and how to rerun it, the fitted slopes, the bands across seeds
+    (a sweep over seeds), every point, the plots."""
     parts = [f"# {title}", "", *preamble, ""]
+    if groups := seed_groups(axes, rows):
+        parts += [
+            "## Across seeds",
+            "",
+            f"The tail band of the points that differ only in {SEED_PATH}: its mean and the "
+            f"two-sided {100 * CONFIDENCE:g} % t interval of the mean (n - 1 degrees of "
+            "freedom). The fitted slopes below take every seed's point.",
+            "",
+            seeds_table(groups),
+        ]
     parts += ["## Fitted slopes", ""]
     if fits:
         parts += [
