@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -17,6 +21,7 @@ import yaml
 
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.cli import main
+from binform_sim.sweep.jobs import run_reference_point
 from binform_sim.trajectory import Trajectory
 from conftest import PAPER
 
@@ -140,5 +145,99 @@ def test_a_bad_set_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, option
     out = tmp_path / "never"
     code = main(["sweep", str(PAPER / "a_leader_only.yaml"), "--set", option, "--out", str(out)])
     assert code == 2
+    assert says in capsys.readouterr().err
+    assert not out.exists()
+
+
+RESULTS = ["status", "band", "band_rms", "settling_time", "steps", "messages_per_edge_per_s"]
+SWEEP = [sys.executable, "-m", "binform_sim.cli", "sweep", str(PAPER / "a_leader_only.yaml")]
+GRID = ["--set", f"time.dt={','.join(f'{v:g}' for v in [*DTS, REFUSED])}"]
+GRID += ["--set", "time.duration=20"]
+
+
+def results(table: list[dict[str, str]]) -> list[list[str]]:
+    return [[row["point"], *(row[key] for key in RESULTS)] for row in table]
+
+
+def test_a_row_is_the_reference_run_of_its_point_without_a_cluster(dt_sweep, tmp_path):
+    """The row a worker sent back equals the same point run here, in this process."""
+    out, _ = dt_sweep
+    first = rows(out)[0]
+    doc = yaml.safe_load((out / "scenarios" / f"{first['point']}.yaml").read_text())
+    here = run_reference_point(doc, tmp_path / "here", 0.05)
+    assert ["" if here[k] is None else str(here[k]) for k in RESULTS] == [first[k] for k in RESULTS]
+
+
+def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) after the first point:
+    exit 130, the rest interrupted; --resume runs only those, keeps the finished rows as they
+    were, and the table equals the uninterrupted sweep's."""
+    full, _ = dt_sweep
+    out = tmp_path / "cut"
+    sweep = subprocess.Popen(
+        [*SWEEP, *GRID, "--jobs", "1", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    assert sweep.stdout is not None
+    first = sweep.stdout.readline()
+    assert first.startswith("[1/5] 000_time.dt=0.016: ok"), first
+    os.killpg(sweep.pid, signal.SIGINT)
+    _, err = sweep.communicate(timeout=60)
+    assert sweep.returncode == 130, err
+    cut = rows(out)
+    assert cut[0]["status"] == "ok" and "interrupted" in {r["status"] for r in cut}, cut
+    done_before = [r for r in cut if r["status"] == "ok"]
+    assert f"resume with: binform sweep {PAPER / 'a_leader_only.yaml'}" in err
+    again = subprocess.run(
+        [*SWEEP, *GRID, "--jobs", "1", "--out", str(out), "--resume"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert again.returncode == 0, again.stderr
+    ran = [x for x in again.stdout.splitlines() if x.startswith("[")]
+    assert len(ran) == 5 - len(done_before)
+    assert f"({len(done_before)} done before, {len(ran)} to run)" in again.stderr
+    table = rows(out)
+    assert results(table) == results(rows(full))
+    for before in done_before:  # kept as they were, wall time and all
+        assert next(r for r in table if r["point"] == before["point"]) == before
+
+
+def test_resume_refuses_another_grid_naming_the_difference(dt_sweep, capsys):
+    out, _ = dt_sweep
+    before = (out / "sweep.json").read_text()
+    grid = ["--set", "time.dt=0.016,0.008", "--set", "time.duration=20", "--tolerance", "0.1"]
+    assert (
+        main(["sweep", str(PAPER / "a_leader_only.yaml"), *grid, "--out", str(out), "--resume"])
+        == 2
+    )
+    err = capsys.readouterr().err
+    assert f"--resume: {out} holds another sweep" in err
+    assert (
+        "time.dt: the sweep ran 0.016,0.008,0.004,0.002,0.003; this command gives 0.016,0.008"
+        in err
+    )
+    assert "--tolerance: the sweep ran 0.05; this command gives 0.1" in err
+    assert (out / "sweep.json").read_text() == before
+
+
+@pytest.mark.parametrize(
+    ("extra", "code", "says"),
+    [
+        (["--resume"], 2, "holds no sweep to resume (sweep.json is missing); run without --resume"),
+        (["--resume", "--overwrite"], 2, "--resume keeps the sweep in --out, --overwrite replaces"),
+        (["--seeds", "5"], 2, "--seeds 5: no point of this sweep has a random sensing law"),
+        (["--seeds", "1"], 2, "--seeds 1: give from 2 to 1000 seeds"),
+        (["--seeds", "3", "--set", "sensing.seed=1,2"], 2, "--seeds and --set sensing.seed=..."),
+        (["--scheduler", "tcp://127.0.0.1:9"], 1, "--scheduler tcp://127.0.0.1:9: cannot connect"),
+    ],
+)
+def test_bad_sweep_options_exit_naming_them_and_write_nothing(tmp_path, capsys, extra, code, says):
+    out = tmp_path / "never"
+    args = ["sweep", str(PAPER / "a_leader_only.yaml"), "--set", "time.dt=0.01", "--out", str(out)]
+    assert main([*args, *extra]) == code
     assert says in capsys.readouterr().err
     assert not out.exists()

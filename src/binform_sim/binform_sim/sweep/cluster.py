@@ -15,6 +15,7 @@ import contextlib
 import importlib.util
 import logging
 import signal
+import socket
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -71,6 +72,25 @@ def dashboard_served() -> bool:
     return importlib.util.find_spec("bokeh") is not None
 
 
+def probe(scheduler: str) -> None:
+    """A ``tcp://HOST:PORT`` scheduler that refuses the connection is said at once (Dask's
+    client would retry until its timeout). Other protocols are left to the client."""
+    protocol, _, where = scheduler.rpartition("://")
+    host, _, port = where.rpartition(":")
+    if protocol not in ("", "tcp") or not port.isdigit():
+        return
+    try:
+        socket.create_connection(
+            (host.strip("[]") or "127.0.0.1", int(port)), CONNECT_TIMEOUT_S
+        ).close()
+    except OSError as exc:
+        raise ClusterError(
+            f"--scheduler {scheduler}: cannot connect ({exc.strerror or exc}); start a "
+            "scheduler with `dask scheduler` and workers with `dask worker ADDRESS`, or "
+            "leave out --scheduler for a local cluster"
+        ) from exc
+
+
 def connect(scheduler: str | None, workers: int) -> Cluster:
     """A local cluster of ``workers`` one-thread worker processes (dashboard on 127.0.0.1,
     a free port), or a client of the scheduler at ``scheduler``. ClusterError if the
@@ -82,6 +102,7 @@ def connect(scheduler: str | None, workers: int) -> Cluster:
         "distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT_S:g}s",
     }
     if scheduler is not None:
+        probe(scheduler)
         try:
             with dask.config.set(settings):
                 client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
