@@ -21,7 +21,9 @@ import yaml
 
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.cli import main
+from binform_sim.sweep.grid import Point
 from binform_sim.sweep.jobs import run_reference_point
+from binform_sim.sweep.progress import Progress
 from binform_sim.trajectory import Trajectory
 from conftest import PAPER
 
@@ -241,3 +243,14 @@ def test_bad_sweep_options_exit_naming_them_and_write_nothing(tmp_path, capsys, 
     assert main([*args, *extra]) == code
     assert says in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_on_a_terminal_the_progress_is_a_bar_with_the_failed_and_running(capsys):
+    point = Point(0, (("time.dt", 0.01),), {}, "000_time.dt=0.01")
+    progress = Progress(3, before=1, bar=True)
+    progress.running(2)
+    progress.done(point, {"status": "failed", "error": "invalid scenario: time.dt"})
+    progress.close()
+    err = capsys.readouterr().err
+    assert "000_time.dt=0.01: failed: invalid scenario: time.dt" in err
+    assert "2/3" in err and "1 failed, 2 running" in err

@@ -42,11 +42,14 @@ class Cluster:
     threads: int
 
     def close(self) -> None:
-        with contextlib.suppress(Exception):  # closing a cluster that already went
-            self.client.close()
-        if self.local is not None:
-            with contextlib.suppress(Exception):
-                self.local.close()
+        """The client, then a local cluster's workers; a Ctrl-C now (the results are
+        written) would only leave a traceback, so it is ignored meanwhile."""
+        with _sigint_ignored():
+            with contextlib.suppress(Exception):  # closing a cluster that already went
+                self.client.close()
+            if self.local is not None:
+                with contextlib.suppress(Exception):
+                    self.local.close()
 
 
 @contextlib.contextmanager
@@ -98,6 +101,7 @@ def connect(scheduler: str | None, workers: int) -> Cluster:
     _quiet()
     settings: dict[str, Any] = {
         "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+        "distributed.worker.profile.enabled": False,  # its sampling thread slows a point
         "distributed.worker.daemon": False,
         "distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT_S:g}s",
     }
