@@ -28,13 +28,13 @@ from binform_sim.sweep.grid import Point, SweepInputError, grid_points, parse_ax
 from binform_sim.sweep.jobs import failed, one_line
 from binform_sim.sweep.plots import band_plot, communication_plot
 from binform_sim.sweep.progress import Progress
+from binform_sim.sweep.record import SweepRecord
 from binform_sim.sweep.schedule import run_points
 from binform_sim.sweep.table import (
     SEED_PATH,
     design_axes,
     fit_slopes,
     numeric_axes,
-    rows_of,
     seed_groups,
     to_csv,
     to_markdown,
@@ -43,7 +43,6 @@ from binform_sim.sweep.tasks import PointTask
 
 SWEEP_FILES = ("sweep.csv", "sweep.md", state.STATE_FILE, "communication.png", "runs", "scenarios")
 MAX_SEEDS = 1000
-WRITE_EVERY_S = 1.0  # sweep.json, sweep.csv and sweep.md as rows arrive, at most this often
 
 
 def cores() -> int:
@@ -209,24 +208,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_FAILED
     try:
-        return _sweep(args, cluster, base, out, axes, points, sweep, kept)
+        return _sweep(args, cluster, out, axes, points, sweep, kept)
     finally:
         cluster.close()
 
 
-def _sweep(
-    args: argparse.Namespace,
-    cluster: Cluster,
-    base: Any,
-    out: Path,
-    axes: list[Any],
-    points: list[Point],
-    sweep: dict[str, Any],
-    kept: dict[int, dict[str, Any]],
-) -> int:
-    jobs = args.jobs or cluster.threads
+def _write_inputs(out: Path, points: list[Point], resume: bool) -> str | None:
+    """The sweep's folders and each point's scenario file (an earlier sweep's files go
+    first unless resuming); why they cannot be written, or None."""
     try:
-        if not args.resume:
+        if not resume:
             _clear(out)
         (out / "scenarios").mkdir(parents=True, exist_ok=True)
         (out / "runs").mkdir(exist_ok=True)
@@ -235,48 +226,41 @@ def _sweep(
                 text = yaml.safe_dump(point.doc, sort_keys=False)
                 (out / "scenarios" / f"{point.name}.yaml").write_text(text)
     except OSError as exc:
-        print(f"error: cannot write {exc.filename or out}: {exc.strerror}", file=sys.stderr)
+        return f"cannot write {exc.filename or out}: {exc.strerror}"
+    return None
+
+
+def _sweep(
+    args: argparse.Namespace,
+    cluster: Cluster,
+    out: Path,
+    axes: list[Any],
+    points: list[Point],
+    sweep: dict[str, Any],
+    kept: dict[int, dict[str, Any]],
+) -> int:
+    if (problem := _write_inputs(out, points, args.resume)) is not None:
+        print(f"error: {problem}", file=sys.stderr)
         return EXIT_FAILED
-    paths = [a.path for a in axes]
+    jobs = args.jobs or cluster.threads
     stop_event = f"binform-sweep-{uuid.uuid4().hex[:12]}"
-    where = out.resolve()
-    placement = ["--placement", args.placement, "--tolerance", str(args.tolerance)]
+    options = ("--placement", args.placement, "--tolerance", str(args.tolerance))
 
     def task_of(point: Point) -> PointTask | dict[str, Any]:
         if point.doc is None:
             return failed(point.error or "the values cannot be set together")
         return PointTask(
-            args.engine, point.doc, str(where), point.name, args.tolerance, tuple(placement),
+            args.engine, point.doc, str(out.resolve()), point.name, args.tolerance, options,
             stop_event,
         )  # fmt: skip
 
-    results = dict(kept)
-    last_write = 0.0
-
-    def save(final: bool = False) -> None:
-        nonlocal last_write
-        if not final and time.monotonic() - last_write < WRITE_EVERY_S:
-            return
-        last_write = time.monotonic()
-        by_name = {p.name: results[p.index] for p in points if p.index in results}
-        state.write(out, sweep, by_name)
-        pending = rows_of(points, results, {"status": "pending"})
-        (out / "sweep.csv").write_text(to_csv(paths, pending))
-        if not final:
-            title = f"Sweep of {Path(args.scenario).name} (running)"
-            fits = fit_slopes(paths, pending)
-            (out / "sweep.md").write_text(to_markdown(title, [], paths, pending, fits, []))
-
+    title = f"Sweep of {Path(args.scenario).name}"
+    record = SweepRecord(out, title, sweep, points, [a.path for a in axes], kept)
     progress = Progress(len(points), before=len(kept))
 
     def done(point: Point, row: dict[str, Any]) -> None:
-        if (out / "runs" / point.name).is_dir():
-            row["run_dir"] = f"runs/{point.name}"
-        elif "host" in row:  # a worker that does not share this filesystem
-            row["run_dir"] = f"{row['host']}:{where / 'runs' / point.name}"
-        results[point.index] = row
+        record.add(point, row)
         progress.done(point, row)
-        save()
 
     todo = [p for p in points if p.index not in kept]
     print(
@@ -294,10 +278,25 @@ def _sweep(
         )
     finally:
         progress.close()
-    wall = time.monotonic() - started
-    results.update(outcome.rows)
-    save(final=True)
-    rows = rows_of(points, results)
+    record.update(outcome.rows)
+    record.save(final=True)
+    summary = f"{jobs} point(s) at a time on {_where(args, cluster)}"
+    return _report(
+        args, record, summary, outcome.interrupted, time.monotonic() - started, len(kept)
+    )
+
+
+def _report(
+    args: argparse.Namespace,
+    record: SweepRecord,
+    summary: str,
+    interrupted: bool,
+    wall: float,
+    kept: int,
+) -> int:
+    """The finished sweep: sweep.csv, sweep.md with the slopes, seeds and plots, the lines on
+    stderr; the exit code."""
+    out, paths, rows = record.out, record.paths, record.rows()
     fits = fit_slopes(paths, rows)
     numeric = numeric_axes(paths, rows)
     plots = [band_plot(axis, fits, rows, out) for axis in numeric]
@@ -307,10 +306,10 @@ def _sweep(
     ok = sum(r["status"] == "ok" for r in rows)
     bad = sum(r["status"] == "failed" for r in rows)
     preamble = [
-        f"Scenario `{args.scenario}`, engine `{args.engine}`, {jobs} point(s) at a time on "
-        f"{_where(args, cluster)}; {len(rows)} points: {ok} ok, {bad} failed"
-        + (", the rest interrupted" if outcome.interrupted else "")
-        + (f"; {len(kept)} kept from before (--resume)" if kept else "")
+        f"Scenario `{args.scenario}`, engine `{args.engine}`, {summary}; {len(rows)} points: "
+        f"{ok} ok, {bad} failed"
+        + (", the rest interrupted" if interrupted else "")
+        + (f"; {kept} kept from before (--resume)" if kept else "")
         + f"; {wall:.1f} s in all. Rerun:",
         "",
         "```",
@@ -323,11 +322,10 @@ def _sweep(
     ]
     names = [p.name for p in plots]
     (out / "sweep.csv").write_text(to_csv(paths, rows))
-    title = f"Sweep of {Path(args.scenario).name}"
-    (out / "sweep.md").write_text(to_markdown(title, preamble, paths, rows, fits, names))
+    (out / "sweep.md").write_text(to_markdown(record.title, preamble, paths, rows, fits, names))
     print(
         f"sweep: {len(rows)} points, {ok} ok, {bad} failed"
-        + (", interrupted" if outcome.interrupted else "")
+        + (", interrupted" if interrupted else "")
         + f", in {wall:.1f} s",
         file=sys.stderr,
     )
@@ -341,12 +339,10 @@ def _sweep(
     for r in rows:
         if r["status"] == "failed":
             print(f"  failed: {r['point']}: {one_line(r['error'] or '')}", file=sys.stderr)
-    if outcome.interrupted:
-        print(
-            f"  resume with: {rerun_command(args).removesuffix(' --overwrite')} --resume",
-            file=sys.stderr,
-        )
+    if interrupted:
+        again = rerun_command(args).removesuffix(" --overwrite")
+        print(f"  resume with: {again} --resume", file=sys.stderr)
     print(f"wrote {out}/sweep.csv, {out}/sweep.md" + "".join(f", {p}" for p in plots))
-    if outcome.interrupted:
+    if interrupted:
         return EXIT_INTERRUPTED
     return EXIT_OK if ok else EXIT_FAILED
