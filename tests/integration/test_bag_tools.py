@@ -285,7 +285,7 @@ def test_bag_play_waits_for_a_slow_subscriber_and_names_a_stuck_one() -> None:
     from rclpy._rclpy_pybind11 import RCLError
 
     from binform_sim.tools.bag_play import publish_waiting
-    from binform_sim.tools.graph import InspectError
+    from binform_sim.tools.session import InspectError
 
     slow = RefusingPublisher(refusals=3)
     publish_waiting(slow, b"m")

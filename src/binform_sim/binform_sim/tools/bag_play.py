@@ -27,13 +27,14 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from binform_common.exit_codes import EXIT_OK
 from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
 from binform_common.wire import ClockCodec
 from binform_sim.bag.info import NotABag, open_reader, resolve_bag
 from binform_sim.bag.reader import BagError, read_raw, scenario_of
 from binform_sim.scenario.model import ScenarioError
-from binform_sim.tools.graph import EXIT_OK, InspectError, UsageError, guarded, ros_session
+from binform_sim.tools.session import InspectError, UsageError, guarded, ros_session
 from binform_sim.view.config import view_parameters
 from binform_sim.view.process import ViewError, ViewProcess
 

@@ -28,13 +28,8 @@ from binform_common.exit_codes import EXIT_OK
 from binform_common.ros.message_types import message_class
 from binform_sim.bag.compression import set_chunk_compression
 from binform_sim.bag.fast_write import message_writer
-from binform_sim.tools.graph import (
-    UsageError,
-    adapted_qos,
-    guarded,
-    hidden,
-    ros_session,
-)
+from binform_sim.tools.echo import adapted_qos
+from binform_sim.tools.session import UsageError, guarded, hidden, ros_session
 
 DISCOVERY_PERIOD_S = 0.5
 Writes = Callable[[int, bytes], None]

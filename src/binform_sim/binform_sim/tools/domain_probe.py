@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import sys
 
-from binform_sim.tools.graph import full_node_name, ros_session, settled, visible_nodes
+from binform_sim.tools.session import full_node_name, ros_session, settled, visible_nodes
 
 PROBE_TIMEOUT_S = 3.0
 PROBE_SETTLE_S = 1.0

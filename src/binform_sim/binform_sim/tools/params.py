@@ -17,7 +17,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from binform_common.exit_codes import EXIT_OK
-from binform_sim.tools.graph import (
+from binform_sim.tools.session import (
     InspectError,
     full_node_name,
     guarded,

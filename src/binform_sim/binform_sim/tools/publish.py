@@ -21,14 +21,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from binform_common.exit_codes import EXIT_OK
 from binform_common.ros.message_types import message_class
-from binform_sim.tools.graph import (
-    POLL_S,
-    UsageError,
-    full_topic,
-    guarded,
-    ros_session,
-    to_plain,
-)
+from binform_sim.tools.echo import to_plain
+from binform_sim.tools.session import POLL_S, UsageError, full_topic, guarded, ros_session
 
 _FLOATS = ("double", "float")
 _INTEGERS = (
