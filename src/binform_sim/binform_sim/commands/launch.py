@@ -5,21 +5,12 @@ sure of the bag (recover it if its recorder died), write run.json and analyse th
 from __future__ import annotations
 
 import contextlib
-import ipaddress
-import json
-import math
-import os
-import re
-import shutil
 import signal
-import subprocess
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from binform_common import topics
 from binform_common.exit_codes import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
@@ -31,28 +22,24 @@ from binform_common.exit_codes import (
 from binform_sim.bag import recovery
 from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
 from binform_sim.commands.scenario_input import describe, seconds
-from binform_sim.run.capacity import available_mb, memory_problem
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
-from binform_sim.run.environment import ros_environment
 from binform_sim.run.launcher import Launcher
-from binform_sim.run.outdir import out_problem
-from binform_sim.run.plan import (
-    AUTO_PER_NODE_MAX,
-    RECORDER,
-    RunOptions,
-    bag_topics,
-    node_names,
-    processes,
-    step_topics,
+from binform_sim.run.outdir import prepare_out, run_out_problem
+from binform_sim.run.plan import AUTO_PER_NODE_MAX, RECORDER, step_topics
+from binform_sim.run.preflight import (
+    capacity_problem,
+    domain_users,
+    pace_problem,
+    placement_problem,
+    prefix_problem,
+    static_peers_problem,
+    view_problem,
 )
-from binform_sim.run.progress import Progress
+from binform_sim.run.progress import Progress, progress_steps
+from binform_sim.run.realtime_report import realtime_summary, realtime_text
+from binform_sim.run.summary import save_summary
 from binform_sim.scenario import Scenario
-from binform_sim.scenario.realtime import realtime_problems
-from binform_sim.view.config import DEFAULT_PORT
-
-LABEL = r"[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
-HOST_NAME = re.compile(rf"(?=.{{1,253}}$){LABEL}(\.{LABEL})*")  # RFC 1123
 
 
 def placement_text(placement: dict[str, list[str]], asked: str) -> str:
@@ -68,45 +55,6 @@ def placement_text(placement: dict[str, list[str]], asked: str) -> str:
     )
     count = len(placement)
     return f"placement: {nodes} nodes in {count} component container{'s' if count > 1 else ''}{why}"
-
-
-RUN_FILES = (
-    "bag",
-    "params",
-    "logs",
-    "figures",
-    "run.json",
-    "metrics.json",
-    "report.md",
-    "scenario.yaml",
-    "trajectory.npz",
-)  # what a run writes into its --out
-
-
-def run_out_problem(out: Path, overwrite: bool) -> str | None:
-    """Why ``out`` cannot take this run's files (checked before anything is written)."""
-    held = sorted(name for name in RUN_FILES if (out / name).exists())
-    return out_problem(out, held, "run", overwrite)
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """``text`` into ``path`` whole or not at all (a temporary file, then a rename)."""
-    temporary = path.with_name(f".{path.name}.tmp")
-    try:
-        temporary.write_text(text)
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
-
-
-def save_summary(out: Path, summary: dict[str, Any]) -> bool:
-    """DIR/run.json, whole or not at all; False (and one line) if it cannot be written."""
-    try:
-        write_atomically(out / "run.json", json.dumps(summary, indent=2) + "\n")
-    except OSError as exc:
-        print(f"error: cannot write {out / 'run.json'}: {exc.strerror}", file=sys.stderr)
-        return False
-    return True
 
 
 def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any], mode: str) -> str | None:
@@ -137,198 +85,6 @@ def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any], mode: str
         summary["steps_done"] = min(counts.get(topic, 0) for topic in steps)
         summary["steps_done_from"] = "bag"
     return note
-
-
-PROBE_MODULE = "binform_sim.tools.domain_probe"
-
-
-def domain_users(domain: int, options: RunOptions, scenario: Scenario) -> str | None:
-    """Why an explicitly given domain cannot take the run: something there already publishes
-    one of its topics (another run on another machine, a bag replay, a tool). Other nodes
-    there (a monitor, a bridge) are only noted. Asked in a child process (no rclpy here)."""
-    names = [topic for topic, _ in bag_topics(scenario)] + [topics.READY, topics.RECORDED]
-    probe = subprocess.run(
-        [sys.executable, "-m", PROBE_MODULE, *names],
-        env=ros_environment(domain, options, None),
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    if probe.returncode != 0:
-        return None  # the run's own start-up check still refuses foreign publishers
-    report = json.loads(probe.stdout.strip().splitlines()[-1])
-    if report["publishers"]:
-        taken = "; ".join(f"{t} by {', '.join(n)}" for t, n in report["publishers"].items())
-        return (
-            f"ROS_DOMAIN_ID {domain} is in use: its topics are published already ({taken}); "
-            f"choose another --domain-id, or leave it out for a free one"
-        )
-    if report["nodes"]:
-        print(
-            f"note: ROS_DOMAIN_ID {domain} has other nodes ({', '.join(report['nodes'][:5])}"
-            f"{', ...' if len(report['nodes']) > 5 else ''}); none publishes this run's topics",
-            file=sys.stderr,
-        )
-    return None
-
-
-def prepare_out(out: Path, scenario_text: str) -> None:
-    """--overwrite: remove the earlier run's files (nothing else); DIR/scenario.yaml."""
-    for name in RUN_FILES:
-        old = out / name
-        if old.is_dir():
-            shutil.rmtree(old)
-        elif old.exists():
-            old.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "scenario.yaml").write_text(scenario_text)
-
-
-def capacity_problem(description: LaunchDescription) -> str | None:
-    """Why the run's processes would not fit in this machine's memory (None if they do)."""
-    free = available_mb()
-    if free is None:
-        return None
-    scenario = description.scenario
-    single = processes(node_names(scenario, description.options.record), "single", scenario.n)
-    return memory_problem(description.placement(), scenario.n, single, free)
-
-
-def view_problem(port: int | None) -> str | None:
-    """--view PORT: a TCP port a browser can name (None: no view)."""
-    if port is None or 1 <= port <= 65535:
-        return None
-    return f"--view {port}: give a TCP port 1..65535 (default {DEFAULT_PORT})"
-
-
-def pace_problem(options: RunOptions, dt: float) -> str | None:
-    """--pace R: lockstep only, positive, and a step's wall time dt / R well inside the
-    time a node waits for its inputs (--timeout)."""
-    if options.pace == 0:
-        return None
-    if not options.pace > 0 or not math.isfinite(options.pace):
-        return (
-            f"--pace {options.pace:g}: give a positive number of simulated seconds per wall second"
-        )
-    if options.mode == "realtime":
-        return "--pace is for lockstep runs; a realtime run keeps time with --real-time-factor"
-    if dt / options.pace > options.timeout_s / 2:
-        return (
-            f"--pace {options.pace:g}: a step of dt = {dt:g} s would take {dt / options.pace:g} s "
-            f"of wall time, over half of --timeout {options.timeout_s:g} s; raise --pace or "
-            f"--timeout"
-        )
-    return None
-
-
-def placement_problem(description: LaunchDescription) -> str | None:
-    """A --placement that names no placement (RunOptions.placement)."""
-    try:
-        description.placement()
-    except ValueError as exc:
-        return str(exc)
-    return None
-
-
-def prefix_problem(description: LaunchDescription) -> str | None:
-    """A --prefix (RunOptions.prefixes) that names no process the launcher starts."""
-    started = [*description.placement(), *(n.name for n in description.started() if not n.in_loop)]
-    unknown = sorted(set(description.options.prefixes) - set(started))
-    if unknown:
-        return (
-            f"--prefix {unknown[0]}=...: this run has no process {unknown[0]!r} (its "
-            f"processes: {', '.join(started)})"
-        )
-    for process, command in description.options.prefixes.items():
-        if command and shutil.which(command[0]) is None:
-            return (
-                f"--prefix {process}={' '.join(command)}: {command[0]!r} is not a program "
-                f"found on PATH; give its full path"
-            )
-    return None
-
-
-def static_peers_problem(peers: str) -> str | None:
-    """--static-peers "IP;IP;...": every entry an IP address or a host name (ROS_STATIC_PEERS;
-    rmw ends every node with a traceback on anything else)."""
-    if not peers:
-        return None
-    for entry in peers.split(";"):
-        if not (_is_address(entry) or HOST_NAME.fullmatch(entry)):
-            return (
-                f"--static-peers {peers!r}: {entry!r} is not an IP address or a host name; "
-                f'give them separated by ";" without spaces, e.g. "10.0.0.2;10.0.0.3"'
-            )
-    return None
-
-
-def _is_address(text: str) -> bool:
-    try:
-        ipaddress.ip_address(text)
-    except ValueError:
-        return False
-    return True
-
-
-def with_factor(scenario: Scenario, factor: float | None) -> tuple[Scenario, str | None]:
-    """The scenario with ``--real-time-factor`` applied to its realtime rates, or why not."""
-    rates = scenario.rates
-    if factor is not None:
-        rates = replace(rates, real_time_factor=float(factor))
-    problems = realtime_problems(rates, scenario.duration)
-    if problems:
-        where, message, fix = problems[0]
-        given = f"--real-time-factor {factor:g}: " if factor is not None else "--mode realtime: "
-        return scenario, f"{given}{where} {message} Fix: {fix}"
-    return replace(scenario, realtime=rates), None
-
-
-def progress_steps(scenario: Scenario, mode: str) -> tuple[int, float]:
-    """The progress bar's steps and step length: the plant's, in either mode (a run of K
-    steps shows K, and T = K dt, though the plant publishes K + 1 samples)."""
-    if mode != "realtime":
-        return scenario.steps, scenario.dt
-    rates = scenario.rates
-    return rates.plant_steps(scenario.duration), 1.0 / rates.plant_rate_hz
-
-
-def realtime_summary(scenario: Scenario, plant_wall: float | None) -> dict[str, Any]:
-    """run.json's realtime keys: the rates, and the real-time factor achieved."""
-    rates = scenario.rates
-    return {
-        "kind": "distributed-realtime",
-        "mode": "realtime",
-        "dt": 1.0 / rates.plant_rate_hz,
-        "steps": rates.plant_steps(scenario.duration),
-        "steps_per_s": None,
-        "rates": {
-            "plant_rate_hz": rates.plant_rate_hz,
-            "odom_rate_hz": rates.odom_rate_hz,
-            "sensor_rate_hz": rates.sensor_rate_hz,
-            "control_rate_hz": rates.control_rate_hz,
-            "real_time_factor": rates.real_time_factor,
-            "command_timeout_s": rates.command_timeout_s,
-        },
-        "achieved_real_time_factor": scenario.duration / plant_wall if plant_wall else None,
-    }
-
-
-def realtime_text(stats: dict[str, Any]) -> str:
-    """One line per timed node: age at use, jitter, overruns, stale (missed) and late."""
-    lines = []
-    for name, st in stats.items():
-        age = st.get("age_at_use") or {}
-
-        def ms(value: Any) -> str:
-            return f"{value * 1e3:.1f}" if isinstance(value, (int, float)) else "-"
-
-        lines.append(
-            f"  {name}: age at use mean {ms(age.get('mean_s'))} / p99 {ms(age.get('p99_s'))} / "
-            f"max {ms(age.get('max_s'))} ms, jitter rms {ms(st.get('jitter_rms_s'))} ms, "
-            f"{st.get('overruns')} overruns of {st.get('ticks')} ticks, "
-            f"{st.get('stale')} stale uses (missed), {st.get('late')} late"
-        )
-    return "\n".join(lines)
 
 
 def analyzed(out: Path, tolerance: float, summary: dict[str, Any]) -> dict[str, Any]:

@@ -58,7 +58,7 @@ def description_of(args: argparse.Namespace) -> LaunchDescription:
     if args.real_time_factor is not None and args.mode != "realtime":
         raise ValueError("--real-time-factor needs --mode realtime")
     if args.mode == "realtime":
-        from binform_sim.commands.launch import with_factor  # noqa: PLC0415 - after the file
+        from binform_sim.run.preflight import with_factor  # noqa: PLC0415 - after the file
 
         scenario, problem = with_factor(scenario, args.real_time_factor)
         if problem is not None:

@@ -7,7 +7,6 @@ from __future__ import annotations
 import argparse
 import os
 import shlex
-import shutil
 import sys
 import time
 import uuid
@@ -18,7 +17,7 @@ import yaml
 
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK
 from binform_sim.commands.scenario_input import load_or_exit
-from binform_sim.run.outdir import out_problem
+from binform_sim.run.outdir import clear, out_problem
 from binform_sim.scenario import ScenarioError, parse_scenario
 from binform_sim.scenario.fields import parse_axis, path_text
 from binform_sim.scenario.overrides import axis_problems
@@ -66,14 +65,7 @@ def sweep_out_problem(out: Path, overwrite: bool) -> str | None:
 
 def _clear(out: Path) -> None:
     """--overwrite: an earlier sweep's files, nothing else."""
-    for name in SWEEP_FILES:
-        old = out / name
-        if old.is_dir():
-            shutil.rmtree(old)
-        elif old.exists():
-            old.unlink()
-    for old in out.glob("band_vs_*.png"):
-        old.unlink()
+    clear(out, [*(out / name for name in SWEEP_FILES), *out.glob("band_vs_*.png")])
 
 
 def rerun_command(args: argparse.Namespace) -> str:

@@ -7,6 +7,8 @@ from types import TracebackType
 
 from tqdm import tqdm
 
+from binform_sim.scenario import Scenario
+
 
 class Progress:
     """``update(k, total)`` with the current step; shows simulated seconds."""
@@ -34,3 +36,12 @@ class Progress:
         self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
         self._bar.close()
+
+
+def progress_steps(scenario: Scenario, mode: str) -> tuple[int, float]:
+    """The progress bar's steps and step length: the plant's, in either mode (a run of K
+    steps shows K, and T = K dt, though the plant publishes K + 1 samples)."""
+    if mode != "realtime":
+        return scenario.steps, scenario.dt
+    rates = scenario.rates
+    return rates.plant_steps(scenario.duration), 1.0 / rates.plant_rate_hz
