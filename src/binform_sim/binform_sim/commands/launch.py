@@ -114,18 +114,34 @@ def finish_realtime(description: LaunchDescription, summary: dict[str, Any], out
     )
     if not description.options.record:
         return EXIT_OK
+    return analyse(description, summary, "resampled at the odometry rate: ")
+
+
+def analyse(description: LaunchDescription, summary: dict[str, Any], how: str = "") -> int:
+    """The analysis of the finished run's bag (unless --no-analysis), run.json again with its
+    time, and the closing lines: where the bag, metrics and report are, the tail band."""
+    out = description.options.out
     if not description.options.analyze:
         return unanalyzed(out)
     started = time.monotonic()
-    metrics = analyzed(out, description.tolerance, summary)
+    try:
+        metrics = analyzed(out, description.tolerance, summary)
+    except OSError as exc:
+        print(
+            f"error: cannot write the analysis ({exc.filename}: {exc.strerror}); the bag is "
+            f"complete: run `binform analyze {out}` when there is room",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     summary["analysis_s"] = time.monotonic() - started
     if not save_summary(out, summary):
         return EXIT_FAILED
     fe = metrics["formation_error"]
     print(
         f"bag: {out / 'bag'}\nmetrics: {out}/metrics.json, report: {out}/report.md "
-        f"(resampled at the odometry rate: tail max |z~| = {fe['tail_max']:.4g}, "
-        f"settles below {description.tolerance:g} at t = {seconds(fe['settling_time'])})"
+        f"({how}tail max |z~| = {fe['tail_max']:.4g}, "
+        f"settles below {description.tolerance:g} at t = {seconds(fe['settling_time'])}; "
+        f"analysis {summary['analysis_s']:.1f} s)"
     )
     return EXIT_OK
 
@@ -227,11 +243,9 @@ def report_failures(launcher: Launcher, summary: dict[str, Any], out: Path) -> N
         )
 
 
-def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str, Any]) -> int:
-    """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
-    scenario, options = description.scenario, description.options
-    out, bag = options.out, options.out / "bag"
-    steps = scenario.steps  # K steps: the plant publishes K + 1 samples, t_0 .. t_K
+def completed(description: LaunchDescription, summary: dict[str, Any]) -> None:
+    """run.json's description of the run: what ran, how fast (a realtime run its rates)."""
+    scenario = description.scenario
     plant_wall = summary["plant_wall_s"]
     summary.update(
         {
@@ -240,35 +254,22 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
             "dt": scenario.dt,
             "duration": scenario.duration,
             "steps": scenario.steps,
-            "steps_per_s": steps / plant_wall if plant_wall else None,
+            "steps_per_s": scenario.steps / plant_wall if plant_wall else None,
         }
     )
     if description.changes:
         summary["set"] = list(description.changes)
-    if options.mode == "realtime":
+    if description.options.mode == "realtime":
         summary.update(realtime_summary(scenario, plant_wall))
-    bag_note = settle_bag(bag, scenario, summary, options.mode) if options.record else None
-    saved = save_summary(out, summary)  # if not (a full disk): every other cause still said
-    if bag_note is not None:
-        print(f"note: {bag_note}", file=sys.stderr)
-    if summary["failed"]:
-        report_failures(launcher, summary, out)
-        return EXIT_FAILED
-    if not saved:
-        return EXIT_FAILED
-    if summary["interrupted"]:
-        print(
-            f"interrupted after {max(0, summary['steps_done'] - 1)} of {steps} steps"
-            + (f"; the bag in {bag} is closed and readable" if options.record else ""),
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    if options.mode == "realtime":
-        return finish_realtime(description, summary, out)
+
+
+def notes(summary: dict[str, Any], out: Path) -> None:
+    """What a run that ended well says besides: its rate, its waits and pauses, and how the
+    nodes added outside the loop ended."""
     print(
-        f"{steps} steps in {plant_wall:.1f} s ({summary['steps_per_s']:.0f} steps/s) after a "
-        f"start-up of {summary['startup_s']:.1f} s (spawn, discovery, every node ready), on "
-        f"ROS_DOMAIN_ID {summary['domain_id']}",
+        f"{summary['steps']} steps in {summary['plant_wall_s']:.1f} s "
+        f"({summary['steps_per_s']:.0f} steps/s) after a start-up of {summary['startup_s']:.1f} "
+        f"s (spawn, discovery, every node ready), on ROS_DOMAIN_ID {summary['domain_id']}",
         file=sys.stderr,
     )
     stalls = summary["stalls_s"]
@@ -291,6 +292,32 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
                 f"note: {name} (added, outside the loop) ended with {exit_text(code)}",
                 file=sys.stderr,
             )
+
+
+def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str, Any]) -> int:
+    """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
+    scenario, options = description.scenario, description.options
+    out, bag = options.out, options.out / "bag"
+    completed(description, summary)
+    bag_note = settle_bag(bag, scenario, summary, options.mode) if options.record else None
+    saved = save_summary(out, summary)  # if not (a full disk): every other cause still said
+    if bag_note is not None:
+        print(f"note: {bag_note}", file=sys.stderr)
+    if summary["failed"]:
+        report_failures(launcher, summary, out)
+        return EXIT_FAILED
+    if not saved:
+        return EXIT_FAILED
+    if summary["interrupted"]:
+        print(
+            f"interrupted after {max(0, summary['steps_done'] - 1)} of {scenario.steps} steps"
+            + (f"; the bag in {bag} is closed and readable" if options.record else ""),
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    if options.mode == "realtime":
+        return finish_realtime(description, summary, out)
+    notes(summary, out)
     if not options.record:
         return EXIT_OK
     short = incomplete_topics(bag, scenario.steps + 1)
@@ -300,26 +327,4 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str
         )
         print(f"error: the bag lacks steps: {short}; see {out}/logs/{log}.log", file=sys.stderr)
         return EXIT_FAILED
-    if not options.analyze:
-        return unanalyzed(out)
-    started = time.monotonic()
-    try:
-        metrics = analyzed(out, description.tolerance, summary)
-    except OSError as exc:
-        print(
-            f"error: cannot write the analysis ({exc.filename}: {exc.strerror}); the bag is "
-            f"complete: run `binform analyze {out}` when there is room",
-            file=sys.stderr,
-        )
-        return EXIT_FAILED
-    summary["analysis_s"] = time.monotonic() - started
-    if not save_summary(out, summary):
-        return EXIT_FAILED
-    fe = metrics["formation_error"]
-    print(
-        f"bag: {bag}\nmetrics: {out}/metrics.json, report: {out}/report.md "
-        f"(tail max |z~| = {fe['tail_max']:.4g}, "
-        f"settles below {description.tolerance:g} at t = {seconds(fe['settling_time'])}; "
-        f"analysis {summary['analysis_s']:.1f} s)"
-    )
-    return EXIT_OK
+    return analyse(description, summary)
