@@ -5,7 +5,13 @@ site_description: Formation control with binary information, on ROS 2 Jazzy (Pyt
 docs_dir: docs
 exclude_docs: |
   hooks/
-repo_url: null
+# Under --strict every one of these fails the build: a page outside nav, a link to a page or
+# an anchor that does not exist, an absolute link.
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
 theme:
   name: material
   font: false  # no web fonts: the site works offline

@@ -8,6 +8,7 @@ read from ``binform_sim.cli.build_parser()``, so the page cannot drift from the 
 from __future__ import annotations
 
 import argparse
+import re
 from typing import Any
 
 MARKER = "<!-- generated from binform_sim.cli.build_parser() -->"
@@ -15,7 +16,14 @@ PAGE = "reference/cli.md"
 
 
 def _cell(text: str) -> str:
-    return " ".join(text.split()).replace("|", "\\|")
+    """One line of table text; outside `code` spans, what Markdown would read as markup
+    (a link, emphasis, an HTML tag, a table cell's end) is escaped."""
+    parts = re.split(r"(`[^`]*`)", " ".join(text.split()))
+    for i in range(0, len(parts), 2):
+        for char in "\\[]*":
+            parts[i] = parts[i].replace(char, "\\" + char)
+        parts[i] = parts[i].replace("<", "&lt;").replace(">", "&gt;")
+    return "".join(parts).replace("|", "\\|")
 
 
 def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
