@@ -1,7 +1,8 @@
-"""Each fault of README "What happens when", once per placement (and in realtime mode),
-with its measured time to exit and what was left behind: the exit code, seconds from the
-fault to the launcher's exit (or, for a pause, to the run's end), complete steps in the bag,
-processes and Fast DDS files left, and the first line the launcher printed.
+"""Each fault of "What happens when" (docs/reference/faults.md), once per placement (and in
+realtime mode), with its measured time to exit and what was left behind: the exit code,
+seconds from the fault to the launcher's exit (or, for a pause, to the run's end), complete
+steps in the bag, processes and Fast DDS files left, and the first line the launcher
+printed.
 
     .venv/bin/python benchmarks/faults.py [--placements per-node single 2] [--no-realtime]
                                           [--out /tmp/binform_faults]

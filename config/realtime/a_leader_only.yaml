@@ -33,7 +33,7 @@ reference_velocity:
   eta0: 0                                      # eta_i(0) = 0, i = 2..5
 controller: {variant: plain}
 time: {dt: 0.002, duration: 15}
-# binform run --mode realtime: every node on its own timer (README, "Realtime mode"). The
+# binform run --mode realtime: every node on its own timer (docs/tutorials/realtime.md). The
 # plant integrates at 500 Hz of simulated time and publishes odometry, velocity errors and
 # /clock at 100 Hz; the sensor samples at 100 Hz, each agent updates at 100 Hz with the signs
 # it holds; simulated time runs at half the wall clock (a wall-clock delay counts half).

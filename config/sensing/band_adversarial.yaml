@@ -1,6 +1,6 @@
 # Paper run A (config/paper/a_leader_only.yaml, z4* corrected) with a boundary band |z~| <
 # 0.02 m in which the bit is the wrong sign.
-# The sensing: section is described in README.md, "Sensing models".
+# The sensing: section is described in docs/reference/sensing.md.
 name: sensing_band_adversarial
 description: >
   Paper run A (five agents in R^2, v* = [1, 1] known to agent 1 only; Prop. 2) with

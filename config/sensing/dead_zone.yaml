@@ -1,6 +1,6 @@
 # Paper run A (config/paper/a_leader_only.yaml, z4* corrected) with the ternary dead zone: 0
 # inside |z~| < 0.02 m.
-# The sensing: section is described in README.md, "Sensing models".
+# The sensing: section is described in docs/reference/sensing.md.
 name: sensing_dead_zone
 description: >
   Paper run A (five agents in R^2, v* = [1, 1] known to agent 1 only; Prop. 2) with

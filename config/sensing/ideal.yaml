@@ -1,6 +1,6 @@
 # Paper run A (config/paper/a_leader_only.yaml, z4* corrected) with the ideal sign on every
 # edge, written out (the same run as config/paper/a_leader_only.yaml).
-# The sensing: section is described in README.md, "Sensing models".
+# The sensing: section is described in docs/reference/sensing.md.
 name: sensing_ideal
 description: >
   Paper run A (five agents in R^2, v* = [1, 1] known to agent 1 only; Prop. 2) with

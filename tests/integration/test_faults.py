@@ -1,7 +1,8 @@
 """Faults during a run, with real node processes: a killed recorder or plant sim, a paused
-agent, a full disk. Each ends the way the README's "what happens when" table says: the exit
-code, the message, what the bag holds up to the fault (equal to the reference run's first
-steps), and nothing left behind (no process, no Fast DDS shared-memory file)."""
+agent, a full disk. Each ends the way the "what happens when" table
+(docs/reference/faults.md) says: the exit code, the message, what the bag holds up to the
+fault (equal to the reference run's first steps), and nothing left behind (no process, no
+Fast DDS shared-memory file)."""
 
 from __future__ import annotations
 
@@ -121,7 +122,7 @@ def test_bag_recover_by_hand_and_what_bag_info_says_first(
 def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
     """SIGKILL of `binform run` itself: its nodes get SIGTERM (PR_SET_PDEATHSIG) and exit.
     (The recorder closes its bag on the way in most runs, not in all: 4 of 20 launchers
-    killed at the first progress line left an empty bag.mcap; README, What happens when.)"""
+    killed at the first progress line left an empty bag.mcap; docs/reference/faults.md.)"""
     scenario_file = shortened("a_leader_only", tmp_path, duration=30.0)
     out = tmp_path / "run"
     with ShmWatch() as shm:

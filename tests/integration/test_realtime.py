@@ -195,7 +195,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
             # As a user would: start it, and if it has not acted within 10 s of wall time, stop
             # it and start it again. (Seen once in six restarts: the new process matched its
             # peers but received nothing, as Fast DDS's shared-memory transport can do with a
-            # killed peer's port; README, Realtime mode.)
+            # killed peer's port; docs/tutorials/realtime.md.)
             attempts = 0
             while attempts < ATTEMPTS:
                 attempts += 1

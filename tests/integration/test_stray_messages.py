@@ -53,7 +53,7 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     around the plant's last progress line), so that one arriving first at its step would be
     recorded by its stamp: in a container the recorder takes a hosted publisher's messages
     from the bus only, so the bag holds only the run's own (per node it cannot tell them
-    apart: README, What happens when)."""
+    apart: docs/reference/faults.md)."""
     from geometry_msgs.msg import TwistStamped, Vector3Stamped
 
     scenario = shortened("a_leader_only", tmp_path, 30.0)
@@ -85,7 +85,8 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
             intruder.close()
             left = shm.left_behind()  # the run's participant segments: the launcher's to remove
             # The intruder outlived the run's nodes and kept their port files mapped, so the
-            # launcher could not remove them (README: Shared memory): this test's, then.
+            # launcher could not remove them (docs/concepts/lockstep.md, "Shared memory"): this
+            # test's, then.
             shm.clean()
     assert run.returncode == 1, stderr
     # Whichever comes first: the bad message refused (what was wrong), or the intruder's

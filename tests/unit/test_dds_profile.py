@@ -36,7 +36,7 @@ def test_profile_sets_a_short_heartbeat_on_every_writer(tmp_path: Path) -> None:
     assert writer is not None and reader is not None
     assert writer.get("is_default_profile") == "true" == reader.get("is_default_profile")
     period = nanoseconds(writer.find("p:times/p:heartbeatPeriod", NS))
-    assert period == 50_000_000  # as README states (Fast DDS's default: 3 s)
+    assert period == 50_000_000  # as docs/concepts/lockstep.md states (Fast DDS's default: 3 s)
     assert nanoseconds(reader.find("p:times/p:heartbeatResponseDelay", NS)) == 0
 
 
@@ -47,7 +47,7 @@ def test_profile_announces_participants_often(tmp_path: Path) -> None:
     period = nanoseconds(
         participant.find("p:rtps/p:builtin/p:discovery_config/p:leaseAnnouncement", NS)
     )
-    assert period == 500_000_000  # as README states (Fast DDS's default: 3 s)
+    assert period == 500_000_000  # as docs/concepts/lockstep.md states (Fast DDS's default: 3 s)
 
 
 def test_nodes_load_the_profile_unless_the_user_has_one(

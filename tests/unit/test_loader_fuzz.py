@@ -23,7 +23,7 @@ GOOD = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
 SECONDS_PER_FILE = 5.0
 PEAK_MB = 200.0
 # The suite draws the same examples on every run (a submission must not pass or fail CI by
-# luck); BINFORM_FUZZ=N draws N new random ones per test instead (README, Scenario files):
+# luck); BINFORM_FUZZ=N draws N new random ones per test instead (docs/reference/scenario.md):
 #   BINFORM_FUZZ=2000 .venv/bin/python -m pytest tests/unit/test_loader_fuzz.py -n 0
 RANDOM_EXAMPLES = int(os.environ.get("BINFORM_FUZZ", "0") or 0)
 FUZZ = settings(

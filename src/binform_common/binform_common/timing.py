@@ -1,7 +1,7 @@
 """Realtime bookkeeping, ROS-free: inputs held by zero-order hold, their age at use, the
 period jitter and overruns of a node's timer.
 
-In realtime mode (README, "Realtime mode") every node runs on its own timer. At each tick it
+In realtime mode (docs/tutorials/realtime.md) every node runs on its own timer. At each tick it
 uses the latest sample it holds of each input (zero-order hold: the digital implementation
 of the paper's sampled sign, Sec. 6), whatever its age; it never waits. This module counts
 what that costs, per node:

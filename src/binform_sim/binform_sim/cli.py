@@ -715,7 +715,7 @@ def handler(args: argparse.Namespace) -> Callable[[argparse.Namespace], int]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    with contextlib.suppress(ImportError):  # shell completion, as the ros2 CLI (README)
+    with contextlib.suppress(ImportError):  # shell completion, as the ros2 CLI (docs: install)
         import argcomplete  # noqa: PLC0415
 
         argcomplete.autocomplete(parser)

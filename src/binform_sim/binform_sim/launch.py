@@ -1,4 +1,4 @@
-"""The Python API of launch scripts (README "Launch scripts"; examples in launch/).
+"""The Python API of launch scripts (docs/tutorials/launch-scripts.md; examples in launch/).
 
 A :class:`LaunchDescription` holds a run: the scenario, the options, every node with its
 parameters; change it (``override``, ``add_node``, ``external``) and :func:`launch` it.

@@ -21,7 +21,7 @@ from rosbags.rosbag2 import Writer
 
 COMPRESSIONS = ("zstd", "lz4", "none")
 DEFAULT = "zstd"
-ZSTD_LEVEL = 3  # zstd's default; see README (bag size and recorder CPU per level)
+ZSTD_LEVEL = 3  # zstd's default; see docs/performance.md (bag size, recorder CPU)
 
 COMPRESSORS: dict[str, tuple[str, Callable[[bytes], bytes]]] = {
     "zstd": ("zstd", partial(zstd.compress, level=ZSTD_LEVEL)),

@@ -5,7 +5,8 @@ rate, signs at the sensor rate, commands at the control rate, /clock at the plan
 analysis wants one sample per time step, so every signal is resampled onto a regular grid
 t_j = j T (T: the odometry period) by zero-order hold, the value a node would have held at
 t_j: the last sample stamped at or before t_j (NaN before the first), exactly what the
-plant applies to a command between two updates (README, "Discrete-time semantics").
+plant applies to a command between two updates (docs/concepts/binary-law.md,
+"Discrete-time semantics").
 """
 
 from __future__ import annotations

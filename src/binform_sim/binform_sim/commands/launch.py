@@ -405,7 +405,7 @@ def launch(description: LaunchDescription) -> int:
             if options.mode == "realtime":
                 print(
                     f"realtime on ROS_DOMAIN_ID {domain}: an agent that dies may be "
-                    f"started again from {out}/params (README, Realtime mode)",
+                    f"started again from {out}/params (docs/tutorials/realtime.md)",
                     file=sys.stderr,
                 )
             with Progress(*progress_steps(scenario, options.mode), quiet=options.quiet) as bar:

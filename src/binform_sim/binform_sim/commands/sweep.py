@@ -47,9 +47,9 @@ def cores() -> int:
 
 
 def distributed_jobs() -> int:
-    """A per-node run of the paper's five agents keeps about 2 cores busy (README,
-    Performance), but its start-up and analysis leave them idle: on 2 cores two points at once
-    took 0.78x the wall time of one at a time (benchmarks/sweep_jobs.py). So 2, or one per
+    """A per-node run of the paper's five agents keeps about 2 cores busy
+    (docs/performance.md), but its start-up and analysis leave them idle: on 2 cores two points
+    at once took 0.78x the wall time of one at a time (benchmarks/sweep_jobs.py). So 2, or one per
     2 cores beyond 4."""
     return max(2, cores() // 2)
 

@@ -46,8 +46,8 @@ class RunOptions:
     max_lead: int = 200
     domain_id: int | None = None
     localhost_only: bool = True
-    transport: str = "udp"  # FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (see README: rmw still adds
-    # shared memory under localhost-only discovery); shm: Fast DDS's default
+    transport: str = "udp"  # FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (docs/concepts/lockstep.md:
+    # rmw still adds shared memory under localhost-only discovery); shm: Fast DDS's default
     quiet: bool = False
     placement: str = "auto"  # see PLACEMENTS; or a number of containers
     # A command to start a process with, by process name (node or container_k), like the

@@ -189,7 +189,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
         "agents",
         "",
         _whole(2, MAX_AGENTS),
-        fix=f"set agents: N, the number of agents (2 <= N <= {MAX_AGENTS}; README Performance "
+        fix=f"set agents: N, the number of agents (2 <= N <= {MAX_AGENTS}; docs/performance.md "
         "has runs of up to 200)",
     )
     if p is None or n is None:

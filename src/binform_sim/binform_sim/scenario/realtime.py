@@ -1,10 +1,11 @@
 """The ``realtime:`` section of a scenario: the rates of a realtime run and its real-time factor.
 
-In ``binform run --mode realtime`` every node runs on its own timer (README, "Realtime
-mode"): the plant sim integrates at ``plant_rate_hz`` and publishes odometry and velocity
-errors at ``odom_rate_hz``, the coarse sensor samples at ``sensor_rate_hz``, each agent
-updates at ``control_rate_hz`` with the signs it holds (zero-order hold), and simulation time
-runs ``real_time_factor`` times as fast as wall time. Lockstep runs ignore the section.
+In ``binform run --mode realtime`` every node runs on its own timer
+(docs/tutorials/realtime.md): the plant sim integrates at ``plant_rate_hz`` and publishes
+odometry and velocity errors at ``odom_rate_hz``, the coarse sensor samples at
+``sensor_rate_hz``, each agent updates at ``control_rate_hz`` with the signs it holds
+(zero-order hold), and simulation time runs ``real_time_factor`` times as fast as wall time.
+Lockstep runs ignore the section.
 """
 
 from __future__ import annotations

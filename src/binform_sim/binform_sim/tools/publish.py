@@ -6,7 +6,7 @@ VALUES is YAML (a mapping of the message's fields, nested for nested messages, e
 up to ``--timeout`` s for ``-w N`` matched subscriptions (default: 1 with --once/--times, else
 0), as ros2 topic pub does. Publishing on a running binform run's topics ends that
 run: every node checks that its topics have no publisher but the run's own
-(README, What happens when), which is one way to test a run's fault handling by hand.
+(docs/reference/faults.md), which is one way to test a run's fault handling by hand.
 """
 
 from __future__ import annotations
