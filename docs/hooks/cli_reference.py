@@ -22,8 +22,8 @@ def _cell(text: str) -> str:
     for i in range(0, len(parts), 2):
         for char in "\\[]*":
             parts[i] = parts[i].replace(char, "\\" + char)
-        parts[i] = parts[i].replace("<", "&lt;").replace(">", "&gt;")
-    return "".join(parts).replace("|", "\\|")
+        parts[i] = parts[i].replace("<", "&lt;").replace(">", "&gt;").replace("|", "\\|")
+    return "".join(parts)  # a | inside a code span is no cell end to Python-Markdown
 
 
 def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
@@ -50,7 +50,7 @@ def _argument(action: argparse.Action, formatter: argparse.HelpFormatter) -> tup
     text = _cell(help_text)
     if extra:
         text += f" ({'; '.join(extra)})"
-    return f"`{_cell(name)}`", text
+    return "`" + " ".join(name.split()) + "`", text  # a code span: nothing to escape
 
 
 def _section(path: list[str], parser: argparse.ArgumentParser, level: int) -> list[str]:
