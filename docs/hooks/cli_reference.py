@@ -1,8 +1,9 @@
-"""MkDocs hook: the CLI reference page, generated from binform's own argparse parser.
+"""MkDocs hooks: the CLI reference page, generated from binform's own argparse parser.
 
 ``reference/cli.md`` holds a marker line; at build time it is replaced by one section per
 command (usage, description, every argument with its default and choices, the example), all
-read from ``binform_sim.cli.build_parser()``, so the page cannot drift from the code.
+read from ``binform_sim.cli.build_parser()``, so the page cannot drift from the code. On the
+Python API page, the docstrings' Sphinx roles are shown as plain code spans.
 """
 
 from __future__ import annotations
@@ -95,3 +96,15 @@ def on_page_markdown(markdown: str, page: Any, **_: Any) -> str:
     if MARKER not in markdown:
         raise ValueError(f"{PAGE} lost its marker line {MARKER!r}")
     return markdown.replace(MARKER, render())
+
+
+API_PAGE = "reference/python-api.md"
+_ROLE = re.compile(r":(?:func|class|mod|meth|attr|data|exc):(<code>)")
+
+
+def on_page_content(html: str, page: Any, **_: Any) -> str:
+    """The docstrings' Sphinx roles (``:class:`Scenario```), which mkdocstrings leaves as
+    text before the code span, shown as the code span alone."""
+    if page.file.src_uri != API_PAGE:
+        return html
+    return _ROLE.sub(r"\1", html)
