@@ -128,6 +128,7 @@ def documented_keys(section: str) -> set[str]:
     return keys
 
 
+@pytest.mark.integration  # it reads the run that the first-run page makes
 def test_run_and_metrics_files_have_no_undocumented_key(folder: Path) -> None:
     for page in PAGES:  # the runs the pages made
         if page not in DONE:
