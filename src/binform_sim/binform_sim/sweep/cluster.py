@@ -6,7 +6,7 @@ Python). They are started with SIGINT ignored, so that a terminal's Ctrl-C, whic
 the whole foreground process group, reaches only the sweep: the sweep then stops its points
 itself (:mod:`.schedule`) and closes the cluster. Each task that dies with its worker is
 given to another worker once (the scheduler's ``allowed-failures``), then ends as a failed
-row; a scheduler started by hand decides this for its own cluster (README, Sweeps).
+row; a scheduler started by hand decides this for its own cluster (docs: tutorials/sweep.md).
 """
 
 from __future__ import annotations
