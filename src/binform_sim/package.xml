@@ -27,8 +27,11 @@
   <exec_depend>python3-protobuf</exec_depend>
   <exec_depend>python3-pandas</exec_depend>
   <exec_depend>python3-pyarrow</exec_depend>
+  <exec_depend>python3-dask</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
   <!-- From PyPI only (requirements.txt has the tested versions): foxglove-sdk (the live view),
-       mcap-ros2-support, backports.zstd (MCAP chunk compression). -->
+       mcap-ros2-support, backports.zstd (MCAP chunk compression); optional: bokeh (the Dask
+       dashboard of a sweep: without it a sweep runs and says no dashboard is served). -->
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

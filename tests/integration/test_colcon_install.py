@@ -27,6 +27,8 @@ KEYS = {  # a third-party import -> its package.xml key (rosdep's, where it has 
     "argcomplete": "python3-argcomplete",
     "lz4": "python3-lz4",
     "mcap": "python3-mcap",
+    "dask": "python3-dask",
+    "distributed": "python3-distributed",
     "websockets": "python3-websockets",
     "pandas": "python3-pandas",
     "pyarrow": "python3-pyarrow",
