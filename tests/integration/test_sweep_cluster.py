@@ -1,10 +1,12 @@
 """``binform sweep --scheduler``: a `dask scheduler` and two `dask worker` processes started
 here on 127.0.0.1, as a user starts them on a cluster. Both engines give the rows of a local
 sweep; a worker killed while it runs a distributed point (its `binform run` with it) leaves a
-complete table, the point run again on the other worker; nothing is left running."""
+complete table, the point run again on the other worker; a point whose worker dies twice is
+a failed row naming the last one; nothing is left running."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
 import signal
@@ -50,13 +52,11 @@ def wait_for_workers(address: str, count: int) -> None:
         client.wait_for_workers(count, timeout=60)
 
 
-@pytest.fixture(scope="module")
-def cluster(
-    tmp_path_factory: pytest.TempPathFactory,
-) -> Iterator[tuple[str, list[subprocess.Popen]]]:
-    """The scheduler (a task whose worker died runs once more, as the README tells cluster
-    users to set) and two one-thread workers without a nanny (a killed one stays dead)."""
-    logs = tmp_path_factory.mktemp("dask")
+@contextlib.contextmanager
+def dask_cluster(logs: Path) -> Iterator[tuple[str, dict[str, subprocess.Popen]]]:
+    """A `dask scheduler` (a task whose worker died runs once more, as the docs tell cluster
+    users to set) and two one-thread `dask worker`s, w1 and w2, without a nanny (a killed
+    one stays dead); all stopped at the end."""
     port = free_port()
     address = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
@@ -64,24 +64,42 @@ def cluster(
     for name in ("w1", "w2"):
         commands[name] = [*WORKER, address, "--nthreads", "1", "--no-nanny", "--name", name,
                           "--no-dashboard", "--host", "127.0.0.1"]  # fmt: skip
-    started: list[subprocess.Popen] = []
+    started: dict[str, subprocess.Popen] = {}
     try:
         for name, command in commands.items():
             with open(logs / f"{name}.log", "w") as log:
-                started.append(
-                    subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+                started[name] = subprocess.Popen(
+                    command, stdout=log, stderr=subprocess.STDOUT, env=env
                 )
         wait_for_workers(address, 2)
         yield address, started
     finally:
-        for process in reversed(started):
+        for process in reversed(started.values()):
             process.terminate()
-        for process in started:
+        for process in started.values():
             try:
                 process.wait(20)
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait()
+
+
+@pytest.fixture(scope="module")
+def cluster(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> Iterator[tuple[str, dict[str, subprocess.Popen]]]:
+    with dask_cluster(tmp_path_factory.mktemp("dask")) as started:
+        yield started
+
+
+def running_on(address: str) -> str | None:
+    """The name of the worker a task runs on (None while none does)."""
+    from distributed import Client
+
+    with Client(address, timeout=30) as client:
+        names = {a: w["name"] for a, w in client.scheduler_info()["workers"].items()}
+        busy = [names[a] for a, keys in client.processing().items() if keys and a in names]
+    return busy[0] if busy else None
 
 
 def test_a_reference_sweep_on_the_cluster_equals_the_local_sweep(cluster, tmp_path):
@@ -115,8 +133,8 @@ def test_a_worker_killed_during_a_distributed_sweep_leaves_a_complete_table(clus
         while sum(" run " in c for c in processes_of(out)) < 2 and sweep.poll() is None:
             assert time.monotonic() < deadline, "the two points never ran at once"
             time.sleep(0.05)
-        started[2].send_signal(signal.SIGKILL)  # worker 2
-        started[2].wait()
+        started["w2"].send_signal(signal.SIGKILL)
+        started["w2"].wait()
         stdout, stderr = sweep.communicate(timeout=180)
     finally:
         if sweep.poll() is None:
@@ -130,3 +148,38 @@ def test_a_worker_killed_during_a_distributed_sweep_leaves_a_complete_table(clus
     assert all((out / r["run_dir"] / "bag" / "metadata.yaml").is_file() for r in got)
     assert len([x for x in stdout.splitlines() if x.startswith("[")]) == 2
     assert processes_of(out) == []  # no binform run of either point outlives the sweep
+
+
+def test_a_point_whose_worker_dies_twice_is_a_failed_row_naming_the_last_worker(tmp_path):
+    """A long reference point: its worker SIGKILLed, then the worker the scheduler gave it
+    to: the point is a failed row naming that worker (it was retried once), the sweep ends
+    by itself (exit 1: no point ran), nothing of it left running."""
+    with dask_cluster(tmp_path) as (address, started):
+        out = tmp_path / "twice"
+        grid = ["--set", "time.dt=0.0001", "--set", "time.duration=30"]  # 300,000 steps
+        sweep = subprocess.Popen(
+            [sys.executable, "-m", "binform_sim.cli", "sweep", SCENARIO, *grid, "--out",
+             str(out), "--scheduler", address],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        try:
+            killed = []
+            deadline = time.monotonic() + 60
+            while len(killed) < 2:
+                assert time.monotonic() < deadline, f"the point never ran again ({killed})"
+                name = running_on(address)
+                if name is not None and name not in killed:
+                    started[name].send_signal(signal.SIGKILL)
+                    started[name].wait()
+                    killed.append(name)
+                time.sleep(0.1)
+            _, stderr = sweep.communicate(timeout=60)
+        finally:
+            if sweep.poll() is None:
+                sweep.kill()
+        assert sweep.returncode == 1, stderr
+        (row,) = rows(out)
+        assert row["status"] == "failed"
+        assert row["error"].startswith("its worker died while running it, on 2 workers")
+        assert "(the last: tcp://127.0.0.1:" in row["error"]
+        assert processes_of(out) == []

@@ -261,8 +261,12 @@ def _sweep(
         + f", engine {args.engine}, {jobs} at a time on {_where(args, cluster)}, into {out}",
         file=sys.stderr,
     )
-    if cluster.dashboard is not None:
-        print(f"dashboard: {cluster.dashboard}", file=sys.stderr)
+    print(
+        f"dashboard: {cluster.dashboard}"
+        if cluster.dashboard is not None
+        else "dashboard: none (Dask serves it with bokeh installed)",
+        file=sys.stderr,
+    )
     started = time.monotonic()
     try:
         outcome = run_points(
