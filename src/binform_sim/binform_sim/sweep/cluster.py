@@ -118,7 +118,8 @@ def connect(scheduler: str | None, workers: int) -> Cluster:
                 "--scheduler for a local cluster"
             ) from exc
         threads = sum(client.nthreads().values())
-        return Cluster(client, None, client.dashboard_link if dashboard_served() else None, threads)
+        served = "dashboard" in client.scheduler_info().get("services", {})
+        return Cluster(client, None, client.dashboard_link if served else None, threads)
     dashboard = "127.0.0.1:0" if dashboard_served() else None
     try:
         with dask.config.set(settings), _sigint_ignored():
