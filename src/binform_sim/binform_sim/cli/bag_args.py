@@ -14,6 +14,14 @@ def add_bag_commands(
         sub, "bag", "inspect and replay recorded runs (ros2 bag)", "binform bag info runs/a"
     )
     bsub = bag.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    _bag_record(bsub, par)
+    _bag_info(bsub, par)
+    _bag_recover(bsub, par)
+    _bag_play(bsub, par)
+
+
+def _bag_record(bsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform bag record."""
     p = add_command(
         bsub,
         "record",
@@ -29,10 +37,18 @@ def add_bag_commands(
         "--compression", choices=COMPRESSIONS, default="zstd", help="MCAP chunk compression"
     )
     p.add_argument("--duration", type=float, help="stop after this many seconds (else Ctrl-C)")
+
+
+def _bag_info(bsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform bag info."""
     p = add_command(
         bsub, "info", "files, duration, message counts per topic", "binform bag info runs/a"
     )
     p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
+
+
+def _bag_recover(bsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform bag recover."""
     p = add_command(
         bsub,
         "recover",
@@ -40,6 +56,10 @@ def add_bag_commands(
         "binform bag recover runs/a",
     )
     p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
+
+
+def _bag_play(bsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform bag play."""
     p = add_command(
         bsub,
         "play",

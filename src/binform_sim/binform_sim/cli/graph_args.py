@@ -11,11 +11,19 @@ def add_topic_commands(
     sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
 ) -> None:
     """binform topic list, echo, info, hz, pub."""
-    graph = [par["graph"]]
     topic = add_command(
         sub, "topic", "inspect the live topics of a run (ros2 topic)", "binform topic list -t"
     )
     tsub = topic.add_subparsers(dest="subcommand", required=True, metavar="SUBCOMMAND")
+    _topic_pub(tsub, par)
+    _topic_list(tsub, par)
+    _topic_echo(tsub, par)
+    _topic_hz(tsub, par)
+    _topic_info(tsub, par)
+
+
+def _topic_pub(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform topic pub."""
     p = add_command(
         tsub,
         "pub",
@@ -45,6 +53,11 @@ def add_topic_commands(
         default=DEFAULT_TIMEOUT_S,
         help=f"seconds to wait for the subscriptions of -w (default {DEFAULT_TIMEOUT_S:g})",
     )
+
+
+def _topic_list(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform topic list."""
+    graph = [par["graph"]]
     p = add_command(
         tsub,
         "list",
@@ -58,6 +71,11 @@ def add_topic_commands(
         action="store_true",
         help="also topics with a token starting with '_'",
     )
+
+
+def _topic_echo(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform topic echo."""
+    graph = [par["graph"]]
     p = add_command(
         tsub,
         "echo",
@@ -79,6 +97,11 @@ def add_topic_commands(
         action="store_true",
         help="one CSV row per message, after a header of flattened field names",
     )
+
+
+def _topic_hz(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform topic hz."""
+    graph = [par["graph"]]
     p = add_command(
         tsub, "hz", "receive rate of a topic", "binform topic hz /clock --duration 5", graph
     )
@@ -103,6 +126,11 @@ def add_topic_commands(
         default=1.0,
         help="seconds between printed statistics (default 1)",
     )
+
+
+def _topic_info(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+    """binform topic info."""
+    graph = [par["graph"]]
     p = add_command(
         tsub,
         "info",
