@@ -33,6 +33,7 @@ from binform_sim.sweep.table import (
     SEED_PATH,
     design_axes,
     fit_slopes,
+    fixed_text,
     numeric_axes,
     seed_groups,
     to_csv,
@@ -328,7 +329,7 @@ def _report(
     for group in seed_groups(paths, rows):
         print(f"  {group.text()}", file=sys.stderr)
     for f in fits:
-        fixed = "".join(f", {a} = {v}" for a, v in f.fixed)
+        fixed = f", {fixed_text(f.fixed)}" if f.fixed else ""
         print(f"  slope of band against {f.axis}{fixed}: {f.fit.text()}", file=sys.stderr)
         if (warning := f.warning()) is not None:
             print(f"  warning: {warning}", file=sys.stderr)

@@ -15,7 +15,7 @@ matplotlib.use("Agg")  # before anything imports pyplot: no display here
 import numpy as np
 from matplotlib.figure import Figure
 
-from binform_sim.sweep.table import SlopeFit, is_positive_number
+from binform_sim.sweep.table import SlopeFit, fixed_text, is_positive_number
 
 DPI = 110
 LABELS = {  # x-axis labels of the fields the issue names; any other field shows its path
@@ -40,7 +40,7 @@ def band_plot(axis: str, fits: list[SlopeFit], rows: list[dict[str, Any]], out: 
     for n, f in enumerate(mine):
         color = f"C{n % 10}"
         x, band = np.array(f.x), np.array(f.band)
-        fixed = ", ".join(f"{a} = {v}" for a, v in f.fixed)
+        fixed = fixed_text(f.fixed)
         ax.loglog(x, band, "o", color=color, ms=6, label=fixed or "points")
         xs = np.geomspace(x.min(), x.max(), 50)
         ax.loglog(

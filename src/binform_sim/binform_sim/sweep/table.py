@@ -66,6 +66,11 @@ class SlopeFit:
 NOT_RUN = {"status": "interrupted", "error": "not run"}
 
 
+def fixed_text(fixed: tuple[tuple[str, Any], ...]) -> str:
+    """``time.dt = 0.002, sensing.seed = 3``: the values the other swept fields hold."""
+    return ", ".join(f"{a} = {v}" for a, v in fixed)
+
+
 def rows_of(
     points: list[Point], results: dict[int, dict[str, Any]], missing: dict[str, Any] = NOT_RUN
 ) -> list[dict[str, Any]]:
@@ -142,7 +147,7 @@ class SeedGroup:
     high: float
 
     def text(self) -> str:
-        fixed = ", ".join(f"{a} = {v}" for a, v in self.fixed)
+        fixed = fixed_text(self.fixed)
         where = f" at {fixed}" if fixed else ""
         interval = (
             "no interval (fewer than 2 seeds ran)"
@@ -201,7 +206,7 @@ def seeds_table(groups: list[SeedGroup]) -> str:
         "| --- | --- | --- | --- | --- |",
     ]
     for g in groups:
-        fixed = ", ".join(f"{a} = {v}" for a, v in g.fixed) or "-"
+        fixed = fixed_text(g.fixed) or "-"
         ci = "-" if math.isnan(g.low) else f"{g.low:.4g} .. {g.high:.4g}"
         bands = ", ".join(f"{s}: {b:.4g}" for s, b in zip(g.seeds, g.bands))
         lines.append(f"| {fixed} | {len(g.seeds)} | {g.mean:.4g} | {ci} | {bands} |")
@@ -243,7 +248,7 @@ def slopes_table(fits: list[SlopeFit]) -> str:
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for f in fits:
-        fixed = ", ".join(f"{a} = {v}" for a, v in f.fixed) or "-"
+        fixed = fixed_text(f.fixed) or "-"
         ci = "-" if math.isnan(f.fit.ci_low) else f"{f.fit.ci_low:.3f} .. {f.fit.ci_high:.3f}"
         pairs = ", ".join(f"{x:g}: {b:.4g}" for x, b in zip(f.x, f.band))
         lines.append(
