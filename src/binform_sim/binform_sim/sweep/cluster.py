@@ -129,6 +129,7 @@ def connect(scheduler: str | None, workers: int) -> Cluster:
                 processes=True,
                 host="127.0.0.1",
                 dashboard_address=dashboard,
+                memory_limit=0,  # a point's memory is the machine's, as a run's (no restarts)
                 silence_logs=logging.ERROR,
             )
             client = Client(local)
