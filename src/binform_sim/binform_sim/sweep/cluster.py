@@ -101,7 +101,13 @@ def connect(scheduler: str | None, workers: int) -> Cluster:
     _quiet()
     settings: dict[str, Any] = {
         "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
-        "distributed.worker.profile.enabled": False,  # its sampling thread slows a point
+        # A worker's own threads wake often (its profiler every 10 ms, its event-loop tick
+        # every 20 ms, its system monitor every 0.5 s) and take the GIL from the point it
+        # runs: a reference point took 15 % more CPU in a worker than in a process alone,
+        # 3-6 % with these (benchmarks/sweep_cluster.py; docs: tutorials/sweep.md).
+        "distributed.worker.profile.enabled": False,
+        "distributed.admin.tick.interval": "1s",
+        "distributed.admin.system-monitor.interval": "5s",
         "distributed.worker.daemon": False,
         "distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT_S:g}s",
     }
