@@ -25,6 +25,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "config" / "paper" / "a_leader_only.yaml"
 PACKAGES = ("binform_common", "binform_agent", "binform_sensor", "binform_sim")
+QUIET_WORKER = {  # what docs/tutorials/sweep.md tells cluster users to give their workers
+    **os.environ,
+    "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
+    "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False",
+    "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s",
+    "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL": "5s",
+}
 
 
 def sweep(out: Path, grid: list[str], extra: list[str], env: dict[str, str]) -> float:
@@ -51,7 +58,9 @@ def start_cluster(logs: Path) -> tuple[str, list[subprocess.Popen[bytes]]]:
     started = []
     for n, command in enumerate(commands):
         with open(logs / f"dask_{n}.log", "w") as log:
-            started.append(subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT))
+            started.append(
+                subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=QUIET_WORKER)
+            )
     from distributed import Client
 
     with Client(address, timeout=30) as client:
