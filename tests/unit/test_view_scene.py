@@ -13,7 +13,7 @@ from binform_common.parameters import ParameterError
 from binform_sim.analysis.metrics import formation_error as metrics_formation_error
 from binform_sim.run.plan import step_topics
 from binform_sim.scenario import load_scenario
-from binform_sim.scenario.graph import incidence_matrix
+from binform_sim.scenario.graph import desired_positions, incidence_matrix
 from binform_sim.view import scene
 from binform_sim.view.config import MODULE, from_parameters, view_command, view_parameters
 
@@ -46,7 +46,7 @@ def test_formation_error_is_the_analysis_definition(paper_a) -> None:
 
 def test_desired_shape_realizes_z_star_with_its_centroid_at_the_origin(paper_a) -> None:
     s = paper_a
-    shape = scene.desired_shape(s.n, s.edges, s.z_star)
+    shape = desired_positions(s.n, s.edges, s.z_star)
     np.testing.assert_allclose(scene.relative_positions(shape, s.edges), s.z_star, atol=1e-12)
     np.testing.assert_allclose(shape.mean(axis=0), 0.0, atol=1e-12)
 
@@ -65,7 +65,7 @@ def test_the_ghost_sits_at_the_centroid_and_has_no_formation_error(
     x_star = rng.normal(size=(n, p))
     z_star = scene.relative_positions(x_star, edges)  # feasible by construction
     x = rng.normal(size=(n, p)) * 5
-    ghost = scene.ghost_positions(x, scene.desired_shape(n, edges, z_star))
+    ghost = scene.ghost_positions(x, desired_positions(n, edges, z_star))
     np.testing.assert_allclose(ghost.mean(axis=0), x.mean(axis=0), atol=1e-9)
     assert scene.formation_error(scene.edge_errors(ghost, edges, z_star)) < 1e-9
     assert scene.formation_error(scene.edge_errors(x_star, edges, z_star)) < 1e-12
@@ -75,7 +75,7 @@ def test_the_scene_has_a_sphere_per_agent_and_ghost_and_three_lines_per_edge(pap
     s = paper_a
     x = np.arange(s.n * s.p, dtype=float).reshape(s.n, s.p)
     signs = np.ones((s.m, s.p))
-    view = scene.formation_scene(x, s.edges, signs, scene.desired_shape(s.n, s.edges, s.z_star))
+    view = scene.formation_scene(x, s.edges, signs, desired_positions(s.n, s.edges, s.z_star))
     ids = [sp.id for sp in view.spheres]
     assert ids == [f"agent_{i}" for i in range(1, 6)] + [f"ghost_{i}" for i in range(1, 6)]
     assert [sp.center[:2] for sp in view.spheres[:5]] == [tuple(r) for r in x]

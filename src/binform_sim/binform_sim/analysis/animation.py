@@ -5,7 +5,7 @@ Frames are evenly spaced samples of the run; the view follows the team's centroi
 formation travels with v*), so the shape stays readable. An edge is red when its sign is +1
 on every axis (z_k - z_k* positive: "too far" along each axis), blue when -1 on every axis,
 purple when mixed; the signs are printed at the edge's middle. The ghost is the desired shape
-x* (:func:`~binform_sim.analysis.figures.desired_positions`) centred on the team's centroid.
+x* (:func:`~binform_sim.scenario.graph.desired_positions`) centred on the team's centroid.
 MP4 (ffmpeg) when ffmpeg is present, else GIF (Pillow).
 """
 
@@ -24,9 +24,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from numpy.typing import NDArray
 
-from binform_sim.analysis.figures import desired_positions
 from binform_sim.analysis.metrics import formation_error
 from binform_sim.scenario import Scenario
+from binform_sim.scenario.graph import desired_positions
 from binform_sim.trajectory import Trajectory
 
 Array = NDArray[np.float64]
@@ -95,7 +95,7 @@ def write_animation(
     index = frame_indices(traj.t.size, frames)
     pos = _plane(traj.x, s.p)
     centroid = pos.mean(axis=1)
-    ghost = _plane(desired_positions(s), s.p)
+    ghost = _plane(desired_positions(s.n, s.edges, s.z_star), s.p)
     ghost = ghost - ghost.mean(axis=0)
     error = formation_error(traj.z_error)
     spread = np.abs(pos[index] - centroid[index, None, :]).max()

@@ -39,6 +39,7 @@ from binform_sim.analysis.metrics import (
     time_to_tolerance,
 )
 from binform_sim.scenario import Scenario
+from binform_sim.scenario.graph import desired_positions
 from binform_sim.scenario.paper_results import covering
 from binform_sim.trajectory import Trajectory
 
@@ -147,13 +148,6 @@ def _edge_label(s: Scenario, k: int) -> str:
 # ----------------------------------------------------------------------------- Fig. 1
 
 
-def desired_positions(s: Scenario) -> Array:
-    """One x* with (B^T (x) I) x* = z*, centroid 0 (least squares; exact for a feasible z*)."""
-    bt = s.incidence.T
-    x_star, *_ = np.linalg.lstsq(bt, s.z_star, rcond=None)
-    return x_star - x_star.mean(axis=0)
-
-
 def _draw_formation(ax: Axes, s: Scenario, pos: Array, **style) -> None:
     for head, tail in s.edges:
         a, b = pos[head - 1], pos[tail - 1]
@@ -208,7 +202,7 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
     what = "agents in the plane" + (" (projection on axes 1, 2)" if s.p == 3 else "")
     ax.set_title(_title(s, "trajectories", what, "Fig. 1"), fontsize=10)
     inset = ax.inset_axes((0.56, 0.04, 0.42, 0.42))
-    desired = desired_positions(s)[:, :2] + final.mean(axis=0)
+    desired = desired_positions(s.n, s.edges, s.z_star)[:, :2] + final.mean(axis=0)
     _draw_formation(inset, s, desired, color="tab:red", lw=2.5, alpha=0.35)
     _draw_formation(inset, s, final, color="k", lw=1.0)
     for i in range(s.n):

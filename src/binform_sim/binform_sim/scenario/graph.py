@@ -7,6 +7,7 @@ B[tail, k] = -1, so that z_k = x_head - x_tail and z = (B^T (x) I_p) x  (eq. a8)
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,17 @@ def incidence_matrix(n_agents: int, edges: list[Edge]) -> Array:
         b[head - 1, k] = 1.0
         b[tail - 1, k] = -1.0
     return b
+
+
+def desired_positions(n_agents: int, edges: Sequence[Edge], z_star: Array) -> Array:
+    """Positions x* (N, p) with B^T x* = z* and centroid 0.
+
+    For a feasible z* (in range(B^T), which validation checks) on a connected graph the
+    solutions differ by a common translation (null(B^T) = span(1)); the least-norm one is
+    orthogonal to 1 in every axis, i.e. has its centroid at the origin."""
+    b = incidence_matrix(n_agents, list(edges))
+    solution, *_ = np.linalg.lstsq(b.T, np.asarray(z_star, dtype=float), rcond=None)
+    return np.asarray(solution - solution.mean(axis=0), dtype=float)
 
 
 def edges_from_incidence(b: Array) -> list[Edge]:

@@ -66,6 +66,7 @@ from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
 from binform_sensor.quantizer import binary_sign
+from binform_sim.scenario.graph import desired_positions
 from binform_sim.view import scene as formation
 from binform_sim.view.config import (
     ERROR_SCHEMA,
@@ -179,7 +180,7 @@ class View:
         )
         self.odom = {topics.odom(i): i - 1 for i in range(1, cfg.n + 1)}
         self.x = np.full((cfg.n, cfg.p), np.nan)
-        self.shape = formation.desired_shape(cfg.n, cfg.edges, cfg.z_star)
+        self.shape = desired_positions(cfg.n, cfg.edges, cfg.z_star)
         self.following = True  # False: subscribe to nothing yet (wait_for_start)
         self.latest_ns = -1  # the newest stamp of the last tick that took a sample
         self.forwarded = self.scenes = 0

@@ -90,19 +90,6 @@ def formation_error(z_tilde: Array) -> float:
     return float(np.max(np.sqrt(np.sum(z_tilde**2, axis=1))))
 
 
-def desired_shape(n: int, edges: Sequence[Edge], z_star: Array) -> Array:
-    """Positions x* (N, p) with B^T x* = z* and centroid 0.
-
-    For a feasible z* (in range(B^T), which validation checks) on a connected graph the
-    solutions differ by a common translation (null(B^T) = span(1)); the least-norm one is
-    orthogonal to 1 in every axis, i.e. has its centroid at the origin."""
-    b = np.zeros((n, len(edges)))
-    for k, (head, tail) in enumerate(edges):
-        b[head - 1, k], b[tail - 1, k] = 1.0, -1.0
-    solution, *_ = np.linalg.lstsq(b.T, np.asarray(z_star, dtype=float), rcond=None)
-    return np.asarray(solution - solution.mean(axis=0), dtype=float)
-
-
 def ghost_positions(x: Array, shape: Array) -> Array:
     """The desired shape placed at the agents' current centroid (a translation only: the
     paper's formation is defined up to translation, and z* fixes its orientation)."""
@@ -146,7 +133,8 @@ def formation_scene(
     """The scene at one instant.
 
     ``x``: positions (N, p); ``signs``: s_k per edge and axis (M, p), or None (or a row of
-    zeros) where not yet known; ``shape``: :func:`desired_shape`. Per agent a sphere; per
+    zeros) where not yet known; ``shape``: the desired positions
+    (:func:`binform_sim.scenario.graph.desired_positions`). Per agent a sphere; per
     edge a thin straight line tail -> head and its axis staircase (:func:`axis_legs`), leg a
     coloured by the sign on axis a; the ghost: the desired shape at the agents' centroid
     (translucent spheres and edges)."""
