@@ -17,8 +17,8 @@ import pytest
 import yaml
 
 from binform_sim.analysis.compare import compare_runs
-from binform_sim.analysis.figures import envelope, upper_envelope
 from binform_sim.analysis.metrics import rms_over_time
+from binform_sim.analysis.plotting import envelope, upper_envelope
 from binform_sim.analysis.report import analyze_run
 from binform_sim.cli import main
 from binform_sim.trajectory import Trajectory

@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from binform_sim.analysis.figures import DPI, upper_envelope
 from binform_sim.analysis.metrics import compute_metrics, formation_error, messages_per_second
+from binform_sim.analysis.plotting import DPI, upper_envelope
 from binform_sim.analysis.runs import load_run
 
 COLUMNS: list[tuple[str, str]] = [

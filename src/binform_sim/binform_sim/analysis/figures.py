@@ -38,19 +38,27 @@ from binform_sim.analysis.metrics import (
     tail_start,
     time_to_tolerance,
 )
+from binform_sim.analysis.plotting import (
+    AXES,
+    BUCKETS,
+    STYLES,
+    ZOOM_SECONDS,
+    agent_color,
+    band,
+    draw_formation,
+    edge_color,
+    edge_label,
+    envelope,
+    save,
+    stride,
+    tail_window,
+    title,
+)
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.graph import desired_positions
-from binform_sim.scenario.paper_results import covering
 from binform_sim.trajectory import Trajectory
 
 Array = NDArray[np.float64]
-
-BUCKETS = 2000  # envelope buckets per curve: ~2 per pixel column of a 10 in figure
-MAX_PATH_POINTS = 5000  # stride-decimated points per position trace
-DPI = 110
-ZOOM_SECONDS = 1.0  # the zoom column of the switching figure: the last second
-AXES = "xyz"
-STYLES = ("-", "--", ":", "-.")
 
 
 def applicable_figures(s: Scenario) -> list[str]:
@@ -64,94 +72,10 @@ def applicable_figures(s: Scenario) -> list[str]:
     return names
 
 
-def _title(s: Scenario, name: str, what: str, like: str) -> str:
-    """'Paper Fig. N [label]: what' where the run is the paper's, else 'As paper Fig. ...'."""
-    fig = covering(s).paper_figures.get(name)
-    head = f"Paper {fig}" if fig else f"Like paper {like} (shown there for another run)"
-    return f"{head}: {what}\n{s.name} (dt = {s.dt:g} s, T = {s.duration:g} s)"
-
-
 # ----------------------------------------------------------------------------- decimation
 
 
-def envelope(t: Array, y: Array, buckets: int = BUCKETS) -> tuple[Array, Array]:
-    """Min/max decimation of one signal: per bucket of consecutive samples, its minimum and
-    maximum in time order. Plotted as a line, a chattering signal stays a filled band."""
-    n = t.shape[0]
-    if n <= 2 * buckets:
-        return t, y
-    size = -(-n // buckets)
-    count = -(-n // size)
-    pad = count * size - n
-    if pad:
-        t = np.concatenate([t, np.full(pad, t[-1])])
-        y = np.concatenate([y, np.full(pad, y[-1])])
-    tb, yb = t.reshape(count, size), y.reshape(count, size)
-    finite = np.isfinite(yb)
-    lo = np.where(finite, yb, np.inf).argmin(axis=1)
-    hi = np.where(finite, yb, -np.inf).argmax(axis=1)
-    order = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
-    rows = np.arange(count)[:, None]
-    return tb[rows, order].ravel(), yb[rows, order].ravel()
-
-
-def upper_envelope(t: Array, y: Array, buckets: int = BUCKETS) -> tuple[Array, Array]:
-    """Per-bucket maximum only (for overlays of several chattering curves)."""
-    n = t.shape[0]
-    if n <= buckets:
-        return t, y
-    size = -(-n // buckets)
-    count = n // size
-    yb = y[: count * size].reshape(count, size)
-    tb = t[: count * size].reshape(count, size)
-    peak = np.where(np.isfinite(yb), yb, -np.inf).argmax(axis=1)
-    rows = np.arange(count)
-    return tb[rows, peak], yb[rows, peak]
-
-
-def stride(n: int, max_points: int = MAX_PATH_POINTS) -> NDArray[np.intp]:
-    """Indices of at most ~max_points evenly spaced samples, the last one included."""
-    step = max(1, -(-n // max_points))
-    idx = np.arange(0, n, step)
-    return idx if idx[-1] == n - 1 else np.append(idx, n - 1)
-
-
-def _band(ax: Axes, t: Array, y: Array, **style) -> None:
-    te, ye = envelope(t, y)
-    ax.plot(te, ye, lw=0.8, **style)
-
-
-def _tail_window(t: Array, seconds: float = ZOOM_SECONDS) -> slice:
-    return slice(int(np.searchsorted(t, t[-1] - seconds)), t.size)
-
-
-def _save(fig: Figure, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    return path
-
-
-def _agent_color(i: int) -> str:
-    return f"C{i % 10}"
-
-
-def _edge_color(k: int) -> tuple[float, ...]:
-    return matplotlib.colormaps["Dark2"](k % 8)
-
-
-def _edge_label(s: Scenario, k: int) -> str:
-    head, tail = s.edges[k]
-    return rf"$\tilde z_{{{k + 1}}}$ (x{head} - x{tail})"
-
-
 # ----------------------------------------------------------------------------- Fig. 1
-
-
-def _draw_formation(ax: Axes, s: Scenario, pos: Array, **style) -> None:
-    for head, tail in s.edges:
-        a, b = pos[head - 1], pos[tail - 1]
-        ax.plot([a[0], b[0]], [a[1], b[1]], **style)
 
 
 def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
@@ -164,20 +88,20 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
         fig = Figure(figsize=(10, 6))
         ax = fig.add_subplot()
         for i in range(s.n):
-            ax.plot(traj.t[idx], x[idx, i, 0], color=_agent_color(i), label=f"agent {i + 1}")
-            ax.plot(traj.t[0], x[0, i, 0], "o", mfc="none", color=_agent_color(i))
+            ax.plot(traj.t[idx], x[idx, i, 0], color=agent_color(i), label=f"agent {i + 1}")
+            ax.plot(traj.t[0], x[0, i, 0], "o", mfc="none", color=agent_color(i))
         ax.set_xlabel("t (s)")
         ax.set_ylabel("position x (m)")
         ax.legend(loc="upper left")
         ax.grid(alpha=0.3)
-        ax.set_title(_title(s, "trajectories", "positions x_i(t) (p = 1)", "Fig. 1"))
+        ax.set_title(title(s, "trajectories", "positions x_i(t) (p = 1)", "Fig. 1"))
         fig.subplots_adjust(left=0.08, right=0.97, bottom=0.09, top=0.89)
-        return _save(fig, path)
+        return save(fig, path)
     fig = Figure(figsize=(9, 8.5))
     ax = fig.add_subplot()
     final = x[-1, :, :2]
     for i in range(s.n):
-        c = _agent_color(i)
+        c = agent_color(i)
         ax.plot(
             x[idx, i, 0],
             x[idx, i, 1],
@@ -187,8 +111,8 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
         )
         ax.plot(*x[0, i, :2], "o", mfc="white", color=c, ms=7)
         ax.plot(*final[i], "s", color=c, ms=6)
-    _draw_formation(ax, s, x[0, :, :2], color="0.6", lw=0.8, ls=":")
-    _draw_formation(ax, s, final, color="k", lw=1.2)
+    draw_formation(ax, s, x[0, :, :2], color="0.6", lw=0.8, ls=":")
+    draw_formation(ax, s, final, color="k", lw=1.2)
     handles, _ = ax.get_legend_handles_labels()
     handles += [
         Line2D([], [], marker="o", mfc="white", color="0.3", ls="", label="start"),
@@ -200,13 +124,13 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
     ax.set_xlabel(r"$x_{i,1}$ (m)")
     ax.set_ylabel(r"$x_{i,2}$ (m)")
     what = "agents in the plane" + (" (projection on axes 1, 2)" if s.p == 3 else "")
-    ax.set_title(_title(s, "trajectories", what, "Fig. 1"), fontsize=10)
+    ax.set_title(title(s, "trajectories", what, "Fig. 1"), fontsize=10)
     inset = ax.inset_axes((0.56, 0.04, 0.42, 0.42))
     desired = desired_positions(s.n, s.edges, s.z_star)[:, :2] + final.mean(axis=0)
-    _draw_formation(inset, s, desired, color="tab:red", lw=2.5, alpha=0.35)
-    _draw_formation(inset, s, final, color="k", lw=1.0)
+    draw_formation(inset, s, desired, color="tab:red", lw=2.5, alpha=0.35)
+    draw_formation(inset, s, final, color="k", lw=1.0)
     for i in range(s.n):
-        inset.plot(*final[i], "s", color=_agent_color(i), ms=5)
+        inset.plot(*final[i], "s", color=agent_color(i), ms=5)
         inset.annotate(str(i + 1), final[i], textcoords="offset points", xytext=(4, 4), fontsize=8)
     inset.set_aspect("equal", adjustable="datalim")
     inset.margins(0.25)
@@ -217,7 +141,7 @@ def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Pat
     )
     ax.legend(handles=handles, loc="upper left", fontsize=8)
     fig.subplots_adjust(left=0.09, right=0.97, bottom=0.07, top=0.92)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 # ----------------------------------------------------------------------------- Figs. 2/5/7/9
@@ -238,12 +162,12 @@ def figure_switching(
     ]
     fig = Figure(figsize=(12, 8))
     grid = fig.add_gridspec(3, 2, width_ratios=[3, 1.2])
-    zoom = _tail_window(t)
+    zoom = tail_window(t)
     first: Axes | None = None
     for r, (y, label, color) in enumerate(rows):
         ax = fig.add_subplot(grid[r, 0], sharex=first)
         first = first or ax
-        _band(ax, t, y, color=color, label=label.split(" (")[0])
+        band(ax, t, y, color=color, label=label.split(" (")[0])
         ax.axvspan(t[zoom.start], t[-1], color="0.85", zorder=0)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
@@ -251,7 +175,7 @@ def figure_switching(
         zax = fig.add_subplot(grid[r, 1])
         tz, yz = t[zoom], y[zoom]
         if tz.size > 2 * BUCKETS:
-            _band(zax, tz, yz, color=color)
+            band(zax, tz, yz, color=color)
         else:
             zax.plot(tz, yz, color=color, lw=0.8, drawstyle="steps-post")
         zax.grid(alpha=0.3)
@@ -259,7 +183,7 @@ def figure_switching(
         if r == 0:
             zax.set_title(f"zoom: last {ZOOM_SECONDS:g} s", fontsize=9)
             ax.set_title(
-                _title(
+                title(
                     s,
                     "switching",
                     rf"x-component of $\tilde z_{{{edge}}}$, "
@@ -274,7 +198,7 @@ def figure_switching(
         else:
             ax.tick_params(labelbottom=False)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.91, wspace=0.15, hspace=0.22)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 # ----------------------------------------------------------------------------- Fig. 3
@@ -291,7 +215,7 @@ def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
         first = first or ax
         for i in range(s.n):
             tag = " (leader)" if s.leader == i + 1 else ""
-            _band(ax, t, traj.v_r[:, i, a], color=_agent_color(i), label=rf"$v^r_{{{i + 1}}}${tag}")
+            band(ax, t, traj.v_r[:, i, a], color=agent_color(i), label=rf"$v^r_{{{i + 1}}}${tag}")
         ax.plot(t[stride(t.size)], traj.v_star[stride(t.size), a], "k--", lw=1.5, label=r"$v^*$")
         ax.set_ylabel(rf"$v^r_{{i,{AXES[a]}}}$ (m/s)")
         ax.grid(alpha=0.3)
@@ -300,7 +224,7 @@ def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
         if a == 0:
             ax.set_title(
-                _title(
+                title(
                     s,
                     "velocities",
                     r"estimated reference velocities $v^r_i$ "
@@ -311,7 +235,7 @@ def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
             )
     fig.axes[-1].set_xlabel("t (s)")
     fig.subplots_adjust(left=0.08, right=0.86, bottom=0.08, top=0.9, hspace=0.15)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 # ----------------------------------------------------------------------------- Figs. 4/6/8
@@ -329,7 +253,7 @@ def _agent_lines(ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbo
     agents = sorted({i for i, _, _ in series})
     if len(agents) == 1 and len(comps) > 1:
         for _, j, y in series:
-            _band(ax, t, y, color=f"C{comps.index(j) % 10}")
+            band(ax, t, y, color=f"C{comps.index(j) % 10}")
         ax.legend(
             handles=[
                 Line2D([], [], color=f"C{n % 10}", label=f"{symbol} comp. {j + 1}")
@@ -342,8 +266,8 @@ def _agent_lines(ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbo
         return
     for i, j, y in series:
         style = STYLES[comps.index(j) % len(STYLES)]
-        _band(ax, t, y, color=_agent_color(i), ls=style)
-    handles = [Line2D([], [], color=_agent_color(i), label=f"agent {i + 1}") for i in agents]
+        band(ax, t, y, color=agent_color(i), ls=style)
+    handles = [Line2D([], [], color=agent_color(i), label=f"agent {i + 1}") for i in agents]
     if len(comps) > 1:
         handles += [
             Line2D([], [], color="0.3", ls=STYLES[n % len(STYLES)], label=f"{symbol} comp. {j + 1}")
@@ -409,7 +333,7 @@ def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callab
 
     def edges(ax: Axes) -> None:
         for k in range(s.m):
-            _band(ax, t, traj.z_error[:, k, 0], color=_edge_color(k), label=_edge_label(s, k))
+            band(ax, t, traj.z_error[:, k, 0], color=edge_color(k), label=edge_label(s, k))
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
 
     panels.append((r"$\tilde z_{k,x}$ (m)", edges))
@@ -435,7 +359,7 @@ def figure_disturbance(traj: Trajectory, scenario: Scenario, path: Path) -> Path
             ax.tick_params(labelbottom=False)
         if r == 0:
             names = [lbl.split(" (")[0] for lbl, _ in panels]
-            ax.set_title(_title(s, "disturbance", ", ".join(names), "Fig. 4"), fontsize=10)
+            ax.set_title(title(s, "disturbance", ", ".join(names), "Fig. 4"), fontsize=10)
     fig.axes[-1].set_xlabel("t (s)")
     fig.subplots_adjust(
         left=0.08,
@@ -444,7 +368,7 @@ def figure_disturbance(traj: Trajectory, scenario: Scenario, path: Path) -> Path
         top=1 - 0.75 / fig.get_figheight(),
         hspace=0.22,
     )
-    return _save(fig, path)
+    return save(fig, path)
 
 
 # ----------------------------------------------------------------------------- error norm
@@ -486,7 +410,7 @@ def figure_formation_error(
         fontsize=10,
     )
     fig.subplots_adjust(left=0.08, right=0.97, bottom=0.12, top=0.87)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 FIGURES: dict[str, Callable[..., Path]] = {
