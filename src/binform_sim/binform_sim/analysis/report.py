@@ -122,8 +122,21 @@ def _realtime_lines(block: dict[str, Any] | None) -> list[str]:
 
 
 def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
-    """report.md from the metrics dict written by :func:`analyze_run`."""
-    s, fe, run = metrics["scenario"], metrics["formation_error"], metrics.get("run") or {}
+    """report.md from the metrics dict written by :func:`analyze_run`: what ran, the metrics,
+    the paper's claims, the realtime timing (a realtime run), the figures and the bag."""
+    lines = [
+        *_what_ran(metrics),
+        *_metrics_lines(metrics),
+        *_claims_lines(metrics),
+        *_realtime_lines(metrics.get("realtime")),
+        *_figure_lines(metrics, figures),
+        *_bag_lines(metrics.get("bag_topics")),
+    ]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _what_ran(metrics: dict[str, Any]) -> list[str]:
+    s, run = metrics["scenario"], metrics.get("run") or {}
     who = f"agent {s['leader']} (leader)" if s["known_to"] == "leader" else "every agent"
     lines = [
         f"# Run report: {s['name']}",
@@ -151,8 +164,13 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
         lines.append(f"| wall time | {run['wall_time_s']:.1f} s ({run.get('kind', '?')} run) |")
     if run.get("steps_per_s") is not None:
         lines.append(f"| steps/s | {run['steps_per_s']:.0f} |")
+    return lines
+
+
+def _metrics_lines(metrics: dict[str, Any]) -> list[str]:
+    s, fe = metrics["scenario"], metrics["formation_error"]
     tail = f"last {metrics['tail_fraction']:.0%} of the samples, t >= {metrics['tail_start']:g} s"
-    lines += [
+    lines = [
         "",
         "## Metrics",
         "",
@@ -191,7 +209,11 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
             f"Samples delivered per edge per second: {', '.join(f'{v:.1f}' for v in rate)} "
             f"(the ideal sensor: {1 / s['dt']:.0f}).",
         ]
-    lines += [
+    return lines
+
+
+def _claims_lines(metrics: dict[str, Any]) -> list[str]:
+    lines = [
         "",
         "## Paper claims",
         "",
@@ -202,7 +224,8 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
         cells = [c["claim"], c["paper"], c["criterion"], c["measured"], f"**{c['verdict']}**"]
         lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
     th = metrics["thresholds"]
-    lines += [
+    return [
+        *lines,
         "",
         "Thresholds: formation converged when the tail max of max_k |z~_k| is below "
         f"the tolerance {metrics['tolerance']:g} m; a signal the paper proves tends to 0 "
@@ -212,28 +235,28 @@ def render_report(metrics: dict[str, Any], figures: dict[str, str]) -> str:
         "settle in a band that shrinks with dt instead of reaching 0.",
         "",
     ]
-    lines += _realtime_lines(metrics.get("realtime"))
-    lines += [
-        "## Figures",
-        "",
-    ]
-    paper_figs = metrics.get("paper_figures", {})
+
+
+def _figure_lines(metrics: dict[str, Any], figures: dict[str, str]) -> list[str]:
+    s, paper_figs = metrics["scenario"], metrics.get("paper_figures", {})
+    lines = ["## Figures", ""]
     for name, rel in figures.items():
         ref = (
             f"paper {paper_figs[name]}" if name in paper_figs else "not a paper figure for this run"
         )
         caption = _disturbance_caption(s) if name == "disturbance" else FIGURE_CAPTIONS[name]
         lines += [f"### {name} ({ref})", "", caption + ".", "", f"![{name}]({rel})", ""]
-    topics = metrics.get("bag_topics")
-    if topics:
-        total_m = sum(v["messages"] for v in topics.values())
-        total_b = sum(v["bytes"] for v in topics.values())
-        lines += ["## Bag", "", "| topic | type | messages | bytes |", "| --- | --- | --- | --- |"]
-        lines += [
-            f"| {t} | {v['type']} | {v['messages']} | {v['bytes']} |" for t, v in topics.items()
-        ]
-        lines += [f"| total | | {total_m} | {total_b} |", ""]
-    return "\n".join(lines).rstrip() + "\n"
+    return lines
+
+
+def _bag_lines(topics: dict[str, Any] | None) -> list[str]:
+    if not topics:
+        return []
+    total_m = sum(v["messages"] for v in topics.values())
+    total_b = sum(v["bytes"] for v in topics.values())
+    lines = ["## Bag", "", "| topic | type | messages | bytes |", "| --- | --- | --- | --- |"]
+    lines += [f"| {t} | {v['type']} | {v['messages']} | {v['bytes']} |" for t, v in topics.items()]
+    return [*lines, f"| total | | {total_m} | {total_b} |", ""]
 
 
 def analyze_run(
