@@ -258,45 +258,10 @@ class Launcher:
         previous_term = signal.signal(signal.SIGTERM, self._on_interrupt)
         self.started = time.monotonic()
         failed: list[str] = []
-        plant = next((n for n in self.nodes if PLANT in n.nodes), None)
         segments = SegmentUse()
-        plant_done_at: float | None = None
         try:
-            if self.view is not None:
-                self.view.launch(env)
-            for extra in self.extras:  # outside the loop, so first: they see step 0
-                self._start(extra, env)
-            for name, script in self.external_commands(env):
-                print(
-                    f"start {name} yourself (the run waits {self.options.startup_timeout_s:g} "
-                    f"s for it): sh {script}",
-                    file=sys.stderr,
-                    flush=True,
-                )
-            for node in self.nodes:  # the plant sim's process last (run.plan.processes)
-                self._start(node, env)
-            while not self.interrupted:
-                failed = [
-                    n.name
-                    for n in self.nodes
-                    if n.process is not None
-                    and n.process.poll() not in (None, 0)
-                    and not self.may_leave(n)
-                ]
-                if failed or not self._alive(self.nodes):
-                    break
-                self._follow_view()
-                segments.sample(time.monotonic())
-                if plant_done_at is None and plant and plant.process and plant.process.poll() == 0:
-                    plant_done_at = time.monotonic()
-                # After the last step every node has timeout_s to deliver and exit.
-                if (
-                    plant_done_at is not None
-                    and time.monotonic() - plant_done_at > self.options.timeout_s + GRACE_S
-                ):
-                    failed = [n.name for n in self._alive(self.nodes)]
-                    break
-                time.sleep(0.05)
+            self._start_all(env)
+            failed = self._watch(segments)
         finally:
             segments.sample(float("inf"))  # what the nodes still alive map
             self.stop(self.nodes)
@@ -306,6 +271,55 @@ class Launcher:
             signal.signal(signal.SIGINT, previous)
             signal.signal(signal.SIGTERM, previous_term)
         self.finished = time.monotonic()
+        return self._summary(domain, failed, view_code)
+
+    def _start_all(self, env: dict[str, str]) -> None:
+        """The view, the added nodes, the word on nodes started by hand, then the loop's
+        processes (the plant sim's last: run.plan.processes)."""
+        if self.view is not None:
+            self.view.launch(env)
+        for extra in self.extras:  # outside the loop, so first: they see step 0
+            self._start(extra, env)
+        for name, script in self.external_commands(env):
+            print(
+                f"start {name} yourself (the run waits {self.options.startup_timeout_s:g} "
+                f"s for it): sh {script}",
+                file=sys.stderr,
+                flush=True,
+            )
+        for node in self.nodes:
+            self._start(node, env)
+
+    def _watch(self, segments: SegmentUse) -> list[str]:
+        """Until every process ended, one failed, or Ctrl-C: the processes that failed (or,
+        timeout_s after the plant sim's last step, those still running)."""
+        plant = next((n for n in self.nodes if PLANT in n.nodes), None)
+        plant_done_at: float | None = None
+        while not self.interrupted:
+            failed = [
+                n.name
+                for n in self.nodes
+                if n.process is not None
+                and n.process.poll() not in (None, 0)
+                and not self.may_leave(n)
+            ]
+            if failed or not self._alive(self.nodes):
+                return failed
+            self._follow_view()
+            segments.sample(time.monotonic())
+            if plant_done_at is None and plant and plant.process and plant.process.poll() == 0:
+                plant_done_at = time.monotonic()
+            # After the last step every node has timeout_s to deliver and exit.
+            if (
+                plant_done_at is not None
+                and time.monotonic() - plant_done_at > self.options.timeout_s + GRACE_S
+            ):
+                return [n.name for n in self._alive(self.nodes)]
+            time.sleep(0.05)
+        return []
+
+    def _summary(self, domain: int, failed: list[str], view_code: int | None) -> dict[str, Any]:
+        """What happened, for run.json: exit codes, failures, times, CPU, memory, stalls."""
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
         departed = {n.name for n in self.nodes if self.may_leave(n) and codes[n.name] != 0}
         failed = [name for name in failed if name not in departed]
