@@ -22,7 +22,7 @@ import numpy as np
 
 from binform_common.discretize import Array
 from binform_sim.scenario.graph import fundamental_cycles, is_tree
-from binform_sim.scenario.model import Scenario
+from binform_sim.scenario.model import AgentDisturbance, Scenario
 
 TOLERANCE = 1e-9
 SEC6_SETUP = (5, 2)  # N, p of the paper's Sec. 6 simulations: figure numbers apply to these
@@ -114,6 +114,12 @@ def covering(s: Scenario) -> PaperResult:
             "paper says the formation is reached.",
             fix="use internal_model (Prop. 3) or observer (Sec. 5)," + off,
         )
+    return _internal_model(s, disturbed, off)
+
+
+def _internal_model(s: Scenario, disturbed: list[AgentDisturbance], off: str) -> PaperResult:
+    """The internal-model variant under disturbances: Case I (Cor. 1) or Case II (Cor. 2),
+    else why neither covers the scenario."""
     constant = (
         not s.velocity.phi.any()
         and all(not d.exosystem.phi.any() for d in disturbed)
@@ -145,6 +151,19 @@ def covering(s: Scenario) -> PaperResult:
                 {"disturbance": "Fig. 6 [fig:f10]", "switching": "Fig. 7 [fig:f11]"},
             ),
         )
+    return PaperResult(
+        "none",
+        "none (outside the paper's results)",
+        None,
+        why_not="internal_model reaches the formation only in Case I (constant "
+        "v* and disturbances, Cor. 1) or Case II (Cor. 2); this scenario is in "
+        "neither: " + "; ".join(_not_case_i_or_ii(s, constant, tree, harmonic)) + ".",
+        fix="meet Case I or Case II, use variant: observer (Sec. 5)," + off,
+    )
+
+
+def _not_case_i_or_ii(s: Scenario, constant: bool, tree: bool, harmonic: bool) -> list[str]:
+    """What keeps the scenario out of Case I and Case II, one reason each."""
     reasons = []
     if constant and s.known_to == "all":
         reasons.append(
@@ -168,12 +187,4 @@ def covering(s: Scenario) -> PaperResult:
             "the disturbances are not of Cor. 2's form (Phi^d_i = blockdiag of "
             "[[0, w], [-w, 0]] with w != 0 per axis, Gamma^d_i blockdiag)"
         )
-    return PaperResult(
-        "none",
-        "none (outside the paper's results)",
-        None,
-        why_not="internal_model reaches the formation only in Case I (constant "
-        "v* and disturbances, Cor. 1) or Case II (Cor. 2); this scenario is in "
-        "neither: " + "; ".join(reasons) + ".",
-        fix="meet Case I or Case II, use variant: observer (Sec. 5)," + off,
-    )
+    return reasons
