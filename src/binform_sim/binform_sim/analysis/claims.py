@@ -16,7 +16,7 @@ from __future__ import annotations
 from typing import Any
 
 from binform_sim.scenario import Scenario
-from binform_sim.scenario.paper_results import covering
+from binform_sim.scenario.paper_results import PaperResult, covering
 
 REL_CONVERGED = 0.2  # tail max <= 20 % of the peak: converged to the sampling band
 REL_SHRINKING = 0.5  # tail max <= 50 % of the peak: decaying, not settled at T
@@ -110,6 +110,14 @@ def paper_claims(scenario: Scenario, metrics: dict[str, Any]) -> list[dict[str, 
             "velocity error xi -> 0 (agents move with v*)", where, metrics["xi"], "max_i |xi_i|"
         )
     )
+    return [*claims, *_disturbance_claims(scenario, kind, metrics)]
+
+
+def _disturbance_claims(
+    scenario: Scenario, kind: PaperResult, metrics: dict[str, Any]
+) -> list[dict[str, Any]]:
+    """What the paper claims of the disturbance (and the observer) in this kind of run."""
+    claims: list[dict[str, Any]] = []
     if kind.key in ("case_i", "observer"):
         paper = "Cor. 1 (Case I)" if kind.key == "case_i" else "Sec. 5"
         claim = _relative_claim(
