@@ -63,15 +63,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     if not top:
         raise ScenarioError(source, r.problems or [Problem("scenario", "is empty.")])
     name = str(top.get("name") or Path(source).stem)
-    p = r.value(top, "dimension", "", whole(1, 3), fix="set dimension: 1, 2 or 3 (p)")
-    n = r.value(
-        top,
-        "agents",
-        "",
-        whole(2, MAX_AGENTS),
-        fix=f"set agents: N, the number of agents (2 <= N <= {MAX_AGENTS}; docs/performance.md "
-        "has runs of up to 200)",
-    )
+    p, n = _read_size(r, top)
     if p is None or n is None:
         raise ScenarioError(source, r.problems)
 
@@ -93,10 +85,7 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     # an empty "sensing:" (null) is no section: the ideal sign, as without one
     sensing = read_sensing(r, top["sensing"], m) if top.get("sensing") is not None else None
     rates = _read_realtime(r, top.get("realtime"), dt, duration)
-    checks = r.section(top.get("validation"), "validation", {"require_guarantee"})
-    require = checks.get("require_guarantee", True)
-    if not isinstance(require, bool):
-        r.problem("validation.require_guarantee", "must be true or false.")
+    require = _read_validation(r, top.get("validation"))
 
     read = {
         "reference_velocity": velocity,
@@ -144,6 +133,30 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     if problems:
         raise ScenarioError(source, problems)
     return scenario
+
+
+def _read_size(r: Reader, top: dict[str, Any]) -> tuple[int | None, int | None]:
+    """p (``dimension``) and N (``agents``), read before anything per agent is built."""
+    p = r.value(top, "dimension", "", whole(1, 3), fix="set dimension: 1, 2 or 3 (p)")
+    n = r.value(
+        top,
+        "agents",
+        "",
+        whole(2, MAX_AGENTS),
+        fix=f"set agents: N, the number of agents (2 <= N <= {MAX_AGENTS}; docs/performance.md "
+        "has runs of up to 200)",
+    )
+    return p, n
+
+
+def _read_validation(r: Reader, doc: Any) -> bool:
+    """``validation.require_guarantee``: refuse a scenario no result of the paper covers
+    (default true)."""
+    checks = r.section(doc, "validation", {"require_guarantee"})
+    require = checks.get("require_guarantee", True)
+    if not isinstance(require, bool):
+        r.problem("validation.require_guarantee", "must be true or false.")
+    return bool(require)
 
 
 def _read_initial(r: Reader, doc: Any, n: int, p: int) -> tuple[Array | None, Array | None]:
