@@ -103,8 +103,8 @@ def connect(scheduler: str | None, workers: int) -> Cluster:
         "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
         # A worker's own threads wake often (its profiler every 10 ms, its event-loop tick
         # every 20 ms, its system monitor every 0.5 s) and take the GIL from the point it
-        # runs: a reference point took 15 % more CPU in a worker than in a process alone,
-        # 3-6 % with these (benchmarks/sweep_cluster.py; docs: tutorials/sweep.md).
+        # runs: a reference point took a median 15 % more CPU in a worker than in a process
+        # alone, 5 % with these (5 pairs; docs: tutorials/sweep.md).
         "distributed.worker.profile.enabled": False,
         "distributed.admin.tick.interval": "1s",
         "distributed.admin.system-monitor.interval": "5s",
