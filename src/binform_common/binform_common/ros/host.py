@@ -19,14 +19,13 @@ import time
 from collections.abc import Callable, Sequence
 from contextlib import nullcontext
 from types import FrameType
-from typing import Any, Protocol
+from typing import Any
 
 import rclpy
 import rclpy.logging
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
@@ -34,8 +33,8 @@ from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EX
 from binform_common.fastdds import participant_ignoring_local_endpoints
 from binform_common.local_bus import LocalBus
 from binform_common.ros.errors import PeerTimeout, RunError
-from binform_common.ros.realtime import RealtimeDriver
-from binform_common.ros.transport import Endpoints, Outlet
+from binform_common.ros.hosted import HostedNode
+from binform_common.ros.transport import Endpoints
 from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STARTED
 
 RESCUE_AFTER_S = 1.0
@@ -47,40 +46,6 @@ TEARDOWN_S = 10.0
 # 1,600 (one container at N = 200 holds about 4,800). The watchdog allows for that, twice.
 TEARDOWN_S_PER_KILO_ENDPOINTS_SQUARED = 5.0
 IN_PROCESS_LINE = "delivered in-process (not over DDS): "
-
-
-class HostedNode(Protocol):
-    """What a host uses of the nodes it spins (binform_common.ros.node.BinformNode)."""
-
-    name: str
-    mode: str
-    node: Node
-    startup_timeout: float
-    timeout: float
-    expected: list[tuple[Outlet, int]]
-    realtime: RealtimeDriver | None
-
-    def unmatched(self) -> list[str]: ...
-
-    def foreign_publishers(self) -> list[str]: ...
-
-    def announce(self) -> None: ...
-
-    def begin(self) -> None: ...
-
-    def start(self) -> None: ...
-
-    def finished(self) -> bool: ...
-
-    def progress(self) -> object: ...
-
-    def stalls_count(self) -> bool: ...
-
-    def waiting_for(self) -> str: ...
-
-    def end(self) -> None: ...
-
-    def take_pending(self) -> int: ...
 
 
 class Host:
