@@ -32,6 +32,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from numpy.typing import NDArray
 
+from binform_sim.analysis.disturbance_figure import figure_disturbance
 from binform_sim.analysis.metrics import (
     TAIL_FRACTION,
     formation_error,
@@ -41,13 +42,10 @@ from binform_sim.analysis.metrics import (
 from binform_sim.analysis.plotting import (
     AXES,
     BUCKETS,
-    STYLES,
     ZOOM_SECONDS,
     agent_color,
     band,
     draw_formation,
-    edge_color,
-    edge_label,
     envelope,
     save,
     stride,
@@ -70,9 +68,6 @@ def applicable_figures(s: Scenario) -> list[str]:
         names.append("disturbance")
     names.append("formation_error")
     return names
-
-
-# ----------------------------------------------------------------------------- decimation
 
 
 # ----------------------------------------------------------------------------- Fig. 1
@@ -235,139 +230,6 @@ def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
             )
     fig.axes[-1].set_xlabel("t (s)")
     fig.subplots_adjust(left=0.08, right=0.86, bottom=0.08, top=0.9, hspace=0.15)
-    return save(fig, path)
-
-
-# ----------------------------------------------------------------------------- Figs. 4/6/8
-
-
-def _x_components(gamma: Array, axis: int = 0) -> list[int]:
-    """Exosystem components that drive the given output axis (nonzero entries of Gamma)."""
-    return [int(j) for j in np.flatnonzero(gamma[axis])]
-
-
-def _agent_lines(ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbol: str) -> None:
-    """Plot (agent, component, y) curves: colour = agent, line style = component (colour =
-    component when there is one agent)."""
-    comps = sorted({j for _, j, _ in series})
-    agents = sorted({i for i, _, _ in series})
-    if len(agents) == 1 and len(comps) > 1:
-        for _, j, y in series:
-            band(ax, t, y, color=f"C{comps.index(j) % 10}")
-        ax.legend(
-            handles=[
-                Line2D([], [], color=f"C{n % 10}", label=f"{symbol} comp. {j + 1}")
-                for n, j in enumerate(comps)
-            ],
-            loc="center left",
-            bbox_to_anchor=(1.01, 0.5),
-            fontsize=7,
-        )
-        return
-    for i, j, y in series:
-        style = STYLES[comps.index(j) % len(STYLES)]
-        band(ax, t, y, color=agent_color(i), ls=style)
-    handles = [Line2D([], [], color=agent_color(i), label=f"agent {i + 1}") for i in agents]
-    if len(comps) > 1:
-        handles += [
-            Line2D([], [], color="0.3", ls=STYLES[n % len(STYLES)], label=f"{symbol} comp. {j + 1}")
-            for n, j in enumerate(comps)
-        ]
-    ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
-
-
-def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callable[[Axes], None]]]:
-    """(y-label, draw) per panel, in the order of the paper's captions."""
-    t = traj.t
-    exosystems = {i: d.exosystem for i, d in enumerate(s.disturbances) if d is not None}
-    agents = list(exosystems)
-    comps = {i: _x_components(exosystems[i].gamma) for i in agents}
-    identical = all(
-        np.array_equal(traj.w_d[:, i], traj.w_d[:, agents[0]], equal_nan=True) for i in agents
-    )
-    panels: list[tuple[str, Callable[[Axes], None]]] = []
-    if identical:
-        r = exosystems[agents[0]].size
-        w_series = [(agents[0], j, traj.w_d[:, agents[0], j]) for j in range(r)]
-        w_label = r"$w^d_i$ (-), same for all $i$"
-    else:
-        w_series = [(i, j, traj.w_d[:, i, j]) for i in agents for j in comps[i]]
-        w_label = r"$w^d_i$ (-), x comp."
-    panels.append((w_label, lambda ax: _agent_lines(ax, t, w_series, "w")))
-    with_theta = [i for i in agents if not np.all(np.isnan(traj.theta[:, i]))]
-    if with_theta:
-        err = traj.theta - traj.w_d
-        th = [(i, j, err[:, i, j]) for i in with_theta for j in comps[i]]
-        panels.append((r"$\tilde\theta_i$ (-), x comp.", lambda ax: _agent_lines(ax, t, th, "θ")))
-    if s.variant == "observer":
-        xe = traj.xi - traj.xi_hat
-        panels.append(
-            (
-                r"$\tilde\xi_{i,x}$ (m/s)",
-                lambda ax: _agent_lines(
-                    ax,
-                    t,
-                    [(i, 0, xe[:, i, 0]) for i in range(s.n) if not np.all(np.isnan(xe[:, i, 0]))],
-                    "ξ",
-                ),
-            )
-        )
-    panels.append(
-        (
-            r"$\xi_{i,x}$ (m/s)",
-            lambda ax: _agent_lines(ax, t, [(i, 0, traj.xi[:, i, 0]) for i in range(s.n)], "ξ"),
-        )
-    )
-    followers = [i for i in range(s.n) if not np.all(np.isnan(traj.eta[:, i]))]
-    if followers:
-        ee = traj.eta - traj.w_v[:, None, :]
-        vc = _x_components(s.velocity.gamma)
-        panels.append(
-            (
-                r"$\tilde\eta_i$ (m/s), x comp.",
-                lambda ax: _agent_lines(
-                    ax, t, [(i, j, ee[:, i, j]) for i in followers for j in vc], "η"
-                ),
-            )
-        )
-
-    def edges(ax: Axes) -> None:
-        for k in range(s.m):
-            band(ax, t, traj.z_error[:, k, 0], color=edge_color(k), label=edge_label(s, k))
-        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
-
-    panels.append((r"$\tilde z_{k,x}$ (m)", edges))
-    return panels
-
-
-def figure_disturbance(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
-    """Paper Figs. 4, 6, 8 (labels f7, f10, f12): the disturbance exosystem states w^d, the
-    estimation error theta~ = theta - w^d, the observer error xi~ = xi - xi^ (Sec. 5), the
-    velocity error xi, the followers' eta~ = eta - w^v and z~, x components, over time."""
-    s = scenario
-    panels = _disturbance_panels(traj, s)
-    fig = Figure(figsize=(12, 2.1 * len(panels) + 1.0))
-    first: Axes | None = None
-    for r, (label, draw) in enumerate(panels):
-        ax = fig.add_subplot(len(panels), 1, r + 1, sharex=first)
-        first = first or ax
-        draw(ax)
-        ax.axhline(0, color="0.5", lw=0.5)
-        ax.set_ylabel(label, fontsize=9)
-        ax.grid(alpha=0.3)
-        if r < len(panels) - 1:
-            ax.tick_params(labelbottom=False)
-        if r == 0:
-            names = [lbl.split(" (")[0] for lbl, _ in panels]
-            ax.set_title(title(s, "disturbance", ", ".join(names), "Fig. 4"), fontsize=10)
-    fig.axes[-1].set_xlabel("t (s)")
-    fig.subplots_adjust(
-        left=0.08,
-        right=0.85,
-        bottom=0.6 / fig.get_figheight(),
-        top=1 - 0.75 / fig.get_figheight(),
-        hspace=0.22,
-    )
     return save(fig, path)
 
 
