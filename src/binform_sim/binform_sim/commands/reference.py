@@ -11,7 +11,7 @@ from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
 from binform_sim.analysis.report import analyze_run
 from binform_sim.commands.scenario_input import describe, seconds
 from binform_sim.run.progress import Progress
-from binform_sim.run.reference import run_reference
+from binform_sim.run.reference import run_info, run_reference
 from binform_sim.scenario import ScenarioError
 from binform_sim.scenario.overrides import load_changed
 
@@ -36,16 +36,7 @@ def cmd_reference(args: argparse.Namespace) -> int:
     metrics = analyze_run(
         out,
         args.tolerance,
-        run_info={
-            "kind": "reference",
-            "scenario": scenario.name,
-            "dt": scenario.dt,
-            "duration": scenario.duration,
-            "steps": scenario.steps,
-            "wall_time_s": wall,
-            "steps_per_s": scenario.steps / wall,
-            **({"set": list(args.set)} if args.set else {}),
-        },
+        run_info={**run_info(scenario, wall), **({"set": list(args.set)} if args.set else {})},
     )
     fe = metrics["formation_error"]
     print(

@@ -10,6 +10,7 @@ discrete-time semantics).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -85,3 +86,16 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     if progress is not None:
         progress(steps, steps)
     return out
+
+
+def run_info(s: Scenario, wall: float) -> dict[str, Any]:
+    """metrics.json's ``run`` of a reference run of ``s`` that took ``wall`` s."""
+    return {
+        "kind": "reference",
+        "scenario": s.name,
+        "dt": s.dt,
+        "duration": s.duration,
+        "steps": s.steps,
+        "wall_time_s": wall,
+        "steps_per_s": s.steps / wall if wall else None,
+    }

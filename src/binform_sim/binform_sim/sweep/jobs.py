@@ -34,7 +34,7 @@ import yaml
 
 from binform_common.exit_codes import exit_text
 from binform_sim.analysis.metrics import compute_metrics
-from binform_sim.run.reference import run_reference
+from binform_sim.run.reference import run_info, run_reference
 from binform_sim.scenario import ScenarioError, parse_scenario
 
 PR_SET_PDEATHSIG = 1
@@ -120,15 +120,7 @@ def run_reference_point(
     trajectory.save(run_dir / "trajectory.npz")
     metrics = compute_metrics(trajectory, tolerance=tolerance)
     metrics["source"] = "reference"
-    metrics["run"] = {
-        "kind": "reference",
-        "scenario": scenario.name,
-        "dt": scenario.dt,
-        "duration": scenario.duration,
-        "steps": scenario.steps,
-        "wall_time_s": wall,
-        "steps_per_s": scenario.steps / wall if wall else None,
-    }
+    metrics["run"] = run_info(scenario, wall)
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     row = measured(metrics, scenario.duration, scenario.steps)
     row["steps_per_s"] = metrics["run"]["steps_per_s"]
