@@ -23,9 +23,8 @@ from binform_common import topics, wire
 from binform_common.inputs import finite_problem
 from binform_common.ros.host import Host, run_node
 from binform_common.ros.node import BinformNode
-from binform_sensor.models import Sensing
+from binform_sensor.models import Sensing, sensed
 from binform_sensor.parameters import from_parameters
-from binform_sensor.quantizer import edge_errors, edge_signs
 
 
 class SensorNode(BinformNode):
@@ -56,12 +55,7 @@ class SensorNode(BinformNode):
     def on_step(self, values: list[Any]) -> None:
         """values: x_i(t_k) of every agent."""
         positions = np.array(values)
-        if self._sensing is None:
-            signs = edge_signs(positions, self._heads, self._tails, self.cfg.z_star)
-        else:
-            signs = self._sensing.step(
-                edge_errors(positions, self._heads, self._tails, self.cfg.z_star)
-            )
+        signs = sensed(self._sensing, positions, self._heads, self._tails, self.cfg.z_star)
         sec, nanosec = self.stamp
         for pub, s in zip(self._pubs, signs):
             pub.publish(self._sign.encode(sec, nanosec, (*s, *self._pad)))

@@ -17,8 +17,7 @@ import numpy as np
 from binform_agent.controller import AgentController
 from binform_common.inputs import held_signs
 from binform_common.stamps import seconds, step_ns
-from binform_sensor.models import Sensing
-from binform_sensor.quantizer import edge_errors, edge_signs
+from binform_sensor.models import Sensing, sensed
 from binform_sim.plant.dynamics import step_all
 from binform_sim.scenario.model import Scenario
 from binform_sim.trajectory import Trajectory
@@ -45,11 +44,11 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     held = None  # what the agents hold of every edge (sensing models only)
     for k in range(steps + 1):
         x = np.array([ps.x for ps in plant_states])
+        received = sensed(sensing, x, heads, tails, s.z_star)  # what the coarse sensor sends
         if sensing is None:
-            signs = edge_signs(x, heads, tails, s.z_star)
+            signs = received
             out.sent[k] = 1.0
-        else:  # what the coarse sensor sends, then what the agents hold of it
-            received = sensing.step(edge_errors(x, heads, tails, s.z_star))
+        else:  # what the agents hold of it
             signs = held = held_signs(held, received)
             out.sent[k] = ~np.isnan(received[:, 0])
         out.x[k], out.signs[k] = x, signs
