@@ -46,9 +46,22 @@ T = TypeVar("T")
 class InspectError(RuntimeError):
     """Nothing to inspect: exit 1 with a message that says what is missing and what to try."""
 
+    reported = False  # said on stderr already (report)
+
 
 class UsageError(ValueError):
     """Invalid arguments found after parsing: exit 2."""
+
+    reported = False  # said on stderr already (report)
+
+
+def report(exc: InspectError | UsageError) -> None:
+    """``error: ...`` on stderr, once: :func:`ros_session` says it before its teardown, which
+    rclpy has been seen to hang in (the watchdog then ends the process, exit 1, and the
+    error would be lost), :func:`guarded` otherwise."""
+    if not exc.reported:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        exc.reported = True
 
 
 def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
@@ -59,10 +72,10 @@ def guarded(func: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Nam
         try:
             return func(args)
         except UsageError as exc:
-            print(f"error: {exc}", file=sys.stderr)
+            report(exc)
             return EXIT_INVALID
         except InspectError as exc:
-            print(f"error: {exc}", file=sys.stderr)
+            report(exc)
             return EXIT_FAILED
         except BrokenPipeError:  # `binform topic echo ... | head`: stop quietly
             devnull = os.open(os.devnull, os.O_WRONLY)
@@ -127,6 +140,9 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
             parameter_overrides=[Parameter("start_type_description_service", value=False)],
         )
         yield node
+    except (InspectError, UsageError) as exc:
+        report(exc)  # before a teardown that may not end
+        raise
     finally:
         # rclpy's teardown has been seen to spin forever (holding the GIL) in
         # destroy_when_not_in_use; faulthandler's C watchdog ends the process then.
