@@ -6,6 +6,7 @@ at the live graph, an ordinary rclpy node on the same domain.
 
 from __future__ import annotations
 
+import csv
 import subprocess
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -17,12 +18,25 @@ from binform_sim.run.domains import claimed_domain
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "config" / "paper"
+# The columns of sweep.csv that a point's run decides (not its wall time, host or run dir).
+SWEEP_RESULTS = ["status", "band", "band_rms", "settling_time", "steps", "messages_per_edge_per_s"]
 PAPER_RUNS = [
     "a_leader_only",
     "b_case1_constant_disturbance",
     "c_case2_harmonic_tree",
     "d_sec5_observer",
 ]
+
+
+def sweep_rows(out: Path) -> list[dict[str, str]]:
+    """The rows of ``out/sweep.csv``."""
+    with open(out / "sweep.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def sweep_results(table: list[dict[str, str]]) -> list[list[str]]:
+    """Each row's point and SWEEP_RESULTS: what two sweeps of the same grid must share."""
+    return [[row["point"], *(row[key] for key in SWEEP_RESULTS)] for row in table]
 
 
 @pytest.hookimpl(tryfirst=True)

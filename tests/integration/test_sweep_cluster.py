@@ -7,7 +7,6 @@ a failed row naming the last one; nothing is left running."""
 from __future__ import annotations
 
 import contextlib
-import csv
 import os
 import signal
 import socket
@@ -19,14 +18,13 @@ from pathlib import Path
 
 import pytest
 
-from conftest import PAPER
+from conftest import PAPER, sweep_results, sweep_rows
 from support import binform, processes_of
 
 pytestmark = pytest.mark.integration
 
 DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
 WORKER = [sys.executable, "-m", "distributed.cli.dask_worker"]
-RESULTS = ["status", "band", "band_rms", "settling_time", "steps", "messages_per_edge_per_s"]
 SCENARIO = str(PAPER / "a_leader_only.yaml")
 
 
@@ -34,15 +32,6 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
-
-
-def rows(out: Path) -> list[dict[str, str]]:
-    with open(out / "sweep.csv") as f:
-        return list(csv.DictReader(f))
-
-
-def results(table: list[dict[str, str]]) -> list[list[str]]:
-    return [[row["point"], *(row[key] for key in RESULTS)] for row in table]
 
 
 def wait_for_workers(address: str, count: int) -> None:
@@ -109,8 +98,8 @@ def test_a_reference_sweep_on_the_cluster_equals_the_local_sweep(cluster, tmp_pa
                      "--scheduler", address)  # fmt: skip
     binform("sweep", SCENARIO, *grid, "--out", str(tmp_path / "local"))
     assert f"on the Dask cluster at {address} (2 worker threads)" in remote.stderr
-    got, want = rows(tmp_path / "remote"), rows(tmp_path / "local")
-    assert results(got) == results(want)
+    got, want = sweep_rows(tmp_path / "remote"), sweep_rows(tmp_path / "local")
+    assert sweep_results(got) == sweep_results(want)
     assert [r["status"] for r in got] == ["ok", "ok", "ok", "failed"]  # 8 s is no 3 ms steps
     assert {r["host"] for r in got} == {socket.gethostname()}
     assert all((tmp_path / "remote" / r["run_dir"] / "metrics.json").is_file() for r in got[:3])
@@ -142,9 +131,9 @@ def test_a_worker_killed_during_a_distributed_sweep_leaves_a_complete_table(clus
     assert sweep.returncode == 0, stderr
     reference = binform("sweep", SCENARIO, *grid, "--out", str(tmp_path / "ref"))
     assert reference.returncode == 0
-    got = rows(out)
+    got = sweep_rows(out)
     assert [r["status"] for r in got] == ["ok", "ok"], got
-    assert results(got) == results(rows(tmp_path / "ref"))
+    assert sweep_results(got) == sweep_results(sweep_rows(tmp_path / "ref"))
     assert all((out / r["run_dir"] / "bag" / "metadata.yaml").is_file() for r in got)
     assert len([x for x in stdout.splitlines() if x.startswith("[")]) == 2
     assert processes_of(out) == []  # no binform run of either point outlives the sweep
@@ -178,7 +167,7 @@ def test_a_point_whose_worker_dies_twice_is_a_failed_row_naming_the_last_worker(
             if sweep.poll() is None:
                 sweep.kill()
         assert sweep.returncode == 1, stderr
-        (row,) = rows(out)
+        (row,) = sweep_rows(out)
         assert row["status"] == "failed"
         assert row["error"].startswith("its worker died while running it, on 2 workers")
         assert "(the last: tcp://127.0.0.1:" in row["error"]

@@ -5,22 +5,14 @@ row; nothing is left running."""
 
 from __future__ import annotations
 
-import csv
-from pathlib import Path
-
 import pytest
 
-from conftest import PAPER
+from conftest import PAPER, sweep_rows
 from support import binform, processes_of
 
 pytestmark = pytest.mark.integration
 
 SETS = ["--set", "time.dt=0.01,0.005,0.003", "--set", "time.duration=1"]
-
-
-def rows(out: Path) -> list[dict[str, str]]:
-    with open(out / "sweep.csv") as f:
-        return list(csv.DictReader(f))
 
 
 def test_distributed_sweep_points_equal_the_reference_engine(tmp_path):
@@ -31,7 +23,7 @@ def test_distributed_sweep_points_equal_the_reference_engine(tmp_path):
         "--placement", "single",  # each point one process: what the test needs of a run
     )  # fmt: skip
     binform("sweep", scenario, *SETS, "--out", str(ref))
-    got, want = rows(dist), rows(ref)
+    got, want = sweep_rows(dist), sweep_rows(ref)
     assert [r["status"] for r in got] == ["ok", "ok", "failed"]
     assert "time.duration: is not a whole number of steps of dt=0.003" in got[2]["error"]
     for d, r in zip(got[:2], want[:2]):

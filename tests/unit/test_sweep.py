@@ -8,7 +8,6 @@ dt = 8..1 ms the slope is 0.76 with T = 15 s, 0.97 with 20 s (measured).
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import signal
@@ -25,7 +24,7 @@ from binform_sim.sweep.grid import Point
 from binform_sim.sweep.jobs import run_reference_point
 from binform_sim.sweep.progress import Progress
 from binform_sim.trajectory import Trajectory
-from conftest import PAPER
+from conftest import PAPER, SWEEP_RESULTS, sweep_results, sweep_rows
 
 DTS = [0.016, 0.008, 0.004, 0.002]
 REFUSED = 0.003  # 20 s is not a whole number of 3 ms steps
@@ -50,11 +49,6 @@ def dt_sweep(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
     return out, code
 
 
-def rows(out: Path) -> list[dict[str, str]]:
-    with open(out / "sweep.csv") as f:
-        return list(csv.DictReader(f))
-
-
 def test_dt_sweep_shows_the_first_order_law(dt_sweep):
     out, code = dt_sweep
     assert code == 0
@@ -66,7 +60,7 @@ def test_dt_sweep_shows_the_first_order_law(dt_sweep):
     low, high = (float(v) for v in cells[4].split(".."))
     assert 0.8 <= slope <= 1.2, line
     assert low < slope < high and high - low < 0.5, line
-    ok = [r for r in rows(out) if r["status"] == "ok"]
+    ok = [r for r in sweep_rows(out) if r["status"] == "ok"]
     bands = [float(r["band"]) for r in sorted(ok, key=lambda r: -float(r["time.dt"]))]
     assert bands == sorted(bands, reverse=True)  # a smaller dt, a thinner band
     assert "Warning" not in md  # the law is shown
@@ -85,7 +79,7 @@ def test_a_slope_that_shows_no_law_is_flagged(tmp_path, capsys) -> None:
 
 def test_each_row_is_its_run_directory_measured_again(dt_sweep):
     out, _ = dt_sweep
-    for row in rows(out):
+    for row in sweep_rows(out):
         if row["status"] != "ok":
             continue
         run = out / row["run_dir"]
@@ -102,7 +96,7 @@ def test_each_row_is_its_run_directory_measured_again(dt_sweep):
 
 def test_a_refused_value_is_a_failed_row_and_not_the_end_of_the_sweep(dt_sweep):
     out, _ = dt_sweep
-    table = rows(out)
+    table = sweep_rows(out)
     assert [r["status"] for r in table] == ["ok"] * 4 + ["failed"]
     bad = table[-1]
     assert float(bad["time.dt"]) == REFUSED
@@ -151,23 +145,20 @@ def test_a_bad_set_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, option
     assert not out.exists()
 
 
-RESULTS = ["status", "band", "band_rms", "settling_time", "steps", "messages_per_edge_per_s"]
 SWEEP = [sys.executable, "-m", "binform_sim.cli", "sweep", str(PAPER / "a_leader_only.yaml")]
 GRID = ["--set", f"time.dt={','.join(f'{v:g}' for v in [*DTS, REFUSED])}"]
 GRID += ["--set", "time.duration=20"]
 
 
-def results(table: list[dict[str, str]]) -> list[list[str]]:
-    return [[row["point"], *(row[key] for key in RESULTS)] for row in table]
-
-
 def test_a_row_is_the_reference_run_of_its_point_without_a_cluster(dt_sweep, tmp_path):
     """The row a worker sent back equals the same point run here, in this process."""
     out, _ = dt_sweep
-    first = rows(out)[0]
+    first = sweep_rows(out)[0]
     doc = yaml.safe_load((out / "scenarios" / f"{first['point']}.yaml").read_text())
     here = run_reference_point(doc, tmp_path / "here", 0.05)
-    assert ["" if here[k] is None else str(here[k]) for k in RESULTS] == [first[k] for k in RESULTS]
+    assert ["" if here[k] is None else str(here[k]) for k in SWEEP_RESULTS] == [
+        first[k] for k in SWEEP_RESULTS
+    ]
 
 
 def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path):
@@ -190,7 +181,7 @@ def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path):
     os.killpg(sweep.pid, signal.SIGINT)
     _, err = sweep.communicate(timeout=60)
     assert sweep.returncode == 130, err
-    cut = rows(out)
+    cut = sweep_rows(out)
     assert cut[0]["status"] == "ok" and "interrupted" in {r["status"] for r in cut}, cut
     done_before = [r for r in cut if r["status"] == "ok"]
     assert f"resume with: binform sweep {PAPER / 'a_leader_only.yaml'}" in err
@@ -202,8 +193,8 @@ def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path):
     ran = [x for x in again.stdout.splitlines() if x.startswith("[")]
     assert len(ran) == 5 - len(done_before)
     assert f"({len(done_before)} done before, {len(ran)} to run)" in again.stderr
-    table = rows(out)
-    assert results(table) == results(rows(full))
+    table = sweep_rows(out)
+    assert sweep_results(table) == sweep_results(sweep_rows(full))
     for before in done_before:  # kept as they were, wall time and all
         assert next(r for r in table if r["point"] == before["point"]) == before
 

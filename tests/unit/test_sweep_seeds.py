@@ -4,7 +4,6 @@ mean band with its 95 % interval; the fit takes every seed's point."""
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -17,7 +16,7 @@ from binform_sim.cli import main
 from binform_sim.sweep.state import differences, spec
 from binform_sim.sweep.table import mean_interval
 from binform_sim.trajectory import Trajectory
-from conftest import ROOT
+from conftest import ROOT, sweep_rows
 
 NOISE = ROOT / "config" / "sensing" / "noise.yaml"  # sigma = 0.01 m, seed 1
 SEEDS = 5
@@ -32,13 +31,8 @@ def seed_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def rows(out: Path) -> list[dict[str, str]]:
-    with open(out / "sweep.csv") as f:
-        return list(csv.DictReader(f))
-
-
 def test_each_point_runs_with_k_seeds_recorded_in_its_scenario(seed_sweep):
-    table = rows(seed_sweep)
+    table = sweep_rows(seed_sweep)
     assert len(table) == 2 * SEEDS and {r["status"] for r in table} == {"ok"}
     for dt in ("0.004", "0.002"):
         mine = [r for r in table if r["time.dt"] == dt]
@@ -54,7 +48,7 @@ def test_each_point_runs_with_k_seeds_recorded_in_its_scenario(seed_sweep):
 
 
 def test_the_mean_band_and_its_interval_are_given_per_point(seed_sweep, capsys):
-    table = rows(seed_sweep)
+    table = sweep_rows(seed_sweep)
     md = (seed_sweep / "sweep.md").read_text()
     assert "## Across seeds" in md
     for dt in ("0.004", "0.002"):
