@@ -128,10 +128,10 @@ def _grid(args: argparse.Namespace, base: Any) -> tuple[list[Any], list[Point]]:
     return axes, grid_points(base, axes)
 
 
-def _cluster(args: argparse.Namespace, jobs: int | None) -> Cluster:
+def _cluster(args: argparse.Namespace) -> Cluster:
     """The cluster the points run on; ClusterError naming the fault."""
     default = cores() if args.engine == "reference" else distributed_jobs()
-    cluster = connect(args.scheduler, jobs or default)
+    cluster = connect(args.scheduler, args.jobs or default)
     if cluster.threads == 0:
         cluster.close()
         raise ClusterError(
@@ -196,7 +196,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
     try:
-        cluster = _cluster(args, args.jobs)
+        cluster = _cluster(args)
     except ClusterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_FAILED
@@ -237,13 +237,13 @@ def _sweep(
         return EXIT_FAILED
     jobs = args.jobs or cluster.threads
     stop_event = f"binform-sweep-{uuid.uuid4().hex[:12]}"
-    options = ("--placement", args.placement, "--tolerance", str(args.tolerance))
+    run_options = ("--placement", args.placement, "--tolerance", str(args.tolerance))
 
     def task_of(point: Point) -> PointTask | dict[str, Any]:
         if point.doc is None:
             return failed(point.error or "the values cannot be set together")
         return PointTask(
-            args.engine, point.doc, str(out.resolve()), point.name, args.tolerance, options,
+            args.engine, point.doc, str(out.resolve()), point.name, args.tolerance, run_options,
             stop_event,
         )  # fmt: skip
 

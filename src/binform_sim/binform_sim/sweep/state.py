@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 from typing import Any
+
+from binform_sim.run.summary import write_atomically
 
 STATE_FILE = "sweep.json"
 VERSION = 1
@@ -83,12 +84,8 @@ def differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
 
 def write(out: Path, sweep: dict[str, Any], rows: dict[str, dict[str, Any]]) -> None:
     """sweep.json, replaced whole (a crash leaves the old one or the new one)."""
-    path = out / STATE_FILE
-    part = path.with_name(path.name + ".part")
-    part.write_text(
-        json.dumps({"version": VERSION, "sweep": sweep, "rows": rows}, indent=1, default=str)
-    )
-    os.replace(part, path)
+    text = json.dumps({"version": VERSION, "sweep": sweep, "rows": rows}, indent=1, default=str)
+    write_atomically(out / STATE_FILE, text)
 
 
 def read(out: Path) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
