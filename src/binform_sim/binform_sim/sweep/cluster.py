@@ -108,7 +108,6 @@ def connect(scheduler: str | None, workers: int) -> Cluster:
         "distributed.worker.profile.enabled": False,
         "distributed.admin.tick.interval": "1s",
         "distributed.admin.system-monitor.interval": "5s",
-        "distributed.worker.daemon": False,
         "distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT_S:g}s",
     }
     if scheduler is not None:
