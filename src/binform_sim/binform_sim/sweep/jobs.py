@@ -193,6 +193,7 @@ def _distributed_point(
         parse_scenario(doc, str(scenario_file))
     except ScenarioError as exc:
         return failed(refusal(exc))
+    # the client wrote it too; written again for a worker that does not share its filesystem
     scenario_file.parent.mkdir(parents=True, exist_ok=True)
     scenario_file.write_text(yaml.safe_dump(doc, sort_keys=False))
     job = DistributedJob(scenario_file, run_dir, options)
