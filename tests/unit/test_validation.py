@@ -212,3 +212,16 @@ def test_perturbation_off_the_range_always_fails(case):
     direction /= np.abs(direction).max()
     problems = problems_of(_random_graph_doc(n, edges, z_star + 0.01 * direction))
     assert problems and all("formation.z_star: is not in range(B^T)" in p for p in problems)
+
+
+def test_the_domain_probes_report_is_found_whatever_follows_it():
+    from binform_sim.run.preflight import last_report
+
+    report = '{"nodes": ["/intruder"], "publishers": {"/edge_1/sign": ["/intruder"]}}'
+    teardown_dump = "Fatal Python error: Aborted\n\nThread 0x7f (most recent call first):\n"
+    assert last_report(f"{report}\n{teardown_dump}") == {
+        "nodes": ["/intruder"],
+        "publishers": {"/edge_1/sign": ["/intruder"]},
+    }
+    assert last_report(teardown_dump) is None
+    assert last_report('"a string"\n[1, 2]\n{"nodes": []}') is None

@@ -129,21 +129,47 @@ def with_factor(scenario: Scenario, factor: float | None) -> tuple[Scenario, str
 PROBE_MODULE = "binform_sim.tools.domain_probe"
 
 
+def probe_report(domain: int, options: RunOptions, names: list[str]) -> dict | None:
+    """The probe's JSON report, or None if it gave none. It prints the report before its
+    ROS teardown, so a probe that then hung (ended by its watchdog, exit 1) still answers."""
+    try:
+        probe = subprocess.run(
+            [sys.executable, "-m", PROBE_MODULE, *names],
+            env=ros_environment(domain, options, None),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    except subprocess.TimeoutExpired:
+        return None
+    return last_report(probe.stdout)
+
+
+def last_report(stdout: str) -> dict | None:
+    """The last line of the probe's output that is its JSON report, whatever came after."""
+    for line in reversed(stdout.splitlines()):
+        try:
+            report = json.loads(line)
+        except ValueError:
+            continue
+        if isinstance(report, dict) and {"nodes", "publishers"} <= report.keys():
+            return report
+    return None
+
+
 def domain_users(domain: int, options: RunOptions, scenario: Scenario) -> str | None:
     """Why an explicitly given domain cannot take the run: something there already publishes
     one of its topics (another run on another machine, a bag replay, a tool). Other nodes
     there (a monitor, a bridge) are only noted. Asked in a child process (no rclpy here)."""
     names = [topic for topic, _ in bag_topics(scenario)] + [topics.READY, topics.RECORDED]
-    probe = subprocess.run(
-        [sys.executable, "-m", PROBE_MODULE, *names],
-        env=ros_environment(domain, options, None),
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    if probe.returncode != 0:
-        return None  # the run's own start-up check still refuses foreign publishers
-    report = json.loads(probe.stdout.strip().splitlines()[-1])
+    report = probe_report(domain, options, names)
+    if report is None:
+        print(
+            f"note: ROS_DOMAIN_ID {domain} could not be probed before the start; the run's "
+            f"own start-up check still refuses foreign publishers of its topics",
+            file=sys.stderr,
+        )
+        return None
     if report["publishers"]:
         taken = "; ".join(f"{t} by {', '.join(n)}" for t, n in report["publishers"].items())
         return (

@@ -11,25 +11,41 @@ from __future__ import annotations
 import json
 import sys
 
+from rclpy.node import Node
+
 from binform_sim.tools.session import full_node_name, ros_session, settled, visible_nodes
 
 PROBE_TIMEOUT_S = 3.0
 PROBE_SETTLE_S = 1.0
 
 
+def domain_report(node: Node, wanted: list[str]) -> dict:
+    """Who is on the domain and who publishes ``wanted``: nodes come with participant
+    discovery, their publishers with endpoint discovery a little later, so both are read."""
+    publishers = {
+        topic: sorted(
+            full_node_name(info.node_namespace, info.node_name)
+            for info in node.get_publishers_info_by_topic(topic)
+        )
+        for topic in wanted
+    }
+    return {
+        "nodes": visible_nodes(node, False),
+        "publishers": {t: p for t, p in publishers.items() if p},
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     wanted = sys.argv[1:] if argv is None else argv
     with ros_session(None, "domain_probe") as node:
-        nodes = settled(lambda: visible_nodes(node, False), PROBE_TIMEOUT_S, PROBE_SETTLE_S)
-        publishers = {
-            topic: sorted(
-                full_node_name(info.node_namespace, info.node_name)
-                for info in node.get_publishers_info_by_topic(topic)
-            )
-            for topic in wanted
-        }
-    report = {"nodes": nodes or [], "publishers": {t: p for t, p in publishers.items() if p}}
-    print(json.dumps(report))
+        report = settled(
+            lambda: domain_report(node, wanted),
+            PROBE_TIMEOUT_S,
+            PROBE_SETTLE_S,
+            ready=lambda r: bool(r["nodes"] or r["publishers"]),
+        )
+        # said before the session's teardown, which rclpy has been seen to hang in
+        print(json.dumps(report or {"nodes": [], "publishers": {}}), flush=True)
     return 0
 
 
