@@ -6,7 +6,10 @@ at the live graph, an ordinary rclpy node on the same domain.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import os
+import signal
 import subprocess
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -37,6 +40,39 @@ def sweep_rows(out: Path) -> list[dict[str, str]]:
 def sweep_results(table: list[dict[str, str]]) -> list[list[str]]:
     """Each row's point and SWEEP_RESULTS: what two sweeps of the same grid must share."""
     return [[row["point"], *(row[key] for key in SWEEP_RESULTS)] for row in table]
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """An xdist worker runs in a session of its own: where the kernel schedules by session
+    (autogroup), each worker then gets a session's share of the CPU, not the two of them
+    one between them, beside other work on the machine (a looping ``binform run`` takes
+    one). The controller passes Ctrl-C on to them (pytest_keyboard_interrupt)."""
+    if os.environ.get("PYTEST_XDIST_WORKER") and os.getsid(0) != os.getpid():
+        os.setsid()
+
+
+def pytest_keyboard_interrupt() -> None:
+    """Ctrl-C of the suite reaches the workers, which no longer share the terminal's
+    process group: each stops its test as it would on a Ctrl-C of its own."""
+    for pid in worker_sessions():
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(pid, signal.SIGINT)
+
+
+def worker_sessions() -> list[int]:
+    """This process's children that lead a session of their own (the xdist workers)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        pid, parent, session = int(entry.name), int(fields[1]), int(fields[3])
+        if parent == os.getpid() and session == pid:
+            found.append(pid)
+    return found
 
 
 @pytest.hookimpl(tryfirst=True)

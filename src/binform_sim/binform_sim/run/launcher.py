@@ -1,12 +1,12 @@
 """``binform run``: one process per node, a private ROS domain, progress, a complete bag.
 
 The launcher writes one ``ros__parameters`` file per node into DIR/params, starts every
-node as its own process in its own session (so that a terminal's Ctrl-C reaches only the
-launcher) with PR_SET_PDEATHSIG (so that nothing outlives a killed launcher), follows the
-plant sim's progress, and stops everything in order: on success each node exits by itself
-after the last step; on Ctrl-C, a failed node or a timeout it sends SIGINT to every node
-(the recorder drains and closes the bag), then SIGTERM and SIGKILL to whatever is left.
-"""
+node as its own process in a process group of its own (so that a terminal's Ctrl-C reaches
+only the launcher) with PR_SET_PDEATHSIG (so that nothing outlives a killed launcher),
+follows the plant sim's progress, and stops everything in order: on success each node exits
+by itself after the last step; on Ctrl-C, a failed node or a timeout it sends SIGINT to
+every node (the recorder drains and closes the bag), then SIGTERM and SIGKILL to whatever
+is left."""
 
 from __future__ import annotations
 
@@ -148,13 +148,19 @@ class Launcher:
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
         command = node.command
         log: IO[str] = open(node.log, "w")  # noqa: SIM115 - closed by the reader thread
+        realtime = self.options.mode == "realtime"
         node.process = subprocess.Popen(
             command,
             env=env,
+            stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
-            start_new_session=True,
+            # a process group of its own (a terminal's Ctrl-C reaches only the launcher) in
+            # the launcher's session: under autogroup scheduling a run takes one session's
+            # share of the machine; realtime nodes keep a session, and a share, each
+            start_new_session=realtime,
+            process_group=None if realtime else 0,
             preexec_fn=self._preexec(node),
         )
         threading.Thread(target=self._follow, args=(node, log), daemon=True).start()

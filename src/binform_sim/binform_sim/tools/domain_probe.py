@@ -15,8 +15,10 @@ from rclpy.node import Node
 
 from binform_sim.tools.session import full_node_name, ros_session, settled, visible_nodes
 
-PROBE_TIMEOUT_S = 3.0
-PROBE_SETTLE_S = 1.0
+# Discovery of a participant that is there already took 0.01-2.1 s on a quiet 2-core
+# machine (12 tries; 3 s missed one under load): a free domain costs the whole timeout.
+PROBE_TIMEOUT_S = 5.0
+PROBE_SETTLE_S = 1.0  # an answer unchanged for this long is the answer
 
 
 def domain_report(node: Node, wanted: list[str]) -> dict:
