@@ -39,27 +39,34 @@ class Intruder(SpinningNode):
         self.start()
 
 
+SIGN = ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1")
+COMMAND = ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan")
+
+
 @pytest.mark.parametrize(
-    ("topic", "value", "words"),
+    ("topic", "value", "words", "placement"),
     [
-        ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1"),
-        ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan"),
+        (*SIGN, "single"),
+        (*COMMAND, "single"),
+        # every message reaches the recorder over DDS, as per node
+        (*COMMAND, "single+recorder"),
+        (*SIGN, "per-node"),
     ],
 )
 def test_a_stray_message_ends_the_run_with_what_was_wrong(
-    tmp_path: Path, ros_domain: int, topic: str, value: float, words: str
+    tmp_path: Path, ros_domain: int, topic: str, value: float, words: str, placement: str
 ) -> None:
     """The intruder stamps its messages with the steps the run is at (bursts over a window
     around the plant's last progress line), so that one arriving first at its step would be
     recorded by its stamp: in a container the recorder takes a hosted publisher's messages
-    from the bus only, so the bag holds only the run's own (per node it cannot tell them
-    apart: docs/reference/faults.md)."""
+    from the bus only, and from DDS nothing while a second publisher is matched, so the bag
+    holds only the run's own."""
     from geometry_msgs.msg import TwistStamped, Vector3Stamped
 
     scenario = shortened("a_leader_only", tmp_path, 30.0)
     out = tmp_path / "run"
     with ShmWatch() as shm:
-        run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", "single")
+        run = background_run(scenario, out, ros_domain, "--timeout", "5", "--placement", placement)
         wait_until_stepping(out, run)  # past the start-up check (test_domains: a publisher there)
         intruder = Intruder()
         try:

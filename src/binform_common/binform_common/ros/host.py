@@ -39,6 +39,7 @@ from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STA
 
 RESCUE_AFTER_S = 1.0
 FOREIGN_CHECK_S = 0.5  # how often a stepping host looks for foreign publishers
+WATCH_S = 0.02  # how often the one-writer subscriptions look for a second publisher
 ACK_AFTER_STOP_S = 2.0
 TEARDOWN_S = 10.0
 # rmw_fastrtps publishes the participant's whole list of endpoints whenever one is created or
@@ -78,6 +79,7 @@ class Host:
         self._done: Callable[[], bool] = lambda: False
         self._check_foreign = False
         self._foreign_checked = 0.0
+        self._looked = 0.0
         self.failure: RunError | None = None  # what a callback failed with (callback())
         self._closing = False  # in close(): a signal only shortens its bounded waits
 
@@ -156,6 +158,9 @@ class Host:
                 self.log.warning(f"{STALL_NOT_RUNNING}{now - iterated:.2f} s")
                 last_change = rescued_at = now  # not a wait for the others
             iterated, cpu_iterated = now, cpu
+            if now - self._looked > WATCH_S:
+                self._looked = now
+                self.endpoints.look()
             if self._check_foreign and now - self._foreign_checked > FOREIGN_CHECK_S:
                 self._foreign_checked = now
                 self.check_foreign_publishers()

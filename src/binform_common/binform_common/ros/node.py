@@ -148,6 +148,7 @@ class BinformNode:
             raw=True,
             on_dds=self.notifying,
             foreign=lambda data: self.foreign_message(topic, data),
+            one_writer=self.mode == "lockstep",  # realtime: a restarted agent's old writer lingers
         )
         self._inputs.append(sub)
         return sub
@@ -280,12 +281,13 @@ class BinformNode:
 
     def foreign_message(self, topic: str, data: bytes) -> None:
         """A message DDS brought on ``topic`` while this run's publisher of it is hosted in
-        this process: another participant's, whatever it holds. RunError naming the topic
-        and its publishers; nothing is used (the recorder leaves it out instead)."""
+        this process, or while another participant publishes it too: maybe that one's,
+        whatever it holds. RunError naming the topic and its publishers; nothing is used
+        (the recorder leaves it out instead)."""
         raise RunError(
-            f"{self.name}: {topic}: a message of {len(data)} bytes from another participant "
-            f"(this run's publisher of it is in this process): another run or tool publishes "
-            f"on this run's topics{self.publishers_note(topic)}; nothing was used"
+            f"{self.name}: {topic}: a message of {len(data)} bytes that may be another "
+            f"participant's: another run or tool publishes on this run's topics"
+            f"{self.publishers_note(topic)}; nothing was used"
         )
 
     def announce(self) -> None:

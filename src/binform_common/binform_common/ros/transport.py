@@ -72,10 +72,34 @@ class Inlet:
     """A node's subscription: DDS delivers what other processes publish, the bus what the
     host's own nodes publish."""
 
-    def __init__(self, dds: Subscription, bus: LocalBus | None) -> None:
+    def __init__(self, dds: Subscription, bus: LocalBus | None, node: Node) -> None:
         self.dds = dds
         self.topic_name: str = dds.topic_name
         self._bus = bus
+        self._node = node
+        self.crowded = False  # one_writer: a publisher other than the run's has been seen
+        self._count = 0  # DDS's matched publishers when last looked
+        self._writer: tuple[int, ...] | None = None  # the GID of the run's publisher
+
+    def look(self) -> None:
+        """Whenever DDS's count of matched publishers changes: more than one, or one that
+        is not the first one seen (the run's left and another came), makes the topic
+        crowded for good. Cheap while nothing changes (the count only)."""
+        if self.crowded:
+            return
+        count = self.dds.get_publisher_count()
+        if count == self._count:
+            return
+        if count > 1:
+            self.crowded = True
+        elif count == 1:
+            infos = self._node.get_publishers_info_by_topic(self.topic_name)
+            if not infos:  # the graph lags the match: look again next time
+                return
+            writer = tuple(infos[0].endpoint_gid)
+            self._writer = self._writer or writer
+            self.crowded = len(infos) > 1 or writer != self._writer
+        self._count = count
 
     def publisher_count(self) -> int:
         """Matched publishers: the hosted ones and those DDS matched in other processes."""
@@ -89,6 +113,7 @@ class Endpoints:
     def __init__(self, bus: LocalBus | None) -> None:
         self.bus = bus
         self.outlets: list[Outlet] = []
+        self.watched: list[Inlet] = []  # one-writer subscriptions (subscription's one_writer)
 
     def publisher(self, node: Node, msg_type: type, topic: str, qos: QoSProfile) -> Outlet:
         bus = self.bus
@@ -111,27 +136,51 @@ class Endpoints:
         raw: bool,
         on_dds: Callable[[Callable[[Any], None]], Callable[[Any], None]] = lambda c: c,
         foreign: Callable[[Any], None] | None = None,
+        one_writer: bool = False,
     ) -> Inlet:
         """``callback`` for every message; those DDS brings are handed to ``on_dds(callback)``
         (the host's wake-up after an executor callback). With ``foreign``, a topic with one
         publisher per run: while that publisher is hosted here, DDS can only bring another
-        participant's messages (never a hosted node's), and they go to ``foreign`` instead."""
+        participant's messages (never a hosted node's), and they go to ``foreign`` instead;
+        with ``one_writer`` too, so does every message DDS brings once the topic is crowded
+        (:meth:`Inlet.look`, on each such message and every WATCH_S): rclpy gives a message
+        no publisher GID, but DDS delivers no writer's data before it matched that writer."""
         bus = self.bus
         from_dds = callback
-        if bus is not None and foreign is not None:
+        inlet: Inlet | None = None
+        if foreign is not None and (bus is not None or one_writer):
             name = node.resolve_topic_name(topic)
 
             def from_dds(message: Any) -> None:
-                (foreign if bus.publishers[name] else callback)(message)
+                if one_writer and inlet is not None:
+                    inlet.look()
+                hosted = bus is not None and bus.publishers[name] > 0
+                crowded = inlet is not None and inlet.crowded
+                (foreign if hosted or crowded else callback)(message)
 
         dds = node.create_subscription(msg_type, topic, on_dds(from_dds), qos, raw=raw)
         if bus is not None:
             bus.receivers[dds.topic_name].append(Receiver(callback, _form(raw, msg_type)))
-        return Inlet(dds, bus)
+        inlet = Inlet(dds, bus, node)
+        if one_writer and foreign is not None:
+            self.watched.append(inlet)
+        return inlet
+
+    def look(self) -> None:
+        """Every one-writer inlet looks at its publishers (the host's loop, every WATCH_S: a
+        lagging subscriber may take an intruder's messages only after the run's publisher
+        left, when DDS counts one publisher again)."""
+        for inlet in self.watched:
+            inlet.look()
 
     def refresh(self) -> None:
+        """After the start-up barrier: re-read the outlets' matched counts; a topic whose
+        publisher is hosted needs no watching (everything DDS brings on it is foreign)."""
         for outlet in self.outlets:
             outlet.refresh()
+        bus = self.bus
+        if bus is not None:
+            self.watched = [i for i in self.watched if not bus.publishers[i.topic_name]]
 
 
 def _form(raw: bool, msg_type: type) -> Callable[[Any], Any]:

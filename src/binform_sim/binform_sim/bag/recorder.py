@@ -185,6 +185,7 @@ class RecorderNode(BinformNode):
             and time.monotonic() - last_change < DRAIN_IDLE_S
             and time.monotonic() < deadline
         ):
+            host.endpoints.look()
             host.spin_once(host.POLL)
             if self.total != last_total:
                 last_total, last_change = self.total, time.monotonic()
