@@ -28,6 +28,8 @@ from pathlib import Path
 
 import yaml
 
+from binform_sim.testing import cli, pid_of
+
 ROOT = Path(__file__).resolve().parent.parent
 RUN_A = ROOT / "config" / "paper" / "a_leader_only.yaml"
 RUN_RT = ROOT / "config" / "realtime" / "a_leader_only.yaml"
@@ -39,21 +41,6 @@ def scenario(tmp: Path, duration: float) -> Path:
     path = tmp / f"a_{duration:g}s.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
-
-
-def pid_of(out: Path, node: str) -> int:
-    """The process hosting ``node`` in the run in ``out`` (its own or a container)."""
-    for pid in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        hosts = f"__node:={node}".encode() in argv or f"params/{node}.yaml".encode() in b" ".join(
-            argv
-        )
-        if str(out).encode() in b" ".join(argv) and hosts:  # alone, or in a container
-            return int(pid)
-    raise RuntimeError(f"no process of {node}")
 
 
 def leftovers(out: Path) -> int:
@@ -108,8 +95,7 @@ def one(name: str, tmp: Path, fault: str, options: list[str], realtime: bool) ->
         options = [*options, "--mode", "realtime"]
     else:
         source = scenario(tmp, 4.0 if paused else 30.0)  # a pause: the run goes on
-    command = [sys.executable, "-m", "binform_sim.cli", "run", str(source),
-               "--out", str(out), "--quiet", "--timeout", "3", *options]  # fmt: skip
+    command = cli("run", str(source), "--out", str(out), "--quiet", "--timeout", "3", *options)
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_steps(out, 1000 if realtime else 1500, run)
     node = fault.split()[-1]

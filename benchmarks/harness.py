@@ -5,27 +5,17 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 import time
 from pathlib import Path
 from typing import Any
+
+from binform_sim.testing import cli
 
 
 def binform_run(scenario: Path, out: Path, *options: str) -> dict[str, Any]:
     """`binform run SCENARIO --out OUT --quiet --overwrite OPTIONS`; its DIR/run.json, or
     RuntimeError with the end of its output."""
-    command = [
-        sys.executable,
-        "-m",
-        "binform_sim.cli",
-        "run",
-        str(scenario),
-        "--out",
-        str(out),
-        "--quiet",
-        "--overwrite",
-        *options,
-    ]
+    command = cli("run", str(scenario), "--out", str(out), "--quiet", "--overwrite", *options)
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0:
         raise RuntimeError(f"binform run exited {result.returncode}:\n{result.stderr[-2000:]}")

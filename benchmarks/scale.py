@@ -28,6 +28,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from harness import binform_run, reference_rate  # noqa: E402
 
+from binform_sim.testing import cli  # noqa: E402
+
 DURATION = {5: 3.0, 10: 2.0, 20: 1.5, 50: 1.0, 100: 0.5, 200: 0.3}  # simulated s per case
 # (label, options of binform run, whether every message crosses DDS: then a floor applies)
 PLACEMENTS = {
@@ -47,9 +49,7 @@ def scenario_for(n: int, tmp: Path) -> Path:
         return path
     subprocess.run(
         [
-            sys.executable,
-            "-m",
-            "binform_sim.cli",
+            *cli(),
             "scenario",
             "generate",
             "--agents",

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import socket
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
+
+from binform_sim.testing import cli, dask_cluster
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "config" / "paper" / "a_leader_only.yaml"
@@ -36,7 +36,7 @@ QUIET_WORKER = {  # what docs/tutorials/sweep.md tells cluster users to give the
 
 def sweep(out: Path, grid: list[str], extra: list[str], env: dict[str, str]) -> float:
     """Wall seconds of one `binform sweep` (RuntimeError if a point did not end ok)."""
-    command = [sys.executable, "-m", "binform_sim.cli", "sweep", str(SCENARIO), *grid]
+    command = cli("sweep", str(SCENARIO), *grid)
     command += ["--out", str(out), "--overwrite", *extra]
     started = time.monotonic()
     result = subprocess.run(command, capture_output=True, text=True, check=False, env=env)
@@ -44,28 +44,6 @@ def sweep(out: Path, grid: list[str], extra: list[str], env: dict[str, str]) -> 
     if result.returncode != 0 or "failed" in result.stdout or "interrupted" in result.stdout:
         raise RuntimeError(f"binform sweep: {result.stdout[-2000:]}\n{result.stderr[-2000:]}")
     return wall
-
-
-def start_cluster(logs: Path) -> tuple[str, list[subprocess.Popen[bytes]]]:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    address = f"tcp://127.0.0.1:{port}"
-    scheduler = [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1"]
-    worker = [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1"]
-    commands = [[*scheduler, "--port", str(port), "--no-dashboard"]]
-    commands += [[*worker, "--host", "127.0.0.1", "--no-dashboard"]] * 2
-    started = []
-    for n, command in enumerate(commands):
-        with open(logs / f"dask_{n}.log", "w") as log:
-            started.append(
-                subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=QUIET_WORKER)
-            )
-    from distributed import Client
-
-    with Client(address, timeout=30) as client:
-        client.wait_for_workers(2, timeout=60)
-    return address, started
 
 
 def main() -> None:
@@ -80,8 +58,10 @@ def main() -> None:
     grid = ["--set", f"time.dt={args.dt}", "--set", f"time.duration={args.durations}"]
     points = len(args.dt.split(",")) * len(args.durations.split(","))
     print(f"{len(os.sched_getaffinity(0))} cores, load {os.getloadavg()[0]:.2f}; {points} points")
-    with tempfile.TemporaryDirectory() as tmp:
-        address, cluster = start_cluster(Path(tmp))
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        dask_cluster(Path(tmp), ("w1", "w2"), env=QUIET_WORKER) as (address, _),
+    ):
         env = dict(os.environ)
         ways: dict[str, tuple[list[str], dict[str, str]]] = {}
         if args.old_src is not None:
@@ -90,16 +70,11 @@ def main() -> None:
         ways["local Dask"] = ([], env)
         ways["2-worker cluster"] = (["--scheduler", address], env)
         walls: dict[str, list[float]] = {name: [] for name in ways}
-        try:
-            for _ in range(args.repeat):
-                for name, (extra, way_env) in ways.items():
-                    wall = sweep(Path(tmp) / "out", grid, extra, way_env)
-                    walls[name].append(wall)
-                    print(f"{name:>17}: {wall:6.2f} s", flush=True)
-        finally:
-            for process in cluster:
-                process.terminate()
-                process.wait(20)
+        for _ in range(args.repeat):
+            for name, (extra, way_env) in ways.items():
+                wall = sweep(Path(tmp) / "out", grid, extra, way_env)
+                walls[name].append(wall)
+                print(f"{name:>17}: {wall:6.2f} s", flush=True)
     first = next(iter(walls))
     base = statistics.median(walls[first])
     print(f"load {os.getloadavg()[0]:.2f}")

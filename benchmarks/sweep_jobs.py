@@ -9,10 +9,11 @@ from __future__ import annotations
 import argparse
 import os
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
+
+from binform_sim.testing import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "config" / "paper" / "a_leader_only.yaml"
@@ -20,7 +21,7 @@ SCENARIO = ROOT / "config" / "paper" / "a_leader_only.yaml"
 
 def sweep(out: Path, engine: str, jobs: int, dts: list[float], duration: float) -> float:
     """Wall seconds of one `binform sweep` (RuntimeError if it fails)."""
-    command = [sys.executable, "-m", "binform_sim.cli", "sweep", str(SCENARIO)]
+    command = cli("sweep", str(SCENARIO))
     command += ["--set", "time.dt=" + ",".join(f"{v:g}" for v in dts)]
     command += ["--set", f"time.duration={duration:g}", "--out", str(out)]
     command += ["--engine", engine, "--jobs", str(jobs)]

@@ -17,7 +17,6 @@ binform's nodes can beat on this machine.
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import tempfile
@@ -29,6 +28,8 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from harness import binform_run  # noqa: E402
+
+from binform_sim.testing import cpu_seconds  # noqa: E402
 
 
 # -- one process of the pattern ----------------------------------------------------------
@@ -183,12 +184,6 @@ def serve(roles: list[str], scenario_path: Path, steps: int, record: bool) -> No
 
 
 # -- the benchmark -------------------------------------------------------------------------
-def cpu_seconds(pid: int) -> float:
-    """User + system CPU time of a live process, from /proc."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def print_cpu(what: str, cpu_s: dict[str, float], steps: int) -> None:
     print(
         f"    {what} CPU ms/step: "

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from binform_sim.testing import cli, pid_of, processes_of, run_pids  # noqa: F401 - the tests import them from here
 from conftest import PAPER
 
 
@@ -105,32 +106,7 @@ def bag_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
     return out
 
 
-def processes_of(out: Path) -> list[str]:
-    """Command lines of live processes that mention ``out`` (a run's launcher and nodes)."""
-    found = []
-    for pid in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        if str(out) in cmdline:
-            found.append(cmdline)
-    return found
-
-
 PARTICIPANT_SEGMENT = re.compile(r"(sem\.)?fastrtps_[0-9a-f]{16}(_el)?")  # not the ports
-
-
-def run_pids(out: Path) -> list[int]:
-    """Live processes whose command line mentions ``out`` (a run's launcher and nodes)."""
-    found = []
-    for pid in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            if str(out).encode() in Path(f"/proc/{pid}/cmdline").read_bytes():
-                found.append(int(pid))
-        except OSError:
-            continue
-    return found
 
 
 class ShmWatch:
@@ -175,18 +151,6 @@ class ShmWatch:
         from binform_sim.run.shm import remove_stale_segments
 
         return remove_stale_segments(within=self.seen)
-
-
-def pid_of(out: Path, node: str) -> int:
-    """The process id of ``node`` of the run in ``out``."""
-    for pid in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if str(out).encode() in b" ".join(argv) and f"__node:={node}".encode() in argv:
-            return int(pid)
-    raise AssertionError(f"no process of {node} for {out}")
 
 
 def bag_counts(bag: Path) -> dict[str, int]:
@@ -254,8 +218,3 @@ def background_run(
         env=dict(os.environ),
         preexec_fn=(lambda: os.nice(nice)) if nice else None,
     )
-
-
-def cli(*args: str) -> list[str]:
-    """The command line of ``binform ARGS...`` with this test's Python."""
-    return [sys.executable, "-m", "binform_sim.cli", *args]

@@ -18,59 +18,23 @@ from pathlib import Path
 
 import pytest
 
+from binform_sim import testing
 from conftest import PAPER, sweep_results, sweep_rows
 from support import binform, processes_of
 
 pytestmark = pytest.mark.integration
 
-DASK = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
-WORKER = [sys.executable, "-m", "distributed.cli.dask_worker"]
 SCENARIO = str(PAPER / "a_leader_only.yaml")
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def wait_for_workers(address: str, count: int) -> None:
-    from distributed import Client
-
-    with Client(address, timeout=30) as client:
-        client.wait_for_workers(count, timeout=60)
-
-
 @contextlib.contextmanager
-def dask_cluster(logs: Path) -> Iterator[tuple[str, dict[str, subprocess.Popen]]]:
+def dask_cluster(logs: Path) -> Iterator[tuple[str, dict[str, subprocess.Popen[bytes]]]]:
     """A `dask scheduler` (a task whose worker died runs once more, as the docs tell cluster
     users to set) and two one-thread `dask worker`s, w1 and w2, without a nanny (a killed
     one stays dead); all stopped at the end."""
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
-    commands = {"scheduler": [*DASK, "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"]}
-    for name in ("w1", "w2"):
-        commands[name] = [*WORKER, address, "--nthreads", "1", "--no-nanny", "--name", name,
-                          "--no-dashboard", "--host", "127.0.0.1"]  # fmt: skip
-    started: dict[str, subprocess.Popen] = {}
-    try:
-        for name, command in commands.items():
-            with open(logs / f"{name}.log", "w") as log:
-                started[name] = subprocess.Popen(
-                    command, stdout=log, stderr=subprocess.STDOUT, env=env
-                )
-        wait_for_workers(address, 2)
-        yield address, started
-    finally:
-        for process in reversed(started.values()):
-            process.terminate()
-        for process in started.values():
-            try:
-                process.wait(20)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+    with testing.dask_cluster(logs, ("w1", "w2"), nanny=False, env=env) as started:
+        yield started
 
 
 @pytest.fixture(scope="module")

@@ -89,6 +89,7 @@ PROBE = textwrap.dedent("""
                         and "__editable__" not in getattr(f, "__module__", "")]
     sys.path[:0] = sys.argv[3:]
     sys.path.append(sys.argv[2])  # this test module, for cycles()
+    sys.path.append(sys.argv[2].rsplit("/tests/", 1)[0])  # the ROS-free contract's module
     import grimp
     from importlinter.cli import lint_imports
     from test_code_quality import PACKAGES, cycles

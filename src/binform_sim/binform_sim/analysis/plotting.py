@@ -4,6 +4,7 @@ stride for positions), colours and labels of agents and edges, titles, and savin
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -70,7 +71,7 @@ def stride(n: int, max_points: int = MAX_PATH_POINTS) -> NDArray[np.intp]:
     return idx if idx[-1] == n - 1 else np.append(idx, n - 1)
 
 
-def band(ax: Axes, t: Array, y: Array, **style) -> None:
+def band(ax: Axes, t: Array, y: Array, **style: Any) -> None:
     te, ye = envelope(t, y)
     ax.plot(te, ye, lw=0.8, **style)
 
@@ -106,7 +107,7 @@ def title(s: Scenario, name: str, what: str, like: str) -> str:
     return f"{head}: {what}\n{s.name} (dt = {s.dt:g} s, T = {s.duration:g} s)"
 
 
-def draw_formation(ax: Axes, s: Scenario, pos: Array, **style) -> None:
+def draw_formation(ax: Axes, s: Scenario, pos: Array, **style: Any) -> None:
     for head, tail in s.edges:
         a, b = pos[head - 1], pos[tail - 1]
         ax.plot([a[0], b[0]], [a[1], b[1]], **style)

@@ -13,6 +13,7 @@ with the same result.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path, PurePath
 from typing import Any
@@ -185,7 +186,7 @@ def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, 
     n, p, m = s.n, s.p, s.m
     vec_offset = vector3_stamped(topics.WORLD_FRAME).values_offset
 
-    def per(topic_of, count: int, codec_offset: int, entities: int) -> Array:
+    def per(topic_of: Callable[[int], str], count: int, codec_offset: int, entities: int) -> Array:
         out = np.empty((samples, entities, p))
         for e in range(entities):
             msgs = raw.get(topic_of(e + 1), [])[:samples]

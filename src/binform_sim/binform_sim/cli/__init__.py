@@ -97,7 +97,8 @@ def handler(args: argparse.Namespace) -> Callable[[argparse.Namespace], int]:
     """The cmd_* function that runs the parsed command (imported now, not before)."""
     key = tuple(k for k in (args.command, getattr(args, "subcommand", None)) if k)
     module, function = COMMANDS[key].split(":")
-    return getattr(importlib.import_module(module), function)
+    run: Callable[[argparse.Namespace], int] = getattr(importlib.import_module(module), function)
+    return run
 
 
 def main(argv: Sequence[str] | None = None) -> int:

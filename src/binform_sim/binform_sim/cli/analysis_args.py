@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from binform_sim.cli.common import add_command
+from binform_sim.cli.common import Subparsers, add_command
 
 
-def add_analysis_commands(
-    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
-) -> None:
+def add_analysis_commands(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     p = add_command(
         sub,
         "analyze",

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from binform_sim.cli.common import COMPRESSIONS, DEFAULT_VIEW_PORT, add_command
+from binform_sim.cli.common import COMPRESSIONS, DEFAULT_VIEW_PORT, Subparsers, add_command
 
 
-def add_bag_commands(
-    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
-) -> None:
+def add_bag_commands(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     bag = add_command(
         sub, "bag", "inspect and replay recorded runs (ros2 bag)", "binform bag info runs/a"
     )
@@ -20,7 +18,7 @@ def add_bag_commands(
     _bag_play(bsub, par)
 
 
-def _bag_record(bsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _bag_record(bsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform bag record."""
     p = add_command(
         bsub,
@@ -39,7 +37,7 @@ def _bag_record(bsub: argparse._SubParsersAction, par: dict[str, argparse.Argume
     p.add_argument("--duration", type=float, help="stop after this many seconds (else Ctrl-C)")
 
 
-def _bag_info(bsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _bag_info(bsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform bag info."""
     p = add_command(
         bsub, "info", "files, duration, message counts per topic", "binform bag info runs/a"
@@ -47,7 +45,7 @@ def _bag_info(bsub: argparse._SubParsersAction, par: dict[str, argparse.Argument
     p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
 
 
-def _bag_recover(bsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _bag_recover(bsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform bag recover."""
     p = add_command(
         bsub,
@@ -58,7 +56,7 @@ def _bag_recover(bsub: argparse._SubParsersAction, par: dict[str, argparse.Argum
     p.add_argument("bag", metavar="DIR_OR_BAG", help="a run directory or its bag directory")
 
 
-def _bag_play(bsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _bag_play(bsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform bag play."""
     p = add_command(
         bsub,

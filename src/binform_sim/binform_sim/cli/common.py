@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from typing import TypeAlias
 
 COMPRESSIONS = ("zstd", "lz4", "none")  # binform_sim.bag.compression.COMPRESSIONS
 DEFAULT_TIMEOUT_S = 10.0
@@ -86,14 +87,17 @@ def shared_options() -> dict[str, argparse.ArgumentParser]:
     }
 
 
+Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
+
+
 def add_command(
-    sub: argparse._SubParsersAction,
+    sub: Subparsers,
     name: str,
     help_: str,
     example: str,
     parents: Sequence[argparse.ArgumentParser] = (),
 ) -> argparse.ArgumentParser:
-    return sub.add_parser(
+    parser: argparse.ArgumentParser = sub.add_parser(
         name,
         help=help_,
         description=help_[:1].upper() + help_[1:] + ".",
@@ -101,3 +105,4 @@ def add_command(
         parents=list(parents),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    return parser

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from binform_sim.cli.common import DEFAULT_TIMEOUT_S, add_command, positive
+from binform_sim.cli.common import DEFAULT_TIMEOUT_S, Subparsers, add_command, positive
 
 
-def add_topic_commands(
-    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
-) -> None:
+def add_topic_commands(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform topic list, echo, info, hz, pub."""
     topic = add_command(
         sub, "topic", "inspect the live topics of a run (ros2 topic)", "binform topic list -t"
@@ -22,7 +20,7 @@ def add_topic_commands(
     _topic_info(tsub, par)
 
 
-def _topic_pub(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _topic_pub(tsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform topic pub."""
     p = add_command(
         tsub,
@@ -55,7 +53,7 @@ def _topic_pub(tsub: argparse._SubParsersAction, par: dict[str, argparse.Argumen
     )
 
 
-def _topic_list(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _topic_list(tsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform topic list."""
     graph = [par["graph"]]
     p = add_command(
@@ -73,7 +71,7 @@ def _topic_list(tsub: argparse._SubParsersAction, par: dict[str, argparse.Argume
     )
 
 
-def _topic_echo(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _topic_echo(tsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform topic echo."""
     graph = [par["graph"]]
     p = add_command(
@@ -99,7 +97,7 @@ def _topic_echo(tsub: argparse._SubParsersAction, par: dict[str, argparse.Argume
     )
 
 
-def _topic_hz(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _topic_hz(tsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform topic hz."""
     graph = [par["graph"]]
     p = add_command(
@@ -128,7 +126,7 @@ def _topic_hz(tsub: argparse._SubParsersAction, par: dict[str, argparse.Argument
     )
 
 
-def _topic_info(tsub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def _topic_info(tsub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform topic info."""
     graph = [par["graph"]]
     p = add_command(
@@ -144,9 +142,7 @@ def _topic_info(tsub: argparse._SubParsersAction, par: dict[str, argparse.Argume
     )
 
 
-def add_node_commands(
-    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
-) -> None:
+def add_node_commands(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform node list, info."""
     graph = [par["graph"]]
     node = add_command(
@@ -168,9 +164,7 @@ def add_node_commands(
     p.add_argument("--include-hidden", action="store_true", help="also hidden topics and services")
 
 
-def add_param_commands(
-    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
-) -> None:
+def add_param_commands(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform param list, get, dump."""
     graph = [par["graph"]]
     param = add_command(

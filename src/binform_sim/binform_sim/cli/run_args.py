@@ -5,12 +5,16 @@ from __future__ import annotations
 
 import argparse
 
-from binform_sim.cli.common import COMPRESSIONS, DEFAULT_VIEW_PORT, add_command, positive
+from binform_sim.cli.common import (
+    COMPRESSIONS,
+    DEFAULT_VIEW_PORT,
+    Subparsers,
+    add_command,
+    positive,
+)
 
 
-def add_check_commands(
-    sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]
-) -> None:
+def add_check_commands(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform validate and binform reference."""
     p = add_command(
         sub,
@@ -30,7 +34,7 @@ def add_check_commands(
     p.add_argument("--out", required=True, help="output directory")
 
 
-def add_run(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def add_run(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform run: the scenario, then its options by what they concern."""
     p = add_command(
         sub,
@@ -175,7 +179,7 @@ def _time_and_view_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_scenario_commands(sub: argparse._SubParsersAction) -> None:
+def add_scenario_commands(sub: Subparsers) -> None:
     """binform scenario generate."""
     scenario = add_command(
         sub, "scenario", "make scenario files", "binform scenario generate --help"
@@ -216,7 +220,7 @@ def add_scenario_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="file to write (default: standard output)")
 
 
-def add_shm_commands(sub: argparse._SubParsersAction) -> None:
+def add_shm_commands(sub: Subparsers) -> None:
     """binform shm clean."""
     shm = add_command(
         sub, "shm", "Fast DDS shared-memory files (like fastdds shm)", "binform shm clean --dry-run"

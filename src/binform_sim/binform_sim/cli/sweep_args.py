@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from binform_sim.cli.common import add_command
+from binform_sim.cli.common import Subparsers, add_command
 
 
-def add_sweep(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def add_sweep(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     p = add_command(
         sub,
         "sweep",
@@ -79,7 +79,7 @@ def add_sweep(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentP
     p.add_argument("--overwrite", action="store_true", help="replace an earlier sweep in --out")
 
 
-def add_animate(sub: argparse._SubParsersAction, par: dict[str, argparse.ArgumentParser]) -> None:
+def add_animate(sub: Subparsers, par: dict[str, argparse.ArgumentParser]) -> None:
     """binform animate."""
     p = add_command(
         sub,

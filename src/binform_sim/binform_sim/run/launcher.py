@@ -52,7 +52,7 @@ class NodeProcess:
     nodes: list[str]
     command: list[str]
     log: Path
-    process: subprocess.Popen | None = None
+    process: subprocess.Popen[str] | None = None
     lines: list[str] = field(default_factory=list)  # the last 30
     errors: list[str] = field(default_factory=list)  # its "error: ..." lines, the first 5
 

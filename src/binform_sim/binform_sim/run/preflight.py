@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import sys
 from dataclasses import replace
+from typing import Any
 
 from binform_common import topics
 from binform_sim.run.capacity import available_mb, memory_problem
@@ -129,7 +130,7 @@ def with_factor(scenario: Scenario, factor: float | None) -> tuple[Scenario, str
 PROBE_MODULE = "binform_sim.tools.domain_probe"
 
 
-def probe_report(domain: int, options: RunOptions, names: list[str]) -> dict | None:
+def probe_report(domain: int, options: RunOptions, names: list[str]) -> dict[str, Any] | None:
     """The probe's JSON report, or None if it gave none. It prints the report before its
     ROS teardown, so a probe that then hung (ended by its watchdog, exit 1) still answers."""
     try:
@@ -145,7 +146,7 @@ def probe_report(domain: int, options: RunOptions, names: list[str]) -> dict | N
     return last_report(probe.stdout)
 
 
-def last_report(stdout: str) -> dict | None:
+def last_report(stdout: str) -> dict[str, Any] | None:
     """The last line of the probe's output that is its JSON report, whatever came after."""
     for line in reversed(stdout.splitlines()):
         try:

@@ -1,0 +1,111 @@
+"""What tests and benchmarks of binform runs share (and a user's own may use): the
+``binform`` command line, the live processes of a run found by its ``--out``, a process's
+CPU time, and a Dask scheduler with workers started as separate processes, the way a
+cluster's hosts start them. ROS-free: everything is read from /proc."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import socket
+import subprocess
+import sys
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+
+def cli(*args: str) -> list[str]:
+    """The command line of ``binform ARGS...`` with this Python."""
+    return [sys.executable, "-m", "binform_sim.cli", *args]
+
+
+def _command_lines() -> Iterator[tuple[int, list[bytes]]]:
+    """(pid, argv) of every live process that could be read."""
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            yield int(pid), Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+
+
+def run_pids(out: Path) -> list[int]:
+    """Live processes whose command line mentions ``out`` (a run's launcher and nodes)."""
+    return [pid for pid, argv in _command_lines() if str(out).encode() in b" ".join(argv)]
+
+
+def processes_of(out: Path) -> list[str]:
+    """Command lines of the live processes that mention ``out``."""
+    mentions = str(out).encode()
+    return [
+        b" ".join(argv).decode(errors="replace")
+        for _, argv in _command_lines()
+        if mentions in b" ".join(argv)
+    ]
+
+
+def pid_of(out: Path, node: str) -> int:
+    """The process hosting ``node`` in the run in ``out``: its own, or a container."""
+    for pid, argv in _command_lines():
+        line = b" ".join(argv)
+        alone = f"__node:={node}".encode() in argv
+        if str(out).encode() in line and (alone or f"params/{node}.yaml".encode() in line):
+            return pid
+    raise LookupError(f"no process hosts {node} of the run in {out}")
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a live process."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+DASK_SCHEDULER = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+DASK_WORKER = [sys.executable, "-m", "distributed.cli.dask_worker"]
+
+
+@contextlib.contextmanager
+def dask_cluster(
+    logs: Path,
+    workers: Sequence[str] = ("w1", "w2"),
+    nanny: bool = True,
+    env: dict[str, str] | None = None,
+) -> Iterator[tuple[str, dict[str, subprocess.Popen[bytes]]]]:
+    """A ``dask scheduler`` and one single-threaded ``dask worker`` per name in ``workers``,
+    each its own process on 127.0.0.1 with its log in ``logs``, no dashboards; yields the
+    scheduler's address and the processes by name ("scheduler", then the workers) once
+    every worker has joined; all stopped at the end. ``nanny=False``: a killed worker stays
+    dead (no nanny starts it again)."""
+    address = f"tcp://127.0.0.1:{free_port()}"
+    port = address.rsplit(":", 1)[1]
+    commands = {"scheduler": [*DASK_SCHEDULER, "--host", "127.0.0.1", "--port", port]}
+    for name in workers:
+        commands[name] = [*DASK_WORKER, address, "--nthreads", "1", "--name", name]
+        commands[name] += ["--host", "127.0.0.1"] + ([] if nanny else ["--no-nanny"])
+    started: dict[str, subprocess.Popen[bytes]] = {}
+    try:
+        for name, command in commands.items():
+            with open(logs / f"{name}.log", "w") as log:
+                started[name] = subprocess.Popen(
+                    [*command, "--no-dashboard"], stdout=log, stderr=subprocess.STDOUT, env=env
+                )
+        from distributed import Client  # noqa: PLC0415 - Dask only for those who ask
+
+        with Client(address, timeout=30) as client:
+            client.wait_for_workers(len(workers), timeout=60)
+        yield address, started
+    finally:
+        for process in reversed(started.values()):
+            process.terminate()
+        for process in started.values():
+            try:
+                process.wait(20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
