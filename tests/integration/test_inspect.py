@@ -226,12 +226,18 @@ def check_params(out: Path) -> None:
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
 
-    listed, got, dumped, missing = binform_all(
+    listed, got, dumped, missing, hosted = binform_all(
         ["param", "list", "/agent_2"],
         ["param", "get", "/agent_2", "dt"],
         ["param", "dump", "/agent_2"],
         ["param", "get", "/agent_2", "no_such_parameter"],
+        ["param", "dump", "/agent_1"],  # in the container with the others: served too
     )
+    in_container = yaml.safe_load((out / "params" / "agent_1.yaml").read_text())["agent_1"]
+    assert yaml.safe_load(hosted.stdout)["/agent_1"]["ros__parameters"] == {
+        **in_container["ros__parameters"],
+        "start_type_description_service": True,
+    }, hosted.stdout + hosted.stderr
     given = yaml.safe_load((out / "params" / "agent_2.yaml").read_text())["agent_2"][
         "ros__parameters"
     ]

@@ -62,6 +62,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     kinds = [(load(spec), name, params) for spec, name, params in args.node]
 
     def build(host: Host) -> list[BinformNode]:
+        host.planned_nodes = len(kinds)
         return [kind(host, node_args(name, params)) for kind, name, params in kinds]
 
     sys.exit(run_host(args.name, build, argv=[], in_process=args.in_process))

@@ -72,6 +72,7 @@ class Host:
         signal.signal(signal.SIGTERM, self._on_signal)
         self.executor = EventsExecutor(context=self.context)
         self.nodes: list[HostedNode] = []
+        self.planned_nodes = 1  # how many nodes this process will host (a container: its --node)
         self.rescued = 0
         self.log = rclpy.logging.get_logger(name)
         self._until: Future | None = None

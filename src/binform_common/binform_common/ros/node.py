@@ -35,6 +35,7 @@ from binform_common.ros.transport import Inlet, Outlet
 from binform_common.stamps import NS_PER_S, stamp_of, step_ns
 
 _CLOCK = struct.Struct("<iI")
+SERVED_UP_TO = 32  # nodes in one container that still serve their parameters
 
 
 FIXED_PARAMETERS = (
@@ -68,9 +69,9 @@ class BinformNode:
     def __init__(self, host: Host, name: str, cli_args: list[str] | None = None) -> None:
         self.host = host
         # No rosout (fewer endpoints, faster discovery). Parameter services, read-only, so
-        # that `binform param` (or ros2 param) can ask a node what it was given, for a node
-        # alone in its process: in a container their six services per node cost more than
-        # they tell (N = 200: start-up 3.5 -> 4.8 s and teardown 17 s longer, measured).
+        # that `binform param` (or ros2 param) can ask a node what it was given, unless its
+        # container hosts more than SERVED_UP_TO nodes: six services per node cost more than
+        # they tell there (N = 200: start-up 3.5 -> 4.8 s and teardown 17 s longer, measured).
         alone = cli_args is None
         self.node = Node(
             name,
@@ -79,7 +80,7 @@ class BinformNode:
             use_global_arguments=alone,
             automatically_declare_parameters_from_overrides=True,
             enable_rosout=False,
-            start_parameter_services=alone,
+            start_parameter_services=alone or host.planned_nodes <= SERVED_UP_TO,
         )
         self.node.add_on_set_parameters_callback(refuse_changes)
         self.name = self.node.get_name()

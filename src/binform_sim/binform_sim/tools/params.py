@@ -1,7 +1,8 @@
 """``binform param list/get/dump NODE``: what a running node was given, as ``ros2 param``
 prints it, through the node's parameter services (rcl_interfaces ListParameters and
-GetParameters). binform's nodes that have a process of their own serve their parameters,
-read-only (binform_common.ros.node.refuse_changes): ``ros2 param set`` gets the reason why.
+GetParameters). binform's nodes serve their parameters (unless they share a container of
+more than SERVED_UP_TO nodes), read-only (binform_common.ros.node.refuse_changes):
+``ros2 param set`` gets the reason why.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from binform_common.exit_codes import EXIT_OK
+from binform_common.ros.node import SERVED_UP_TO
 from binform_sim.tools.session import (
     InspectError,
     full_node_name,
@@ -75,8 +77,9 @@ def _call(node: Node, service: type, name: str, request: Any, timeout: float) ->
             raise InspectError(
                 f"no node serves {name} within {timeout:g} s on ROS_DOMAIN_ID "
                 f"{os.environ.get('ROS_DOMAIN_ID', '0')} (binform node list shows the nodes; "
-                f"nodes that share a component container serve no parameters: give the node "
-                f"a process of its own, e.g. --placement single+agent_2)"
+                f"nodes in a component container of more than {SERVED_UP_TO} nodes serve no "
+                f"parameters: give the node a process of its own, e.g. --placement "
+                f"single+agent_2)"
             )
         executor = SingleThreadedExecutor(context=node.context)
         executor.add_node(node)
