@@ -157,8 +157,9 @@ def check_topic_info() -> None:
     plain, verbose = (
         r.stdout
         for r in binform_all(
-            ["topic", "info", "/agent_1/odom", *SETTLE],
-            ["topic", "info", "/agent_1/odom", "-v", *SETTLE],
+            # not /agent_1/odom: check_echo subscribes to it meanwhile
+            ["topic", "info", "/agent_3/odom", *SETTLE],
+            ["topic", "info", "/agent_3/odom", "-v", *SETTLE],
         )
     )
     assert plain.splitlines() == [
