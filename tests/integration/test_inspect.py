@@ -6,7 +6,7 @@ each command runs as its own process, as a user would run it:
 - ``topic echo --once`` prints a plausible Odometry; ``--csv`` a header and consecutive steps;
 - ``topic hz /clock`` agrees (20 %) with the step rate this test measures itself with a plain
   rclpy subscription over the same seconds;
-- ``topic info -v`` names the endpoints of /agent_1/odom; ``node info /agent_2`` lists exactly
+- ``topic info -v`` names the endpoints of /agent_3/odom; ``node info /agent_2`` lists exactly
   agent 2's subscriptions (its three edges' signs, its velocity error, /clock) and publications;
 - on an empty domain every command fails with exit 1 and a message, bad arguments give 2;
 - the run stops on SIGINT and leaves no process.
