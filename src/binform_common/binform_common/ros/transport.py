@@ -114,6 +114,7 @@ class Endpoints:
         self.bus = bus
         self.outlets: list[Outlet] = []
         self.watched: list[Inlet] = []  # one-writer subscriptions (subscription's one_writer)
+        self._watching = False  # from the start-up barrier on (refresh)
 
     def publisher(self, node: Node, msg_type: type, topic: str, qos: QoSProfile) -> Outlet:
         bus = self.bus
@@ -169,9 +170,11 @@ class Endpoints:
     def look(self) -> None:
         """Every one-writer inlet looks at its publishers (the host's loop, every WATCH_S: a
         lagging subscriber may take an intruder's messages only after the run's publisher
-        left, when DDS counts one publisher again)."""
-        for inlet in self.watched:
-            inlet.look()
+        left, when DDS counts one publisher again). Before the start-up barrier the start-up
+        check refuses foreign publishers instead."""
+        if self._watching:
+            for inlet in self.watched:
+                inlet.look()
 
     def refresh(self) -> None:
         """After the start-up barrier: re-read the outlets' matched counts; a topic whose
@@ -181,6 +184,7 @@ class Endpoints:
         bus = self.bus
         if bus is not None:
             self.watched = [i for i in self.watched if not bus.publishers[i.topic_name]]
+        self._watching = True
 
 
 def _form(raw: bool, msg_type: type) -> Callable[[Any], Any]:
