@@ -109,8 +109,14 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     codec = (
         wire.vector3_stamped("world") if topic == "/edge_1/sign" else wire.twist_stamped("world")
     )
-    recorded = np.array([codec.decode(raw)[2] for _, raw in bag_messages(out / "bag")[topic]])
-    assert len(recorded) > 0, "the run recorded nothing on the topic"
+    bag = bag_messages(out / "bag")
+    assert len(bag["/clock"]) > 0, "the run recorded nothing"
+    # Over DDS a recorder that lags leaves out what it had not written when the intruder
+    # came, maybe all of the topic (docs/reference/faults.md): then the prefix is empty.
+    values = [codec.decode(raw)[2] for _, raw in bag.get(topic, [])]
+    recorded = np.array(values) if values else np.empty((0, 2))
+    if placement == "single":
+        assert len(recorded) > 0, "the run recorded nothing on the topic"
     steps = len(recorded)
     reference = run_reference(
         load_scenario(shortened("a_leader_only", tmp_path, (steps + 1) * 1e-3))
