@@ -48,7 +48,8 @@ def pytest_configure(config: pytest.Config) -> None:
     one between them, beside other work on the machine (a looping ``binform run`` takes
     one). The controller passes Ctrl-C on to them (pytest_keyboard_interrupt)."""
     if os.environ.get("PYTEST_XDIST_WORKER") and os.getsid(0) != os.getpid():
-        os.setsid()
+        with contextlib.suppress(PermissionError):  # a process group leader cannot
+            os.setsid()
 
 
 def pytest_keyboard_interrupt() -> None:
