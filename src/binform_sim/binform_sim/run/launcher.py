@@ -1,8 +1,8 @@
 """``binform run``: one process per node, a private ROS domain, progress, a complete bag.
 
 The launcher writes one ``ros__parameters`` file per node into DIR/params, starts every
-node as its own process in a process group of its own (so that a terminal's Ctrl-C reaches
-only the launcher) with PR_SET_PDEATHSIG (so that nothing outlives a killed launcher),
+node as its own process in a session of its own (so that a terminal's Ctrl-C reaches only
+the launcher) with PR_SET_PDEATHSIG (so that nothing outlives a killed launcher),
 follows the plant sim's progress, and stops everything in order: on success each node exits
 by itself after the last step; on Ctrl-C, a failed node or a timeout it sends SIGINT to
 every node (the recorder drains and closes the bag), then SIGTERM and SIGKILL to whatever
@@ -148,7 +148,6 @@ class Launcher:
     def _start(self, node: NodeProcess, env: dict[str, str]) -> None:
         command = node.command
         log: IO[str] = open(node.log, "w")  # noqa: SIM115 - closed by the reader thread
-        realtime = self.options.mode == "realtime"
         node.process = subprocess.Popen(
             command,
             env=env,
@@ -156,11 +155,11 @@ class Launcher:
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
-            # a process group of its own (a terminal's Ctrl-C reaches only the launcher) in
-            # the launcher's session: under autogroup scheduling a run takes one session's
-            # share of the machine; realtime nodes keep a session, and a share, each
-            start_new_session=realtime,
-            process_group=None if realtime else 0,
+            # a session of its own: a terminal's Ctrl-C reaches only the launcher; and under
+            # autogroup scheduling a share of the machine of its own (in the launcher's
+            # session, a busy machine starved a per-node run's teardown: docs/concepts/
+            # lockstep.md, "Processes")
+            start_new_session=True,
             preexec_fn=self._preexec(node),
         )
         threading.Thread(target=self._follow, args=(node, log), daemon=True).start()
