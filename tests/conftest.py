@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from binform_sim.run.domains import claimed_domain
+from binform_sim.testing import stat_fields
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "config" / "paper"
@@ -67,7 +68,7 @@ def worker_sessions() -> list[int]:
         if not entry.name.isdigit():
             continue
         try:
-            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            fields = stat_fields(int(entry.name))
         except OSError:
             continue
         pid, parent, session = int(entry.name), int(fields[1]), int(fields[3])

@@ -53,9 +53,15 @@ def pid_of(out: Path, node: str) -> int:
     raise LookupError(f"no process hosts {node} of the run in {out}")
 
 
+def stat_fields(pid: int) -> list[str]:
+    """The fields of /proc/PID/stat after the command name: state, ppid, pgrp, session, ...
+    (OSError if the process is gone)."""
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+
+
 def cpu_seconds(pid: int) -> float:
     """User + system CPU time of a live process."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    fields = stat_fields(pid)
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
@@ -82,9 +88,9 @@ def dask_cluster(
     scheduler's address and the processes by name ("scheduler", then the workers) once
     every worker has joined; all stopped at the end. ``nanny=False``: a killed worker stays
     dead (no nanny starts it again)."""
-    address = f"tcp://127.0.0.1:{free_port()}"
-    port = address.rsplit(":", 1)[1]
-    commands = {"scheduler": [*DASK_SCHEDULER, "--host", "127.0.0.1", "--port", port]}
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    commands = {"scheduler": [*DASK_SCHEDULER, "--host", "127.0.0.1", "--port", str(port)]}
     for name in workers:
         commands[name] = [*DASK_WORKER, address, "--nthreads", "1", "--name", name]
         commands[name] += ["--host", "127.0.0.1"] + ([] if nanny else ["--no-nanny"])
