@@ -47,7 +47,7 @@ def one_run(scenario: Path, out: Path, kind: str) -> dict[str, float]:
     from binform_sim.bag.reader import read_trajectory
 
     info = binform_run(scenario, out, "--compression", kind)
-    steps = info["steps"] + 1
+    steps = info.steps + 1
     (mcap,) = (out / "bag").glob("*.mcap")
     started = time.perf_counter()
     read_trajectory(out / "bag")
@@ -55,8 +55,8 @@ def one_run(scenario: Path, out: Path, kind: str) -> dict[str, float]:
     return {
         "bytes_per_step": mcap.stat().st_size / steps,
         "bag_bytes": mcap.stat().st_size,
-        "recorder_cpu_ms_per_step": 1e3 * info["cpu_s"]["recorder"] / steps,
-        "steps_per_s": info["steps_per_s"],
+        "recorder_cpu_ms_per_step": 1e3 * info.cpu_s["recorder"] / steps,
+        "steps_per_s": info.steps_per_s,
         "read_s": read_s,
     }
 

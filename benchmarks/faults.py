@@ -28,7 +28,7 @@ from pathlib import Path
 
 import yaml
 
-from binform_sim.testing import cli, pid_of
+from binform_sim.testing import cli, pid_of, steps_done
 
 ROOT = Path(__file__).resolve().parent.parent
 RUN_A = ROOT / "config" / "paper" / "a_leader_only.yaml"
@@ -73,11 +73,9 @@ def wait_steps(out: Path, steps: int, run: subprocess.Popen) -> None:
     """Until the plant sim's progress lines (in the log of the process hosting it) reach
     ``steps``."""
     while run.poll() is None:
-        for log in (out / "logs").glob("*.log"):
-            lines = map(str.split, log.read_text(errors="replace").splitlines())
-            done = [int(words[1]) for words in lines if words[:1] == ["progress"]]
-            if done and done[-1] >= steps:
-                return
+        done = steps_done(out)
+        if done is not None and done >= steps:
+            return
         time.sleep(0.05)
     raise RuntimeError("the run ended before the fault")
 

@@ -3,24 +3,22 @@ reference run's rate, each measured the way a user runs them."""
 
 from __future__ import annotations
 
-import json
 import subprocess
 import time
 from pathlib import Path
-from typing import Any
 
+from binform_sim.run.summary import RunSummary, read_summary
 from binform_sim.testing import cli
 
 
-def binform_run(scenario: Path, out: Path, *options: str) -> dict[str, Any]:
+def binform_run(scenario: Path, out: Path, *options: str) -> RunSummary:
     """`binform run SCENARIO --out OUT --quiet --overwrite OPTIONS`; its DIR/run.json, or
     RuntimeError with the end of its output."""
     command = cli("run", str(scenario), "--out", str(out), "--quiet", "--overwrite", *options)
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0:
         raise RuntimeError(f"binform run exited {result.returncode}:\n{result.stderr[-2000:]}")
-    run: dict[str, Any] = json.loads((out / "run.json").read_text())
-    return run
+    return read_summary(out)
 
 
 def reference_rate(scenario: Path) -> float:

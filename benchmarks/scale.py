@@ -77,13 +77,13 @@ def run_case(path: Path, out: Path, options: list[str], record: bool) -> dict:
     except RuntimeError as exc:  # the launcher's own "error:" line names what failed
         lines = str(exc).splitlines()
         return {"error": next((line for line in lines if line.startswith("error:")), lines[-1])}
-    steps = run["steps_done"]
+    steps = run.steps_done
     return {
-        "steps_per_s": run["steps_per_s"],
-        "startup_s": run["startup_s"],
-        "cpu_ms_per_step": 1e3 * sum(run["cpu_s"].values()) / steps,
-        "peak_rss_mb": max(run["peak_rss_mb"].values()),
-        "processes": len(run["placement"]),
+        "steps_per_s": run.steps_per_s,
+        "startup_s": run.startup_s,
+        "cpu_ms_per_step": 1e3 * sum(run.cpu_s.values()) / steps,
+        "peak_rss_mb": max(run.peak_rss_mb.values()),
+        "processes": len(run.placement),
     }
 
 

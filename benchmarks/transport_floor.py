@@ -248,8 +248,8 @@ def binform_rate(
         scenario, out, "--domain-id", str(domain), *([] if record else ["--no-record"])
     )
     if per_process:
-        print_cpu("binform run", run["cpu_s"], run["steps_done"])
-    return run["steps_per_s"], 1e3 * sum(run["cpu_s"].values()) / run["steps_done"]
+        print_cpu("binform run", run.cpu_s, run.steps_done)
+    return run.steps_per_s, 1e3 * sum(run.cpu_s.values()) / run.steps_done
 
 
 def main() -> None:

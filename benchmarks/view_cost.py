@@ -23,7 +23,6 @@ import statistics
 import sys
 import tempfile
 from pathlib import Path
-from typing import Any
 
 import yaml
 
@@ -31,6 +30,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from harness import binform_run  # noqa: E402
 
+from binform_common.reports import parse_report  # noqa: E402
+from binform_sim.run.summary import RunSummary  # noqa: E402
 from binform_sim.view.client import Watcher  # noqa: E402
 
 CASES = ("no view", "view + layout client", "view + all-channel client")
@@ -53,30 +54,30 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def loop_cpu_ms_per_step(run: dict[str, Any]) -> float:
+def loop_cpu_ms_per_step(run: RunSummary) -> float:
     """CPU of the run's own processes (not the view's) per step, start-up included."""
-    return 1000 * sum(run["cpu_s"].values()) / (run["steps"] + 1)
+    return 1000 * sum(run.cpu_s.values()) / (run.steps + 1)
 
 
 def one(case: str, scenario: Path, out: Path) -> dict[str, float]:
     if case == "no view":
         run = binform_run(scenario, out)
-        return {"steps_per_s": run["steps_per_s"], "loop_cpu_ms": loop_cpu_ms_per_step(run)}
+        return {"steps_per_s": run.steps_per_s, "loop_cpu_ms": loop_cpu_ms_per_step(run)}
     port = free_port()
     topics = layout_topics() if case == "view + layout client" else None
     watcher = Watcher(f"ws://127.0.0.1:{port}", topics)
     run = binform_run(scenario, out, "--view", str(port))
     result = {
-        "steps_per_s": run["steps_per_s"],
+        "steps_per_s": run.steps_per_s,
         "loop_cpu_ms": loop_cpu_ms_per_step(run),
         "view_cpu_s": float("nan"),
     }
-    log = (out / "logs" / "view.log").read_text().split()
-    if "cpu_s" in log:
-        result["view_cpu_s"] = float(log[log.index("cpu_s") + 1])
+    for line in (out / "logs" / "view.log").read_text().splitlines():
+        if (report := parse_report(line)) is not None and report["kind"] == "resources":
+            result["view_cpu_s"] = report["cpu_s"]
     if watcher is not None:  # always, since every view case has a client
         seen = watcher.stop()
-        result["client_msgs_per_s"] = seen.count() / run["plant_wall_s"]
+        result["client_msgs_per_s"] = seen.count() / run.plant_wall_s
         result["client_topics"] = len(seen.messages)
     return result
 

@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from binform_sim.testing import cli, pid_of, processes_of, run_pids  # noqa: F401 - the tests import them from here
+from binform_sim.testing import cli, pid_of, processes_of, run_pids, steps_done  # noqa: F401 - the tests import them from here
 from conftest import PAPER
 
 
@@ -69,18 +69,6 @@ def shortened(name: str, tmp_path: Path, duration: float) -> Path:
     path = tmp_path / f"{name}_{duration:g}s.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
-
-
-def steps_done(out: Path) -> int | None:
-    """The steps the plant sim of the run in ``out`` last reported (its ``progress`` lines,
-    in plant_sim.log or in the log of the container that hosts it), None before the first."""
-    for log in sorted((out / "logs").glob("*.log")):
-        done = [
-            int(w[1]) for w in map(str.split, log.read_text().splitlines()) if w[:1] == ["progress"]
-        ]
-        if done:
-            return done[-1]
-    return None
 
 
 def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float = 90) -> None:

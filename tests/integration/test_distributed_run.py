@@ -27,6 +27,7 @@ from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference
+from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
 from conftest import RecordedRun, record_run
 from support import (
@@ -81,11 +82,11 @@ def check_run_equals_reference(run: RecordedRun) -> dict[str, list[str]]:
     for key in ("tail_start", "formation_error", "xi", "communication", "sign_switches"):
         assert ours[key] == theirs[key], key
 
-    summary = json.loads((run.out / "run.json").read_text())
-    assert summary["steps_per_s"] > 0 and summary["failed"] == []
+    summary = read_summary(run.out)
+    assert summary.steps_per_s is not None and summary.steps_per_s > 0 and summary.failed == []
     assert processes_of(run.out) == []
     assert run.left_behind == []
-    return summary["placement"]
+    return summary.placement
 
 
 def test_distributed_run_equals_reference_and_loses_nothing(paper_run_d: RecordedRun):
@@ -94,7 +95,8 @@ def test_distributed_run_equals_reference_and_loses_nothing(paper_run_d: Recorde
     assert all(hosted == [process] for process, hosted in placement.items())  # per node
     metrics = json.loads((paper_run_d.out / "metrics.json").read_text())  # analysed
     assert metrics["run"]["steps_per_s"] > 0 and metrics["run"]["failed"] == []
-    assert json.loads((paper_run_d.out / "run.json").read_text())["analysis_s"] > 0
+    analysis_s = read_summary(paper_run_d.out).analysis_s
+    assert analysis_s is not None and analysis_s > 0
 
 
 ALL_NODES = sorted([f"agent_{i}" for i in range(1, 6)] + ["coarse_sensor", "plant_sim", "recorder"])
@@ -162,10 +164,10 @@ def test_grouped_runs_equal_reference(name, placement, processes, cubic, pace, t
     assert len(placed) == processes and all(p.startswith("container_") for p in placed)
     assert sorted(n for hosted in placed.values() for n in hosted) == ALL_NODES
     if pace:
-        summary = json.loads((run.out / "run.json").read_text())
+        summary = read_summary(run.out)
         scenario = load_scenario(run.scenario_file)
-        assert summary["pace"] == float(pace)
-        assert summary["plant_wall_s"] >= scenario.duration / float(pace)
+        assert summary.pace == float(pace) and summary.plant_wall_s is not None
+        assert summary.plant_wall_s >= scenario.duration / float(pace)
 
 
 def _graph_probe(domain: int, seconds: float) -> dict:
@@ -307,8 +309,8 @@ def test_a_dead_agent_fails_the_run_naming_it(tmp_path, ros_domain):
         _, stderr = run.communicate(timeout=90)
     assert run.returncode == 1
     assert "agent_3" in stderr
-    summary = json.loads((out / "run.json").read_text())
-    assert "agent_3" in summary["failed"] or "plant_sim" in summary["failed"]
+    summary = read_summary(out)
+    assert "agent_3" in summary.failed or "plant_sim" in summary.failed
     assert (out / "bag" / "metadata.yaml").is_file()  # the recorder still closed its bag
     assert processes_of(out) == []
     assert shm.left_behind() == []  # the killed agent's segment was removed by the launcher
@@ -388,7 +390,8 @@ def test_a_large_team_is_grouped_by_default_and_equals_reference(tmp_path, ros_d
     reference = run_reference(scenario)
     for field in ("x", "xi", "u", "v_r", "signs"):
         assert np.array_equal(getattr(distributed, field), getattr(reference, field))
-    summary = json.loads((out / "run.json").read_text())
-    assert len(summary["placement"]) == 1 and summary["startup_s"] > 0
-    assert "analysis_s" not in summary and not (out / "metrics.json").exists()  # --no-analysis
+    summary = read_summary(out)
+    assert len(summary.placement) == 1 and summary.startup_s is not None and summary.startup_s > 0
+    assert "analysis_s" not in json.loads((out / "run.json").read_text())  # --no-analysis
+    assert summary.analysis_s is None and not (out / "metrics.json").exists()
     assert processes_of(out) == []

@@ -6,7 +6,6 @@ Fast DDS shared-memory file)."""
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import signal
@@ -21,6 +20,7 @@ import pytest
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.reference import run_reference
+from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
 from conftest import RecordedRun
 from support import (
@@ -86,10 +86,10 @@ def test_a_killed_recorder_leaves_a_bag_that_is_recovered(killed_recorder: Recor
     assert killed_recorder.result.returncode == 1, stderr
     assert "recorder failed (killed by SIGKILL)" in stderr
     assert "the recorder did not close the bag: recovered" in stderr
-    summary = json.loads((out / "run.json").read_text())
-    assert summary["bag_recovered"] is True and summary["steps_done_from"] == "bag"
+    summary = read_summary(out)
+    assert summary.bag_recovered is True and summary.steps_done_from == "bag"
     steps = assert_prefix_of_reference(out / "bag", killed_recorder.scenario_file)
-    assert summary["steps_done"] == steps > 500
+    assert summary.steps_done == steps > 500
     counts = bag_counts(out / "bag")
     assert min(c for t, c in counts.items() if t != "/binform/scenario") == steps
     assert (out / "bag.damaged").is_dir()  # the original is kept
@@ -158,9 +158,9 @@ def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain
     errors = [line for line in stderr.splitlines() if line.startswith("error: ")]
     assert errors[0].startswith(f"error: {node} failed (killed by SIGKILL)"), stderr
     assert all(line.startswith("error: then stopped") for line in errors[1:]), stderr
-    summary = json.loads((out / "run.json").read_text())
+    summary = read_summary(out)
     steps = assert_prefix_of_reference(out / "bag", scenario_file)
-    assert summary["steps_done"] == steps and summary["steps_done_from"] == "bag"
+    assert summary.steps_done == steps and summary.steps_done_from == "bag"
     # the recorder's last line: how many topics are short, the fewest named, in one line
     logs = "".join(log.read_text() for log in (out / "logs").glob("*.log"))  # its container's
     short = next(line for line in logs.splitlines() if line.startswith("recorded "))
@@ -184,10 +184,10 @@ def test_a_paused_agent_is_named_by_the_stall_note(tmp_path, ros_domain):
     assert run.returncode == 0, stderr
     waits = next(line for line in stderr.splitlines() if "wait(s) over 1 s" in line)
     assert "agent_3" in waits.split("waiting on ")[1] and "agent_3 did not run for" in stderr
-    summary = json.loads((out / "run.json").read_text())
-    assert "agent_3" in summary["stalls_waited_on"]  # (others too if the machine is loaded)
-    assert max(summary["not_running_s"]["agent_3"]) >= 2.5
-    assert max(max(v) for v in summary["stalls_s"].values()) >= 1.5
+    summary = read_summary(out)
+    assert "agent_3" in summary.stalls_waited_on  # (others too if the machine is loaded)
+    assert max(summary.not_running_s["agent_3"]) >= 2.5
+    assert max(max(v) for v in summary.stalls_s.values()) >= 1.5
     assert_prefix_of_reference(out / "bag", scenario_file)
 
 
@@ -223,7 +223,7 @@ def test_an_agent_paused_past_the_timeout_is_named_as_the_cause(tmp_path, ros_do
 
 def summary_nodes(out: Path) -> list[str]:
     """The nodes container_1 of the run in ``out`` hosted (run.json's placement)."""
-    return json.loads((out / "run.json").read_text())["placement"]["container_1"]
+    return read_summary(out).placement["container_1"]
 
 
 @pytest.fixture
@@ -271,7 +271,7 @@ def test_a_full_disk_ends_the_run_with_one_line_and_a_recoverable_bag(
         assert f"binform bag recover {out / 'bag'}" in result.stderr, result.stderr
     assert not (out / ".run.json.tmp").exists()
     if (out / "run.json").exists():  # whole, or not at all
-        json.loads((out / "run.json").read_text())
+        read_summary(out)
     assert processes_of(out) == []
     assert shm.left_behind() == []
     # With room again, the bag is rebuilt up to the last chunk that was written whole.

@@ -7,7 +7,6 @@ removed whatever happens."""
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import subprocess
@@ -19,6 +18,7 @@ import pytest
 
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.reference import run_reference
+from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
 from support import binform, processes_of, shortened
 
@@ -119,8 +119,8 @@ def test_agents_on_other_hosts_equal_the_reference_run(
         "--quiet",
         timeout=300,
     )
-    summary = json.loads((out / "run.json").read_text())
-    assert summary["placement"] == {
+    summary = read_summary(out)
+    assert summary.placement == {
         "container_2": ["agent_2", "agent_5"],
         "container_3": ["agent_3", "recorder"],
         "container_1": ["agent_1", "agent_4", "coarse_sensor", "plant_sim"],

@@ -4,7 +4,6 @@ goes; a run whose agent_3 is started by hand from the printed script equals the 
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 import time
@@ -15,6 +14,7 @@ import pytest
 
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.reference import run_reference
+from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
 from conftest import ROOT
 from support import ShmWatch, cli, processes_of, shortened
@@ -46,7 +46,7 @@ def test_the_paper_run_a_script(tmp_path, ros_domain):
         timeout=300,
     )
     assert result.returncode == 0, result.stderr
-    assert json.loads((out / "run.json").read_text())["failed"] == []
+    assert read_summary(out).failed == []
     assert_equals_reference(out, scenario)
     assert processes_of(out) == []
 
@@ -70,8 +70,8 @@ def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_d
     assert lines, "the monitor printed nothing"
     errors = [float(line.split("|z~| = ")[1]) for line in lines]
     assert all(np.isfinite(errors))
-    summary = json.loads((out / "run.json").read_text())
-    assert summary["added_nodes_exit_codes"]["formation_monitor"] == 0  # stopped by SIGINT
+    summary = read_summary(out)
+    assert summary.added_nodes_exit_codes["formation_monitor"] == 0  # stopped by SIGINT
     assert_equals_reference(out, scenario)  # the added node changes nothing of the run
     assert processes_of(out) == []
     assert shm.left_behind() == []
@@ -102,7 +102,7 @@ def test_a_node_started_by_hand_joins_and_the_run_is_the_same(tmp_path, ros_doma
     assert run.returncode == 0, stderr
     assert agent.returncode == 0, agent.stdout + agent.stderr
     assert "start agent_3 yourself (the run waits" in stderr and f"sh {start}" in stderr
-    summary = json.loads((out / "run.json").read_text())
-    assert summary["external"] == ["agent_3"] and "agent_3" not in summary["placement"]
+    summary = read_summary(out)
+    assert summary.external == ["agent_3"] and "agent_3" not in summary.placement
     assert_equals_reference(out, scenario)
     assert processes_of(out) == []

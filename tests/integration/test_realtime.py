@@ -31,6 +31,7 @@ import numpy as np
 import pytest
 import yaml
 
+from binform_common.reports import parse_report
 from binform_sim.analysis.metrics import formation_error, tail_start
 from binform_sim.analysis.realtime import effective_hold_s, mean_ages
 from binform_sim.bag.reader import read_raw, read_trajectory
@@ -38,9 +39,10 @@ from binform_sim.run.environment import ros_environment
 from binform_sim.run.launcher import REALTIME_NICENESS
 from binform_sim.run.plan import RunOptions
 from binform_sim.run.reference import run_reference
+from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
 from conftest import ROOT
-from support import ShmWatch, background_run, binform, processes_of
+from support import ShmWatch, background_run, binform, processes_of, steps_done
 
 pytestmark = pytest.mark.integration
 RATES = {
@@ -113,11 +115,11 @@ def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_
             timeout=240,
         )
     assert "realtime: 15 s simulated" in result.stderr, result.stderr
-    summary = json.loads((out / "run.json").read_text())
-    assert summary["mode"] == "realtime" and summary["failed"] == []
+    summary = read_summary(out)
+    assert summary.mode == "realtime" and summary.failed == [] and summary.realtime is not None
     timed = {f"agent_{i}" for i in range(1, 6)} | {"coarse_sensor", "plant_sim"}
-    assert set(summary["realtime"]) == timed
-    for name, stats in summary["realtime"].items():
+    assert set(summary.realtime) == timed
+    for name, stats in summary.realtime.items():
         # each timer ticks on wall time, for at least DURATION / r wall seconds; the plant's
         # falls behind on a loaded machine (sim_lag_s) and counts its lost ticks
         assert stats["ticks"] > (0.5 * DURATION * stats["rate_hz"] if name != "plant_sim" else 0)
@@ -127,12 +129,13 @@ def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_
     raw = read_raw(out / "bag")
     assert abs(len(raw["/clock"]) - DURATION * 100) <= 2  # with the odometry, 100 Hz
     # the agents tick on wall time: as long as the plant needed to reach the end
-    ticks = DURATION * 100 * RATES["real_time_factor"] / summary["achieved_real_time_factor"]
+    assert summary.achieved_real_time_factor is not None
+    ticks = DURATION * 100 * RATES["real_time_factor"] / summary.achieved_real_time_factor
     assert 0.5 * DURATION * 100 < len(raw["/agent_2/cmd_vel"]) <= ticks + 2
     assert len(raw["/binform/realtime/agent_2"]) >= DURATION
 
     metrics = json.loads((out / "metrics.json").read_text())
-    tolerance, kappa, hold = derived_tolerance(scenario_file, summary["realtime"])
+    tolerance, kappa, hold = derived_tolerance(scenario_file, summary.realtime)
     tail = metrics["formation_error"]["tail_max"]
     print(f"tail {tail:.3f}, kappa {kappa:.1f}/s, h_eff {hold * 1e3:.1f} ms, tol {tolerance:.3f}")
     assert tail <= tolerance
@@ -144,12 +147,10 @@ def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_
 
 
 def _sim_time(out: Path) -> float:
-    """The plant's simulated time from its last progress line (0 before the first), in the
-    log of the process that hosts it (container_1 here)."""
-    log = out / "logs" / "container_1.log"
-    lines = [ln.split() for ln in log.read_text().splitlines()] if log.is_file() else []
-    steps = [int(w[1]) for w in lines if len(w) == 3 and w[0] == "progress"]
-    return steps[-1] / RATES["plant_rate_hz"] if steps else 0.0
+    """The plant's simulated time from its last progress report (0 before the first), in
+    the log of the process that hosts it."""
+    done = steps_done(out) if (out / "logs").is_dir() else None
+    return done / RATES["plant_rate_hz"] if done else 0.0
 
 
 def _as_the_loop() -> None:
@@ -232,12 +233,12 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
                 if proc is not None and proc.poll() is None:
                     proc.kill()
                     proc.wait()
-    summary = json.loads((out / "run.json").read_text())
-    assert summary["departed"] == ["agent_3"] and summary["failed"] == []
-    held = summary["realtime"]["plant_sim"]["inputs"]["/agent_3/cmd_vel"]
+    summary = read_summary(out)
+    assert summary.departed == ["agent_3"] and summary.failed == [] and summary.realtime
+    held = summary.realtime["plant_sim"]["inputs"]["/agent_3/cmd_vel"]
     assert held["stale"] > 0  # the plant held agent 3's last command while it was away
-    again = log_path.read_text()
-    stats = json.loads(again.split("realtime_stats ", 1)[1].splitlines()[0])["agent_3"]
+    reports = map(parse_report, log_path.read_text().splitlines())
+    stats = next(r for r in reports if r and r["kind"] == "realtime")["nodes"]["agent_3"]
     assert stats["ticks"] > 0 and stats["fresh"] > 0  # it rejoined and used fresh signs
 
     raw = read_raw(out / "bag")
@@ -254,7 +255,7 @@ def test_a_restarted_agent_rejoins_and_the_formation_recovers(tmp_path, ros_doma
 
     _, traj = read_trajectory(out / "bag")
     error = formation_error(traj.z_error)
-    tolerance, kappa, hold = derived_tolerance(scenario_file, without_agent(summary["realtime"], 3))
+    tolerance, kappa, hold = derived_tolerance(scenario_file, without_agent(summary.realtime, 3))
     tail = float(error[tail_start(len(error)) :].max())
     print(
         f"restart: away {stamps[gap]:.2f}-{stamps[gap + 1]:.2f} s, tail {tail:.3f}, "

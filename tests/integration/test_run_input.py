@@ -5,13 +5,13 @@ And how a failure reads: signals by name."""
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 import pytest
 
 from binform_common.exit_codes import exit_text
+from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
 from support import PAPER, bag_counts, binform, binform_all, processes_of, shortened
 
@@ -94,7 +94,7 @@ def test_overwrite_replaces_the_earlier_run_and_keeps_other_files(tmp_path: Path
     assert (out / "notes.txt").read_text() == "mine"
     assert (out / "report.md").read_text() != "stale" and (out / "bag").is_dir()
     assert not any(p.name.startswith(".run.json") for p in out.iterdir())  # atomic write
-    assert json.loads((out / "run.json").read_text())["set"] == ["time.duration=0.1"]
+    assert read_summary(out).changes == ["time.duration=0.1"]  # run.json's "set"
     assert bag_counts(out / "bag")["/clock"] == 101  # 0.1 s at dt = 1 ms
     recorded = load_scenario(out / "scenario.yaml")
     assert recorded.duration == 0.1 and recorded.dt == 0.001

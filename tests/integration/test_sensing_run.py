@@ -10,7 +10,6 @@ delivered nothing, and the sensor's per-edge counts match the bag's.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from pathlib import Path
@@ -23,6 +22,7 @@ from rosbags.typesys import Stores, get_typestore
 from binform_sim.analysis.metrics import messages_per_second
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.reference import run_reference
+from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
 from conftest import ROOT
 from support import bag_messages, binform, processes_of
@@ -70,7 +70,7 @@ def test_a_run_with_every_model_equals_the_reference_bit_for_bit(tmp_path: Path,
 
     # the coarse sensor's log (its container's): samples sent and delivered per edge, the
     # bag's count delivered
-    placement = json.loads((out / "run.json").read_text())["placement"]
+    placement = read_summary(out).placement
     process = next(name for name, hosted in placement.items() if "coarse_sensor" in hosted)
     log = (out / "logs" / f"{process}.log").read_text()  # the container that hosts it
     counts = dict(

@@ -31,6 +31,7 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference
+from binform_sim.run.summary import read_summary
 from binform_sim.scenario import Scenario, load_scenario
 from binform_sim.view.client import Sample, sample
 from binform_sim.view.config import ERROR_TOPIC, SCENE_TOPIC
@@ -181,9 +182,9 @@ def test_a_run_with_the_view_serves_it_and_is_unchanged(live: dict[str, Any]) ->
     for field in ("x", "xi", "u", "v_r", "signs"):
         assert np.max(np.abs(getattr(distributed, field) - getattr(reference, field))) <= 1e-9
 
-    summary = json.loads((out / "run.json").read_text())
-    assert summary["view"] == {"url": f"ws://127.0.0.1:{live['port']}", "exit_code": 0}
-    assert "view" not in summary["exit_codes"]  # not a node of the loop
+    summary = read_summary(out)
+    assert summary.view == {"url": f"ws://127.0.0.1:{live['port']}", "exit_code": 0}
+    assert "view" not in summary.exit_codes  # not a node of the loop
     assert port_is_free(live["port"]) and processes_of(out) == []
 
 

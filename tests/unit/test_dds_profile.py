@@ -4,21 +4,23 @@ reads back from the nodes' logs."""
 
 from __future__ import annotations
 
+import math
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 
+from binform_common import topics
 from binform_common.fastdds import (
     IGNORE_LOCAL,
     ignoring_local_endpoints,
     participant_ignoring_local_endpoints,
 )
+from binform_common.reports import PREFIX, parse_report, report_line
 from binform_sim.run.dds_profile import PROFILES_ENV, write_profiles
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.plan import RunOptions
-from binform_sim.run.stalls import stall_seconds
 
 NS = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 
@@ -65,45 +67,40 @@ def test_nodes_load_the_profile_unless_the_user_has_one(
     )
 
 
-def test_stall_lines_are_read_back_by_the_launcher() -> None:
-    """The host's stall log line (binform_common.ros.host) and the launcher's parser
-    agree: run.json's stalls_s is built from these."""
-    assert stall_seconds("[WARN] [1797148891.6] [agent_1]: stall: resumed after 1.97 s") == 1.97
-    assert (
-        stall_seconds(
-            "[WARN] [1797148890.6] [agent_1]: stall: no progress for 1 s, "
-            "waiting for step 109: /edge_1/sign"
-        )
-        is None
-    )
-    assert stall_seconds("progress 82 20001") is None
+def test_reports_are_read_back_by_the_launcher() -> None:
+    """A process's reports (binform_common.reports) are one JSON object a line, which the
+    launcher tells from every other line: run.json's stalls_s, cpu_s, ... come from these."""
+    line = report_line("resumed", seconds=1.97)
+    assert parse_report(line) == {"kind": "resumed", "seconds": 1.97}
+    assert parse_report("[WARN] [1797148891.6] [agent_1]: stall: resumed after 1.97 s") is None
+    assert parse_report("progress 82 20001") is None  # the old free text is not a report
+    assert parse_report(PREFIX + "{not json") is None and parse_report(PREFIX + "[1]") is None
+    nan = parse_report(report_line("realtime", nodes={"a": {"age": math.nan}}))
+    assert nan == {"kind": "realtime", "nodes": {"a": {"age": None}}}  # no NaN in JSON
 
 
 def test_a_stall_names_the_node_that_stopped_answering() -> None:
     """agent_3 paused: the plant waits for its commands, the sensor for the plant's poses,
-    the other agents for the sensor's signs; agent_3 itself logs nothing. The one named is
-    the node waited on that was not waiting."""
+    the other agents for the sensor's signs; agent_3 itself reports nothing. The one named
+    is the node waited on that was not waiting."""
     from binform_sim.run.plan import publisher_of
     from binform_sim.run.stalls import awaited, stall_causes
     from binform_sim.scenario import load_scenario
     from conftest import PAPER
 
     publishers = publisher_of(load_scenario(PAPER / "a_leader_only.yaml"))
-    lines = {
-        "plant_sim": "[WARN] [1.0] [plant_sim]: stall: no progress for 1 s, waiting for "
-        "commands of step 812: /agent_3/cmd_vel, /agent_3/force",
-        "coarse_sensor": "[WARN] [1.0] [coarse_sensor]: stall: no progress for 1 s, waiting "
-        "for step 813: /agent_1/odom, /agent_2/odom",
-        "agent_5": "[WARN] [1.1] [agent_5]: stall: no progress for 1 s, waiting for step "
-        "813: /edge_4/sign, /agent_5/velocity_error",
+    reports = {
+        "plant_sim": ["/agent_3/cmd_vel", "/agent_3/force"],
+        "coarse_sensor": ["/agent_1/odom", "/agent_2/odom"],
+        "agent_5": ["/edge_4/sign", "/agent_5/velocity_error"],
     }
-    waits = {node: awaited(line, publishers) for node, line in lines.items()}
+    waits = {node: awaited(waited_for, publishers) for node, waited_for in reports.items()}
     assert waits["plant_sim"] == {"agent_3"}
     assert waits["agent_5"] == {"coarse_sensor", "plant_sim"}
     assert stall_causes(waits) == ["agent_3"]
-    assert awaited("stall: resumed after 2.00 s", publishers) == set()
-    recorder = "stall: no progress for 1 s, waiting for the recorder (at step 10) to catch up"
-    assert stall_causes({"plant_sim": awaited(recorder, publishers)}) == ["recorder"]
+    assert awaited([], publishers) == set()  # waiting for the wall time (--pace)
+    recorder = awaited([topics.RECORDED], publishers)  # the plant's flow control
+    assert stall_causes({"plant_sim": recorder}) == ["recorder"]
     assert stall_causes({"a": {"b"}, "b": {"a"}}) == ["a", "b"]  # all waiting: name them all
 
 

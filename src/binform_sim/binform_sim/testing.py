@@ -13,6 +13,8 @@ import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
+from binform_common.reports import parse_report
+
 
 def cli(*args: str) -> list[str]:
     """The command line of ``binform ARGS...`` with this Python."""
@@ -51,6 +53,18 @@ def pid_of(out: Path, node: str) -> int:
         if str(out).encode() in line and (alone or f"params/{node}.yaml".encode() in line):
             return pid
     raise LookupError(f"no process hosts {node} of the run in {out}")
+
+
+def steps_done(out: Path) -> int | None:
+    """The samples the plant sim of the run in ``out`` last reported done (its ``progress``
+    reports, in plant_sim.log or in the log of the container that hosts it), None before
+    the first."""
+    for log in sorted((out / "logs").glob("*.log")):
+        reports = map(parse_report, log.read_text(errors="replace").splitlines())
+        done = [r["done"] for r in reports if r is not None and r["kind"] == "progress"]
+        if done:
+            return int(done[-1])
+    return None
 
 
 def stat_fields(pid: int) -> list[str]:

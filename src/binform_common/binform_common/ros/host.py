@@ -32,6 +32,7 @@ from rclpy.task import Future
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_PEER_TIMEOUT
 from binform_common.fastdds import participant_ignoring_local_endpoints
 from binform_common.local_bus import LocalBus
+from binform_common.reports import report
 from binform_common.ros.errors import PeerTimeout, RunError
 from binform_common.ros.hosted import HostedNode
 from binform_common.ros.transport import Endpoints
@@ -138,11 +139,13 @@ class Host:
         waiting_for: Callable[[], str],
         progress: Callable[[], object] = lambda: None,
         stalls_count: Callable[[], bool] = lambda: False,
+        awaits: Callable[[], list[str]] = list,
     ) -> None:
         """Spin until ``done()``. ``progress()`` changes whenever work gets done; after
         ``timeout`` s without a change, PeerTimeout naming ``waiting_for()``. Returns early
         (done() false) when stopping. A wait longer than RESCUE_AFTER_S is logged (what it
-        waited for, how long it lasted) if ``stalls_count()`` says it is one (not start-up)."""
+        waited for, how long it lasted) if ``stalls_count()`` says it is one (not start-up),
+        and reported to the launcher with the topics it ``awaits()``."""
         last, last_change = progress(), time.monotonic()
         rescued_at = iterated = last_change
         cpu_iterated = time.process_time()
@@ -157,6 +160,7 @@ class Host:
             # (a long gap spent in callbacks, e.g. a lagging recorder's backlog, is not one).
             if now - iterated > RESCUE_AFTER_S and cpu - cpu_iterated < 0.1 * (now - iterated):
                 self.log.warning(f"{STALL_NOT_RUNNING}{now - iterated:.2f} s")
+                report("not_running", seconds=now - iterated)
                 last_change = rescued_at = now  # not a wait for the others
             iterated, cpu_iterated = now, cpu
             if now - self._looked > WATCH_S:
@@ -178,6 +182,7 @@ class Host:
                     self.log.warning(
                         f"{STALL_STARTED}{RESCUE_AFTER_S:g} s, waiting for {waiting_for()}"
                     )
+                    report("stall", after_s=RESCUE_AFTER_S, topics=awaits())
                     stalled = True
                 self.take_pending()
                 rescued_at = now
@@ -211,6 +216,7 @@ class Host:
 
     def _log_resumed(self, seconds: float) -> None:
         self.log.warning(f"{STALL_RESUMED}{seconds:.2f} s")
+        report("resumed", seconds=seconds)
 
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event: a
@@ -284,6 +290,7 @@ class Host:
             lambda: self._waiting_for(unfinished()),
             progress=lambda: tuple(n.progress() for n in nodes),
             stalls_count=lambda: any(n.stalls_count() for n in unfinished()),
+            awaits=lambda: sorted({t for n in unfinished() for t in n.awaits()}),
         )
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
@@ -367,8 +374,8 @@ def run_host(
     finally:
         if host is not None:
             host.close()
-        print(f"cpu_s {time.process_time():.3f}", flush=True)
-        print(f"maxrss_kb {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}", flush=True)
+        maxrss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        report("resources", cpu_s=time.process_time(), maxrss_kb=maxrss_kb)
         # The exit code is decided: a stop signal now (the launcher stops every node after a
         # failure) would only replace it with "killed by SIGINT" as Python finalizes.
         signal.signal(signal.SIGINT, signal.SIG_IGN)

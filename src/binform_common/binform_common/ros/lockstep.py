@@ -121,5 +121,8 @@ class LockstepDriver:
         return self.node.k, self._pending
 
     def waiting_for(self) -> str:
-        missing = [t for t, v in zip(self._topics, self._held) if v is None]
-        return f"step {self.node.k}: " + ", ".join(missing)
+        return f"step {self.node.k}: " + ", ".join(self.awaits())
+
+    def awaits(self) -> list[str]:
+        """The inputs of this step not yet held."""
+        return [t for t, v in zip(self._topics, self._held) if v is None]

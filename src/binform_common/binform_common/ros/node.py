@@ -340,5 +340,10 @@ class BinformNode:
         step k not yet held."""
         return self.driver.waiting_for()
 
+    def awaits(self) -> list[str]:
+        """The topics the node waits for (reported with a stall: the launcher names their
+        publishers)."""
+        return self.driver.awaits()
+
     def end(self) -> None:
         """After spinning, before the acknowledgement wait and teardown (always called)."""

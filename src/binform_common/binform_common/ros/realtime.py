@@ -21,13 +21,11 @@ backwards. The age of an input at use is now minus its stamp. A node is finished
 
 Each node publishes ``/binform/realtime/<node>`` (std_msgs/Float64MultiArray, labelled
 :data:`DIAGNOSTICS`) once a simulated second and at the end, and prints one
-``realtime_stats {json}`` line that the launcher puts into run.json.
+``realtime`` report (binform_common.reports) that the launcher puts into run.json.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import time
 from collections.abc import Callable
 from typing import Any, Protocol
@@ -39,6 +37,7 @@ from std_msgs.msg import Float64MultiArray
 
 from binform_common import topics, wire
 from binform_common.inputs import Check, Decode
+from binform_common.reports import report
 from binform_common.ros.qos import REALTIME_QOS
 from binform_common.stamps import NS_PER_S
 from binform_common.timing import HoldBook, TickClock, steps_due, wall_period_ns
@@ -72,7 +71,6 @@ class TimedNode(Protocol):
     def stepped(self) -> None: ...
 
 
-STATS_LINE = "realtime_stats "  # the launcher reads these lines back
 FIRST_TICK = "realtime: acting from t = "  # logged once, when a node first acts
 DIAGNOSTICS = (
     "ticks",
@@ -258,6 +256,12 @@ class RealtimeDriver:
     def progress(self) -> object:
         return self.now_ns
 
+    def awaits(self) -> list[str]:
+        """/clock (a follower's time), and the inputs never received."""
+        if self.now_ns < 0:
+            return [topics.CLOCK]
+        return self.book.missing() + ([] if self.clock_master else [topics.CLOCK])
+
     def waiting_for(self) -> str:
         if self.now_ns < 0:
             return "the first /clock"
@@ -284,15 +288,5 @@ class RealtimeDriver:
         }
 
     def print_stats(self) -> None:
-        """One ``realtime_stats {json}`` line (NaN, e.g. no age yet, as null)."""
-        text = json.dumps({self.node.name: finite(self.stats())}, allow_nan=False)
-        print(STATS_LINE + text, flush=True)
-
-
-def finite(value: Any) -> Any:
-    """``value`` with every NaN or infinity (in nested dicts) replaced by None."""
-    if isinstance(value, dict):
-        return {k: finite(v) for k, v in value.items()}
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+        """Its statistics, reported to the launcher (binform_common.reports)."""
+        report("realtime", nodes={self.node.name: self.stats()})

@@ -116,7 +116,7 @@ def compare_runs(dirs: list[Path], out: Path | None = None, tolerance: float = 0
     taken: set[str] = set()
     for run_dir in map(Path, dirs):
         loaded = load_run(run_dir)
-        s, traj, info = loaded.scenario, loaded.trajectory, loaded.run_info or {}
+        s, traj, info = loaded.scenario, loaded.trajectory, loaded.run_info
         m = compute_metrics(traj, tolerance=tolerance)
         label = _label(run_dir, taken)
         sw = m["sign_switches"]["tail_per_edge_per_second"]
@@ -135,8 +135,8 @@ def compare_runs(dirs: list[Path], out: Path | None = None, tolerance: float = 0
                 "tail_max_theta": _tail(m["theta_error"]) if any(s.disturbances) else None,
                 "switches_per_s": float(np.mean(sw)) if sw else None,
                 "samples_per_s": float(np.mean(messages_per_second(traj))),
-                "wall_time_s": info.get("wall_time_s"),
-                "steps_per_s": info.get("steps_per_s"),
+                "wall_time_s": info.wall_time_s if info else None,
+                "steps_per_s": info.steps_per_s if info else None,
             }
         )
         curves.append((f"{label} (dt = {s.dt:g} s)", traj.t, formation_error(traj.z_error)))

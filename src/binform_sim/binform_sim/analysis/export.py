@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.analysis.runs import load_run
+from binform_sim.run.summary import RunInfo
 from binform_sim.scenario import Scenario
 from binform_sim.trajectory import Trajectory
 
@@ -111,7 +112,7 @@ class Run:
     source: str  # "bag" (binform run) or "reference" (binform reference)
     scenario: Scenario
     trajectory: Trajectory
-    run_info: dict[str, Any] | None
+    run_info: RunInfo | None  # what run.json (or metrics.json's run) says of the run
     _metrics: dict[str, Any] | None = field(default=None, repr=False)
 
     @property

@@ -20,6 +20,7 @@ from binform_sim.analysis.figures import write_figures
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.analysis.realtime import realtime_block
 from binform_sim.analysis.runs import load_run
+from binform_sim.run.summary import RunInfo, RunSummary
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.paper_results import covering
 
@@ -260,7 +261,7 @@ def _bag_lines(topics: dict[str, Any] | None) -> list[str]:
 
 
 def analyze_run(
-    run_dir: Path, tolerance: float = 0.05, *, run_info: dict[str, Any] | None = None
+    run_dir: Path, tolerance: float = 0.05, *, run_info: RunInfo | None = None
 ) -> dict[str, Any]:
     """Analyse one run directory; writes metrics.json, figures/*.png and report.md there and
     returns the metrics dict. ``run_info`` (wall time, ...) overrides DIR/run.json."""
@@ -268,7 +269,8 @@ def analyze_run(
     loaded = load_run(run_dir)
     run_dir, s = loaded.run_dir, loaded.scenario
     metrics = compute_metrics(loaded.trajectory, tolerance=tolerance)
-    metrics["run"] = run_info if run_info is not None else loaded.run_info
+    info = run_info if run_info is not None else loaded.run_info
+    metrics["run"] = info.to_json() if info is not None else None
     metrics["source"] = loaded.source
     metrics["scenario"] = _scenario_block(s)
     metrics["thresholds"] = {
@@ -280,7 +282,7 @@ def analyze_run(
     metrics["paper_figures"] = covering(s).paper_figures
     if loaded.topics is not None:
         metrics["bag_topics"] = loaded.topics
-    nodes = (metrics["run"] or {}).get("realtime") or loaded.realtime
+    nodes = (info.realtime if isinstance(info, RunSummary) else None) or loaded.realtime
     if nodes:
         metrics["realtime"] = realtime_block(
             nodes, s.rates.control_rate_hz, metrics["formation_error"]["tail_max"]

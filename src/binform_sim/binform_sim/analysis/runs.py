@@ -7,10 +7,12 @@
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from binform_sim.run.summary import RunInfo
 from binform_sim.scenario import Scenario, ScenarioError, load_scenario
 from binform_sim.trajectory import Trajectory
 
@@ -28,22 +30,24 @@ class LoadedRun:
     scenario: Scenario
     trajectory: Trajectory
     topics: dict[str, dict[str, Any]] | None  # bag runs: topic -> type, messages, bytes
-    run_info: dict[str, Any] | None
+    run_info: RunInfo | None  # DIR/run.json, or an earlier metrics.json's run
     realtime: dict[str, dict[str, float]] | None = None  # realtime bags: last diagnostics
 
 
-def _run_info(run_dir: Path) -> dict[str, Any] | None:
-    """DIR/run.json (``binform run``), else the "run" block of an earlier DIR/metrics.json."""
+def _run_info(run_dir: Path) -> RunInfo | None:
+    """DIR/run.json (``binform run``), else the "run" block of an earlier DIR/metrics.json;
+    None (and a warning for a file that is there) if neither holds one."""
     for name, key in (("run.json", None), ("metrics.json", "run")):
         path = run_dir / name
-        if path.is_file():
-            try:
-                data = json.loads(path.read_text())
-            except json.JSONDecodeError:
-                continue
+        if not path.is_file():
+            continue
+        try:
+            data = json.loads(path.read_text())
             info = data if key is None else data.get(key)
             if isinstance(info, dict):
-                return info
+                return RunInfo.from_json(info)
+        except (ValueError, TypeError, AttributeError) as exc:
+            print(f"warning: {path} holds no run record ({exc}): left out", file=sys.stderr)
     return None
 
 

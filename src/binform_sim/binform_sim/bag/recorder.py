@@ -140,6 +140,10 @@ class RecorderNode(BinformNode):
         """Topics that do not yet hold every step, with their counts."""
         return {t: c for t, c in self.counts.items() if c < self.steps + 1}
 
+    def awaits(self) -> list[str]:
+        """/clock (realtime), else the topics that do not yet hold every step."""
+        return [topics.CLOCK] if self.mode == "realtime" else list(self._short())
+
     def waiting_for(self) -> str:
         if self.mode == "realtime":
             return f"/clock to reach {self._end_ns * 1e-9:g} s (at {self._clock_ns * 1e-9:.3f} s)"

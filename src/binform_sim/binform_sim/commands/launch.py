@@ -4,10 +4,10 @@ sure of the bag (recover it if its recorder died), write run.json and analyse th
 
 from __future__ import annotations
 
-import contextlib
 import signal
 import sys
 import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,9 +37,14 @@ from binform_sim.run.preflight import (
     view_problem,
 )
 from binform_sim.run.progress import Progress, progress_steps
-from binform_sim.run.realtime_report import realtime_summary, realtime_text
-from binform_sim.run.summary import save_summary
+from binform_sim.run.realtime_report import realtime_text
+from binform_sim.run.summary import RunSummary, save_summary
 from binform_sim.scenario import Scenario
+
+
+def number(value: float | None, spec: str) -> str:
+    """``value`` formatted by ``spec``, or "-" for a figure the run did not give."""
+    return "-" if value is None else format(value, spec)
 
 
 def placement_text(placement: dict[str, list[str]], asked: str) -> str:
@@ -57,37 +62,52 @@ def placement_text(placement: dict[str, list[str]], asked: str) -> str:
     return f"placement: {nodes} nodes in {count} component container{'s' if count > 1 else ''}{why}"
 
 
-def settle_bag(bag: Path, scenario: Scenario, summary: dict[str, Any], mode: str) -> str | None:
+@dataclass(frozen=True)
+class SettledBag:
+    """What the bag says after the run: the complete steps it holds (None: the plant's count
+    stands), whether it needed recovery (None: it did not), and a line for the user."""
+
+    steps_done: int | None = None
+    recovered: bool | None = None
+    note: str | None = None
+
+    def into(self, summary: RunSummary) -> RunSummary:
+        """``summary`` with the bag's count of steps and its recovery."""
+        summary = replace(summary, bag_recovered=self.recovered)
+        if self.steps_done is None:
+            return summary
+        return replace(summary, steps_done=self.steps_done, steps_done_from="bag")
+
+
+def settle_bag(bag: Path, scenario: Scenario, mode: str) -> SettledBag:
     """After the run: recover a bag its recorder did not close, and take the true count of
-    complete steps from the bag (the plant's progress lines lag, and stop if it is killed).
-    Returns a line for the user when the bag needed recovery, or could not get it."""
+    complete steps from the bag (the plant's progress lines lag, and stop if it is killed)."""
     steps = [topic for topic, _ in step_topics(scenario)]
-    summary["steps_done_from"] = "plant progress (a lower bound)"
-    note = None
+    recovered, note = None, None
     if recovery.unclosed_files(bag):
         try:
             result = recovery.recover(bag)
         except OSError as exc:
-            summary["bag_recovered"] = False
-            return (
-                f"the recorder did not close the bag, and it cannot be rebuilt here "
-                f"({exc.strerror}): free space, then run `binform bag recover {bag}`"
+            return SettledBag(
+                recovered=False,
+                note=f"the recorder did not close the bag, and it cannot be rebuilt here "
+                f"({exc.strerror}): free space, then run `binform bag recover {bag}`",
             )
-        summary["bag_recovered"] = True
+        recovered = True
         note = (
             f"the recorder did not close the bag: {recovered_text(result)} (binform bag "
             f"recover); steps 0..{result.complete_steps(steps) - 1} are complete in {bag}"
         )
     if mode == "realtime":  # topics at their own rates: the plant's count stands
-        return note
-    with contextlib.suppress(Exception):  # an unreadable bag: keep the plant's count
+        return SettledBag(recovered=recovered, note=note)
+    try:
         counts = topic_counts(bag)
-        summary["steps_done"] = min(counts.get(topic, 0) for topic in steps)
-        summary["steps_done_from"] = "bag"
-    return note
+    except Exception:  # an unreadable bag: keep the plant's count
+        return SettledBag(recovered=recovered, note=note)
+    return SettledBag(min(counts.get(topic, 0) for topic in steps), recovered, note)
 
 
-def analyzed(out: Path, tolerance: float, summary: dict[str, Any]) -> dict[str, Any]:
+def analyzed(out: Path, tolerance: float, summary: RunSummary) -> dict[str, Any]:
     """The metrics of the finished run in ``out`` (metrics.json, figures, report.md written);
     the analysis, and with it matplotlib, is imported only for a run that is analysed."""
     from binform_sim.analysis.report import analyze_run  # noqa: PLC0415
@@ -101,15 +121,15 @@ def unanalyzed(out: Path) -> int:
     return EXIT_OK
 
 
-def finish_realtime(description: LaunchDescription, summary: dict[str, Any], out: Path) -> int:
+def finish_realtime(description: LaunchDescription, summary: RunSummary) -> int:
     """The end of a realtime run: its timing figures, then the analysis of its bag."""
-    wall = summary["plant_wall_s"]
+    asked = (summary.rates or {}).get("real_time_factor")
     print(
-        f"realtime: {summary['duration']:g} s simulated in {wall:.1f} s "
-        f"(r = {summary['rates']['real_time_factor']:g} asked, "
-        f"{summary['achieved_real_time_factor']:.3f} achieved) after a start-up of "
-        f"{summary['startup_s']:.1f} s, on ROS_DOMAIN_ID {summary['domain_id']}\n"
-        + realtime_text(summary.get("realtime", {})),
+        f"realtime: {summary.duration:g} s simulated in {number(summary.plant_wall_s, '.1f')} "
+        f"s (r = {number(asked, 'g')} asked, "
+        f"{number(summary.achieved_real_time_factor, '.3f')} achieved) after a start-up of "
+        f"{number(summary.startup_s, '.1f')} s, on ROS_DOMAIN_ID {summary.domain_id}\n"
+        + realtime_text(summary.realtime or {}),
         file=sys.stderr,
     )
     if not description.options.record:
@@ -117,7 +137,7 @@ def finish_realtime(description: LaunchDescription, summary: dict[str, Any], out
     return analyse(description, summary, "resampled at the odometry rate: ")
 
 
-def analyse(description: LaunchDescription, summary: dict[str, Any], how: str = "") -> int:
+def analyse(description: LaunchDescription, summary: RunSummary, how: str = "") -> int:
     """The analysis of the finished run's bag (unless --no-analysis), run.json again with its
     time, and the closing lines: where the bag, metrics and report are, the tail band."""
     out = description.options.out
@@ -133,7 +153,7 @@ def analyse(description: LaunchDescription, summary: dict[str, Any], how: str = 
             file=sys.stderr,
         )
         return EXIT_FAILED
-    summary["analysis_s"] = time.monotonic() - started
+    summary = replace(summary, analysis_s=time.monotonic() - started)
     if not save_summary(out, summary):
         return EXIT_FAILED
     fe = metrics["formation_error"]
@@ -141,7 +161,7 @@ def analyse(description: LaunchDescription, summary: dict[str, Any], how: str = 
         f"bag: {out / 'bag'}\nmetrics: {out}/metrics.json, report: {out}/report.md "
         f"({how}tail max |z~| = {fe['tail_max']:.4g}, "
         f"settles below {description.tolerance:g} at t = {seconds(fe['settling_time'])}; "
-        f"analysis {summary['analysis_s']:.1f} s)"
+        f"analysis {number(summary.analysis_s, '.1f')} s)"
     )
     return EXIT_OK
 
@@ -198,14 +218,14 @@ def launch(description: LaunchDescription) -> int:
 WAITED = {EXIT_PEER_TIMEOUT, EXIT_INTERRUPTED, -signal.SIGINT, -signal.SIGTERM}
 
 
-def report_failures(launcher: Launcher, summary: dict[str, Any], out: Path) -> None:
+def report_failures(launcher: Launcher, summary: RunSummary, out: Path) -> None:
     """The failed processes, the cause first with its last lines: the processes that failed
     by themselves or, when every failed one only timed out waiting, the one their stalls
     waited on (paused, hung, starved: it may not have failed at all); then one line naming
     the processes that only waited or were stopped after it."""
-    failed, codes = summary["failed"], summary["exit_codes"]
+    failed, codes = summary.failed, summary.exit_codes
     process_of = {node: p.name for p in launcher.nodes for node in p.nodes}
-    killed = set(summary["killed_after_stop"])  # SIGKILLed by the stop: it did not stop
+    killed = set(summary.killed_after_stop)  # SIGKILLed by the stop: it did not stop
 
     def ended(name: str) -> str:
         if name in killed:
@@ -214,7 +234,7 @@ def report_failures(launcher: Launcher, summary: dict[str, Any], out: Path) -> N
 
     causes = [n for n in failed if codes[n] not in WAITED and n not in killed]
     if not causes:
-        stalled_on = sorted({process_of.get(n, n) for n in summary["stalls_waited_on"]})
+        stalled_on = sorted({process_of.get(n, n) for n in summary.stalls_waited_on})
         for name in stalled_on:
             tail = "\n    ".join(launcher.tail(name))
             print(
@@ -243,50 +263,31 @@ def report_failures(launcher: Launcher, summary: dict[str, Any], out: Path) -> N
         )
 
 
-def completed(description: LaunchDescription, summary: dict[str, Any]) -> None:
-    """run.json's description of the run: what ran, how fast (a realtime run its rates)."""
-    scenario = description.scenario
-    plant_wall = summary["plant_wall_s"]
-    summary.update(
-        {
-            "kind": "distributed",
-            "scenario": scenario.name,
-            "dt": scenario.dt,
-            "duration": scenario.duration,
-            "steps": scenario.steps,
-            "steps_per_s": scenario.steps / plant_wall if plant_wall else None,
-        }
-    )
-    if description.changes:
-        summary["set"] = list(description.changes)
-    if description.options.mode == "realtime":
-        summary.update(realtime_summary(scenario, plant_wall))
-
-
-def notes(summary: dict[str, Any], out: Path) -> None:
+def notes(summary: RunSummary, out: Path) -> None:
     """What a run that ended well says besides: its rate, its waits and pauses, and how the
     nodes added outside the loop ended."""
     print(
-        f"{summary['steps']} steps in {summary['plant_wall_s']:.1f} s "
-        f"({summary['steps_per_s']:.0f} steps/s) after a start-up of {summary['startup_s']:.1f} "
-        f"s (spawn, discovery, every node ready), on ROS_DOMAIN_ID {summary['domain_id']}",
+        f"{summary.steps} steps in {number(summary.plant_wall_s, '.1f')} s "
+        f"({number(summary.steps_per_s, '.0f')} steps/s) after a start-up of "
+        f"{number(summary.startup_s, '.1f')} s (spawn, discovery, every node ready), on "
+        f"ROS_DOMAIN_ID {summary.domain_id}",
         file=sys.stderr,
     )
-    stalls = summary["stalls_s"]
+    stalls = summary.stalls_s
     if stalls:
         longest = max(max(v) for v in stalls.values())
-        waited_on = ", ".join(summary["stalls_waited_on"]) or "unknown"
+        waited_on = ", ".join(summary.stalls_waited_on) or "unknown"
         print(
             f"note: {sum(map(len, stalls.values()))} wait(s) over 1 s during the run "
             f"(longest {longest:.1f} s), waiting on {waited_on}; see 'stall:' in {out}/logs",
             file=sys.stderr,
         )
-    for name, pauses in summary["not_running_s"].items():
+    for name, pauses in summary.not_running_s.items():
         print(
             f"note: {name} did not run for {max(pauses):.1f} s (paused, or starved of CPU)",
             file=sys.stderr,
         )
-    for name, code in summary["added_nodes_exit_codes"].items():
+    for name, code in summary.added_nodes_exit_codes.items():
         if code not in (0, None, -signal.SIGINT):
             print(
                 f"note: {name} (added, outside the loop) ended with {exit_text(code)}",
@@ -294,37 +295,35 @@ def notes(summary: dict[str, Any], out: Path) -> None:
             )
 
 
-def finish(description: LaunchDescription, launcher: Launcher, summary: dict[str, Any]) -> int:
+def finish(description: LaunchDescription, launcher: Launcher, summary: RunSummary) -> int:
     """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
     scenario, options = description.scenario, description.options
     out, bag = options.out, options.out / "bag"
-    completed(description, summary)
-    bag_note = settle_bag(bag, scenario, summary, options.mode) if options.record else None
+    settled = settle_bag(bag, scenario, options.mode) if options.record else SettledBag()
+    summary = settled.into(summary)
     saved = save_summary(out, summary)  # if not (a full disk): every other cause still said
-    if bag_note is not None:
-        print(f"note: {bag_note}", file=sys.stderr)
-    if summary["failed"]:
+    if settled.note is not None:
+        print(f"note: {settled.note}", file=sys.stderr)
+    if summary.failed:
         report_failures(launcher, summary, out)
         return EXIT_FAILED
     if not saved:
         return EXIT_FAILED
-    if summary["interrupted"]:
+    if summary.interrupted:
         print(
-            f"interrupted after {max(0, summary['steps_done'] - 1)} of {scenario.steps} steps"
+            f"interrupted after {max(0, summary.steps_done - 1)} of {scenario.steps} steps"
             + (f"; the bag in {bag} is closed and readable" if options.record else ""),
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
     if options.mode == "realtime":
-        return finish_realtime(description, summary, out)
+        return finish_realtime(description, summary)
     notes(summary, out)
     if not options.record:
         return EXIT_OK
     short = incomplete_topics(bag, scenario.steps + 1)
     if short:
-        log = next(
-            (p for p, hosted in summary["placement"].items() if RECORDER in hosted), RECORDER
-        )
+        log = next((p for p, hosted in summary.placement.items() if RECORDER in hosted), RECORDER)
         print(f"error: the bag lacks steps: {short}; see {out}/logs/{log}.log", file=sys.stderr)
         return EXIT_FAILED
     return analyse(description, summary)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
@@ -36,7 +37,7 @@ def cmd_reference(args: argparse.Namespace) -> int:
     metrics = analyze_run(
         out,
         args.tolerance,
-        run_info={**run_info(scenario, wall), **({"set": list(args.set)} if args.set else {})},
+        run_info=replace(run_info(scenario, wall), changes=list(args.set or [])),
     )
     fe = metrics["formation_error"]
     print(

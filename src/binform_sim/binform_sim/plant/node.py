@@ -25,6 +25,7 @@ from std_msgs.msg import String, UInt64
 
 from binform_common import topics, wire
 from binform_common.inputs import finite_problem
+from binform_common.reports import report
 from binform_common.ros.host import Host, run_node
 from binform_common.ros.node import BinformNode
 from binform_common.ros.qos import READY_QOS
@@ -102,7 +103,7 @@ class PlantSimNode(BinformNode):
         if self.host.stopping:
             return
         self._started = self._last_report = self._paced_from = time.monotonic()
-        print(f"started {self.steps}", flush=True)
+        report("started", steps=self.steps)
         if self.realtime is None:
             if self.pace > 0:  # a step not yet due is published by this timer
                 self.timer(min(self.cfg.dt / self.pace, PACE_TICK_S), self._publish_if_due)
@@ -161,11 +162,10 @@ class PlantSimNode(BinformNode):
             return
         now = time.monotonic()
         if self.k > self.steps:
-            print(f"progress {self.k} {self.steps + 1}", flush=True)
-            print(f"finished {self.k} {now - self._started:.6f}", flush=True)
+            self._report_end(self.k, now)
             return
         if now - self._last_report >= PROGRESS_PERIOD_S:
-            print(f"progress {self.k} {self.steps + 1}", flush=True)
+            report("progress", done=self.k, total=self.steps + 1)
             self._last_report = now
         self._publish_if_due()
 
@@ -178,17 +178,31 @@ class PlantSimNode(BinformNode):
             self._published = self.k
         now = time.monotonic()
         if self.k >= self.steps:
-            print(f"progress {self.k + 1} {self.steps + 1}", flush=True)
-            print(f"finished {self.k + 1} {now - self._started:.6f}", flush=True)
+            self._report_end(self.k + 1, now)
         elif now - self._last_report >= PROGRESS_PERIOD_S:
-            print(f"progress {self.k} {self.steps + 1}", flush=True)
+            report("progress", done=self.k, total=self.steps + 1)
             self._last_report = now
+
+    def _report_end(self, done: int, now: float) -> None:
+        """The last progress report, and the loop's wall time (run.json's plant_wall_s)."""
+        report("progress", done=done, total=self.steps + 1)
+        report("finished", done=done, wall_s=now - self._started)
 
     def progress(self) -> object:
         return super().progress(), self._recorder_done
 
     def stalls_count(self) -> bool:
         return self._started > 0.0
+
+    def awaits(self) -> list[str]:
+        """The recorder's progress (flow control), nothing (--pace), or the commands."""
+        if self.realtime is not None:
+            return self.realtime.awaits()
+        if self.recorded and self.k - self._recorder_done > self.max_lead:
+            return [topics.RECORDED]
+        if self.pace > 0 and self._published != self.k:
+            return []
+        return super().awaits()
 
     def waiting_for(self) -> str:
         if self.realtime is not None:
@@ -201,8 +215,7 @@ class PlantSimNode(BinformNode):
 
     def end(self) -> None:
         if self.host.stopping and self._started and not self.finished():
-            print(f"progress {self.k} {self.steps + 1}", flush=True)
-            print(f"finished {self.k} {time.monotonic() - self._started:.6f}", flush=True)
+            self._report_end(self.k, time.monotonic())
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import json
+import dataclasses
 import os
 import shlex
 import signal
@@ -28,17 +28,19 @@ from typing import IO, Any
 import yaml
 
 from binform_common.parameters import parameters_file
+from binform_common.reports import parse_report
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.plan import PLANT, RECORDER, SENSOR, publisher_of, step_topics
+from binform_sim.run.realtime_report import realtime_summary
 from binform_sim.run.shm import SegmentUse, remove_stale_segments
-from binform_sim.run.stalls import awaited, not_running_seconds, stall_causes, stall_seconds
+from binform_sim.run.stalls import awaited, stall_causes
+from binform_sim.run.summary import RunSummary
 from binform_sim.view.config import view_parameters
 from binform_sim.view.process import ViewProcess
 
 GRACE_S = 10.0
-REALTIME_STATS = "realtime_stats "  # what binform_common.ros.realtime prints at the end
 RECORDER_NICENESS = 10
 REALTIME_NICENESS = -5  # realtime loop processes: scheduled promptly on a busy machine
 PR_SET_PDEATHSIG = 1
@@ -187,32 +189,35 @@ class Launcher:
                 node.lines = (node.lines + [line.rstrip()])[-30:]
                 if line.startswith("error: ") and len(node.errors) < 5:
                     node.errors.append(line.rstrip())
-                if line.startswith("cpu_s "):
-                    self.cpu_s[node.name] = float(line.split()[1])
-                elif line.startswith("maxrss_kb "):
-                    self.rss_mb[node.name] = int(line.split()[1]) / 1024
-                elif line.startswith(REALTIME_STATS):
-                    with contextlib.suppress(ValueError):
-                        self.realtime.update(json.loads(line[len(REALTIME_STATS) :]))
-                elif (seconds := stall_seconds(line)) is not None:
-                    self.stalls_s.setdefault(node.name, []).append(seconds)
-                elif (seconds := not_running_seconds(line)) is not None:
-                    self.not_running_s.setdefault(node.name, []).append(seconds)
-                elif waited := awaited(line, self.publisher_of) - set(node.nodes):
-                    for waiter in node.nodes:
-                        self.waits.setdefault(waiter, set()).update(waited)
-                elif PLANT in node.nodes:
-                    self._parse_plant(line)
+                if (report := parse_report(line)) is not None:
+                    with contextlib.suppress(KeyError, TypeError, ValueError):  # not ours
+                        self._take(node, report)
 
-    def _parse_plant(self, line: str) -> None:
-        words = line.split()
-        if len(words) == 3 and words[0] == "progress":
-            self.steps_done = int(words[1])
+    def _take(self, node: NodeProcess, report: dict[str, Any]) -> None:
+        """One report of a process (binform_common.reports) into what run.json says."""
+        kind = report["kind"]
+        if kind == "resources":
+            self.cpu_s[node.name] = float(report["cpu_s"])
+            self.rss_mb[node.name] = int(report["maxrss_kb"]) / 1024
+        elif kind == "realtime":
+            self.realtime.update(report["nodes"])
+        elif kind == "resumed":
+            self.stalls_s.setdefault(node.name, []).append(float(report["seconds"]))
+        elif kind == "not_running":
+            self.not_running_s.setdefault(node.name, []).append(float(report["seconds"]))
+        elif kind == "stall":
+            waited = awaited(report["topics"], self.publisher_of) - set(node.nodes)
+            for waiter in node.nodes:
+                self.waits.setdefault(waiter, set()).update(waited)
+        elif PLANT not in node.nodes:
+            return
+        elif kind == "progress":
+            self.steps_done = int(report["done"])
             if self.on_progress is not None:
-                self.on_progress(int(words[1]), int(words[2]))
-        elif len(words) == 3 and words[0] == "finished":
-            self.plant_wall_s = float(words[2])
-        elif len(words) == 2 and words[0] == "started":
+                self.on_progress(self.steps_done, int(report["total"]))
+        elif kind == "finished":
+            self.plant_wall_s = float(report["wall_s"])
+        elif kind == "started":
             self.startup_s = time.monotonic() - self.started  # spawn, discover, all ready
 
     def may_leave(self, node: NodeProcess) -> bool:
@@ -256,7 +261,7 @@ class Launcher:
             out.append((spec.name, script))
         return out
 
-    def run(self, domain: int) -> dict[str, Any]:
+    def run(self, domain: int) -> RunSummary:
         """Run to the end (or to the first failure or Ctrl-C); a summary of what happened."""
         env = ros_environment(domain, self.options, self.profiles)
         previous = signal.signal(signal.SIGINT, self._on_interrupt)
@@ -323,42 +328,52 @@ class Launcher:
             time.sleep(0.05)
         return []
 
-    def _summary(self, domain: int, failed: list[str], view_code: int | None) -> dict[str, Any]:
-        """What happened, for run.json: exit codes, failures, times, CPU, memory, stalls."""
+    def _summary(self, domain: int, failed: list[str], view_code: int | None) -> RunSummary:
+        """What happened, for run.json: what ran, exit codes, failures, times, CPU, memory,
+        stalls (a realtime run also its rates)."""
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
         departed = {n.name for n in self.nodes if self.may_leave(n) and codes[n.name] != 0}
         failed = [name for name in failed if name not in departed]
-        return {
-            "domain_id": domain,
-            "placement": self.placement,
-            **({"pace": self.options.pace} if self.options.pace else {}),
-            "exit_codes": codes,
-            "external": [spec.name for spec in self.external],
-            "added_nodes_exit_codes": {
+        scenario, realtime = self.scenario, self.options.mode == "realtime"
+        summary = RunSummary(
+            kind="distributed",
+            scenario=scenario.name,
+            dt=scenario.dt,
+            duration=scenario.duration,
+            steps=scenario.steps,
+            changes=list(self.description.changes),
+            domain_id=domain,
+            placement=self.placement,
+            pace=self.options.pace or None,
+            exit_codes=codes,
+            external=[spec.name for spec in self.external],
+            added_nodes_exit_codes={
                 n.name: (n.process.returncode if n.process else None) for n in self.extras
             },
-            "interrupted": self.interrupted,
-            "failed": sorted(set(failed) | {k for k, v in codes.items() if v != 0} - departed),
-            "killed_after_stop": sorted(self.killed),
-            **({"departed": sorted(departed)} if self.options.mode == "realtime" else {}),
-            "wall_time_s": self.finished - self.started,
-            "startup_s": self.startup_s,
-            "plant_wall_s": self.plant_wall_s,
-            "steps_done": self.steps_done,
-            "cpu_s": dict(sorted(self.cpu_s.items())),
-            "peak_rss_mb": dict(sorted(self.rss_mb.items())),
-            "removed_shm_segments": len(self.removed_segments),
-            "stalls_s": dict(sorted(self.stalls_s.items())),
-            "stalls_waited_on": stall_causes(self.waits),
-            "not_running_s": dict(sorted(self.not_running_s.items())),
-            "unwritten_logs": sorted(self.log_errors),
-            **({"realtime": dict(sorted(self.realtime.items()))} if self.realtime else {}),
-            **(
-                {"view": {"url": self.view.url, "exit_code": view_code}}
-                if self.view is not None
-                else {}
+            interrupted=self.interrupted,
+            failed=sorted(set(failed) | {k for k, v in codes.items() if v != 0} - departed),
+            killed_after_stop=sorted(self.killed),
+            departed=sorted(departed) if realtime else None,
+            wall_time_s=self.finished - self.started,
+            startup_s=self.startup_s,
+            plant_wall_s=self.plant_wall_s,
+            steps_done=self.steps_done,
+            steps_per_s=scenario.steps / self.plant_wall_s if self.plant_wall_s else None,
+            cpu_s=dict(sorted(self.cpu_s.items())),
+            peak_rss_mb=dict(sorted(self.rss_mb.items())),
+            removed_shm_segments=len(self.removed_segments),
+            stalls_s=dict(sorted(self.stalls_s.items())),
+            stalls_waited_on=stall_causes(self.waits),
+            not_running_s=dict(sorted(self.not_running_s.items())),
+            unwritten_logs=sorted(self.log_errors),
+            realtime=dict(sorted(self.realtime.items())) if self.realtime else None,
+            view=(
+                {"url": self.view.url, "exit_code": view_code} if self.view is not None else None
             ),
-        }
+        )
+        if realtime:
+            summary = dataclasses.replace(summary, **realtime_summary(scenario, self.plant_wall_s))
+        return summary
 
     def _follow_view(self) -> None:
         """Say where the view serves once it listens (or that it failed: the run goes on

@@ -10,7 +10,6 @@ discrete-time semantics).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -19,6 +18,7 @@ from binform_common.inputs import held_signs
 from binform_common.stamps import seconds, step_ns
 from binform_sensor.models import Sensing, sensed
 from binform_sim.plant.dynamics import step_all
+from binform_sim.run.summary import RunInfo
 from binform_sim.scenario.model import Scenario
 from binform_sim.trajectory import Trajectory
 
@@ -87,14 +87,14 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     return out
 
 
-def run_info(s: Scenario, wall: float) -> dict[str, Any]:
+def run_info(s: Scenario, wall: float) -> RunInfo:
     """metrics.json's ``run`` of a reference run of ``s`` that took ``wall`` s."""
-    return {
-        "kind": "reference",
-        "scenario": s.name,
-        "dt": s.dt,
-        "duration": s.duration,
-        "steps": s.steps,
-        "wall_time_s": wall,
-        "steps_per_s": s.steps / wall if wall else None,
-    }
+    return RunInfo(
+        kind="reference",
+        scenario=s.name,
+        dt=s.dt,
+        duration=s.duration,
+        steps=s.steps,
+        wall_time_s=wall,
+        steps_per_s=s.steps / wall if wall else None,
+    )

@@ -35,6 +35,7 @@ import yaml
 from binform_common.exit_codes import exit_text
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.run.reference import run_info, run_reference
+from binform_sim.run.summary import RunInfo
 from binform_sim.scenario import ScenarioError, parse_scenario
 
 PR_SET_PDEATHSIG = 1
@@ -120,10 +121,11 @@ def run_reference_point(
     trajectory.save(run_dir / "trajectory.npz")
     metrics = compute_metrics(trajectory, tolerance=tolerance)
     metrics["source"] = "reference"
-    metrics["run"] = run_info(scenario, wall)
+    info = run_info(scenario, wall)
+    metrics["run"] = info.to_json()
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     row = measured(metrics, scenario.duration, scenario.steps)
-    row["steps_per_s"] = metrics["run"]["steps_per_s"]
+    row["steps_per_s"] = info.steps_per_s
     return row
 
 
@@ -165,9 +167,12 @@ class DistributedJob:
             metrics = json.loads((self.run_dir / "metrics.json").read_text())
         except (OSError, json.JSONDecodeError) as exc:
             return failed(f"binform run wrote no readable metrics.json: {exc}")
-        info = metrics.get("run") or {}
-        row = measured(metrics, float(info["duration"]), int(info["steps"]))
-        row["steps_per_s"] = info.get("steps_per_s")
+        try:
+            info = RunInfo.from_json(metrics.get("run") or {})
+        except (ValueError, TypeError) as exc:
+            return failed(f"binform run wrote a metrics.json without its run: {exc}")
+        row = measured(metrics, float(info.duration), int(info.steps))
+        row["steps_per_s"] = info.steps_per_s
         return row
 
     def stop(self) -> None:

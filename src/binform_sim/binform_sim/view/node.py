@@ -64,6 +64,7 @@ from rclpy.signals import SignalHandlerOptions
 from binform_common import topics, wire
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from binform_common.parameters import ParameterError
+from binform_common.reports import report
 from binform_common.ros.message_types import message_class
 from binform_sensor.quantizer import binary_sign
 from binform_sim.scenario.graph import desired_positions
@@ -330,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
         if node is not None:
             node.destroy_node()
         context.try_shutdown()
-        print(f"cpu_s {time.process_time():.3f}", flush=True)
+        report("resources", cpu_s=time.process_time())
 
 
 if __name__ == "__main__":

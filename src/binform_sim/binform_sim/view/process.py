@@ -21,6 +21,7 @@ from typing import IO
 import yaml
 
 from binform_common.parameters import Flat, parameters_file
+from binform_common.reports import PREFIX
 from binform_sim.view.config import NODE_NAME, READY_LINE, view_command
 
 READY_TIMEOUT_S = 30.0
@@ -86,7 +87,7 @@ class ViewProcess:
                 out = log
             for line in self.process.stdout:
                 self.lines = (self.lines + [line.rstrip()])[-30:]
-                if out is not None and (isinstance(log, Path) or not line.startswith("cpu_s ")):
+                if out is not None and (isinstance(log, Path) or not line.startswith(PREFIX)):
                     out.write(line)  # a terminal gets no bookkeeping lines, a log file all
                     out.flush()
                 if not ready.is_set() and line.startswith(READY_LINE):

@@ -1,0 +1,115 @@
+"""run.json's types (binform_sim.run.summary): what is written is read back the same, with
+the documented keys, and a file that is not a run record is refused by name."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from binform_sim.run.summary import RunInfo, RunSummary, read_summary, save_summary
+from conftest import ROOT
+
+
+def a_summary(**changes: object) -> RunSummary:
+    """A summary as the launcher fills it for a lockstep run of two processes."""
+    summary = RunSummary(
+        kind="distributed",
+        scenario="a_leader_only",
+        dt=0.001,
+        duration=3.0,
+        steps=3000,
+        changes=["time.duration=3"],
+        domain_id=17,
+        placement={"container_1": ["agent_1", "plant_sim"], "recorder": ["recorder"]},
+        exit_codes={"container_1": 0, "recorder": 0},
+        external=[],
+        added_nodes_exit_codes={"monitor": None},
+        interrupted=False,
+        failed=[],
+        killed_after_stop=[],
+        wall_time_s=5.5,
+        startup_s=1.2,
+        plant_wall_s=4.0,
+        steps_done=3001,
+        steps_per_s=750.0,
+        cpu_s={"container_1": 3.9, "recorder": 1.1},
+        peak_rss_mb={"container_1": 90.0, "recorder": 70.0},
+        removed_shm_segments=0,
+        stalls_s={"container_1": [1.5]},
+        not_running_s={},
+        stalls_waited_on=["recorder"],
+        unwritten_logs=[],
+    )
+    return dataclasses.replace(summary, **changes)  # type: ignore[arg-type]
+
+
+def test_a_summary_is_read_back_as_written(tmp_path: Path) -> None:
+    summary = a_summary(steps_done_from="bag", bag_recovered=True, analysis_s=0.7)
+    assert save_summary(tmp_path, summary)
+    assert read_summary(tmp_path) == summary
+    written = json.loads((tmp_path / "run.json").read_text())
+    assert written["set"] == ["time.duration=3"] and "changes" not in written
+    assert list(written)[:5] == ["kind", "scenario", "dt", "duration", "steps"]
+
+
+def test_keys_only_some_runs_have_are_left_out_until_set(tmp_path: Path) -> None:
+    written = a_summary().to_json()
+    assert not {"pace", "departed", "view", "rates", "realtime", "analysis_s"} & set(written)
+    assert written["steps_per_s"] == 750.0 and written["startup_s"] == 1.2
+    realtime = a_summary(mode="realtime", steps_per_s=None, departed=["agent_3"]).to_json()
+    assert realtime["steps_per_s"] is None and realtime["departed"] == ["agent_3"]
+
+
+def test_every_key_is_documented() -> None:
+    """docs/reference/run-files.md's run.json table names every key the type writes."""
+    text = (ROOT / "docs" / "reference" / "run-files.md").read_text()
+    table = text.split("## run.json\n", 1)[1].split("\n## ", 1)[0]
+    documented = {
+        key
+        for line in table.splitlines()
+        if line.startswith("| `")
+        for key in re.findall(r"`([^`]+)`", line.split(" | ")[0])
+    }
+    keys = a_summary(
+        pace=1.0,
+        departed=[],
+        bag_recovered=True,
+        view={},
+        mode="realtime",
+        rates={},
+        achieved_real_time_factor=1.0,
+        realtime={},
+        analysis_s=1.0,
+    ).to_json()
+    assert set(keys) - documented == set()
+
+
+def test_a_reference_run_is_a_run_info_and_later_keys_are_left_out() -> None:
+    info = RunInfo.from_json(
+        {"kind": "reference", "scenario": "a", "dt": 0.001, "duration": 1.0, "steps": 1000,
+         "wall_time_s": 0.2, "steps_per_s": 5000.0, "from_a_later_binform": 1}
+    )  # fmt: skip
+    assert type(info) is RunInfo and info.changes == [] and info.steps_per_s == 5000.0
+
+
+@pytest.mark.parametrize(
+    ("text", "said"),
+    [
+        ("{", "is not a run record"),
+        ("[1, 2]", "not a JSON object"),
+        ('{"kind": "distributed", "scenario": "a"}', "no 'dt'"),
+        ('{"kind": "reference", "scenario": "a", "dt": 1, "duration": 1, "steps": 1, '
+         '"wall_time_s": 1, "steps_per_s": 1}', "not a binform run's"),
+    ],
+)  # fmt: skip
+def test_a_file_that_is_no_run_summary_is_refused_by_name(
+    tmp_path: Path, text: str, said: str
+) -> None:
+    (tmp_path / "run.json").write_text(text)
+    with pytest.raises(ValueError, match=re.escape(said)) as error:
+        read_summary(tmp_path)
+    assert str(tmp_path) in str(error.value)
