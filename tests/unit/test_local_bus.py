@@ -54,3 +54,22 @@ def test_a_drain_stops_when_done_or_when_its_time_is_up() -> None:
     assert bus.drain(lambda: False, time.monotonic() - 1) == DRAIN_CHECK_EVERY  # past due
     assert got == list(range(3 + DRAIN_CHECK_EVERY))
     assert len(bus.queue) == 10 * DRAIN_CHECK_EVERY - len(got)  # the rest still queued
+
+
+def test_a_receiver_of_one_form_converts_only_the_other_form() -> None:
+    """A raw subscription (takes_bytes) gets bytes as posted and a message object converted;
+    a typed one the other way round; a publisher posts to its topic's list directly."""
+    bus, got = LocalBus(), []
+    bus.receivers["/t"] += [
+        Receiver(lambda m: got.append(("raw", m)), form=lambda m: b"<%s>" % m, takes_bytes=True),
+        Receiver(lambda m: got.append(("typed", m)), form=lambda m: m.decode(), takes_bytes=False),
+    ]
+    bus.post_to(bus.receivers["/t"], b"cdr")
+    bus.post("/t", bytearray(b"object"))  # not bytes: the raw receiver converts it
+    bus.drain(lambda: False, time.monotonic() + 10)
+    assert got == [
+        ("raw", b"cdr"),
+        ("typed", "cdr"),
+        ("raw", b"<object>"),
+        ("typed", bytearray(b"object")),
+    ]

@@ -72,12 +72,15 @@ class AgentNode(BinformNode):
                 raise RunError(f"{self.name}: step {self.k}: {exc}") from None
         cmd = self.controller.command(self.state, signs)
         sec, nanosec = self.stamp
-        self._cmd.publish(self._twist.encode(sec, nanosec, (*cmd.v_r, *self._pad)))
-        self._force.publish(self._twist.encode(sec, nanosec, (*cmd.u, *self._pad)))
+        # (Python floats from tolist pack faster than numpy's, and are the same doubles)
+        self._cmd.publish(self._twist.encode(sec, nanosec, (*cmd.v_r.tolist(), *self._pad)))
+        self._force.publish(self._twist.encode(sec, nanosec, (*cmd.u.tolist(), *self._pad)))
         if self._state is not None and self._state_codec is not None:
             parts = self.state.labelled(self._follower).values()
             self._state.publish(
-                self._state_codec.encode((*np.concatenate(list(parts)), sec + nanosec * 1e-9))
+                self._state_codec.encode(
+                    (*np.concatenate(list(parts)).tolist(), sec + nanosec * 1e-9)
+                )
             )
         self.state = self.controller.advance(self.state, y, cmd)
 

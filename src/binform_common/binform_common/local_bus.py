@@ -12,19 +12,19 @@ from __future__ import annotations
 import time
 from collections import Counter, defaultdict, deque
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 DRAIN_CHECK_EVERY = 64  # deliveries between two looks at the clock
 
 
-@dataclass(frozen=True)
-class Receiver:
+class Receiver(NamedTuple):
     """A hosted subscription: its callback and what turns a posted message into the form
-    it takes (None: as posted)."""
+    it takes (None: as posted); with ``takes_bytes`` set, ``form`` only for a message that
+    is not already in that form (bytes, or not bytes)."""
 
     callback: Callable[[Any], None]
     form: Callable[[Any], Any] | None = None
+    takes_bytes: bool | None = None
 
 
 class LocalBus:
@@ -38,10 +38,15 @@ class LocalBus:
 
     def post(self, topic: str, message: Any) -> None:
         """Queue ``message`` for every receiver of ``topic``."""
-        self.queue.extend(
-            (r.callback, message if r.form is None else r.form(message))
-            for r in self.receivers[topic]
-        )
+        self.post_to(self.receivers[topic], message)
+
+    def post_to(self, receivers: list[Receiver], message: Any) -> None:
+        """Queue ``message`` for each of ``receivers`` (a topic's list, held by its
+        publisher: no lookup per message)."""
+        append, is_bytes = self.queue.append, type(message) is bytes
+        for callback, form, takes_bytes in receivers:
+            same = form is None or takes_bytes is is_bytes
+            append((callback, message if same else form(message)))  # type: ignore[misc]
 
     def drain(self, stop: Callable[[], bool], deadline: float) -> int:
         """Hand over queued messages until the queue is empty, ``stop()`` holds after a

@@ -57,7 +57,7 @@ class SensorNode(BinformNode):
         positions = np.array(values)
         signs = sensed(self._sensing, positions, self._heads, self._tails, self.cfg.z_star)
         sec, nanosec = self.stamp
-        for pub, s in zip(self._pubs, signs):
+        for pub, s in zip(self._pubs, signs.tolist()):  # Python floats pack faster
             pub.publish(self._sign.encode(sec, nanosec, (*s, *self._pad)))
 
     def end(self) -> None:

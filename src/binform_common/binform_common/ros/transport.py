@@ -20,6 +20,7 @@ counts are those of other processes, to which the counts of the bus are added.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 from rclpy.event_handler import PublisherEventCallbacks
@@ -44,24 +45,28 @@ class Outlet:
         self._bus = bus
         self._local = bus.receivers[self.topic_name] if bus is not None else []
         self._latched = latched
-        self.remote = bus is None or latched or dds.get_subscription_count() > 0
-        # Without a bus, publishing is rclpy's own call, with nothing in between.
-        self.publish: Callable[[Any], None] = dds.publish if bus is None else self._publish
+        self.publish: Callable[[Any], None] = dds.publish
+        self._route(bus is None or latched or dds.get_subscription_count() > 0)
+
+    def _route(self, remote: bool) -> None:
+        """``publish``: rclpy's own call without a bus (nothing in between); the bus alone
+        while nobody outside the process subscribes; else both."""
+        self.remote = remote
+        if self._bus is not None:
+            self.publish = self._publish if remote else partial(self._bus.post_to, self._local)
 
     def on_matched(self, status: Any) -> None:
         """DDS's matched event: whether anyone outside the process now subscribes."""
-        self.remote = self._latched or status.current_count > 0
+        self._route(self._latched or status.current_count > 0)
 
     def refresh(self) -> None:
         """Re-read DDS's matched count (after the start-up barrier)."""
         if self._bus is not None:
-            self.remote = self._latched or self.dds.get_subscription_count() > 0
+            self._route(self._latched or self.dds.get_subscription_count() > 0)
 
     def _publish(self, message: Any) -> None:
-        if self._local:
-            self._bus.post(self.topic_name, message)  # type: ignore[union-attr]
-        if self.remote:
-            self.dds.publish(message)
+        self._bus.post_to(self._local, message)  # type: ignore[union-attr]
+        self.dds.publish(message)
 
     def subscription_count(self) -> int:
         """Matched subscriptions: the hosted ones and those DDS matched in other processes."""
@@ -161,7 +166,8 @@ class Endpoints:
 
         dds = node.create_subscription(msg_type, topic, on_dds(from_dds), qos, raw=raw)
         if bus is not None:
-            bus.receivers[dds.topic_name].append(Receiver(callback, _form(raw, msg_type)))
+            receiver = Receiver(callback, _convert(raw, msg_type), takes_bytes=raw)
+            bus.receivers[dds.topic_name].append(receiver)
         inlet = Inlet(dds, bus, node)
         if one_writer and foreign is not None:
             self.watched.append(inlet)
@@ -187,13 +193,9 @@ class Endpoints:
         self._watching = True
 
 
-def _form(raw: bool, msg_type: type) -> Callable[[Any], Any]:
-    """What turns a posted message (serialized bytes or a message object) into the form a
-    subscription takes: bytes if ``raw``, else a ``msg_type`` object."""
-
-    def form(message: Any) -> Any:
-        if raw == isinstance(message, bytes):
-            return message
-        return serialize_message(message) if raw else deserialize_message(message, msg_type)
-
-    return form
+def _convert(raw: bool, msg_type: type) -> Callable[[Any], Any]:
+    """What turns a posted message of the other form (a message object, or serialized
+    bytes) into the form a subscription takes: bytes if ``raw``, else a ``msg_type``."""
+    if raw:
+        return serialize_message
+    return lambda data: deserialize_message(data, msg_type)

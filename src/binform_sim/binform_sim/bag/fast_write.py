@@ -7,19 +7,23 @@ about 500 topics, that scan was 15 % of a one-container run), then its MCAP stor
 each record in a fresh BytesIO. A recorder writes only to connections it added itself, so
 :func:`message_writer` gives one function per connection that does what those two calls do
 (rosbags 0.11: the storage's time range, channel statistics, the pending chunk's message
-index and record, a full chunk closed through rosbags; the writer's counts and time range,
-which metadata.yaml reports) with one struct pack. The bag is byte for byte the one
-``Writer.write`` writes (tests/integration/test_bag_writer.py).
+index and record; the writer's counts and time range, which metadata.yaml reports) with one
+struct pack, and closes a full chunk as rosbags' ``McapWriter.close_chunk`` does with each
+channel's message index packed at once (rosbags writes two integers a call). The bag is
+byte for byte the one ``Writer.write`` writes (tests/integration/test_bag_writer.py).
 """
 
 from __future__ import annotations
 
 import struct
+from collections import defaultdict
 from collections.abc import Callable
+from io import BytesIO
 from typing import Any
 
 from rosbags.interfaces import Connection
 from rosbags.rosbag2 import CompressionMode, Writer
+from rosbags.rosbag2.storage_mcap import PendingChunk
 
 _MESSAGE = struct.Struct("<BQHIQQ")  # opcode 0x05, record length, channel, sequence, 2 times
 _MESSAGE_FIELDS = _MESSAGE.size - 9  # the record's fields before the data
@@ -54,7 +58,7 @@ def message_writer(writer: Writer, connection: Connection) -> Callable[[int, byt
         bio.write(pack(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
         bio.write(data)
         if bio.tell() > CHUNK_BYTES:
-            storage.close_chunk()
+            close_chunk(storage)
         counts[cid] += 1
         if timestamp < writer.min_timestamp:
             writer.min_timestamp = timestamp
@@ -62,3 +66,44 @@ def message_writer(writer: Writer, connection: Connection) -> Callable[[int, byt
             writer.max_timestamp = timestamp
 
     return write
+
+
+def _string(text: str) -> bytes:
+    data = text.encode()
+    return struct.pack("<I", len(data)) + data
+
+
+def _record(opcode: int, body: bytes) -> bytes:
+    return struct.pack("<BQ", opcode, len(body)) + body
+
+
+def close_chunk(storage: Any) -> None:
+    """What rosbags' ``McapWriter.close_chunk`` writes (0.11: the chunk record, one message
+    index record per channel, the chunk index kept for the summary), byte for byte."""
+    chunk = storage.chunk
+    data = chunk.bio.getvalue()
+    start, end = chunk.message_start_time, chunk.message_end_time
+    compressed = storage.compressor(data)
+    compression = _string(storage.compression)
+    body = struct.pack("<QQQI", start, end, len(data), 0) + compression
+    body += struct.pack("<Q", len(compressed)) + compressed
+    bio = storage.bio
+    chunk_start = bio.tell()
+    bio.write(_record(0x06, body))
+    chunk_end = bio.tell()
+    offsets: list[tuple[int, int]] = []
+    for cid, msgs in chunk.msgs.items():
+        offsets.append((cid, bio.tell()))
+        flat = [value for message in msgs for value in message]
+        index = struct.pack(f"<HI{len(flat)}Q", cid, 16 * len(msgs), *flat)
+        bio.write(_record(0x07, index))
+    entries = b"".join(struct.pack("<HQ", cid, offset) for cid, offset in offsets)
+    summary = BytesIO()
+    summary.write(
+        struct.pack("<QQQQI", start, end, chunk_start, chunk_end - chunk_start, 10 * len(offsets))
+    )
+    summary.write(entries)
+    summary.write(struct.pack("<Q", bio.tell() - chunk_end) + compression)
+    summary.write(struct.pack("<QQ", len(compressed), len(data)))
+    storage.chunks.append(summary)
+    storage.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(list))

@@ -138,12 +138,12 @@ class PlantSimNode(BinformNode):
         """Every agent's odometry and velocity error at the current stamp."""
         sec, nanosec = self.stamp
         pad = self._pad
-        for i, state in enumerate(self.states):
-            velocity = state.xi + self._last_v_r[i]
+        for i, state in enumerate(self.states):  # tolist: Python floats pack faster
+            velocity = (state.xi + self._last_v_r[i]).tolist()
             self._odom_pubs[i].publish(
-                self._odom[i].encode(sec, nanosec, (*state.x, *pad), (*velocity, *pad))
+                self._odom[i].encode(sec, nanosec, (*state.x.tolist(), *pad), (*velocity, *pad))
             )
-            y = self.plants[i].model.h(state.xi)
+            y = self.plants[i].model.h(state.xi).tolist()
             self._y_pubs[i].publish(self._vector.encode(sec, nanosec, (*y, *pad)))
 
     def on_step(self, values: list[Any]) -> None:
