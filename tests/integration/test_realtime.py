@@ -36,7 +36,7 @@ from binform_sim.analysis.metrics import formation_error, tail_start
 from binform_sim.analysis.realtime import effective_hold_s, mean_ages
 from binform_sim.bag.reader import read_raw, read_trajectory
 from binform_sim.run.environment import ros_environment
-from binform_sim.run.launcher import REALTIME_NICENESS
+from binform_sim.run.node_process import REALTIME_NICENESS
 from binform_sim.run.plan import RunOptions
 from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import read_summary

@@ -11,7 +11,6 @@ is left."""
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import dataclasses
 import os
 import shlex
@@ -21,7 +20,6 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
@@ -32,6 +30,7 @@ from binform_common.reports import parse_report
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
+from binform_sim.run.node_process import NodeProcess, before_exec
 from binform_sim.run.plan import PLANT, RECORDER, SENSOR, publisher_of, step_topics
 from binform_sim.run.realtime_report import realtime_summary
 from binform_sim.run.shm import SegmentUse, remove_stale_segments
@@ -41,48 +40,6 @@ from binform_sim.view.config import view_parameters
 from binform_sim.view.process import ViewProcess
 
 GRACE_S = 10.0
-RECORDER_NICENESS = 10
-REALTIME_NICENESS = -5  # realtime loop processes: scheduled promptly on a busy machine
-PR_SET_PDEATHSIG = 1
-
-
-@dataclass
-class NodeProcess:
-    """One process of a run: a node on its own, or a container hosting several."""
-
-    name: str
-    nodes: list[str]
-    command: list[str]
-    log: Path
-    process: subprocess.Popen[str] | None = None
-    lines: list[str] = field(default_factory=list)  # the last 30
-    errors: list[str] = field(default_factory=list)  # its "error: ..." lines, the first 5
-
-    @property
-    def label(self) -> str:
-        """How messages name it: the node, or the container and what it hosts."""
-        return self.name if self.nodes == [self.name] else f"{self.name} ({', '.join(self.nodes)})"
-
-
-def _die_with_parent() -> None:
-    """In the child before exec: get SIGTERM when the launcher dies, however it dies."""
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-
-
-def _prompt() -> None:
-    """Realtime mode: the loop's processes (plant sim, sensor, agents) ask for a higher
-    priority, as a robot's control processes do, so that a busy machine delays their ticks
-    less; without the permission (not root) they run at the normal priority."""
-    _die_with_parent()
-    with contextlib.suppress(OSError):
-        os.nice(REALTIME_NICENESS)
-
-
-def _background() -> None:
-    """The recorder is outside the lockstep chain: it takes the CPU the loop leaves idle
-    (flow control bounds its lag), instead of delaying every step."""
-    _die_with_parent()
-    os.nice(RECORDER_NICENESS)
 
 
 class Launcher:
@@ -167,12 +124,7 @@ class Launcher:
         threading.Thread(target=self._follow, args=(node, log), daemon=True).start()
 
     def _preexec(self, node: NodeProcess) -> Callable[[], None]:
-        """What a process runs before exec: niceness by its role, death with the launcher."""
-        if node.nodes == [RECORDER]:
-            return _background
-        if self.options.mode == "realtime" and RECORDER not in node.nodes:
-            return _prompt
-        return _die_with_parent
+        return before_exec(node.nodes, self.options.mode)
 
     def _follow(self, node: NodeProcess, log: IO[str]) -> None:
         assert node.process is not None and node.process.stdout is not None
