@@ -73,3 +73,32 @@ def test_a_receiver_of_one_form_converts_only_the_other_form() -> None:
         ("raw", b"<object>"),
         ("typed", bytearray(b"object")),
     ]
+
+
+def test_values_go_to_who_takes_them_and_are_encoded_once_for_the_others() -> None:
+    """A publisher that sends values (Outlet.send): a step input that takes values gets them
+    as sent, unencoded; every receiver of bytes gets the one encoding, made only if one
+    needs it (and not again if the publisher made it already for DDS)."""
+    bus, got, encoded = LocalBus(), [], []
+
+    def encode(sec: int, nanosec: int, values: tuple[float, ...]) -> bytes:
+        encoded.append(values)
+        return b"%d.%d:%r" % (sec, nanosec, values)
+
+    inputs = [Receiver(got.append, takes_values=lambda v: got.append(("values", v)))]
+    bus.post_values(inputs, encode, (1, 2, (0.5,)))
+    assert encoded == []  # nobody needed the bytes
+    recorded = inputs + [Receiver(got.append, takes_bytes=True), Receiver(got.append)]
+    bus.post_values(recorded, encode, (3, 4, (1.5,)))
+    bus.post_values(recorded, encode, (5, 6, (2.5,)), data=b"made for DDS")
+    bus.drain(lambda: False, time.monotonic() + 10)
+    assert encoded == [(1.5,)]  # once for the two receivers of bytes, never for the third
+    assert got == [
+        ("values", (1, 2, (0.5,))),
+        ("values", (3, 4, (1.5,))),
+        b"3.4:(1.5,)",
+        b"3.4:(1.5,)",
+        ("values", (5, 6, (2.5,))),
+        b"made for DDS",
+        b"made for DDS",
+    ]

@@ -49,17 +49,21 @@ class AgentNode(BinformNode):
             else None
         )
 
-        def decode(data: bytes) -> tuple[int, int, Any]:
-            sec, nanosec, values = vector.decode(data)
+        def picked(sec: int, nanosec: int, values: tuple[float, ...]) -> tuple[int, int, Any]:
             return sec, nanosec, values[:p]
+
+        def decode(data: bytes) -> tuple[int, int, Any]:
+            return picked(*vector.decode(data))
 
         for position, edge in enumerate(cfg.edges):
             check = cfg.sign_alphabet(position).check()
-            self.step_input(Vector3Stamped, topics.edge_sign(edge), decode, check)
+            self.step_input(Vector3Stamped, topics.edge_sign(edge), decode, check, None, picked)
         # Edges whose sensing model may deliver nothing at a step: hold the last value.
         self._holds = any(cfg.sign_alphabet(e).hold for e in range(len(cfg.edges)))
         self._held_signs: Any = None
-        self.step_input(Vector3Stamped, topics.velocity_error(i), decode, finite_problem)
+        self.step_input(
+            Vector3Stamped, topics.velocity_error(i), decode, finite_problem, None, picked
+        )
         self.follow_sim_clock()
 
     def on_step(self, values: list[Any]) -> None:
@@ -73,8 +77,8 @@ class AgentNode(BinformNode):
         cmd = self.controller.command(self.state, signs)
         sec, nanosec = self.stamp
         # (Python floats from tolist pack faster than numpy's, and are the same doubles)
-        self._cmd.publish(self._twist.encode(sec, nanosec, (*cmd.v_r.tolist(), *self._pad)))
-        self._force.publish(self._twist.encode(sec, nanosec, (*cmd.u.tolist(), *self._pad)))
+        self._cmd.send(self._twist.encode, sec, nanosec, (*cmd.v_r.tolist(), *self._pad))
+        self._force.send(self._twist.encode, sec, nanosec, (*cmd.u.tolist(), *self._pad))
         if self._state is not None and self._state_codec is not None:
             parts = self.state.labelled(self._follower).values()
             self._state.publish(

@@ -18,6 +18,9 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 Decode = Callable[[bytes], tuple[int, int, Any]]  # a message's bytes -> (sec, nanosec, value)
 Check = Callable[[Any], str | None]  # why a decoded value is refused, or None
+# The values a publisher encodes (its codec's encode arguments: sec, nanosec, payload...)
+# -> (sec, nanosec, value) as Decode gives them from the bytes: in-process, no CDR.
+FromValues = Callable[..., tuple[int, int, Any]]
 
 
 def signs_problem(values: Sequence[float]) -> str | None:

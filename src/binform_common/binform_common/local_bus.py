@@ -20,11 +20,14 @@ DRAIN_CHECK_EVERY = 64  # deliveries between two looks at the clock
 class Receiver(NamedTuple):
     """A hosted subscription: its callback and what turns a posted message into the form
     it takes (None: as posted); with ``takes_bytes`` set, ``form`` only for a message that
-    is not already in that form (bytes, or not bytes)."""
+    is not already in that form (bytes, or not bytes). With ``takes_values``, what a
+    publisher that sends values (:meth:`LocalBus.post_values`) hands over instead: its
+    encode arguments, never encoded for it."""
 
     callback: Callable[[Any], None]
     form: Callable[[Any], Any] | None = None
     takes_bytes: bool | None = None
+    takes_values: Callable[[tuple[Any, ...]], None] | None = None
 
 
 class LocalBus:
@@ -44,9 +47,29 @@ class LocalBus:
         """Queue ``message`` for each of ``receivers`` (a topic's list, held by its
         publisher: no lookup per message)."""
         append, is_bytes = self.queue.append, type(message) is bytes
-        for callback, form, takes_bytes in receivers:
+        for callback, form, takes_bytes, _ in receivers:
             same = form is None or takes_bytes is is_bytes
             append((callback, message if same else form(message)))  # type: ignore[misc]
+
+    def post_values(
+        self,
+        receivers: list[Receiver],
+        encode: Callable[..., bytes],
+        values: tuple[Any, ...],
+        data: bytes | None = None,
+    ) -> None:
+        """Queue a message that its publisher gives as ``values`` (``encode(*values)`` is
+        its serialized form, ``data`` if already made): the values to each receiver that
+        takes them, the bytes, encoded at most once, to the others."""
+        append = self.queue.append
+        for callback, form, takes_bytes, takes_values in receivers:
+            if takes_values is not None:
+                append((takes_values, values))
+                continue
+            if data is None:
+                data = encode(*values)
+            same = form is None or takes_bytes is True
+            append((callback, data if same else form(data)))  # type: ignore[misc]
 
     def drain(self, stop: Callable[[], bool], deadline: float) -> int:
         """Hand over queued messages until the queue is empty, ``stop()`` holds after a

@@ -48,7 +48,12 @@ class SensorNode(BinformNode):
                 sec, nanosec, position = odom.decode_position(data)
                 return sec, nanosec, position[:p]
 
-            self.step_input(Odometry, topics.odom(i), decode, finite_problem)
+            def picked(
+                sec: int, nanosec: int, position: tuple[float, ...], velocity: tuple[float, ...]
+            ) -> tuple[int, int, Any]:  # the plant's odometry as values (OdometryCodec.encode)
+                return sec, nanosec, position[:p]
+
+            self.step_input(Odometry, topics.odom(i), decode, finite_problem, None, picked)
         self.follow_sim_clock()
         self._sensing = Sensing(cfg.sensing) if cfg.sensing is not None else None
 
@@ -58,7 +63,7 @@ class SensorNode(BinformNode):
         signs = sensed(self._sensing, positions, self._heads, self._tails, self.cfg.z_star)
         sec, nanosec = self.stamp
         for pub, s in zip(self._pubs, signs.tolist()):  # Python floats pack faster
-            pub.publish(self._sign.encode(sec, nanosec, (*s, *self._pad)))
+            pub.send(self._sign.encode, sec, nanosec, (*s, *self._pad))
 
     def end(self) -> None:
         if self._sensing is not None:

@@ -28,7 +28,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, Protocol
 
-from binform_common.inputs import Check, Decode
+from binform_common.inputs import Check, Decode, FromValues
 from binform_common.ros.errors import RunError
 from binform_common.stamps import stamp_of, step_of
 
@@ -50,6 +50,8 @@ class SteppedNode(Protocol):
         check: Check,
         data: bytes,
     ) -> tuple[int, int, Any]: ...
+
+    def refused(self, topic: str, problem: str) -> RunError: ...
 
     def publishers_note(self, topic: str) -> str: ...
 
@@ -73,10 +75,13 @@ class LockstepDriver:
         decode: Decode,
         check: Check,
         initial: Any = None,
-    ) -> Callable[[bytes], None]:
-        """The subscription callback of a step input, its message decoded and checked by the
-        node (``BinformNode.checked``); a message stamped with another step, or a second one
-        in a step, ends the run (RunError naming the topic). ``initial`` is realtime's."""
+        from_values: FromValues | None = None,
+    ) -> tuple[Callable[[bytes], None], Callable[[tuple[Any, ...]], None] | None]:
+        """The subscription callbacks of a step input: of its message, decoded and checked
+        by the node (``BinformNode.checked``), and (with ``from_values``) of the values a
+        hosted publisher sends, checked alike; a message stamped with another step, or a
+        second one in a step, ends the run (RunError naming the topic). ``initial`` is
+        realtime's."""
         slot = len(self._topics)
         self._topics.append(topic)
         self._held.append(None)
@@ -85,9 +90,18 @@ class LockstepDriver:
         name, host, checked = node.name, node.host, node.checked
 
         def receive(data: bytes) -> None:
-            if host.stopping:  # no step after a stop (a container's recorder still drains)
-                return
-            sec, nanosec, value = checked(topic, decode, check, data)
+            if not host.stopping:  # no step after a stop (a container's recorder drains)
+                take(*checked(topic, decode, check, data))
+
+        def receive_values(values: tuple[Any, ...]) -> None:
+            if not host.stopping:
+                sec, nanosec, value = from_values(*values)  # type: ignore[misc]
+                problem = check(value)
+                if problem is not None:
+                    raise node.refused(topic, problem)
+                take(sec, nanosec, value)
+
+        def take(sec: int, nanosec: int, value: Any) -> None:
             if (sec, nanosec) != node.stamp:
                 raise RunError(
                     f"{name}: {topic} stamped step {step_of(sec, nanosec, node.dt_ns)}"
@@ -109,7 +123,7 @@ class LockstepDriver:
                 node.stamp = stamp_of(node.k, node.dt_ns)
                 node.stepped()
 
-        return receive
+        return receive, (receive_values if from_values is not None else None)
 
     def start(self) -> None:
         """Nothing to start: the first step's inputs drive it."""

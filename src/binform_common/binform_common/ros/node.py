@@ -25,7 +25,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from binform_common import topics
-from binform_common.inputs import Check, Decode
+from binform_common.inputs import Check, Decode, FromValues
 from binform_common.ros.errors import RunError
 from binform_common.ros.host import Host
 from binform_common.ros.lockstep import LockstepDriver
@@ -135,9 +135,11 @@ class BinformNode:
         topic: str,
         callback: Callable[[bytes], None],
         qos: QoSProfile = STEP_QOS,
+        takes_values: Callable[[tuple[Any, ...]], None] | None = None,
     ) -> Inlet:
         """A raw (serialized bytes) subscription that start-up waits on for a publisher, and
-        that must have no publisher besides this run's one."""
+        that must have no publisher besides this run's one (``takes_values``: what a hosted
+        publisher sends as values, binform_common.ros.transport)."""
         if self.mode == "realtime" and qos is STEP_QOS:
             qos = REALTIME_QOS
         sub = self.host.endpoints.subscription(
@@ -150,6 +152,7 @@ class BinformNode:
             on_dds=self.notifying,
             foreign=lambda data: self.foreign_message(topic, data),
             one_writer=self.mode == "lockstep",  # realtime: a restarted agent's old writer lingers
+            takes_values=takes_values,
         )
         self._inputs.append(sub)
         return sub
@@ -188,14 +191,18 @@ class BinformNode:
         decode: Decode,
         check: Check = lambda value: None,
         initial: Any = None,
+        from_values: FromValues | None = None,
     ) -> None:
         """An input that arrives once per step, stamped t_k: ``decode(data)`` gives
         (sec, nanosec, value), ``check(value)`` why the value is refused (binform_common.
         inputs). A message that does not decode or fails its check ends the run (RunError
         naming the topic) before anything uses it (:meth:`checked`); what is done with the
         value is the driver's (lockstep: gated by step k; realtime: held from ``initial``
-        at t = 0)."""
-        self.subscription(msg_type, topic, self.driver.input(topic, decode, check, initial))
+        at t = 0). ``from_values``: the same (sec, nanosec, value) from the values a hosted
+        publisher sends (``Outlet.send``: its codec's encode arguments), so that nothing is
+        encoded or decoded between two nodes of one process (lockstep only)."""
+        receive, from_publisher = self.driver.input(topic, decode, check, initial, from_values)
+        self.subscription(msg_type, topic, receive, takes_values=from_publisher)
 
     def checked(
         self,
@@ -215,11 +222,15 @@ class BinformNode:
             ) from None
         problem = check(value)
         if problem is not None:
-            raise RunError(
-                f"{self.name}: {topic} carried {problem}; nothing was used"
-                + self.publishers_note(topic)
-            )
+            raise self.refused(topic, problem)
         return sec, nanosec, value
+
+    def refused(self, topic: str, problem: str) -> RunError:
+        """The error of a step input whose value fails its check."""
+        return RunError(
+            f"{self.name}: {topic} carried {problem}; nothing was used"
+            + self.publishers_note(topic)
+        )
 
     def follow_sim_clock(self) -> None:
         """Subscribe to /clock and drive this node's ROS clock from it (sim time).

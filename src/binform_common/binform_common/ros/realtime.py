@@ -36,7 +36,7 @@ from rclpy.qos import QoSProfile
 from std_msgs.msg import Float64MultiArray
 
 from binform_common import topics, wire
-from binform_common.inputs import Check, Decode
+from binform_common.inputs import Check, Decode, FromValues
 from binform_common.reports import report
 from binform_common.ros.qos import REALTIME_QOS
 from binform_common.stamps import NS_PER_S
@@ -128,9 +128,11 @@ class RealtimeDriver:
         decode: Decode,
         check: Check,
         initial: Any = None,
-    ) -> Callable[[bytes], None]:
+        from_values: FromValues | None = None,
+    ) -> tuple[Callable[[bytes], None], None]:
         """The subscription callback of a held input, its message decoded and checked by
-        the node (``BinformNode.checked``), held from ``initial`` at t = 0 if given."""
+        the node (``BinformNode.checked``), held from ``initial`` at t = 0 if given. Its
+        messages come as bytes only (``from_values`` is lockstep's)."""
         slot = self.book.add(topic, self.input_period_ns, initial)
         hold, checked = self.book.receive, self.node.checked
 
@@ -138,7 +140,7 @@ class RealtimeDriver:
             sec, nanosec, value = checked(topic, decode, check, data)
             hold(slot, sec * NS_PER_S + nanosec, value)
 
-        return receive
+        return receive, None
 
     def on_clock(self, stamp_ns: int) -> None:
         """A /clock sample (nodes other than the plant sim)."""

@@ -6,8 +6,12 @@ between two nodes of one component container goes through Fast DDS. With a local
 (binform_common.local_bus; a container's default), a message published by a hosted node
 goes to the other hosted nodes' subscriptions on its topic directly: the same bytes (or
 message object), queued and handed over by the host's loop, never by a recursive call
-chain. DDS carries it only while a subscriber outside the process is
-matched (``binform topic echo``, a recorder or agents in another process).
+chain. A step message can be sent as the values its codec encodes (``Outlet.send``): a
+lockstep step input hosted alongside takes those values (``takes_values``), so nothing is
+encoded or decoded between two nodes of one process; the bytes are made once, only if a
+receiver of bytes (the recorder) or DDS needs them. DDS carries a message only while a
+subscriber outside the process is matched (``binform topic echo``, a recorder or agents in
+another process).
 
 Every node still creates its real DDS publishers and subscriptions, so the ROS graph
 (``binform node info``, ``binform topic info -v``, any rclpy participant) is exactly what it
@@ -45,15 +49,31 @@ class Outlet:
         self._bus = bus
         self._local = bus.receivers[self.topic_name] if bus is not None else []
         self._latched = latched
+        # publish(message); send(encode, *values): the message encode(*values), given as
+        # values to the hosted subscriptions that take them (no CDR between hosted nodes)
         self.publish: Callable[[Any], None] = dds.publish
+        self.send: Callable[..., None] = self._send_remote
         self._route(bus is None or latched or dds.get_subscription_count() > 0)
 
     def _route(self, remote: bool) -> None:
-        """``publish``: rclpy's own call without a bus (nothing in between); the bus alone
-        while nobody outside the process subscribes; else both."""
+        """``publish`` and ``send``: rclpy's own call without a bus (nothing in between);
+        the bus alone while nobody outside the process subscribes; else both."""
         self.remote = remote
         if self._bus is not None:
             self.publish = self._publish if remote else partial(self._bus.post_to, self._local)
+            self.send = self._send_both if remote else self._send_local
+
+    def _send_remote(self, encode: Callable[..., bytes], *values: Any) -> None:
+        """``send`` without a bus: publish ``encode(*values)``."""
+        self.dds.publish(encode(*values))
+
+    def _send_local(self, encode: Callable[..., bytes], *values: Any) -> None:
+        self._bus.post_values(self._local, encode, values)  # type: ignore[union-attr]
+
+    def _send_both(self, encode: Callable[..., bytes], *values: Any) -> None:
+        data = encode(*values)
+        self._bus.post_values(self._local, encode, values, data)  # type: ignore[union-attr]
+        self.dds.publish(data)
 
     def on_matched(self, status: Any) -> None:
         """DDS's matched event: whether anyone outside the process now subscribes."""
@@ -143,6 +163,7 @@ class Endpoints:
         on_dds: Callable[[Callable[[Any], None]], Callable[[Any], None]] = lambda c: c,
         foreign: Callable[[Any], None] | None = None,
         one_writer: bool = False,
+        takes_values: Callable[[tuple[Any, ...]], None] | None = None,
     ) -> Inlet:
         """``callback`` for every message; those DDS brings are handed to ``on_dds(callback)``
         (the host's wake-up after an executor callback). With ``foreign``, a topic with one
@@ -150,7 +171,9 @@ class Endpoints:
         participant's messages (never a hosted node's), and they go to ``foreign`` instead;
         with ``one_writer`` too, so does every message DDS brings once the topic is crowded
         (:meth:`Inlet.look`, on each such message and every WATCH_S): rclpy gives a message
-        no publisher GID, but DDS delivers no writer's data before it matched that writer."""
+        no publisher GID, but DDS delivers no writer's data before it matched that writer.
+        With ``takes_values``, what a hosted publisher sends as values (:meth:`Outlet.send`)
+        goes there instead of being encoded for ``callback``."""
         bus = self.bus
         from_dds = callback
         inlet: Inlet | None = None
@@ -166,7 +189,7 @@ class Endpoints:
 
         dds = node.create_subscription(msg_type, topic, on_dds(from_dds), qos, raw=raw)
         if bus is not None:
-            receiver = Receiver(callback, _convert(raw, msg_type), takes_bytes=raw)
+            receiver = Receiver(callback, _convert(raw, msg_type), raw, takes_values)
             bus.receivers[dds.topic_name].append(receiver)
         inlet = Inlet(dds, bus, node)
         if one_writer and foreign is not None:

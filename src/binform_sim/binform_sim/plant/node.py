@@ -66,14 +66,19 @@ class PlantSimNode(BinformNode):
         ]
         twist = wire.twist_stamped(topics.WORLD_FRAME)
 
-        def decode(data: bytes) -> tuple[int, int, Any]:
-            sec, nanosec, values = twist.decode(data)
+        def picked(sec: int, nanosec: int, values: tuple[float, ...]) -> tuple[int, int, Any]:
             return sec, nanosec, values[:p]
+
+        def decode(data: bytes) -> tuple[int, int, Any]:
+            return picked(*twist.decode(data))
 
         zero = (0.0,) * p  # realtime: commands held at zero until an agent's first
         for i in range(1, n + 1):
-            self.step_input(TwistStamped, topics.cmd_vel(i), decode, finite_problem, zero)
-            self.step_input(WrenchStamped, topics.force(i), decode, finite_problem, zero)
+            for msg_type, topic in (
+                (TwistStamped, topics.cmd_vel(i)),
+                (WrenchStamped, topics.force(i)),
+            ):
+                self.step_input(msg_type, topic, decode, finite_problem, zero, picked)
         # realtime: odometry and velocity errors every odom_every plant steps
         self.odom_every = int(self.parameter("odom_every", 1))
         self._announced: set[str] = set()
@@ -140,11 +145,10 @@ class PlantSimNode(BinformNode):
         pad = self._pad
         for i, state in enumerate(self.states):  # tolist: Python floats pack faster
             velocity = (state.xi + self._last_v_r[i]).tolist()
-            self._odom_pubs[i].publish(
-                self._odom[i].encode(sec, nanosec, (*state.x.tolist(), *pad), (*velocity, *pad))
-            )
+            position = (*state.x.tolist(), *pad)
+            self._odom_pubs[i].send(self._odom[i].encode, sec, nanosec, position, (*velocity, *pad))
             y = self.plants[i].model.h(state.xi).tolist()
-            self._y_pubs[i].publish(self._vector.encode(sec, nanosec, (*y, *pad)))
+            self._y_pubs[i].send(self._vector.encode, sec, nanosec, (*y, *pad))
 
     def on_step(self, values: list[Any]) -> None:
         """values: v^r_i and u_i of every agent; integrate over [t_k, t_k + dt)."""
