@@ -50,6 +50,7 @@ class AgentNode(BinformNode):
         )
 
         def picked(sec: int, nanosec: int, values: tuple[float, ...]) -> tuple[int, int, Any]:
+            """A Vector3Stamped, from its codec's values or its bytes: the p axes in use."""
             return sec, nanosec, values[:p]
 
         def decode(data: bytes) -> tuple[int, int, Any]:
@@ -57,12 +58,14 @@ class AgentNode(BinformNode):
 
         for position, edge in enumerate(cfg.edges):
             check = cfg.sign_alphabet(position).check()
-            self.step_input(Vector3Stamped, topics.edge_sign(edge), decode, check, None, picked)
+            self.step_input(
+                Vector3Stamped, topics.edge_sign(edge), decode, check, from_values=picked
+            )
         # Edges whose sensing model may deliver nothing at a step: hold the last value.
         self._holds = any(cfg.sign_alphabet(e).hold for e in range(len(cfg.edges)))
         self._held_signs: Any = None
         self.step_input(
-            Vector3Stamped, topics.velocity_error(i), decode, finite_problem, None, picked
+            Vector3Stamped, topics.velocity_error(i), decode, finite_problem, from_values=picked
         )
         self.follow_sim_clock()
 

@@ -53,7 +53,7 @@ class SensorNode(BinformNode):
             ) -> tuple[int, int, Any]:  # the plant's odometry as values (OdometryCodec.encode)
                 return sec, nanosec, position[:p]
 
-            self.step_input(Odometry, topics.odom(i), decode, finite_problem, None, picked)
+            self.step_input(Odometry, topics.odom(i), decode, finite_problem, from_values=picked)
         self.follow_sim_clock()
         self._sensing = Sensing(cfg.sensing) if cfg.sensing is not None else None
 

@@ -78,7 +78,7 @@ class PlantSimNode(BinformNode):
                 (TwistStamped, topics.cmd_vel(i)),
                 (WrenchStamped, topics.force(i)),
             ):
-                self.step_input(msg_type, topic, decode, finite_problem, zero, picked)
+                self.step_input(msg_type, topic, decode, finite_problem, zero, from_values=picked)
         # realtime: odometry and velocity errors every odom_every plant steps
         self.odom_every = int(self.parameter("odom_every", 1))
         self._announced: set[str] = set()
