@@ -72,7 +72,7 @@ def shortened(name: str, tmp_path: Path, duration: float) -> Path:
 
 
 def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float = 90) -> None:
-    """Until the plant sim of the run ``run`` writing ``out`` logs its first progress line
+    """Until the plant sim of the run ``run`` writing ``out`` reports its first progress
     (the lockstep loop is running); fails if the run exits or takes longer."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:

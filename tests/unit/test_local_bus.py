@@ -16,10 +16,10 @@ def test_every_receiver_of_a_topic_gets_each_message_once_in_order() -> None:
         Receiver(lambda m: got.append(("second", m)), form=lambda m: m.upper()),
     ]
     bus.receivers["/b"].append(Receiver(lambda m: got.append(("b", m))))
-    bus.post("/a", "x")
-    bus.post("/b", "y")
-    bus.post("/c", "nobody listens")
-    bus.post("/a", "z")
+    bus.post_to(bus.receivers["/a"], "x")
+    bus.post_to(bus.receivers["/b"], "y")
+    bus.post_to(bus.receivers["/c"], "nobody listens")
+    bus.post_to(bus.receivers["/a"], "z")
     assert bus.drain(lambda: False, time.monotonic() + 10) == 5
     assert got == [("first", "x"), ("second", "X"), ("b", "y"), ("first", "z"), ("second", "Z")]
     assert not bus.queue and bus.delivered == 5
@@ -35,11 +35,11 @@ def test_a_chain_of_nodes_is_a_queue_not_nested_calls() -> None:
         depth += 1
         seen.append((n, depth))
         if n < 1000:
-            bus.post("/t", n + 1)
+            bus.post_to(bus.receivers["/t"], n + 1)
         depth -= 1
 
     bus.receivers["/t"].append(Receiver(relay))
-    bus.post("/t", 0)
+    bus.post_to(bus.receivers["/t"], 0)
     bus.drain(lambda: False, time.monotonic() + 10)
     assert [n for n, _ in seen] == list(range(1001))
     assert {d for _, d in seen} == {1}
@@ -49,7 +49,7 @@ def test_a_drain_stops_when_done_or_when_its_time_is_up() -> None:
     bus, got = LocalBus(), []
     bus.receivers["/t"].append(Receiver(got.append))
     for i in range(10 * DRAIN_CHECK_EVERY):
-        bus.post("/t", i)
+        bus.post_to(bus.receivers["/t"], i)
     assert bus.drain(lambda: len(got) == 3, time.monotonic() + 10) == 3  # done after the 3rd
     assert bus.drain(lambda: False, time.monotonic() - 1) == DRAIN_CHECK_EVERY  # past due
     assert got == list(range(3 + DRAIN_CHECK_EVERY))
@@ -65,7 +65,9 @@ def test_a_receiver_of_one_form_converts_only_the_other_form() -> None:
         Receiver(lambda m: got.append(("typed", m)), form=lambda m: m.decode(), takes_bytes=False),
     ]
     bus.post_to(bus.receivers["/t"], b"cdr")
-    bus.post("/t", bytearray(b"object"))  # not bytes: the raw receiver converts it
+    bus.post_to(
+        bus.receivers["/t"], bytearray(b"object")
+    )  # not bytes: the raw receiver converts it
     bus.drain(lambda: False, time.monotonic() + 10)
     assert got == [
         ("raw", b"cdr"),

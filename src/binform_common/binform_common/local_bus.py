@@ -39,13 +39,9 @@ class LocalBus:
         self.queue: deque[tuple[Callable[[Any], None], Any]] = deque()
         self.delivered = 0
 
-    def post(self, topic: str, message: Any) -> None:
-        """Queue ``message`` for every receiver of ``topic``."""
-        self.post_to(self.receivers[topic], message)
-
     def post_to(self, receivers: list[Receiver], message: Any) -> None:
-        """Queue ``message`` for each of ``receivers`` (a topic's list, held by its
-        publisher: no lookup per message)."""
+        """Queue ``message`` for each of ``receivers`` (a topic's list in ``receivers``,
+        held by its publisher: no lookup per message)."""
         append, is_bytes = self.queue.append, type(message) is bytes
         for callback, form, takes_bytes, _ in receivers:
             same = form is None or takes_bytes is is_bytes

@@ -30,27 +30,30 @@ def _command_lines() -> Iterator[tuple[int, list[bytes]]]:
             continue
 
 
+def _mentioning(out: Path) -> Iterator[tuple[int, list[bytes], bytes]]:
+    """(pid, argv, command line) of every live process whose command line mentions ``out``
+    (a run's launcher and nodes)."""
+    mentions = str(out).encode()
+    for pid, argv in _command_lines():
+        line = b" ".join(argv)
+        if mentions in line:
+            yield pid, argv, line
+
+
 def run_pids(out: Path) -> list[int]:
     """Live processes whose command line mentions ``out`` (a run's launcher and nodes)."""
-    return [pid for pid, argv in _command_lines() if str(out).encode() in b" ".join(argv)]
+    return [pid for pid, _, _ in _mentioning(out)]
 
 
 def processes_of(out: Path) -> list[str]:
     """Command lines of the live processes that mention ``out``."""
-    mentions = str(out).encode()
-    return [
-        b" ".join(argv).decode(errors="replace")
-        for _, argv in _command_lines()
-        if mentions in b" ".join(argv)
-    ]
+    return [line.decode(errors="replace") for _, _, line in _mentioning(out)]
 
 
 def pid_of(out: Path, node: str) -> int:
     """The process hosting ``node`` in the run in ``out``: its own, or a container."""
-    for pid, argv in _command_lines():
-        line = b" ".join(argv)
-        alone = f"__node:={node}".encode() in argv
-        if str(out).encode() in line and (alone or f"params/{node}.yaml".encode() in line):
+    for pid, argv, line in _mentioning(out):
+        if f"__node:={node}".encode() in argv or f"params/{node}.yaml".encode() in line:
             return pid
     raise LookupError(f"no process hosts {node} of the run in {out}")
 

@@ -57,8 +57,8 @@ class Outlet:
 
     def _route(self, remote: bool) -> None:
         """``publish`` and ``send``: rclpy's own call without a bus (nothing in between);
-        the bus alone while nobody outside the process subscribes; else both."""
-        self.remote = remote
+        the bus alone while nobody outside the process subscribes (not ``remote``); else
+        both."""
         if self._bus is not None:
             self.publish = self._publish if remote else partial(self._bus.post_to, self._local)
             self.send = self._send_both if remote else self._send_local

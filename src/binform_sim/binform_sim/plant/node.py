@@ -119,13 +119,17 @@ class PlantSimNode(BinformNode):
         paced, its wall time k dt / pace has come."""
         if self._published == self.k or self.k > self.steps or self._started == 0.0:
             return
-        if self.recorded and self.k - self._recorder_done > self.max_lead:
+        if self._recorder_behind():
             return  # the recorder's next report (_on_recorded) publishes it
         if self.pace > 0 and not self._paced_due():
             return
         self._publish_state()
         self._clock.publish(self._clock_codec.encode(*self.stamp))
         self._published = self.k
+
+    def _recorder_behind(self) -> bool:
+        """Flow control: step k waits until the recorder is within max_lead steps of it."""
+        return self.recorded and self.k - self._recorder_done > self.max_lead
 
     def _paced_due(self) -> bool:
         """--pace: whether step k's wall time k dt / pace (from step 0) has come. A step more
@@ -202,7 +206,7 @@ class PlantSimNode(BinformNode):
         """The recorder's progress (flow control), nothing (--pace), or the commands."""
         if self.realtime is not None:
             return self.realtime.awaits()
-        if self.recorded and self.k - self._recorder_done > self.max_lead:
+        if self._recorder_behind():
             return [topics.RECORDED]
         if self.pace > 0 and self._published != self.k:
             return []
@@ -211,7 +215,7 @@ class PlantSimNode(BinformNode):
     def waiting_for(self) -> str:
         if self.realtime is not None:
             return self.realtime.waiting_for()
-        if self.recorded and self.k - self._recorder_done > self.max_lead:
+        if self._recorder_behind():
             return f"the recorder (at step {self._recorder_done}) to catch up with step {self.k}"
         if self.pace > 0 and self._published != self.k:
             return f"the wall time of step {self.k} (--pace {self.pace:g})"
