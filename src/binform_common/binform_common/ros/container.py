@@ -22,11 +22,21 @@ from typing import cast
 
 from binform_common.ros.host import Host, run_host
 from binform_common.ros.node import BinformNode
+from binform_common.topics import ROOT, full_namespace, namespace_problem
 
 
-def node_args(name: str, params: str) -> list[str]:
-    """The node-level ROS arguments of a hosted node: its name and parameters file."""
-    return ["--ros-args", "-r", f"__node:={name}", "--params-file", params]
+def node_args(name: str, params: str, namespace: str = ROOT) -> list[str]:
+    """The node-level ROS arguments of a hosted node: its name, namespace and parameters
+    file."""
+    return [
+        "--ros-args",
+        "-r",
+        f"__node:={name}",
+        "-r",
+        f"__ns:={namespace}",
+        "--params-file",
+        params,
+    ]
 
 
 NodeClass = Callable[[Host, list[str]], BinformNode]  # a BinformNode subclass: (host, cli_args)
@@ -58,12 +68,19 @@ def main(argv: Sequence[str] | None = None) -> None:
         action="store_false",
         help="messages between the hosted nodes go through DDS (for comparison)",
     )
+    parser.add_argument(
+        "--namespace", default=ROOT, help="the ROS namespace of every hosted node (default /)"
+    )
     args = parser.parse_args(argv)
+    problem = namespace_problem(args.namespace)
+    if problem is not None:
+        parser.error(f"--namespace: {problem}")
+    namespace = full_namespace(args.namespace)
     kinds = [(load(spec), name, params) for spec, name, params in args.node]
 
     def build(host: Host) -> list[BinformNode]:
         host.planned_nodes = len(kinds)
-        return [kind(host, node_args(name, params)) for kind, name, params in kinds]
+        return [kind(host, node_args(name, params, namespace)) for kind, name, params in kinds]
 
     sys.exit(run_host(args.name, build, argv=[], in_process=args.in_process))
 

@@ -55,6 +55,8 @@ class SteppedNode(Protocol):
 
     def publishers_note(self, topic: str) -> str: ...
 
+    def graph_name(self, topic: str) -> str: ...
+
     def on_step(self, values: list[Any]) -> None: ...
 
     def stepped(self) -> None: ...
@@ -88,6 +90,7 @@ class LockstepDriver:
         self._pending += 1
         node = self.node
         name, host, checked = node.name, node.host, node.checked
+        shown = node.graph_name(topic)  # as named on the graph (in the run's namespace)
 
         def receive(data: bytes) -> None:
             if not host.stopping:  # no step after a stop (a container's recorder drains)
@@ -104,14 +107,14 @@ class LockstepDriver:
         def take(sec: int, nanosec: int, value: Any) -> None:
             if (sec, nanosec) != node.stamp:
                 raise RunError(
-                    f"{name}: {topic} stamped step {step_of(sec, nanosec, node.dt_ns)}"
+                    f"{name}: {shown} stamped step {step_of(sec, nanosec, node.dt_ns)}"
                     f" while at step {node.k}"
                     + (node.publishers_note(topic) or ": the lockstep protocol was broken")
                 )
             held = self._held
             if held[slot] is not None:
                 raise RunError(
-                    f"{name}: {topic} arrived twice in step {node.k}" + node.publishers_note(topic)
+                    f"{name}: {shown} arrived twice in step {node.k}" + node.publishers_note(topic)
                 )
             held[slot] = value
             self._pending -= 1

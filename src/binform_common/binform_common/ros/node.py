@@ -217,8 +217,8 @@ class BinformNode:
             sec, nanosec, value = decode(data)
         except (ValueError, struct.error) as exc:
             raise RunError(
-                f"{self.name}: {topic}: a message of {len(data)} bytes that is not one of this "
-                f"run ({exc}){self.publishers_note(topic)}"
+                f"{self.name}: {self.graph_name(topic)}: a message of {len(data)} bytes that is "
+                f"not one of this run ({exc}){self.publishers_note(topic)}"
             ) from None
         problem = check(value)
         if problem is not None:
@@ -228,7 +228,7 @@ class BinformNode:
     def refused(self, topic: str, problem: str) -> RunError:
         """The error of a step input whose value fails its check."""
         return RunError(
-            f"{self.name}: {topic} carried {problem}; nothing was used"
+            f"{self.name}: {self.graph_name(topic)} carried {problem}; nothing was used"
             + self.publishers_note(topic)
         )
 
@@ -263,10 +263,14 @@ class BinformNode:
             f"{s.topic_name} has no publisher" for s in self._inputs if s.publisher_count() < 1
         ]
 
+    def graph_name(self, topic: str) -> str:
+        """A run's topic as it is named on the graph (in this node's namespace)."""
+        return self.node.resolve_topic_name(topics.relative(topic))
+
     def publishers_note(self, topic: str) -> str:
-        """'; 2 publishers on TOPIC: /a (gid ..), /b (gid ..)' if the topic has more than
-        the one publisher the run gives it (a foreign participant), else ''."""
-        infos = self.node.get_publishers_info_by_topic(topic)
+        """'; 2 publishers on TOPIC: /a (gid ..), /b (gid ..)' if the run's ``topic`` has
+        more than the one publisher the run gives it (a foreign participant), else ''."""
+        infos = self.node.get_publishers_info_by_topic(topics.relative(topic))
         if len(infos) <= 1:
             return ""
         named = ", ".join(
@@ -279,14 +283,14 @@ class BinformNode:
             for info in infos
         )
         return (
-            f"; {len(infos)} publishers on {topic}: {named}: another run or tool is on "
-            f"ROS_DOMAIN_ID {self.host.context.get_domain_id()}"
+            f"; {len(infos)} publishers on {self.graph_name(topic)}: {named}: another run or "
+            f"tool is on ROS_DOMAIN_ID {self.host.context.get_domain_id()}"
         )
 
     def foreign_publishers(self) -> list[str]:
         """The inputs with more than their one publisher, each with its publishers."""
         return [
-            self.publishers_note(s.topic_name).removeprefix("; ")
+            self.publishers_note(s.topic).removeprefix("; ")
             for s in self._inputs
             if s.publisher_count() > 1
         ]
@@ -297,8 +301,8 @@ class BinformNode:
         whatever it holds. RunError naming the topic and its publishers; nothing is used
         (the recorder leaves it out instead)."""
         raise RunError(
-            f"{self.name}: {topic}: a message of {len(data)} bytes that may be another "
-            f"participant's: another run or tool publishes on this run's topics"
+            f"{self.name}: {self.graph_name(topic)}: a message of {len(data)} bytes that may "
+            f"be another participant's: another run or tool publishes on this run's topics"
             f"{self.publishers_note(topic)}; nothing was used"
         )
 

@@ -19,6 +19,11 @@ is without the bus. The host's participant ignores its own endpoints
 (``fastdds.ignore_local_endpoints``, binform_common.fastdds): DDS never delivers a
 message between two of its nodes, so no subscription receives one twice, and DDS's matched
 counts are those of other processes, to which the counts of the bus are added.
+
+Endpoints are created with the run's topic names made relative (``/agent_1/odom`` as
+``agent_1/odom``, binform_common.topics.relative), so ROS resolves them in the node's
+namespace: a run under ``--namespace team_a`` is on /team_a/agent_1/odom, /team_a/clock.
+Everything else a node does (its inputs, checks, messages) uses the run's names.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.subscription import Subscription
 
 from binform_common.local_bus import LocalBus, Receiver
+from binform_common.topics import relative
 
 
 class Outlet:
@@ -97,8 +103,9 @@ class Inlet:
     """A node's subscription: DDS delivers what other processes publish, the bus what the
     host's own nodes publish."""
 
-    def __init__(self, dds: Subscription, bus: LocalBus | None, node: Node) -> None:
+    def __init__(self, dds: Subscription, bus: LocalBus | None, node: Node, topic: str) -> None:
         self.dds = dds
+        self.topic = topic  # the run's name of it (topic_name: the graph's, namespaced)
         self.topic_name: str = dds.topic_name
         self._bus = bus
         self._node = node
@@ -144,9 +151,9 @@ class Endpoints:
     def publisher(self, node: Node, msg_type: type, topic: str, qos: QoSProfile) -> Outlet:
         bus = self.bus
         if bus is None:
-            return Outlet(node.create_publisher(msg_type, topic, qos), None)
+            return Outlet(node.create_publisher(msg_type, relative(topic), qos), None)
         events = PublisherEventCallbacks(matched=lambda status: outlet.on_matched(status))
-        dds = node.create_publisher(msg_type, topic, qos, event_callbacks=events)
+        dds = node.create_publisher(msg_type, relative(topic), qos, event_callbacks=events)
         outlet = Outlet(dds, bus, latched=qos.durability == DurabilityPolicy.TRANSIENT_LOCAL)
         bus.publishers[outlet.topic_name] += 1
         self.outlets.append(outlet)
@@ -178,7 +185,7 @@ class Endpoints:
         from_dds = callback
         inlet: Inlet | None = None
         if foreign is not None and (bus is not None or one_writer):
-            name = node.resolve_topic_name(topic)
+            name = node.resolve_topic_name(relative(topic))
 
             def from_dds(message: Any) -> None:
                 if one_writer and inlet is not None:
@@ -187,11 +194,11 @@ class Endpoints:
                 crowded = inlet is not None and inlet.crowded
                 (foreign if hosted or crowded else callback)(message)
 
-        dds = node.create_subscription(msg_type, topic, on_dds(from_dds), qos, raw=raw)
+        dds = node.create_subscription(msg_type, relative(topic), on_dds(from_dds), qos, raw=raw)
         if bus is not None:
             receiver = Receiver(callback, _convert(raw, msg_type), raw, takes_values)
             bus.receivers[dds.topic_name].append(receiver)
-        inlet = Inlet(dds, bus, node)
+        inlet = Inlet(dds, bus, node, topic)
         if one_writer and foreign is not None:
             self.watched.append(inlet)
         return inlet

@@ -62,14 +62,14 @@ def load_run(run_dir: Path) -> LoadedRun:
         # rosbags only for bag runs: reference runs analyse without it.
         from binform_sim.bag.reader import (  # noqa: PLC0415
             BagError,
-            read_raw,
+            read_run,
             realtime_diagnostics,
             topic_stats,
             trajectory_from_raw,
         )
 
         try:
-            raw = read_raw(bag)
+            raw, _ = read_run(bag)  # in the run's names, whatever its namespace
             scenario, traj = trajectory_from_raw(raw, bag)
         except (BagError, ScenarioError) as exc:
             raise AnalysisError(str(exc)) from exc

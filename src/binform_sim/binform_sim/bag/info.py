@@ -146,7 +146,7 @@ def incomplete_topics(bag: Path, steps: int) -> dict[str, int]:
     return {
         topic: count
         for topic, count in topic_counts(bag).items()
-        if count < (1 if topic == topics.SCENARIO else steps)
+        if count < (1 if topic.endswith(topics.SCENARIO) else steps)  # also /team_a/binform/...
     }
 
 

@@ -132,10 +132,21 @@ def read_raw_indexed(bag: Path, wanted: set[str] | None = None) -> dict[str, Mes
     return {topic: m.data for topic, m in mcap_index.read_topics(path, select).items()}
 
 
+def read_run(bag: Path) -> tuple[dict[str, Messages], str]:
+    """:func:`read_raw` of a binform run's bag in the run's own topic names, and the run's
+    namespace: a run under ``--namespace team_a`` recorded /team_a/agent_1/odom, read as
+    /agent_1/odom, namespace "/team_a" ("/" for the root; binform_common.topics)."""
+    raw = read_raw(bag)
+    namespace = topics.namespace_of(raw) or topics.ROOT
+    return {topics.rooted(namespace, topic): m for topic, m in raw.items()}, namespace
+
+
 def topic_stats(raw: dict[str, Messages], bag: Path) -> dict[str, dict[str, Any]]:
-    """Messages and serialized bytes per recorded topic (types from the bag's connections)."""
+    """Messages and serialized bytes per recorded topic (types from the bag's connections),
+    in the names of ``raw`` (:func:`read_run`'s: the run's own)."""
     with Reader(bag) as reader:
-        types = {c.topic: c.msgtype for c in reader.connections}
+        namespace = topics.namespace_of(c.topic for c in reader.connections) or topics.ROOT
+        types = {topics.rooted(namespace, c.topic): c.msgtype for c in reader.connections}
     return {
         topic: {
             "type": types.get(topic, "?"),
@@ -173,12 +184,12 @@ def _stamps_ns(messages: Messages) -> NDArray[np.int64]:
 def read_trajectory(bag: Path) -> tuple[Scenario, Trajectory]:
     """Scenario and every sample of every signal of a recorded run."""
     bag = Path(bag)
-    return trajectory_from_raw(read_raw(bag), bag)
+    return trajectory_from_raw(read_run(bag)[0], bag)
 
 
 def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, Trajectory]:
-    """:func:`read_trajectory` from messages already read with :func:`read_raw` (``bag`` only
-    names the source in errors)."""
+    """:func:`read_trajectory` from messages already read with :func:`read_run` (``bag``
+    only names the source in errors)."""
     s = scenario_of(raw, bag)
     if is_realtime(raw):
         return realtime_trajectory(raw, bag, s)

@@ -65,8 +65,10 @@ class RecorderNode(BinformNode):
         self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         set_chunk_compression(self.writer, str(self.parameter("compression", DEFAULT)))
+        # the bag holds the graph's names: a namespaced run's /team_a/clock, ... (its own
+        # topics only; binform_sim.bag.reader reads them back in the run's names)
         scenario = self.writer.add_connection(
-            topics.SCENARIO, topics.STRING_TYPE, typestore=typestore
+            self.graph_name(topics.SCENARIO), topics.STRING_TYPE, typestore=typestore
         )
         self.writer.write(scenario, 0, wire.string_message(str(self.parameter("scenario_yaml"))))
         self.counts: dict[str, int] = {}
@@ -78,7 +80,9 @@ class RecorderNode(BinformNode):
         self._clock_ns = -1  # realtime: the last /clock recorded
         self._stamps: dict[str, Callable[[bytes], int]] = {}
         for topic, msgtype in zip(names, types):
-            connection = self.writer.add_connection(topic, msgtype, typestore=typestore)
+            connection = self.writer.add_connection(
+                self.graph_name(topic), msgtype, typestore=typestore
+            )
             self.counts[topic] = 0
             self._stamps[topic] = wire.stamp_reader(msgtype)
             callback = self._writer_for(topic, connection, self._stamps[topic])
@@ -132,8 +136,8 @@ class RecorderNode(BinformNode):
         self.foreign[topic] = self.foreign.get(topic, 0) + 1
         if self.foreign[topic] == 1:
             self.log.warning(
-                f"not recorded: a message on {topic} stamped {ns / 1e9:.9f} s while this run "
-                f"is at step {self.counts[topic]}{self.publishers_note(topic)}"
+                f"not recorded: a message on {self.graph_name(topic)} stamped {ns / 1e9:.9f} s "
+                f"while this run is at step {self.counts[topic]}{self.publishers_note(topic)}"
             )
 
     def _short(self) -> dict[str, int]:

@@ -60,6 +60,14 @@ def _network_options(p: argparse.ArgumentParser) -> None:
         help="ROS_DOMAIN_ID (default: a free one in 1..101, locked for the run)",
     )
     p.add_argument(
+        "--namespace",
+        default="/",
+        metavar="NAME",
+        help="ROS namespace of every node and topic of the run, e.g. team_a: "
+        "/team_a/agent_1/odom, /team_a/clock (default /); runs in two namespaces may share "
+        "a --domain-id",
+    )
+    p.add_argument(
         "--timeout",
         type=positive,
         default=30.0,

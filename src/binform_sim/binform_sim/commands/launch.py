@@ -30,6 +30,7 @@ from binform_sim.run.plan import AUTO_PER_NODE_MAX, RECORDER, step_topics
 from binform_sim.run.preflight import (
     capacity_problem,
     domain_users,
+    namespace_problem,
     pace_problem,
     placement_problem,
     prefix_problem,
@@ -175,6 +176,7 @@ def launch(description: LaunchDescription) -> int:
         or prefix_problem(description)
         or run_out_problem(out, description.overwrite)
         or domain_problem(options.domain_id)
+        or namespace_problem(options.namespace)
         or view_problem(options.view_port)
         or static_peers_problem(options.static_peers)
         or pace_problem(options, description.scenario.dt)
@@ -184,8 +186,10 @@ def launch(description: LaunchDescription) -> int:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
     try:
-        with claimed_domain(options.domain_id) as domain:
-            explicit = options.domain_id is not None and not reserved_for_us(domain)
+        with claimed_domain(options.domain_id, options.namespace) as domain:
+            explicit = options.domain_id is not None and not reserved_for_us(
+                domain, options.namespace
+            )
             problem = domain_users(domain, options, scenario) if explicit else None
             if problem is not None:
                 print(f"error: {problem}", file=sys.stderr)

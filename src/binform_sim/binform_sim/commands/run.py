@@ -49,6 +49,7 @@ def run_options(args: argparse.Namespace) -> RunOptions:
         analyze=not args.no_analysis,
         in_process=not args.no_in_process,
         pace=args.pace,
+        namespace=args.namespace,
     )
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from binform_common import topics
 from binform_common.parameters import Flat
 from binform_sim.run.plan import (
     CONTAINER_MODULE,
@@ -56,9 +57,13 @@ class NodeSpec:
         """A lockstep peer of the plant sim (a binform node), not an added one."""
         return self.command is None
 
-    def argv(self, params_file: Path) -> list[str]:
-        """The command that starts this node alone, with its parameters file."""
-        ros_args = ["--ros-args", "-r", f"__node:={self.name}", "--params-file", str(params_file)]
+    def argv(self, params_file: Path, namespace: str = topics.ROOT) -> list[str]:
+        """The command that starts this node alone, with its parameters file, in the run's
+        namespace (``-r __ns:=``, as ROS 2 launch's PushRosNamespace gives it)."""
+        ros_args = ["--ros-args", "-r", f"__node:={self.name}"]
+        if namespace != topics.ROOT:
+            ros_args += ["-r", f"__ns:={namespace}"]
+        ros_args += ["--params-file", str(params_file)]
         if self.command is None:
             return [sys.executable, "-m", module_of(self.name), *ros_args]
         return [*self.command, *ros_args]
@@ -150,11 +155,14 @@ class LaunchDescription:
 
     def process_command(self, process: str, hosted: list[str], files: dict[str, Path]) -> list[str]:
         """A loop node as its own executable, or a component container hosting ``hosted``."""
+        namespace = self.options.namespace
         if hosted == [process]:
-            return self.nodes[process].argv(files[process])
+            return self.nodes[process].argv(files[process], namespace)
         args = [
             arg for node in hosted for arg in ("--node", class_of(node), node, str(files[node]))
         ]
         if not self.options.in_process:
             args.append("--no-in-process")
+        if namespace != topics.ROOT:
+            args += ["--namespace", namespace]
         return [sys.executable, "-m", CONTAINER_MODULE, "--name", process, *args]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import os
 import shlex
 import signal
@@ -27,6 +28,7 @@ import yaml
 
 from binform_common.parameters import parameters_file
 from binform_common.reports import parse_report
+from binform_common.topics import fully_qualified, namespaced
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
@@ -37,6 +39,7 @@ from binform_sim.run.shm import SegmentUse, remove_stale_segments
 from binform_sim.run.stalls import awaited, stall_causes
 from binform_sim.run.summary import RunSummary
 from binform_sim.view.config import view_parameters
+from binform_sim.view.layout import LAYOUT_FILE, foxglove_layout
 from binform_sim.view.process import ViewProcess
 
 GRACE_S = 10.0
@@ -58,10 +61,14 @@ class Launcher:
         (out / "params").mkdir(parents=True, exist_ok=True)
         (out / "logs").mkdir(parents=True, exist_ok=True)
         self.profiles = write_profiles(out / "params" / "fastdds_profiles.xml")
+        # Foxglove's layout of this run: its team, its namespace (docs/tutorials/foxglove.md)
+        layout = foxglove_layout(scenario.n, options.namespace)
+        (out / LAYOUT_FILE).write_text(json.dumps(layout, indent=2) + "\n")
         self.files: dict[str, Path] = {}
         for name, spec in description.nodes.items():
             self.files[name] = out / "params" / f"{name}.yaml"
-            params = parameters_file(name, spec.parameters)
+            # keyed by the fully qualified name: /team_a/agent_1 in a namespaced run
+            params = parameters_file(fully_qualified(options.namespace, name), spec.parameters)
             self.files[name].write_text(yaml.safe_dump(params, sort_keys=False))
         self.placement = description.placement()
         for name, hosted in self.placement.items():
@@ -71,7 +78,8 @@ class Launcher:
             self.nodes.append(NodeProcess(name, hosted, command, out / "logs" / f"{name}.log"))
         for spec in description.started():
             if not spec.in_loop:
-                command = options.prefixes.get(spec.name, []) + spec.argv(self.files[spec.name])
+                argv = spec.argv(self.files[spec.name], options.namespace)
+                command = options.prefixes.get(spec.name, []) + argv
                 log = out / "logs" / f"{spec.name}.log"
                 self.extras.append(NodeProcess(spec.name, [spec.name], command, log))
         self.external = [spec for spec in description.nodes.values() if spec.external]
@@ -82,9 +90,16 @@ class Launcher:
         self.view: ViewProcess | None = None
         self._view_released = False
         if options.view_port is not None:
+            watched = [
+                (namespaced(options.namespace, t), kind) for t, kind in step_topics(scenario)
+            ]
             self.view = ViewProcess(
                 view_parameters(
-                    scenario, step_topics(scenario), port=options.view_port, wait_for_start=True
+                    scenario,
+                    watched,
+                    port=options.view_port,
+                    wait_for_start=True,
+                    namespace=options.namespace,
                 ),
                 out / "params" / "view.yaml",
                 out / "logs" / "view.log",
@@ -206,7 +221,7 @@ class Launcher:
             script = self.options.out / "params" / f"start_{spec.name}.sh"
             changed = {k: v for k, v in env.items() if os.environ.get(k) != v}
             exports = "".join(f"export {k}={shlex.quote(v)}\n" for k, v in sorted(changed.items()))
-            command = shlex.join(spec.argv(self.files[spec.name]))
+            command = shlex.join(spec.argv(self.files[spec.name], self.options.namespace))
             header = f"#!/bin/sh\n# {spec.name} of the run in {self.options.out}\n"
             script.write_text(f"{header}{exports}exec {command}\n")
             script.chmod(0o755)
@@ -295,6 +310,7 @@ class Launcher:
             steps=scenario.steps,
             changes=list(self.description.changes),
             domain_id=domain,
+            namespace=self.options.namespace,
             placement=self.placement,
             pace=self.options.pace or None,
             exit_codes=codes,

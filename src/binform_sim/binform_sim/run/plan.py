@@ -60,6 +60,12 @@ class RunOptions:
     analyze: bool = True  # metrics, report and figures at the end (else: `binform analyze DIR`)
     pace: float = 0.0  # lockstep: at most this many simulated seconds per wall second (0: none)
     in_process: bool = True  # a container's nodes exchange messages in-process, not over DDS
+    # The ROS namespace of every node and topic of the run ("/": the root; "team_a":
+    # /team_a/agent_1/odom, /team_a/clock): two runs in two namespaces share a domain.
+    namespace: str = topics.ROOT
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "namespace", topics.full_namespace(self.namespace))
 
 
 def step_topics(s: Scenario) -> list[tuple[str, str]]:

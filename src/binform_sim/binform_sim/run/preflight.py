@@ -38,6 +38,12 @@ def capacity_problem(description: LaunchDescription) -> str | None:
     return memory_problem(description.placement(), scenario.n, single, free)
 
 
+def namespace_problem(namespace: str) -> str | None:
+    """--namespace NAME: a ROS namespace (binform_common.topics.namespace_problem)."""
+    problem = topics.namespace_problem(namespace)
+    return None if problem is None else f"--namespace: {problem}"
+
+
 def view_problem(port: int | None) -> str | None:
     """--view PORT: a TCP port a browser can name (None: no view)."""
     if port is None or 1 <= port <= 65535:
@@ -163,7 +169,7 @@ def domain_users(domain: int, options: RunOptions, scenario: Scenario) -> str | 
     one of its topics (another run on another machine, a bag replay, a tool). Other nodes
     there (a monitor, a bridge) are only noted. Asked in a child process (no rclpy here)."""
     names = [topic for topic, _ in bag_topics(scenario)] + [topics.READY, topics.RECORDED]
-    report = probe_report(domain, options, names)
+    report = probe_report(domain, options, [topics.namespaced(options.namespace, t) for t in names])
     if report is None:
         print(
             f"note: ROS_DOMAIN_ID {domain} could not be probed before the start; the run's "
@@ -175,7 +181,7 @@ def domain_users(domain: int, options: RunOptions, scenario: Scenario) -> str | 
         taken = "; ".join(f"{t} by {', '.join(n)}" for t, n in report["publishers"].items())
         return (
             f"ROS_DOMAIN_ID {domain} is in use: its topics are published already ({taken}); "
-            f"choose another --domain-id, or leave it out for a free one"
+            f"choose another --domain-id or --namespace, or leave --domain-id out for a free one"
         )
     if report["nodes"]:
         print(

@@ -70,6 +70,7 @@ class RunSummary(RunInfo):
     """run.json: what a ``binform run`` did, filled by the launcher (run.launcher)."""
 
     domain_id: int
+    namespace: str = "/"  # the ROS namespace of its nodes and topics (--namespace)
     placement: dict[str, list[str]]  # process -> the nodes it hosts
     pace: float | None = None
     exit_codes: dict[str, int | None]

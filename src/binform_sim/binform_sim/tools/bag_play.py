@@ -4,7 +4,8 @@
 the recorded topics and types, paced by the recorded timestamps (which are simulation time
 in a binform bag) scaled by ``--rate`` (0: as fast as possible), and keeps /clock advancing
 with the replay: the recorded /clock if the bag has one, else a synthesized one at every new
-timestamp.
+timestamp. A binform bag of a namespaced run (``binform run --namespace team_a``) replays on
+its own names, its clock /team_a/clock.
 
 Exit codes: 0 success, 1 playback failed (no subscriber in time, a publisher error), 2 invalid
 input (not a bag, bad arguments), 130 interrupted (Ctrl-C, no traceback).
@@ -27,6 +28,7 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from binform_common import topics as run_topics
 from binform_common.exit_codes import EXIT_OK
 from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
@@ -54,7 +56,8 @@ def replay_qos(connection: Any) -> Any:
     matched subscriber can lose, as in a run)."""
 
     offered = list(getattr(connection.ext, "offered_qos_profiles", []) or [])
-    reliable, latched = True, connection.topic in LATCHED_TOPICS
+    reliable = True
+    latched = any(connection.topic.endswith(topic) for topic in LATCHED_TOPICS)
     if offered:
         reliable = all(q.reliability.name != "BEST_EFFORT" for q in offered)
         latched = all(q.durability.name == "TRANSIENT_LOCAL" for q in offered)
@@ -75,12 +78,15 @@ def replay_qos(connection: Any) -> Any:
 
 @dataclass
 class PlayPlan:
-    """What to replay: the connections, and whether to synthesize /clock."""
+    """What to replay: the connections, and whether to synthesize the clock (/clock, or a
+    namespaced binform run's /NAMESPACE/clock: ``clock_topic``)."""
 
     connections: list[Any]
     synthesize_clock: bool
     start: int
     end: int
+    clock_topic: str = CLOCK_TOPIC
+    namespace: str = run_topics.ROOT  # a binform run's (binform_common.topics.namespace_of)
 
 
 def plan(reader: Any, topics: Sequence[str] | None, clock: bool) -> PlayPlan:
@@ -88,6 +94,8 @@ def plan(reader: Any, topics: Sequence[str] | None, clock: bool) -> PlayPlan:
     --topics leaves it out), synthesized if it has none, dropped with --no-clock."""
     connections = list(reader.connections)
     available = sorted({c.topic for c in connections})
+    namespace = run_topics.namespace_of(available) or run_topics.ROOT
+    clock_topic = run_topics.namespaced(namespace, CLOCK_TOPIC)
     if topics:
         wanted = {t if t.startswith("/") else "/" + t for t in topics}
         missing = sorted(wanted - set(available))
@@ -96,17 +104,19 @@ def plan(reader: Any, topics: Sequence[str] | None, clock: bool) -> PlayPlan:
                 f"the bag has no topic {', '.join(missing)}; it has {', '.join(available)}"
             )
         if clock:
-            wanted.add(CLOCK_TOPIC)
+            wanted.add(clock_topic)
         connections = [c for c in connections if c.topic in wanted]
     if not clock:
-        connections = [c for c in connections if c.topic != CLOCK_TOPIC]
-    has_clock = any(c.topic == CLOCK_TOPIC for c in connections)
+        connections = [c for c in connections if c.topic != clock_topic]
+    has_clock = any(c.topic == clock_topic for c in connections)
     count = reader.message_count
     return PlayPlan(
         connections,
         clock and not has_clock,
         reader.start_time if count else 0,
         reader.end_time - 1 if count else 0,
+        clock_topic,
+        namespace,
     )
 
 
@@ -132,7 +142,7 @@ class Player:
         if play.synthesize_clock:
             self.clock = node.create_publisher(
                 message_class(CLOCK_TYPE),
-                CLOCK_TOPIC,
+                play.clock_topic,
                 QoSProfile(
                     history=HistoryPolicy.KEEP_ALL,
                     reliability=ReliabilityPolicy.RELIABLE,
@@ -245,14 +255,16 @@ def view_of(bag: Path, reader: Any, play: PlayPlan, port: int, quiet: bool) -> V
     """The view of a replay (``--view PORT``): the scene from the bag's own scenario, the
     replayed topics as channels. Not started yet; UsageError if the bag cannot have one."""
     try:
-        scenario = scenario_of(read_raw(bag, {SCENARIO_TOPIC}), bag)
+        scenario_topic = run_topics.namespaced(play.namespace, SCENARIO_TOPIC)
+        raw = read_raw(bag, {scenario_topic})
+        scenario = scenario_of({SCENARIO_TOPIC: raw.get(scenario_topic, [])}, bag)
     except (BagError, ScenarioError) as exc:
         raise UsageError(f"--view needs a binform bag: {exc}") from None
-    replayed = [(c.topic, c.msgtype) for c in play.connections if c.topic != SCENARIO_TOPIC]
+    replayed = [(c.topic, c.msgtype) for c in play.connections if c.topic != scenario_topic]
     if play.synthesize_clock:
-        replayed.insert(0, (CLOCK_TOPIC, CLOCK_TYPE))
+        replayed.insert(0, (play.clock_topic, CLOCK_TYPE))
     try:
-        params = view_parameters(scenario, replayed, port=port)
+        params = view_parameters(scenario, replayed, port=port, namespace=play.namespace)
     except ParameterError as exc:
         raise UsageError(f"--view {port}: {exc}") from None
     workdir = Path(tempfile.mkdtemp(prefix="binform_view_"))
@@ -309,7 +321,7 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
     print(
         f"played {player.sent} messages on {topics} topics of {bag} in {wall:.2f} s "
         f"({player.sent / wall if wall > 0 else 0:.0f} msg/s"
-        f"{', /clock synthesized' if play.synthesize_clock else ''}"
+        f"{f', {play.clock_topic} synthesized' if play.synthesize_clock else ''}"
         f"{f'; {acks:.1f} s more until subscribers acknowledged' if acks > 0.1 else ''})",
         file=sys.stderr,
     )

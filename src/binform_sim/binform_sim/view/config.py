@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from binform_common import topics as run_topics
 from binform_common.parameters import Array, Flat, ParameterError, get_matrix, put_matrix
 from binform_sim.scenario.model import Scenario
 
@@ -60,6 +61,7 @@ class ViewConfig:
     tails: tuple[int, ...]
     z_star: Array  # (M, p)
     wait_for_start: bool = False  # subscribe to nothing until SIGUSR1 (the run has started)
+    namespace: str = run_topics.ROOT  # the run's (its topics, the scene's, the view node's)
 
     @property
     def p(self) -> int:
@@ -69,6 +71,10 @@ class ViewConfig:
     def edges(self) -> list[tuple[int, int]]:
         return list(zip(self.heads, self.tails))
 
+    def named(self, topic: str) -> str:
+        """A run's topic (or the view's scene/error channel) in the run's namespace."""
+        return run_topics.namespaced(self.namespace, topic)
+
 
 def view_parameters(
     scenario: Scenario,
@@ -77,13 +83,16 @@ def view_parameters(
     host: str = DEFAULT_HOST,
     display_rate_hz: float = DEFAULT_RATE_HZ,
     wait_for_start: bool = False,
+    namespace: str = run_topics.ROOT,
 ) -> Flat:
     """The view's parameters: where it serves, how often, which (topic, type) it forwards
-    (e.g. ``run.plan.step_topics``), what the scene needs (N, the edges and z*), and
-    whether it waits for SIGUSR1 before it subscribes to anything (a launcher that starts
-    it next to nodes still in their start-up barrier)."""
+    (the names on the graph: e.g. ``run.plan.step_topics`` in the run's ``namespace``),
+    what the scene needs (N, the edges and z*), and whether it waits for SIGUSR1 before it
+    subscribes to anything (a launcher that starts it next to nodes still in their start-up
+    barrier)."""
     names = [t for t, _ in topics]
     out: Flat = {
+        "namespace": run_topics.full_namespace(namespace),
         "port": int(port),
         "host": host,
         "display_rate_hz": float(display_rate_hz),
@@ -150,11 +159,21 @@ def from_parameters(params: Flat) -> ViewConfig:
         tails=tails,
         z_star=z_star,
         wait_for_start=bool(params.get("wait_for_start", False)),
+        namespace=_namespace(params),
     )
 
 
-def view_command(params_file: Path) -> list[str]:
-    """The view node as its own process (``python -m binform_sim.view.node``)."""
+def _namespace(params: Flat) -> str:
+    namespace = str(params.get("namespace", run_topics.ROOT))
+    problem = run_topics.namespace_problem(namespace)
+    if problem is not None:
+        raise ParameterError(f"view parameter 'namespace': {problem}")
+    return run_topics.full_namespace(namespace)
+
+
+def view_command(params_file: Path, namespace: str = run_topics.ROOT) -> list[str]:
+    """The view node as its own process (``python -m binform_sim.view.node``), in the run's
+    namespace."""
     return [
         sys.executable,
         "-m",
@@ -162,6 +181,8 @@ def view_command(params_file: Path) -> list[str]:
         "--ros-args",
         "-r",
         f"__node:={NODE_NAME}",
+        "-r",
+        f"__ns:={run_topics.full_namespace(namespace)}",
         "--params-file",
         str(params_file),
     ]

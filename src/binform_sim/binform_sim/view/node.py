@@ -168,9 +168,9 @@ class View:
                 topic, schema=schema, message_encoding=MESSAGE_ENCODING, context=context
             )
             self.forwards.append(Forward(topic, msgtype, channel))
-        self.scene_channel = SceneUpdateChannel(SCENE_TOPIC, context=context)
+        self.scene_channel = SceneUpdateChannel(cfg.named(SCENE_TOPIC), context=context)
         self.error_channel = foxglove.Channel(
-            ERROR_TOPIC,
+            cfg.named(ERROR_TOPIC),
             schema=foxglove.Schema(
                 name=ERROR_SCHEMA_NAME,
                 encoding="jsonschema",
@@ -179,7 +179,7 @@ class View:
             message_encoding="json",
             context=context,
         )
-        self.odom = {topics.odom(i): i - 1 for i in range(1, cfg.n + 1)}
+        self.odom = {cfg.named(topics.odom(i)): i - 1 for i in range(1, cfg.n + 1)}
         self.x = np.full((cfg.n, cfg.p), np.nan)
         self.shape = desired_positions(cfg.n, cfg.edges, cfg.z_star)
         self.following = True  # False: subscribe to nothing yet (wait_for_start)

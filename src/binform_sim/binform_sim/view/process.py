@@ -20,6 +20,7 @@ from typing import IO
 
 import yaml
 
+from binform_common import topics
 from binform_common.parameters import Flat, parameters_file
 from binform_common.reports import PREFIX
 from binform_sim.view.config import NODE_NAME, READY_LINE, view_command
@@ -43,8 +44,10 @@ class ViewProcess:
     def __init__(self, params: Flat, params_file: Path, log: Path | IO[str] | None) -> None:
         self.params_file = params_file
         params_file.parent.mkdir(parents=True, exist_ok=True)
-        params_file.write_text(yaml.safe_dump(parameters_file(NODE_NAME, params), sort_keys=False))
-        self.command = view_command(params_file)
+        namespace = str(params.get("namespace", topics.ROOT))
+        named = parameters_file(topics.fully_qualified(namespace, NODE_NAME), params)
+        params_file.write_text(yaml.safe_dump(named, sort_keys=False))
+        self.command = view_command(params_file, namespace)
         self.log = log
         self.process: subprocess.Popen[str] | None = None
         self.url = ""
