@@ -108,8 +108,14 @@ def namespaced(namespace: str, name: str) -> str:
 
 
 def fully_qualified(namespace: str, node: str) -> str:
-    """A node's fully qualified name: ``/team_a/agent_1`` (the key of its parameters file)."""
+    """A node's fully qualified name: ``/team_a/agent_1``."""
     return namespaced(namespace, "/" + node)
+
+
+def parameters_key(namespace: str, node: str) -> str:
+    """The key of a node's block in its parameters file: its name in the root namespace
+    (``agent_1:``), else its fully qualified name (``/team_a/agent_1:``), which rcl matches."""
+    return node if full_namespace(namespace) == ROOT else fully_qualified(namespace, node)
 
 
 def namespace_of(names: Iterable[str]) -> str | None:

@@ -28,7 +28,7 @@ import yaml
 
 from binform_common.parameters import parameters_file
 from binform_common.reports import parse_report
-from binform_common.topics import fully_qualified, namespaced
+from binform_common.topics import namespaced, parameters_key
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
@@ -67,8 +67,7 @@ class Launcher:
         self.files: dict[str, Path] = {}
         for name, spec in description.nodes.items():
             self.files[name] = out / "params" / f"{name}.yaml"
-            # keyed by the fully qualified name: /team_a/agent_1 in a namespaced run
-            params = parameters_file(fully_qualified(options.namespace, name), spec.parameters)
+            params = parameters_file(parameters_key(options.namespace, name), spec.parameters)
             self.files[name].write_text(yaml.safe_dump(params, sort_keys=False))
         self.placement = description.placement()
         for name, hosted in self.placement.items():

@@ -45,7 +45,7 @@ class ViewProcess:
         self.params_file = params_file
         params_file.parent.mkdir(parents=True, exist_ok=True)
         namespace = str(params.get("namespace", topics.ROOT))
-        named = parameters_file(topics.fully_qualified(namespace, NODE_NAME), params)
+        named = parameters_file(topics.parameters_key(namespace, NODE_NAME), params)
         params_file.write_text(yaml.safe_dump(named, sort_keys=False))
         self.command = view_command(params_file, namespace)
         self.log = log

@@ -32,6 +32,8 @@ def test_a_namespace_is_normalized_and_names_every_topic(given: str, full: str) 
     assert topics.rooted(full, inside) == "/agent_3/odom"
     assert topics.namespaced(given, topics.CLOCK).endswith("/clock")
     assert topics.fully_qualified(given, "agent_3") == ("" if full == "/" else full) + "/agent_3"
+    key = topics.parameters_key(given, "agent_3")
+    assert key == ("agent_3" if full == "/" else f"{full}/agent_3")
     assert topics.namespace_of(["/x", topics.namespaced(given, topics.SCENARIO)]) == full
 
 
