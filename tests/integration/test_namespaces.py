@@ -48,6 +48,7 @@ def assert_own_topics_and_reference(out: Path, scenario_file: Path, namespace: s
         assert np.max(np.abs(getattr(recorded, field) - getattr(reference, field))) <= 1e-9
     summary = read_summary(out)
     assert summary.namespace == namespace and summary.failed == []
+    assert (summary.steps_done, summary.steps_done_from) == (steps, "bag")  # counted in it
 
 
 def graph_of(expected: set[tuple[str, str]]) -> tuple[set[tuple[str, str]], set[str]]:

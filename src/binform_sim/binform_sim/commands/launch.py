@@ -19,6 +19,7 @@ from binform_common.exit_codes import (
     EXIT_PEER_TIMEOUT,
     exit_text,
 )
+from binform_common.topics import namespaced
 from binform_sim.bag import recovery
 from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
 from binform_sim.commands.scenario_input import describe, seconds
@@ -26,7 +27,7 @@ from binform_sim.run.description import LaunchDescription
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
 from binform_sim.run.launcher import Launcher
 from binform_sim.run.outdir import prepare_out, run_out_problem
-from binform_sim.run.plan import AUTO_PER_NODE_MAX, RECORDER, step_topics
+from binform_sim.run.plan import AUTO_PER_NODE_MAX, RECORDER, RunOptions, step_topics
 from binform_sim.run.preflight import (
     capacity_problem,
     domain_users,
@@ -80,10 +81,11 @@ class SettledBag:
         return replace(summary, steps_done=self.steps_done, steps_done_from="bag")
 
 
-def settle_bag(bag: Path, scenario: Scenario, mode: str) -> SettledBag:
+def settle_bag(bag: Path, scenario: Scenario, options: RunOptions) -> SettledBag:
     """After the run: recover a bag its recorder did not close, and take the true count of
     complete steps from the bag (the plant's progress lines lag, and stop if it is killed)."""
-    steps = [topic for topic, _ in step_topics(scenario)]
+    mode = options.mode
+    steps = [namespaced(options.namespace, topic) for topic, _ in step_topics(scenario)]
     recovered, note = None, None
     if recovery.unclosed_files(bag):
         try:
@@ -303,7 +305,7 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: RunSumma
     """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
     scenario, options = description.scenario, description.options
     out, bag = options.out, options.out / "bag"
-    settled = settle_bag(bag, scenario, options.mode) if options.record else SettledBag()
+    settled = settle_bag(bag, scenario, options) if options.record else SettledBag()
     summary = settled.into(summary)
     saved = save_summary(out, summary)  # if not (a full disk): every other cause still said
     if settled.note is not None:
