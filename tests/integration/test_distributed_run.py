@@ -32,10 +32,12 @@ from binform_sim.scenario import load_scenario
 from conftest import RecordedRun, record_run
 from support import (
     ShmWatch,
+    SpinningNode,
     background_run,
     bag_counts,
     bag_messages,
     binform,
+    binform_all,
     pid_of,
     processes_of,
     shortened,
@@ -359,32 +361,60 @@ def test_bag_reads_with_independent_readers(paper_run_d: RecordedRun):
     assert read == expected
 
 
+def container_parameters(out: Path, node: str, given: dict) -> None:
+    """The parameters of ``node``, hosted in a container of more than SERVED_UP_TO nodes
+    (which serve none of their own): served by the container's node under the node's name,
+    to ``binform param`` asking for the node and to an independent rclpy client asking the
+    container (``ros2 param get /container_1 agent_7.dt``)."""
+    from rcl_interfaces.srv import GetParameters
+
+    got, dumped = binform_all(["param", "get", f"/{node}", "dt"], ["param", "dump", f"/{node}"])
+    assert got.stdout == f"Double value is: {given['dt']}\n", got.stdout + got.stderr
+    served = yaml.safe_load(dumped.stdout)[f"/{node}"]["ros__parameters"]
+    assert {name: served.get(name) for name in given} == given  # every value as given
+    client = SpinningNode("param_client")
+    getter = client.node.create_client(GetParameters, "/container_1/get_parameters")
+    client.start()
+    try:
+        assert getter.wait_for_service(timeout_sec=30)
+        future = getter.call_async(GetParameters.Request(names=[f"{node}.dt", f"{node}.agent"]))
+        deadline = time.monotonic() + 30
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        dt, agent = future.result().values
+    finally:
+        client.close()
+    assert (dt.double_value, agent.integer_value) == (given["dt"], given["agent"])
+
+
 def test_a_large_team_is_grouped_by_default_and_equals_reference(tmp_path, ros_domain):
     """Beyond AUTO_PER_NODE_MAX agents the default command hosts the nodes in containers,
-    says so, and the run is the reference run bit for bit."""
+    says so, and the run is the reference run bit for bit. 31 agents, one started by hand
+    (--external): while the run waits for it, the container of 33 nodes serves their
+    parameters (container_parameters)."""
     scenario_file = tmp_path / "team.yaml"
     binform(
-        "scenario",
-        "generate",
-        "--agents",
-        "12",
-        "--dim",
-        "3",
-        "--graph",
-        "random",
-        "--seed",
-        "4",
-        "--duration",
-        "0.3",
-        "--out",
-        str(scenario_file),
-    )
-    out = tmp_path / "run"
-    result = binform(
-        "run", str(scenario_file), "--out", str(out), "--domain-id", str(ros_domain), "--quiet",
-        "--no-analysis",
+        "scenario", "generate", "--agents", "31", "--dim", "3", "--graph", "random",
+        "--seed", "4", "--duration", "0.3", "--out", str(scenario_file),
     )  # fmt: skip
-    assert "in 1 component container (auto: more than 10 agents" in result.stderr
+    out = tmp_path / "run"
+    run = background_run(scenario_file, out, ros_domain, "--no-analysis", "--external", "agent_31")
+    try:
+        start = out / "params" / "start_agent_31.sh"
+        deadline = time.monotonic() + 120
+        while not start.is_file() and run.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        given = yaml.safe_load((out / "params" / "agent_7.yaml").read_text())["agent_7"]
+        container_parameters(out, "agent_7", given["ros__parameters"])
+        assert run.poll() is None  # still waiting for agent_31
+        agent = subprocess.run(["sh", str(start)], capture_output=True, text=True, timeout=300)
+        _, stderr = run.communicate(timeout=300)
+    finally:
+        if run.poll() is None:
+            run.send_signal(signal.SIGINT)
+            run.communicate(timeout=60)
+    assert run.returncode == 0 and agent.returncode == 0, stderr + agent.stderr
+    assert "in 1 component container (auto: more than 10 agents" in stderr
     scenario = load_scenario(scenario_file)
     _, distributed = read_trajectory(out / "bag")
     reference = run_reference(scenario)
@@ -392,6 +422,7 @@ def test_a_large_team_is_grouped_by_default_and_equals_reference(tmp_path, ros_d
         assert np.array_equal(getattr(distributed, field), getattr(reference, field))
     summary = read_summary(out)
     assert len(summary.placement) == 1 and summary.startup_s is not None and summary.startup_s > 0
+    assert summary.placement["container_1"] and "agent_31" not in summary.placement
     assert "analysis_s" not in json.loads((out / "run.json").read_text())  # --no-analysis
     assert summary.analysis_s is None and not (out / "metrics.json").exists()
     assert processes_of(out) == []

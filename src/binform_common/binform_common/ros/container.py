@@ -18,10 +18,13 @@ import argparse
 import importlib
 import sys
 from collections.abc import Callable, Sequence
-from typing import cast
+from typing import Any, cast
+
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from binform_common.ros.host import Host, run_host
-from binform_common.ros.node import BinformNode
+from binform_common.ros.node import SERVED_UP_TO, BinformNode, refuse_changes
 from binform_common.topics import ROOT, full_namespace, namespace_problem
 
 
@@ -40,6 +43,29 @@ def node_args(name: str, params: str, namespace: str = ROOT) -> list[str]:
 
 
 NodeClass = Callable[[Host, list[str]], BinformNode]  # a BinformNode subclass: (host, cli_args)
+
+
+def parameters_node(host: Host, name: str, namespace: str, hosted: list[BinformNode]) -> Node:
+    """The node ``name`` (the container's) that serves the parameters of every node hosted
+    here, each under its node's name (``agent_7.dt``: ``ros2 param get /container_1
+    agent_7.dt``; ``binform param get /agent_7 dt`` finds it), read-only as theirs: for a
+    container of more than SERVED_UP_TO nodes, whose nodes serve none of their own (six
+    services for the container instead of six per node)."""
+    overrides = []
+    for node in hosted:
+        given: dict[str, Any] = node.node.get_parameters_by_prefix("")  # name -> Parameter
+        overrides += [Parameter(f"{node.name}.{k}", p.type_, p.value) for k, p in given.items()]
+    served = Node(
+        name,
+        namespace=namespace,
+        context=host.context,
+        use_global_arguments=False,
+        parameter_overrides=overrides,
+        automatically_declare_parameters_from_overrides=True,
+        enable_rosout=False,
+    )
+    served.add_on_set_parameters_callback(refuse_changes)
+    return served
 
 
 def load(spec: str) -> NodeClass:
@@ -80,7 +106,10 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     def build(host: Host) -> list[BinformNode]:
         host.planned_nodes = len(kinds)
-        return [kind(host, node_args(name, params, namespace)) for kind, name, params in kinds]
+        nodes = [kind(host, node_args(name, params, namespace)) for kind, name, params in kinds]
+        if len(nodes) > SERVED_UP_TO:
+            host.serve(parameters_node(host, args.name, namespace, nodes))
+        return nodes
 
     sys.exit(run_host(args.name, build, argv=[], in_process=args.in_process))
 

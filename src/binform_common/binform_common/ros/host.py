@@ -26,6 +26,7 @@ import rclpy.logging
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
@@ -73,6 +74,7 @@ class Host:
         signal.signal(signal.SIGTERM, self._on_signal)
         self.executor = EventsExecutor(context=self.context)
         self.nodes: list[HostedNode] = []
+        self.served: list[Node] = []  # serve()
         self.planned_nodes = 1  # how many nodes this process will host (a container: its --node)
         self.rescued = 0
         self.log = rclpy.logging.get_logger(name)
@@ -110,6 +112,12 @@ class Host:
     def add(self, node: HostedNode) -> None:
         self.nodes.append(node)
         self.executor.add_node(node.node)
+
+    def serve(self, node: Node) -> None:
+        """Spin a node that only serves (a container's parameters node), outside the run's
+        loop: no barrier, no steps; destroyed with the others."""
+        self.served.append(node)
+        self.executor.add_node(node)
 
     def notify(self) -> None:
         """After a callback: end the current wait of :meth:`spin_until` if its condition now
@@ -341,6 +349,8 @@ class Host:
         self.executor.shutdown()
         for node in self.nodes:
             node.node.destroy_node()
+        for served in self.served:
+            served.destroy_node()
         self.context.try_shutdown()
         faulthandler.cancel_dump_traceback_later()
         if endpoints > 1000:

@@ -70,8 +70,9 @@ class BinformNode:
         self.host = host
         # No rosout (fewer endpoints, faster discovery). Parameter services, read-only, so
         # that `binform param` (or ros2 param) can ask a node what it was given, unless its
-        # container hosts more than SERVED_UP_TO nodes: six services per node cost more than
-        # they tell there (N = 200: start-up 3.5 -> 4.8 s and teardown 17 s longer, measured).
+        # container hosts more than SERVED_UP_TO nodes: six services per node cost too much
+        # there (N = 200: start-up 3.5 -> 4.8 s and teardown 17 s longer, measured), and the
+        # container's own node serves them all (binform_common.ros.container.parameters_node).
         alone = cli_args is None
         self.node = Node(
             name,

@@ -1,14 +1,17 @@
 """``binform param list/get/dump NODE``: what a running node was given, as ``ros2 param``
 prints it, through the node's parameter services (rcl_interfaces ListParameters and
-GetParameters). binform's nodes serve their parameters (unless they share a container of
-more than SERVED_UP_TO nodes), read-only (binform_common.ros.node.refuse_changes):
-``ros2 param set`` gets the reason why.
+GetParameters). binform's nodes serve their parameters, read-only
+(binform_common.ros.node.refuse_changes): ``ros2 param set`` gets the reason why. The nodes
+of a container of more than SERVED_UP_TO nodes serve none of their own; the container's
+node serves them all, each under its node's name (binform_common.ros.container.
+parameters_node), and is asked instead.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import time
 from typing import Any
 
 import yaml
@@ -74,13 +77,7 @@ def _call(node: Node, service: type, name: str, request: Any, timeout: float) ->
     client = node.create_client(service, name)
     try:
         if not client.wait_for_service(timeout_sec=timeout):
-            raise InspectError(
-                f"no node serves {name} within {timeout:g} s on ROS_DOMAIN_ID "
-                f"{os.environ.get('ROS_DOMAIN_ID', '0')} (binform node list shows the nodes; "
-                f"nodes in a component container of more than {SERVED_UP_TO} nodes serve no "
-                f"parameters: give the node a process of its own, e.g. --placement "
-                f"single+agent_2)"
-            )
+            raise InspectError(f"{name} is not served (any more) on ROS_DOMAIN_ID {_domain()}")
         executor = SingleThreadedExecutor(context=node.context)
         executor.add_node(node)
         future = client.call_async(request)
@@ -93,18 +90,54 @@ def _call(node: Node, service: type, name: str, request: Any, timeout: float) ->
         node.destroy_client(client)
 
 
+def _domain() -> str:
+    return os.environ.get("ROS_DOMAIN_ID", "0")
+
+
+LIST = "/list_parameters"
+
+
+def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
+    """(the node that serves ``target``'s parameters, the prefix of their names there):
+    ``target`` itself, or the container hosting it (its names ``agent_7.dt``), found among
+    the nodes of ``target``'s namespace that serve parameters; InspectError after
+    ``timeout`` s."""
+    namespace, _, name = target.rpartition("/")
+    asked: set[str] = set()
+    deadline = time.monotonic() + timeout
+    while True:
+        served = [s for s, _ in node.get_service_names_and_types() if s.endswith(LIST)]
+        if f"{target}{LIST}" in served:
+            return target, ""
+        for host in (s.removesuffix(LIST) for s in served):
+            if host.rpartition("/")[0] != namespace or host in asked:
+                continue
+            asked.add(host)
+            request = ListParameters.Request(prefixes=[name])
+            if _call(node, ListParameters, f"{host}{LIST}", request, 2.0).result.names:
+                return host, f"{name}."
+        if time.monotonic() >= deadline:
+            raise InspectError(
+                f"no node serves the parameters of {target} within {timeout:g} s on "
+                f"ROS_DOMAIN_ID {_domain()} (binform node list shows the nodes; a container "
+                f"of more than {SERVED_UP_TO} nodes serves its nodes' parameters from its "
+                f"own node, e.g. /container_1)"
+            )
+        time.sleep(0.1)
+
+
 def parameters_of(
     node: Node, target: str, timeout: float, names: list[str] | None = None
 ) -> dict[str, ParameterValue]:
-    """{name: value} of node ``target`` (every parameter, or ``names``)."""
+    """{name: value} of node ``target`` (every parameter, or ``names``), from the node or
+    from the container that serves its parameters (:func:`server_of`)."""
+    server, prefix = server_of(node, target, timeout)
     if names is None:
-        listed = _call(
-            node, ListParameters, f"{target}/list_parameters", ListParameters.Request(), timeout
-        )
-        names = sorted(listed.result.names)
-    got = _call(
-        node, GetParameters, f"{target}/get_parameters", GetParameters.Request(names=names), timeout
-    )
+        request = ListParameters.Request(prefixes=[prefix[:-1]] if prefix else [])
+        listed = _call(node, ListParameters, f"{server}{LIST}", request, timeout)
+        names = sorted(n.removeprefix(prefix) for n in listed.result.names)
+    request = GetParameters.Request(names=[prefix + n for n in names])
+    got = _call(node, GetParameters, f"{server}/get_parameters", request, timeout)
     if len(got.values) != len(names):  # a name the node does not have: no values at all
         raise InspectError(
             f"{target} has no parameter {', '.join(names)} (binform param list {target})"
