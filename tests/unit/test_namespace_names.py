@@ -95,3 +95,28 @@ def test_the_view_and_its_layout_follow_the_namespace_and_the_team() -> None:
 def test_the_shipped_layout_is_the_layout_of_paper_run_a() -> None:
     shipped = (ROOT / "config" / "foxglove" / "binform_layout.json").read_text()
     assert json.loads(shipped) == foxglove_layout(load_scenario(RUN_A).n)
+
+
+def test_a_namespaced_bag_replays_on_its_names_and_its_own_clock() -> None:
+    pytest.importorskip("rclpy")  # bag play is a ROS tool
+    from types import SimpleNamespace
+
+    from binform_sim.tools.bag_play import plan
+
+    def reader(names: list[str]) -> SimpleNamespace:
+        connections = [SimpleNamespace(topic=name) for name in names]
+        return SimpleNamespace(connections=connections, message_count=0)
+
+    run = ["/team_a/binform/scenario", "/team_a/clock", "/team_a/agent_1/odom"]
+    played = plan(reader(run), None, clock=True)
+    assert (played.clock_topic, played.namespace, played.synthesize_clock) == (
+        "/team_a/clock",
+        "/team_a",
+        False,  # the recorded one
+    )
+    assert [c.topic for c in plan(reader(run), None, clock=False).connections] == [
+        "/team_a/binform/scenario",
+        "/team_a/agent_1/odom",
+    ]
+    foreign = plan(reader(["/chatter"]), None, clock=True)  # not a binform bag
+    assert (foreign.clock_topic, foreign.synthesize_clock) == ("/clock", True)
