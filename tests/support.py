@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import subprocess
@@ -81,6 +82,26 @@ def wait_until_stepping(out: Path, run: subprocess.Popen, timeout: float = 90) -
             return
         time.sleep(0.2)
     raise AssertionError(f"the run did not start stepping within {timeout:g} s")
+
+
+def assert_prefix_of_reference(bag: Path, scenario_file: Path) -> int:
+    """The bag's trajectory equals the reference run's first steps; their number (the
+    reference is run only as far as the bag goes)."""
+    import numpy as np
+
+    from binform_sim.bag.reader import read_trajectory
+    from binform_sim.run.reference import run_reference
+    from binform_sim.scenario import load_scenario
+
+    _, traj = read_trajectory(bag)
+    steps = traj.x.shape[0]
+    assert steps > 0
+    scenario = load_scenario(scenario_file)
+    shortened = dataclasses.replace(scenario, duration=max(steps - 1, 1) * scenario.dt)
+    reference = run_reference(shortened)
+    for field in ("x", "u", "v_r", "signs"):
+        assert np.max(np.abs(getattr(traj, field) - getattr(reference, field)[:steps])) <= 1e-9
+    return steps
 
 
 def bag_messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:

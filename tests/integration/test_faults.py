@@ -11,20 +11,16 @@ import shutil
 import signal
 import subprocess
 import time
-from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.domains import claimed_domain
-from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import read_summary
-from binform_sim.scenario import load_scenario
 from conftest import RecordedRun
 from support import (
     ShmWatch,
+    assert_prefix_of_reference,
     background_run,
     bag_counts,
     binform,
@@ -36,19 +32,6 @@ from support import (
 )
 
 pytestmark = pytest.mark.integration
-
-
-def assert_prefix_of_reference(bag: Path, scenario_file: Path) -> int:
-    """The bag's trajectory equals the reference run's first steps; their number (the
-    reference is run only as far as the bag goes)."""
-    _, traj = read_trajectory(bag)
-    steps = traj.x.shape[0]
-    assert steps > 0
-    scenario = load_scenario(scenario_file)
-    reference = run_reference(replace(scenario, duration=max(steps - 1, 1) * scenario.dt))
-    for field in ("x", "u", "v_r", "signs"):
-        assert np.max(np.abs(getattr(traj, field) - getattr(reference, field)[:steps])) <= 1e-9
-    return steps
 
 
 def wait_for_steps(out: Path, steps: int, timeout: float = 60) -> None:

@@ -245,7 +245,7 @@ def check_params(out: Path) -> None:
     dump = yaml.safe_load(dumped.stdout)
     assert list(dump) == ["/agent_2"], dumped.stdout + dumped.stderr
     served = dump["/agent_2"]["ros__parameters"]
-    assert {name: served.get(name) for name in given} == given  # every value as given
+    assert {name: served.get(name) for name in given} == given, dumped.stdout  # as given
     assert set(served) - set(given) == {"start_type_description_service"}  # rclpy's own
     names = [line.strip() for line in listed.stdout.splitlines()]
     assert names == sorted(dotted(served)) and listed.stdout.startswith("  "), names

@@ -1,5 +1,6 @@
 """Two teams on one ROS domain: runs in two namespaces (``--namespace``) side by side, each
-equal to its reference run, each bag holding only its own topics, every node on the live
+equal to its reference run (the one that was stopped: as far as it went), each bag holding
+only its own topics, every node on the live
 graph under its run's namespace (the locks that keep a namespace of a domain to one run:
 tests/unit/test_domain_locks.py)."""
 
@@ -22,6 +23,7 @@ from binform_sim.scenario import load_scenario
 from support import (
     ShmWatch,
     SpinningNode,
+    assert_prefix_of_reference,
     background_run,
     bag_counts,
     binform,
@@ -73,16 +75,19 @@ def graph_of(expected: set[tuple[str, str]]) -> tuple[set[tuple[str, str]], set[
 
 def test_two_teams_share_a_domain_in_two_namespaces(tmp_path, ros_domain):
     domain = ros_domain  # reserved by the test; each run takes its namespace's lock too
-    slow = shortened("a_leader_only", tmp_path, 2.5)  # paced: alive while the other runs
+    # team_a: paced (a quarter of the robots' speed, not a whole core), so that it steps all
+    # the while team_b runs whatever the machine's load, then stopped; team_b: start to end
+    slow = shortened("a_leader_only", tmp_path, 30.0)
     run_nodes = node_names(load_scenario(slow), record=True)
     quick = shortened("d_sec5_observer", tmp_path, 0.4)
     a_out, b_out = tmp_path / "a", tmp_path / "b"
     with ShmWatch() as shm:
         a = background_run(
-            slow, a_out, domain, "--namespace", "team_a", "--pace", "1", "--no-analysis"
-        )
+            slow, a_out, domain, "--namespace", "team_a", "--pace", "0.25", "--no-analysis",
+            "--placement", "single+agent_1",  # agent_1 alone: its own process's ROS arguments
+        )  # fmt: skip
         try:
-            wait_until_stepping(a_out, a)  # per node (auto: five agents)
+            wait_until_stepping(a_out, a)
             nodes, names = graph_of({(n, "/team_a") for n in run_nodes})
             b = binform(
                 "run", str(quick), "--out", str(b_out), "--domain-id", str(domain), "--quiet",
@@ -90,15 +95,17 @@ def test_two_teams_share_a_domain_in_two_namespaces(tmp_path, ros_domain):
             )  # fmt: skip
             assert a.poll() is None  # team_b ran start to end while team_a was stepping
         finally:
-            if a.poll() is None:
-                _, a_err = a.communicate(timeout=120)
-            else:
-                a.send_signal(signal.SIGINT)
-                _, a_err = a.communicate(timeout=60)
-    assert a.returncode == 0, a_err
+            a.send_signal(signal.SIGINT)
+            _, a_err = a.communicate(timeout=60)
+    assert a.returncode == 130, a_err  # interrupted: its bag closed, every step it took
     assert b.returncode == 0
-    assert_own_topics_and_reference(a_out, slow, "/team_a")
     assert_own_topics_and_reference(b_out, quick, "/lab/team_b")
+    steps = assert_prefix_of_reference(a_out / "bag", slow)  # what it did meanwhile
+    assert set(bag_counts(a_out / "bag")) == {
+        topics.namespaced("/team_a", t) for t, _ in bag_topics(load_scenario(slow))
+    }
+    summary = read_summary(a_out)
+    assert summary.namespace == "/team_a" and summary.steps_done == steps > 0
     assert processes_of(a_out) == processes_of(b_out) == [] and shm.left_behind() == []
 
     # the analysis reads a namespaced bag in the run's names, as any other run's

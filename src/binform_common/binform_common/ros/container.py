@@ -43,15 +43,16 @@ def node_args(name: str, params: str, namespace: str = ROOT) -> list[str]:
 
 
 NodeClass = Callable[[Host, list[str]], BinformNode]  # a BinformNode subclass: (host, cli_args)
+HOSTED = "hosted_nodes"  # the parameters node's list of the nodes whose parameters it serves
 
 
 def parameters_node(host: Host, name: str, namespace: str, hosted: list[BinformNode]) -> Node:
     """The node ``name`` (the container's) that serves the parameters of every node hosted
     here, each under its node's name (``agent_7.dt``: ``ros2 param get /container_1
-    agent_7.dt``; ``binform param get /agent_7 dt`` finds it), read-only as theirs: for a
-    container of more than SERVED_UP_TO nodes, whose nodes serve none of their own (six
-    services for the container instead of six per node)."""
-    overrides = []
+    agent_7.dt``; ``binform param get /agent_7 dt`` finds it by its HOSTED list), read-only
+    as theirs: for a container of more than SERVED_UP_TO nodes, whose nodes serve none of
+    their own (six services for the container instead of six per node)."""
+    overrides = [Parameter(HOSTED, Parameter.Type.STRING_ARRAY, [n.name for n in hosted])]
     for node in hosted:
         given: dict[str, Any] = node.node.get_parameters_by_prefix("")  # name -> Parameter
         overrides += [Parameter(f"{node.name}.{k}", p.type_, p.value) for k, p in given.items()]

@@ -21,6 +21,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from binform_common.exit_codes import EXIT_OK
+from binform_common.ros.container import HOSTED
 from binform_common.ros.node import SERVED_UP_TO
 from binform_sim.tools.session import (
     InspectError,
@@ -99,9 +100,9 @@ LIST = "/list_parameters"
 
 def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
     """(the node that serves ``target``'s parameters, the prefix of their names there):
-    ``target`` itself, or the container hosting it (its names ``agent_7.dt``), found among
-    the nodes of ``target``'s namespace that serve parameters; InspectError after
-    ``timeout`` s."""
+    ``target`` itself, or the container hosting it (its names ``agent_7.dt``): the node of
+    ``target``'s namespace whose HOSTED parameter names it; InspectError after ``timeout``
+    s."""
     namespace, _, name = target.rpartition("/")
     asked: set[str] = set()
     deadline = time.monotonic() + timeout
@@ -113,8 +114,9 @@ def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
             if host.rpartition("/")[0] != namespace or host in asked:
                 continue
             asked.add(host)
-            request = ListParameters.Request(prefixes=[name])
-            if _call(node, ListParameters, f"{host}{LIST}", request, 2.0).result.names:
+            request = GetParameters.Request(names=[HOSTED])
+            values = _call(node, GetParameters, f"{host}/get_parameters", request, 2.0).values
+            if values and name in values[0].string_array_value:  # unset: no such list
                 return host, f"{name}."
         if time.monotonic() >= deadline:
             raise InspectError(
