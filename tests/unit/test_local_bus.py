@@ -50,9 +50,10 @@ def test_a_drain_stops_when_done_or_when_its_time_is_up() -> None:
     bus.receivers["/t"].append(Receiver(got.append))
     for i in range(10 * DRAIN_CHECK_EVERY):
         bus.post_to(bus.receivers["/t"], i)
-    assert bus.drain(lambda: len(got) == 3, time.monotonic() + 10) == 3  # done after the 3rd
+    # done after the 3rd: seen at the first look, after DRAIN_CHECK_EVERY deliveries
+    assert bus.drain(lambda: len(got) >= 3, time.monotonic() + 10) == DRAIN_CHECK_EVERY
     assert bus.drain(lambda: False, time.monotonic() - 1) == DRAIN_CHECK_EVERY  # past due
-    assert got == list(range(3 + DRAIN_CHECK_EVERY))
+    assert got == list(range(2 * DRAIN_CHECK_EVERY))
     assert len(bus.queue) == 10 * DRAIN_CHECK_EVERY - len(got)  # the rest still queued
 
 
@@ -104,3 +105,20 @@ def test_values_go_to_who_takes_them_and_are_encoded_once_for_the_others() -> No
         b"made for DDS",
         b"made for DDS",
     ]
+
+
+def test_a_receiver_that_stores_gets_the_bytes_when_posted_not_queued() -> None:
+    """The recorder's hosted subscriptions (``stores``: a list's append): handed the
+    serialized message at once, in order, counted as delivered; the others still queued."""
+    bus, stored, queued = LocalBus(), [], []
+    receivers = [
+        Receiver(queued.append, takes_values=queued.append),
+        Receiver(lambda m: None, form=str.encode, takes_bytes=True, stores=stored.append),
+    ]
+    bus.post_values(receivers, lambda k: b"step %d" % k, (1,))
+    bus.post_to(receivers, "two")  # a message object: serialized for the store
+    bus.post_to(receivers, b"three")
+    assert stored == [b"step 1", b"two", b"three"] and queued == []
+    assert bus.delivered == 3 and len(bus.queue) == 3
+    bus.drain(lambda: False, time.monotonic() + 10)
+    assert queued == [(1,), "two", b"three"] and bus.delivered == 6

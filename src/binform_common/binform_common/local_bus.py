@@ -4,7 +4,9 @@ ROS-free: the host (binform_common.ros.host) posts what a hosted node publishes 
 drains the queue in its loop; binform_common.ros.transport makes the endpoints that use it.
 Messages are handed over in the order they were posted, each to every receiver of its topic
 (in the order the receivers were added); a delivery that publishes more queues it behind,
-so a chain of nodes never becomes a chain of nested calls.
+so a chain of nodes never becomes a chain of nested calls. A receiver that only stores what
+it is given (``stores``: the recorder's lists, written to the bag in batches) is handed the
+message at once instead: it cannot publish, so no chain can start there.
 """
 
 from __future__ import annotations
@@ -22,12 +24,15 @@ class Receiver(NamedTuple):
     it takes (None: as posted); with ``takes_bytes`` set, ``form`` only for a message that
     is not already in that form (bytes, or not bytes). With ``takes_values``, what a
     publisher that sends values (:meth:`LocalBus.post_values`) hands over instead: its
-    encode arguments, never encoded for it."""
+    encode arguments, never encoded for it. With ``stores``, the serialized message is
+    handed to it when posted, not queued (a callback that only stores it, e.g. a list's
+    ``append``: no Python frame per message)."""
 
     callback: Callable[[Any], None]
     form: Callable[[Any], Any] | None = None
     takes_bytes: bool | None = None
     takes_values: Callable[[tuple[Any, ...]], None] | None = None
+    stores: Callable[[bytes], None] | None = None
 
 
 class LocalBus:
@@ -43,8 +48,12 @@ class LocalBus:
         """Queue ``message`` for each of ``receivers`` (a topic's list in ``receivers``,
         held by its publisher: no lookup per message)."""
         append, is_bytes = self.queue.append, type(message) is bytes
-        for callback, form, takes_bytes, _ in receivers:
+        for callback, form, takes_bytes, _, stores in receivers:
             same = form is None or takes_bytes is is_bytes
+            if stores is not None:
+                stores(message if is_bytes else form(message))  # type: ignore[misc]
+                self.delivered += 1
+                continue
             append((callback, message if same else form(message)))  # type: ignore[misc]
 
     def post_values(
@@ -58,27 +67,31 @@ class LocalBus:
         its serialized form, ``data`` if already made): the values to each receiver that
         takes them, the bytes, encoded at most once, to the others."""
         append = self.queue.append
-        for callback, form, takes_bytes, takes_values in receivers:
+        for callback, form, takes_bytes, takes_values, stores in receivers:
             if takes_values is not None:
                 append((takes_values, values))
                 continue
             if data is None:
                 data = encode(*values)
+            if stores is not None:
+                stores(data)
+                self.delivered += 1
+                continue
             same = form is None or takes_bytes is True
             append((callback, data if same else form(data)))  # type: ignore[misc]
 
     def drain(self, stop: Callable[[], bool], deadline: float) -> int:
-        """Hand over queued messages until the queue is empty, ``stop()`` holds after a
-        delivery, or the monotonic clock has passed ``deadline`` (looked at every
-        DRAIN_CHECK_EVERY deliveries, so that the host still sees signals, timeouts and
-        DDS). Returns how many were handed over."""
+        """Hand over queued messages until the queue is empty or, looked at every
+        DRAIN_CHECK_EVERY deliveries, ``stop()`` holds or the monotonic clock has passed
+        ``deadline`` (so that the host still sees signals, timeouts and DDS; a stop() after
+        every delivery cost 4 % of a run). Returns how many were handed over."""
         queue, take = self.queue, self.queue.popleft
         count = 0
         while queue:
             callback, message = take()
             callback(message)
             count += 1
-            if stop() or (not count % DRAIN_CHECK_EVERY and time.monotonic() >= deadline):
+            if not count % DRAIN_CHECK_EVERY and (stop() or time.monotonic() >= deadline):
                 break
         self.delivered += count
         return count

@@ -137,10 +137,11 @@ class BinformNode:
         callback: Callable[[bytes], None],
         qos: QoSProfile = STEP_QOS,
         takes_values: Callable[[tuple[Any, ...]], None] | None = None,
+        stores: Callable[[bytes], None] | None = None,
     ) -> Inlet:
         """A raw (serialized bytes) subscription that start-up waits on for a publisher, and
-        that must have no publisher besides this run's one (``takes_values``: what a hosted
-        publisher sends as values, binform_common.ros.transport)."""
+        that must have no publisher besides this run's one (``takes_values``, ``stores``:
+        what a hosted publisher sends goes there instead, binform_common.ros.transport)."""
         if self.mode == "realtime" and qos is STEP_QOS:
             qos = REALTIME_QOS
         sub = self.host.endpoints.subscription(
@@ -154,6 +155,7 @@ class BinformNode:
             foreign=lambda data: self.foreign_message(topic, data),
             one_writer=self.mode == "lockstep",  # realtime: a restarted agent's old writer lingers
             takes_values=takes_values,
+            stores=stores,
         )
         self._inputs.append(sub)
         return sub

@@ -171,6 +171,7 @@ class Endpoints:
         foreign: Callable[[Any], None] | None = None,
         one_writer: bool = False,
         takes_values: Callable[[tuple[Any, ...]], None] | None = None,
+        stores: Callable[[bytes], None] | None = None,
     ) -> Inlet:
         """``callback`` for every message; those DDS brings are handed to ``on_dds(callback)``
         (the host's wake-up after an executor callback). With ``foreign``, a topic with one
@@ -180,7 +181,9 @@ class Endpoints:
         (:meth:`Inlet.look`, on each such message and every WATCH_S): rclpy gives a message
         no publisher GID, but DDS delivers no writer's data before it matched that writer.
         With ``takes_values``, what a hosted publisher sends as values (:meth:`Outlet.send`)
-        goes there instead of being encoded for ``callback``."""
+        goes there instead of being encoded for ``callback``; with ``stores`` (a raw
+        subscription), what a hosted publisher sends goes there serialized, at once
+        (``Receiver.stores``: the recorder's batches)."""
         bus = self.bus
         from_dds = callback
         inlet: Inlet | None = None
@@ -196,7 +199,7 @@ class Endpoints:
 
         dds = node.create_subscription(msg_type, relative(topic), on_dds(from_dds), qos, raw=raw)
         if bus is not None:
-            receiver = Receiver(callback, _convert(raw, msg_type), raw, takes_values)
+            receiver = Receiver(callback, _convert(raw, msg_type), raw, takes_values, stores)
             bus.receivers[dds.topic_name].append(receiver)
         inlet = Inlet(dds, bus, node, topic)
         if one_writer and foreign is not None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import struct
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from io import BytesIO
 from typing import Any
 
@@ -66,6 +66,56 @@ def message_writer(writer: Writer, connection: Connection) -> Callable[[int, byt
             writer.max_timestamp = timestamp
 
     return write
+
+
+def batch_writer(
+    writer: Writer, connection: Connection
+) -> Callable[[Sequence[int], Sequence[bytes]], None]:
+    """``write_all(timestamps, datas)``: :func:`message_writer`'s ``write`` of each message
+    in turn, the same bytes, with the time ranges and counts updated once per batch (the
+    recorder's batches of what hosted publishers handed over)."""
+    if connection not in writer.connections:
+        raise ValueError(f"{connection.topic}: not a connection of this writer")
+    if writer.compression_mode == CompressionMode.MESSAGE:
+        raise ValueError("per-message compression is written by Writer.write only")
+    storage: Any = writer.storage
+    cid = connection.id
+    pack = _MESSAGE.pack
+    counts = writer.counts
+
+    def write_all(timestamps: Sequence[int], datas: Sequence[bytes]) -> None:
+        if not datas:
+            return
+        low, high = min(timestamps), max(timestamps)
+        storage.message_start_time = min(storage.message_start_time, low)
+        storage.message_end_time = max(storage.message_end_time, high)
+        writer.min_timestamp = min(writer.min_timestamp, low)
+        writer.max_timestamp = max(writer.max_timestamp, high)
+        chunk = storage.chunk
+        bio, index = chunk.bio, chunk.msgs[cid]
+        first = 0  # the first message of the batch in this chunk
+        for i, (timestamp, data) in enumerate(zip(timestamps, datas)):
+            index.append((timestamp, bio.tell()))
+            bio.write(pack(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
+            bio.write(data)
+            if bio.tell() > CHUNK_BYTES:
+                _chunk_times(chunk, timestamps[first : i + 1])
+                storage.channel_stats[cid] += i + 1 - first
+                counts[cid] += i + 1 - first
+                close_chunk(storage)
+                chunk, first = storage.chunk, i + 1
+                bio, index = chunk.bio, chunk.msgs[cid]
+        if first < len(datas):
+            _chunk_times(chunk, timestamps[first:])
+            storage.channel_stats[cid] += len(datas) - first
+            counts[cid] += len(datas) - first
+
+    return write_all
+
+
+def _chunk_times(chunk: Any, timestamps: Sequence[int]) -> None:
+    chunk.message_start_time = min(chunk.message_start_time, min(timestamps))
+    chunk.message_end_time = max(chunk.message_end_time, max(timestamps))
 
 
 def _string(text: str) -> bytes:

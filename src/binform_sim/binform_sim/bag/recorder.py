@@ -12,6 +12,13 @@ the bag (MCAP summary,
 metadata.yaml) when every topic holds every step, or on SIGINT/SIGTERM after draining what
 is still in flight.
 
+In a component container (lockstep) what the hosted publishers send is not handed over one
+message at a time: the bus appends each message to its topic's list at once
+(``Receiver.stores``), and :meth:`RecorderNode.flush` writes the lists in batches
+(:func:`binform_sim.bag.fast_write.batch_writer`) before anything reads the counts (the
+progress report every REPORT_PERIOD_S, the end, a stall) and once the last step's clock is
+in. Messages DDS brings (publishers in other processes) are written as they come.
+
 Realtime mode (``mode: realtime``): topics come at different rates and nothing is paced by
 the recorder; it writes every message that arrives, and closes the bag once /clock has
 reached the run's end time and nothing more arrived for DRAIN_IDLE_S (the nodes' last
@@ -38,7 +45,7 @@ from binform_common.ros.message_types import message_class
 from binform_common.ros.node import BinformNode
 from binform_common.ros.qos import STEP_QOS
 from binform_sim.bag.compression import DEFAULT, set_chunk_compression
-from binform_sim.bag.fast_write import message_writer
+from binform_sim.bag.fast_write import batch_writer, message_writer
 
 DRAIN_IDLE_S = 0.5
 DRAIN_MAX_S = 5.0  # within the launcher's grace period (GRACE_S)
@@ -79,6 +86,10 @@ class RecorderNode(BinformNode):
         self._end_ns = self.steps * self.dt_ns
         self._clock_ns = -1  # realtime: the last /clock recorded
         self._stamps: dict[str, Callable[[bytes], int]] = {}
+        # in-process (lockstep): each topic's messages from hosted publishers, not yet written
+        batched = self.mode != "realtime" and host.bus is not None
+        self._batches: list[tuple[str, list[bytes], Callable[..., None]]] = []
+        self._clock_batch: list[bytes] = []
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(
                 self.graph_name(topic), msgtype, typestore=typestore
@@ -86,7 +97,11 @@ class RecorderNode(BinformNode):
             self.counts[topic] = 0
             self._stamps[topic] = wire.stamp_reader(msgtype)
             callback = self._writer_for(topic, connection, self._stamps[topic])
-            self.subscription(message_class(msgtype), topic, callback, STEP_QOS)
+            batch: list[bytes] = self._clock_batch if topic == topics.CLOCK else []
+            if batched:
+                self._batches.append((topic, batch, batch_writer(self.writer, connection)))
+            stores = batch.append if batched else None
+            self.subscription(message_class(msgtype), topic, callback, STEP_QOS, stores=stores)
         self._progress = self.control_publisher(UInt64, topics.RECORDED)
         self._reported = -1
         self.timer(REPORT_PERIOD_S, self._report)
@@ -109,17 +124,50 @@ class RecorderNode(BinformNode):
             try:
                 write(ns, data)
             except OSError as exc:  # a full disk, a removed or read-only directory
-                self.write_error = exc
-                raise RunError(
-                    f"recorder: cannot write the bag {self.path}: {exc.strerror}; it holds "
-                    f"the steps written before (`binform bag recover` rebuilds it)"
-                ) from None
+                raise self._cannot_write(exc) from None
             counts[topic] += 1
             self.total += 1
             if is_clock and ns > self._clock_ns:
                 self._clock_ns = ns
 
         return record
+
+    def _cannot_write(self, exc: OSError) -> RunError:
+        self.write_error = exc
+        return RunError(
+            f"recorder: cannot write the bag {self.path}: {exc.strerror}; it holds "
+            f"the steps written before (`binform bag recover` rebuilds it)"
+        )
+
+    def flush(self) -> None:
+        """Write what hosted publishers handed over since the last flush, each topic's
+        messages in one batch; a message not stamped with its topic's next step is not
+        recorded (as :meth:`_writer_for`'s; a hosted publisher never sends one)."""
+        if self.write_error is not None:
+            return
+        counts, dt_ns, half_step = self.counts, self.dt_ns, self.dt_ns // 2
+        for topic, batch, write_all in self._batches:
+            if not batch:
+                continue
+            taken = batch[:]
+            batch.clear()  # the same list: the bus appends to it
+            stamp, first = self._stamps[topic], counts[topic]
+            stamps = [stamp(data) for data in taken]
+            if any(abs(ns - (first + i) * dt_ns) > half_step for i, ns in enumerate(stamps)):
+                record = self._writer_for(topic, self._connection(topic), stamp)
+                for data in taken:  # one at a time: the others are still recorded
+                    record(data)
+                continue
+            try:
+                write_all(stamps, taken)
+            except OSError as exc:
+                raise self._cannot_write(exc) from None
+            counts[topic] = first + len(taken)
+            self.total += len(taken)
+
+    def _connection(self, topic: str) -> Connection:
+        name = self.graph_name(topic)
+        return next(c for c in self.writer.connections if c.topic == name)
 
     def foreign_message(self, topic: str, data: bytes) -> None:
         """Another participant's message on a topic whose publisher is hosted with the
@@ -142,6 +190,7 @@ class RecorderNode(BinformNode):
 
     def _short(self) -> dict[str, int]:
         """Topics that do not yet hold every step, with their counts."""
+        self.flush()
         return {t: c for t, c in self.counts.items() if c < self.steps + 1}
 
     def awaits(self) -> list[str]:
@@ -160,6 +209,7 @@ class RecorderNode(BinformNode):
         )
 
     def recorded_steps(self) -> int:
+        self.flush()
         return min(self.counts.values())
 
     def _report(self) -> None:
@@ -172,9 +222,13 @@ class RecorderNode(BinformNode):
         """Every topic holds every step (realtime: /clock reached the end time)."""
         if self.mode == "realtime":
             return self._clock_ns >= self._end_ns
+        if self.counts[topics.CLOCK] + len(self._clock_batch) <= self.steps:
+            return False  # the last step's clock is not in yet: no need to write anything
+        self.flush()
         return self.total >= self._expected_total
 
     def progress(self) -> object:
+        self.flush()
         return self.total
 
     def stalls_count(self) -> bool:
@@ -195,9 +249,11 @@ class RecorderNode(BinformNode):
         ):
             host.endpoints.look()
             host.spin_once(host.POLL)
+            self.flush()
             if self.total != last_total:
                 last_total, last_change = self.total, time.monotonic()
         self.take_pending()  # whatever the executor has not dispatched yet
+        self.flush()
 
     def end(self) -> None:
         """Drain what is still in flight if the run ended early, then close the bag."""
@@ -205,6 +261,10 @@ class RecorderNode(BinformNode):
             if (not self.finished() or self.mode == "realtime") and self.write_error is None:
                 self._drain()
         finally:
+            try:
+                self.flush()
+            except RunError as exc:  # the disk filled up: the bag is left for recovery
+                print(f"{exc}", flush=True)
             try:
                 self.writer.close()
             except OSError as exc:  # the summary did not fit either: left for recovery
