@@ -92,30 +92,39 @@ def batch_writer(
         writer.min_timestamp = min(writer.min_timestamp, low)
         writer.max_timestamp = max(writer.max_timestamp, high)
         chunk = storage.chunk
-        bio, index = chunk.bio, chunk.msgs[cid]
+        index, position = chunk.msgs[cid], chunk.bio.tell()
+        records: list[bytes] = []  # this chunk's, written at once
         first = 0  # the first message of the batch in this chunk
         for i, (timestamp, data) in enumerate(zip(timestamps, datas)):
-            index.append((timestamp, bio.tell()))
-            bio.write(pack(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
-            bio.write(data)
-            if bio.tell() > CHUNK_BYTES:
-                _chunk_times(chunk, timestamps[first : i + 1])
-                storage.channel_stats[cid] += i + 1 - first
-                counts[cid] += i + 1 - first
+            index.append((timestamp, position))
+            records.append(pack(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
+            records.append(data)
+            position += _MESSAGE.size + len(data)
+            if position > CHUNK_BYTES:
+                _add(storage, counts, cid, chunk, timestamps[first : i + 1], records)
                 close_chunk(storage)
-                chunk, first = storage.chunk, i + 1
-                bio, index = chunk.bio, chunk.msgs[cid]
+                chunk, first, records = storage.chunk, i + 1, []
+                index, position = chunk.msgs[cid], chunk.bio.tell()
         if first < len(datas):
-            _chunk_times(chunk, timestamps[first:])
-            storage.channel_stats[cid] += len(datas) - first
-            counts[cid] += len(datas) - first
+            _add(storage, counts, cid, chunk, timestamps[first:], records)
 
     return write_all
 
 
-def _chunk_times(chunk: Any, timestamps: Sequence[int]) -> None:
+def _add(
+    storage: Any,
+    counts: Any,
+    cid: int,
+    chunk: Any,
+    timestamps: Sequence[int],
+    records: list[bytes],
+) -> None:
+    """One chunk's part of a batch: its records, time range and counts."""
+    chunk.bio.write(b"".join(records))
     chunk.message_start_time = min(chunk.message_start_time, min(timestamps))
     chunk.message_end_time = max(chunk.message_end_time, max(timestamps))
+    storage.channel_stats[cid] += len(timestamps)
+    counts[cid] += len(timestamps)
 
 
 def _string(text: str) -> bytes:
