@@ -9,8 +9,10 @@ each record in a fresh BytesIO. A recorder writes only to connections it added i
 (rosbags 0.11: the storage's time range, channel statistics, the pending chunk's message
 index and record; the writer's counts and time range, which metadata.yaml reports) with one
 struct pack, and closes a full chunk as rosbags' ``McapWriter.close_chunk`` does with each
-channel's message index packed at once (rosbags writes two integers a call). The bag is
-byte for byte the one ``Writer.write`` writes (tests/integration/test_bag_writer.py).
+channel's message index packed at once (rosbags writes two integers a call).
+:func:`batch_writer` writes many messages of one connection in one call (the recorder's
+batches of what hosted publishers handed over). The bag is byte for byte the one
+``Writer.write`` writes in the same order (tests/integration/test_bag_writer.py).
 """
 
 from __future__ import annotations
