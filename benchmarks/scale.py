@@ -3,7 +3,7 @@
 For N = 5 (the paper's run A), 20, 50, 100 and 200 agents (generated: random graph, p = 3,
 leader-only, seed 1) it measures the reference run and `binform run` in each placement
 (per-node up to 10 agents, as auto places them; one container with in-process delivery,
-and the same over DDS with --no-in-process; 2 containers up to 50), recorded and not, and,
+and the same over DDS with --no-in-process up to 100; 2 containers up to 50), recorded and not, and,
 where every message crosses DDS, the no-math floor of the same placement
 (benchmarks/transport_floor.py): steps/s, the ratio to the reference run of the same
 invocation and to the floor, CPU ms per step (every process, start-up included), peak RSS
@@ -31,6 +31,7 @@ from harness import binform_run, reference_rate  # noqa: E402
 from binform_sim.testing import cli  # noqa: E402
 
 DURATION = {5: 3.0, 10: 2.0, 20: 1.5, 50: 1.0, 100: 0.5, 200: 0.3}  # simulated s per case
+DDS_MAX_AGENTS = 100  # N = 200 over DDS: the floor was still starting after 4 minutes
 # (label, options of binform run, whether every message crosses DDS: then a floor applies)
 PLACEMENTS = {
     "per-node": (["--placement", "per-node"], True),
@@ -118,8 +119,15 @@ def main() -> int:
             placements = [
                 p
                 for p in PLACEMENTS
-                if (p != "per-node" or n <= AUTO_PER_NODE_MAX) and (p != "2" or n <= 50)
+                if (p != "per-node" or n <= AUTO_PER_NODE_MAX)
+                and (p != "2" or n <= 50)
+                and (p != "single/dds" or n <= DDS_MAX_AGENTS)
             ]
+            if n > DDS_MAX_AGENTS:
+                print(
+                    f"{n:3d} single/dds: not measured (over DDS, more than {DDS_MAX_AGENTS} "
+                    "agents: its no-math floor was still starting after 4 minutes)"
+                )
             for placement in placements:
                 options, over_dds = PLACEMENTS[placement]
                 for record in (True, False):
