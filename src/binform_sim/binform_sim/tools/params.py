@@ -18,7 +18,7 @@ import yaml
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, ListParameters
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
+from rclpy.node import Node, NodeNameNonExistentError
 
 from binform_common.exit_codes import EXIT_OK
 from binform_common.ros.container import HOSTED
@@ -100,17 +100,21 @@ LIST = "/list_parameters"
 
 def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
     """(the node that serves ``target``'s parameters, the prefix of their names there):
-    ``target`` itself, or the container hosting it (its names ``agent_7.dt``): the node of
-    ``target``'s namespace whose HOSTED parameter names it; InspectError after ``timeout``
-    s."""
+    ``target`` itself, or, once ``target`` is discovered without parameter services of its
+    own, the container hosting it (its names ``agent_7.dt``): the node of ``target``'s
+    namespace whose HOSTED parameter names it; InspectError after ``timeout`` s."""
     namespace, _, name = target.rpartition("/")
     asked: set[str] = set()
     deadline = time.monotonic() + timeout
     while True:
-        served = [s for s, _ in node.get_service_names_and_types() if s.endswith(LIST)]
-        if f"{target}{LIST}" in served:
+        try:
+            own = {s for s, _ in node.get_service_names_and_types_by_node(name, namespace or "/")}
+        except NodeNameNonExistentError:  # not discovered (yet)
+            own = set()
+        if f"{target}{LIST}" in own:
             return target, ""
-        for host in (s.removesuffix(LIST) for s in served):
+        served = [s for s, _ in node.get_service_names_and_types() if s.endswith(LIST)]
+        for host in (s.removesuffix(LIST) for s in served if own):
             if host.rpartition("/")[0] != namespace or host in asked:
                 continue
             asked.add(host)
