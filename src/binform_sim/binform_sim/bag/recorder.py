@@ -222,7 +222,8 @@ class RecorderNode(BinformNode):
         """Every topic holds every step (realtime: /clock reached the end time)."""
         if self.mode == "realtime":
             return self._clock_ns >= self._end_ns
-        if self.counts[topics.CLOCK] + len(self._clock_batch) <= self.steps:
+        clock = self.counts.get(topics.CLOCK)
+        if clock is not None and clock + len(self._clock_batch) <= self.steps:
             return False  # the last step's clock is not in yet: no need to write anything
         self.flush()
         return self.total >= self._expected_total
