@@ -50,11 +50,12 @@ class LocalBus:
         append, is_bytes = self.queue.append, type(message) is bytes
         for callback, form, takes_bytes, _, stores in receivers:
             same = form is None or takes_bytes is is_bytes
-            if stores is not None:
-                stores(message if is_bytes else form(message))  # type: ignore[misc]
+            converted = message if same else form(message)  # type: ignore[misc]
+            if stores is not None:  # a raw receiver: converted is bytes
+                stores(converted)
                 self.delivered += 1
-                continue
-            append((callback, message if same else form(message)))  # type: ignore[misc]
+            else:
+                append((callback, converted))
 
     def post_values(
         self,
@@ -73,12 +74,13 @@ class LocalBus:
                 continue
             if data is None:
                 data = encode(*values)
-            if stores is not None:
-                stores(data)
-                self.delivered += 1
-                continue
             same = form is None or takes_bytes is True
-            append((callback, data if same else form(data)))  # type: ignore[misc]
+            converted = data if same else form(data)  # type: ignore[misc]
+            if stores is not None:  # a raw receiver: the bytes as they are
+                stores(converted)
+                self.delivered += 1
+            else:
+                append((callback, converted))
 
     def drain(self, stop: Callable[[], bool], deadline: float) -> int:
         """Hand over queued messages until the queue is empty or, looked at every

@@ -69,11 +69,11 @@ def load_run(run_dir: Path) -> LoadedRun:
         )
 
         try:
-            raw, _ = read_run(bag)  # in the run's names, whatever its namespace
+            raw, namespace = read_run(bag)  # in the run's names, whatever its namespace
             scenario, traj = trajectory_from_raw(raw, bag)
         except (BagError, ScenarioError) as exc:
             raise AnalysisError(str(exc)) from exc
-        stats, info = topic_stats(raw, bag), _run_info(run_dir)
+        stats, info = topic_stats(raw, bag, namespace), _run_info(run_dir)
         diagnostics = realtime_diagnostics(raw) or None
         return LoadedRun(run_dir, "bag", scenario, traj, stats, info, diagnostics)
     npz, yaml_path = run_dir / "trajectory.npz", run_dir / "scenario.yaml"

@@ -32,14 +32,20 @@ _MESSAGE_FIELDS = _MESSAGE.size - 9  # the record's fields before the data
 CHUNK_BYTES = 2**20  # rosbags closes a chunk past this size
 
 
-def message_writer(writer: Writer, connection: Connection) -> Callable[[int, bytes], None]:
-    """``write(timestamp_ns, data)`` for one connection that ``writer`` (open, MCAP
-    storage, no per-message compression) added."""
+def _storage_of(writer: Writer, connection: Connection) -> Any:
+    """rosbags' McapWriter of ``writer`` (its attributes are not typed), once ``connection``
+    is known to be one that ``writer`` added and chunks (not messages) are compressed."""
     if connection not in writer.connections:
         raise ValueError(f"{connection.topic}: not a connection of this writer")
     if writer.compression_mode == CompressionMode.MESSAGE:
         raise ValueError("per-message compression is written by Writer.write only")
-    storage: Any = writer.storage  # rosbags' McapWriter; its attributes are not typed
+    return writer.storage
+
+
+def message_writer(writer: Writer, connection: Connection) -> Callable[[int, bytes], None]:
+    """``write(timestamp_ns, data)`` for one connection that ``writer`` (open, MCAP
+    storage, no per-message compression) added."""
+    storage = _storage_of(writer, connection)
     cid = connection.id
     pack = _MESSAGE.pack
     counts = writer.counts
@@ -70,17 +76,14 @@ def message_writer(writer: Writer, connection: Connection) -> Callable[[int, byt
     return write
 
 
-def batch_writer(
-    writer: Writer, connection: Connection
-) -> Callable[[Sequence[int], Sequence[bytes]], None]:
+BatchWrite = Callable[[Sequence[int], Sequence[bytes]], None]  # (timestamps, datas)
+
+
+def batch_writer(writer: Writer, connection: Connection) -> BatchWrite:
     """``write_all(timestamps, datas)``: :func:`message_writer`'s ``write`` of each message
     in turn, the same bytes, with the time ranges and counts updated once per batch (the
     recorder's batches of what hosted publishers handed over)."""
-    if connection not in writer.connections:
-        raise ValueError(f"{connection.topic}: not a connection of this writer")
-    if writer.compression_mode == CompressionMode.MESSAGE:
-        raise ValueError("per-message compression is written by Writer.write only")
-    storage: Any = writer.storage
+    storage = _storage_of(writer, connection)
     cid = connection.id
     pack = _MESSAGE.pack
     counts = writer.counts

@@ -141,11 +141,12 @@ def read_run(bag: Path) -> tuple[dict[str, Messages], str]:
     return {topics.rooted(namespace, topic): m for topic, m in raw.items()}, namespace
 
 
-def topic_stats(raw: dict[str, Messages], bag: Path) -> dict[str, dict[str, Any]]:
+def topic_stats(
+    raw: dict[str, Messages], bag: Path, namespace: str = topics.ROOT
+) -> dict[str, dict[str, Any]]:
     """Messages and serialized bytes per recorded topic (types from the bag's connections),
-    in the names of ``raw`` (:func:`read_run`'s: the run's own)."""
+    in the names of ``raw`` (:func:`read_run`'s: the run's own in its ``namespace``)."""
     with Reader(bag) as reader:
-        namespace = topics.namespace_of(c.topic for c in reader.connections) or topics.ROOT
         types = {topics.rooted(namespace, c.topic): c.msgtype for c in reader.connections}
     return {
         topic: {

@@ -45,7 +45,7 @@ from binform_common.ros.message_types import message_class
 from binform_common.ros.node import BinformNode
 from binform_common.ros.qos import STEP_QOS
 from binform_sim.bag.compression import DEFAULT, set_chunk_compression
-from binform_sim.bag.fast_write import batch_writer, message_writer
+from binform_sim.bag.fast_write import BatchWrite, batch_writer, message_writer
 
 DRAIN_IDLE_S = 0.5
 DRAIN_MAX_S = 5.0  # within the launcher's grace period (GRACE_S)
@@ -88,7 +88,8 @@ class RecorderNode(BinformNode):
         self._stamps: dict[str, Callable[[bytes], int]] = {}
         # in-process (lockstep): each topic's messages from hosted publishers, not yet written
         batched = self.mode != "realtime" and host.bus is not None
-        self._batches: list[tuple[str, list[bytes], Callable[..., None]]] = []
+        # (topic, its list, its batch write, its per-message record)
+        self._batches: list[tuple[str, list[bytes], BatchWrite, Callable[[bytes], None]]] = []
         self._clock_batch: list[bytes] = []
         for topic, msgtype in zip(names, types):
             connection = self.writer.add_connection(
@@ -99,7 +100,8 @@ class RecorderNode(BinformNode):
             callback = self._writer_for(topic, connection, self._stamps[topic])
             batch: list[bytes] = self._clock_batch if topic == topics.CLOCK else []
             if batched:
-                self._batches.append((topic, batch, batch_writer(self.writer, connection)))
+                write_all = batch_writer(self.writer, connection)
+                self._batches.append((topic, batch, write_all, callback))
             stores = batch.append if batched else None
             self.subscription(message_class(msgtype), topic, callback, STEP_QOS, stores=stores)
         self._progress = self.control_publisher(UInt64, topics.RECORDED)
@@ -146,7 +148,7 @@ class RecorderNode(BinformNode):
         if self.write_error is not None:
             return
         counts, dt_ns, half_step = self.counts, self.dt_ns, self.dt_ns // 2
-        for topic, batch, write_all in self._batches:
+        for topic, batch, write_all, record in self._batches:
             if not batch:
                 continue
             taken = batch[:]
@@ -154,7 +156,6 @@ class RecorderNode(BinformNode):
             stamp, first = self._stamps[topic], counts[topic]
             stamps = [stamp(data) for data in taken]
             if any(abs(ns - (first + i) * dt_ns) > half_step for i, ns in enumerate(stamps)):
-                record = self._writer_for(topic, self._connection(topic), stamp)
                 for data in taken:  # one at a time: the others are still recorded
                     record(data)
                 continue
@@ -164,10 +165,6 @@ class RecorderNode(BinformNode):
                 raise self._cannot_write(exc) from None
             counts[topic] = first + len(taken)
             self.total += len(taken)
-
-    def _connection(self, topic: str) -> Connection:
-        name = self.graph_name(topic)
-        return next(c for c in self.writer.connections if c.topic == name)
 
     def foreign_message(self, topic: str, data: bytes) -> None:
         """Another participant's message on a topic whose publisher is hosted with the

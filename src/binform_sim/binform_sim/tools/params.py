@@ -113,8 +113,10 @@ def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
             own = set()
         if f"{target}{LIST}" in own:
             return target, ""
-        served = [s for s, _ in node.get_service_names_and_types() if s.endswith(LIST)]
-        for host in (s.removesuffix(LIST) for s in served if own):
+        served = (
+            [s for s, _ in node.get_service_names_and_types() if s.endswith(LIST)] if own else []
+        )
+        for host in (s.removesuffix(LIST) for s in served):
             if host.rpartition("/")[0] != namespace or host in asked:
                 continue
             asked.add(host)
