@@ -72,6 +72,8 @@ class Host:
         rclpy.init(args=argv, context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         signal.signal(signal.SIGINT, self._on_signal)
         signal.signal(signal.SIGTERM, self._on_signal)
+        self.continued = False  # a SIGCONT came: the process had been stopped (SIGSTOP)
+        signal.signal(signal.SIGCONT, self._on_continue)
         self.executor = EventsExecutor(context=self.context)
         self.nodes: list[HostedNode] = []
         self.served: list[Node] = []  # serve()
@@ -156,21 +158,29 @@ class Host:
         and reported to the launcher with the topics it ``awaits()``."""
         last, last_change = progress(), time.monotonic()
         rescued_at = iterated = last_change
-        cpu_iterated = time.process_time()
+        cpu_iterated, queued_iterated = time.process_time(), runnable_wait_s()
         stalled = False
         self._done = done
         while not done():
             self.raise_failure()
             if self.stopping:
                 return
-            now, cpu = time.monotonic(), time.process_time()
-            # Paused (SIGSTOP) or starved of CPU: a long gap in which this process hardly ran
-            # (a long gap spent in callbacks, e.g. a lagging recorder's backlog, is not one).
-            if now - iterated > RESCUE_AFTER_S and cpu - cpu_iterated < 0.1 * (now - iterated):
-                self.log.warning(f"{STALL_NOT_RUNNING}{now - iterated:.2f} s")
-                report("not_running", seconds=now - iterated)
+            now, cpu, queued = time.monotonic(), time.process_time(), runnable_wait_s()
+            # Paused (SIGSTOP, then SIGCONT) or starved of CPU (runnable, not run): a long gap
+            # in which this process hardly ran. Not one: a long gap spent in callbacks (a
+            # lagging recorder's backlog), or blocked in a call (Fast DDS pushing to a peer
+            # that is itself stopped): that is a wait for the others, a stall.
+            gap = now - iterated
+            if (
+                gap > RESCUE_AFTER_S
+                and cpu - cpu_iterated < 0.1 * gap
+                and (self.continued or queued - queued_iterated > 0.5 * gap)
+            ):
+                self.log.warning(f"{STALL_NOT_RUNNING}{gap:.2f} s")
+                report("not_running", seconds=gap)
                 last_change = rescued_at = now  # not a wait for the others
-            iterated, cpu_iterated = now, cpu
+            self.continued = False
+            iterated, cpu_iterated, queued_iterated = now, cpu, queued
             if now - self._looked > WATCH_S:
                 self._looked = now
                 self.endpoints.look()
@@ -301,6 +311,9 @@ class Host:
             awaits=lambda: sorted({t for n in unfinished() for t in n.awaits()}),
         )
 
+    def _on_continue(self, signum: int, frame: FrameType | None) -> None:
+        self.continued = True
+
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         if self.stopping and not self._closing:  # a second Ctrl-C: stop waiting for anything
             raise KeyboardInterrupt
@@ -355,6 +368,16 @@ class Host:
         faulthandler.cancel_dump_traceback_later()
         if endpoints > 1000:
             self.log.info(f"tore down {endpoints} endpoints in {time.monotonic() - started:.1f} s")
+
+
+def runnable_wait_s() -> float:
+    """Seconds this thread has waited to run while runnable (Linux schedstat; 0 where
+    there is none): what a starved process accumulates, a sleeping or stopped one not."""
+    try:
+        with open("/proc/thread-self/schedstat") as stat:
+            return int(stat.read().split()[1]) / 1e9
+    except (OSError, IndexError, ValueError):
+        return 0.0
 
 
 NodeFactory = Callable[[Host], Sequence[HostedNode]]
