@@ -6,10 +6,13 @@ from __future__ import annotations
 import dataclasses
 import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
+from binform_sim.run.node_process import NodeProcess, teardown_hung
 from binform_sim.run.summary import RunInfo, RunSummary, read_summary, save_summary
 from conftest import ROOT
 
@@ -113,3 +116,27 @@ def test_a_file_that_is_no_run_summary_is_refused_by_name(
     with pytest.raises(ValueError, match=re.escape(said)) as error:
         read_summary(tmp_path)
     assert str(tmp_path) in str(error.value)
+
+
+@pytest.mark.parametrize(
+    ("decided", "closed", "expected"),
+    [
+        (0, False, 0),  # decided 0, then the teardown's watchdog: exit 1 -> 0
+        (130, False, 130),  # stopped by Ctrl-C, then the watchdog
+        (0, True, 1),  # the teardown returned: a later exit 1 is its own
+        (None, False, 1),  # died before deciding (a crash, an uncaught error)
+        (1, False, 1),  # decided to fail
+    ],
+)
+def test_a_teardown_that_hung_keeps_the_exit_code_decided_before_it(
+    tmp_path: Path, decided: int | None, closed: bool, expected: int
+) -> None:
+    """binform_common.ros.host reports "closing" with the decided code before rclpy's
+    teardown and "resources" after it; a watchdog exit (1) between them is not a failure."""
+    process = subprocess.Popen([sys.executable, "-c", "import os; os._exit(1)"])
+    process.wait()
+    node = NodeProcess("agent_3", ["agent_3"], [], tmp_path / "agent_3.log", process=process)
+    node.decided, node.closed = decided, closed
+    assert node.exit_code() == expected
+    assert node.teardown_hung() == (expected != 1)
+    assert not teardown_hung(0, 0, False) and not teardown_hung(None, 0, False)

@@ -406,6 +406,7 @@ def run_host(
         code = EXIT_INTERRUPTED
     finally:
         if host is not None:
+            report("closing", code=code)  # decided: a teardown that hangs now keeps it
             host.close()
         maxrss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         report("resources", cpu_s=time.process_time(), maxrss_kb=maxrss_kb)

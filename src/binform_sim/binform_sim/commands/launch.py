@@ -293,6 +293,12 @@ def notes(summary: RunSummary, out: Path) -> None:
             f"note: {name} did not run for {max(pauses):.1f} s (paused, or starved of CPU)",
             file=sys.stderr,
         )
+    for name in summary.teardown_hung:
+        print(
+            f"note: {name}'s rclpy teardown hung after its work was done; its watchdog ended "
+            f"it (exit 1 in run.json's exit_codes, not a failure: teardown_hung)",
+            file=sys.stderr,
+        )
     for name, code in summary.added_nodes_exit_codes.items():
         if code not in (0, None, -signal.SIGINT):
             print(

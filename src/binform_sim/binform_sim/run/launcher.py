@@ -135,7 +135,8 @@ class Launcher:
             start_new_session=True,
             preexec_fn=self._preexec(node),
         )
-        threading.Thread(target=self._follow, args=(node, log), daemon=True).start()
+        node.follower = threading.Thread(target=self._follow, args=(node, log), daemon=True)
+        node.follower.start()
 
     def _preexec(self, node: NodeProcess) -> Callable[[], None]:
         return before_exec(node.nodes, self.options.mode)
@@ -162,7 +163,10 @@ class Launcher:
     def _take(self, node: NodeProcess, report: dict[str, Any]) -> None:
         """One report of a process (binform_common.reports) into what run.json says."""
         kind = report["kind"]
-        if kind == "resources":
+        if kind == "closing":
+            node.decided = int(report["code"])
+        elif kind == "resources":
+            node.closed = True
             self.cpu_s[node.name] = float(report["cpu_s"])
             self.rss_mb[node.name] = int(report["maxrss_kb"]) / 1024
         elif kind == "realtime":
@@ -275,15 +279,13 @@ class Launcher:
             failed = [
                 n.name
                 for n in self.nodes
-                if n.process is not None
-                and n.process.poll() not in (None, 0)
-                and not self.may_leave(n)
+                if n.exit_code() not in (None, 0) and not self.may_leave(n)
             ]
             if failed or not self._alive(self.nodes):
                 return failed
             self._follow_view()
             segments.sample(time.monotonic())
-            if plant_done_at is None and plant and plant.process and plant.process.poll() == 0:
+            if plant_done_at is None and plant and plant.exit_code() == 0:
                 plant_done_at = time.monotonic()
             # After the last step every node has timeout_s to deliver and exit.
             if (
@@ -298,7 +300,8 @@ class Launcher:
         """What happened, for run.json: what ran, exit codes, failures, times, CPU, memory,
         stalls (a realtime run also its rates)."""
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
-        departed = {n.name for n in self.nodes if self.may_leave(n) and codes[n.name] != 0}
+        ended = {n.name: n.exit_code() if n.process else None for n in self.nodes}
+        departed = {n.name for n in self.nodes if self.may_leave(n) and ended[n.name] != 0}
         failed = [name for name in failed if name not in departed]
         scenario, realtime = self.scenario, self.options.mode == "realtime"
         summary = RunSummary(
@@ -318,7 +321,8 @@ class Launcher:
                 n.name: (n.process.returncode if n.process else None) for n in self.extras
             },
             interrupted=self.interrupted,
-            failed=sorted(set(failed) | {k for k, v in codes.items() if v != 0} - departed),
+            failed=sorted(set(failed) | {k for k, v in ended.items() if v != 0} - departed),
+            teardown_hung=sorted(n.name for n in self.nodes if n.teardown_hung()),
             killed_after_stop=sorted(self.killed),
             departed=sorted(departed) if realtime else None,
             wall_time_s=self.finished - self.started,

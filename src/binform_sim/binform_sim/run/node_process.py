@@ -8,10 +8,12 @@ import ctypes
 import os
 import signal
 import subprocess
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from binform_common.exit_codes import EXIT_FAILED
 from binform_sim.run.plan import RECORDER
 
 RECORDER_NICENESS = 10
@@ -30,11 +32,38 @@ class NodeProcess:
     process: subprocess.Popen[str] | None = None
     lines: list[str] = field(default_factory=list)  # the last 30
     errors: list[str] = field(default_factory=list)  # its "error: ..." lines, the first 5
+    decided: int | None = None  # the exit code it reported before its teardown ("closing")
+    closed: bool = False  # its teardown returned (the "resources" report after it came)
+    follower: threading.Thread | None = None  # reads its output to the end
+
+    def exit_code(self) -> int | None:
+        """Its exit code (None while it runs): the one it decided if only its teardown
+        hung (teardown_hung), its own otherwise."""
+        if self.process is None or (code := self.process.poll()) is None:
+            return None
+        if code == EXIT_FAILED and self.follower is not None:
+            self.follower.join(timeout=2.0)  # its last reports may still be in the pipe
+        return self.decided if self.teardown_hung() else code
+
+    def teardown_hung(self) -> bool:
+        """It decided its exit code, and then rclpy's teardown did not return in time: the
+        host's watchdog (faulthandler, binform_common.ros.host) ended it with exit 1, its
+        work complete."""
+        return teardown_hung(
+            self.process.returncode if self.process else None, self.decided, self.closed
+        )
 
     @property
     def label(self) -> str:
         """How messages name it: the node, or the container and what it hosts."""
         return self.name if self.nodes == [self.name] else f"{self.name} ({', '.join(self.nodes)})"
+
+
+def teardown_hung(code: int | None, decided: int | None, closed: bool) -> bool:
+    """Whether a process that exited with ``code``, having reported ``decided`` before its
+    teardown and ``closed`` after it, was ended by the teardown's watchdog (exit 1) after
+    deciding another code."""
+    return code == EXIT_FAILED and decided is not None and decided != EXIT_FAILED and not closed
 
 
 def _die_with_parent() -> None:

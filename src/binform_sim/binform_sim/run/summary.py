@@ -79,6 +79,7 @@ class RunSummary(RunInfo):
     interrupted: bool
     failed: list[str]
     killed_after_stop: list[str]
+    teardown_hung: list[str] = field(default_factory=list)  # exit 1 from rclpy's teardown only
     departed: list[str] | None = None  # realtime mode only
     startup_s: float | None
     plant_wall_s: float | None
