@@ -11,8 +11,10 @@
   maps (other runs on the machine keep theirs).
 
 Kept lean for a 2-core machine shared with others: config/realtime/a_leader_only.yaml,
-real-time factor 0.5 (a wall-clock delay counts half in simulated time), 15 s simulated
-(20 s for the restart, which needs time to recover).
+real-time factor 0.5 (a wall-clock delay counts half in simulated time), 10 s simulated
+(12 s for the restart, which needs time to recover: killed at 2 s, back by about 3 s, its tail
+at 0.28 of the peak after the restart in a quiet run, 0.5 is asserted). Seen on 2026-12-18:
+convergence tail 0.69 against a tolerance of 2.9 (h_eff 46 ms).
 """
 
 from __future__ import annotations
@@ -52,8 +54,8 @@ RATES = {
     "control_rate_hz": 100,
     "real_time_factor": 0.5,
 }
-DURATION = 15.0
-RESTART_DURATION = 20.0  # time to recover after the restart
+DURATION = 10.0
+RESTART_DURATION = 12.0  # time to recover after the restart
 REALTIME_A = ROOT / "config" / "realtime" / "a_leader_only.yaml"
 ATTEMPTS = 3  # restarts of the killed agent (see the test)
 SAFETY = 1.5  # a loaded machine: ages vary within a run
@@ -114,7 +116,7 @@ def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_
             "--quiet",
             timeout=240,
         )
-    assert "realtime: 15 s simulated" in result.stderr, result.stderr
+    assert f"realtime: {DURATION:g} s simulated" in result.stderr, result.stderr
     summary = read_summary(out)
     assert summary.mode == "realtime" and summary.failed == [] and summary.realtime is not None
     timed = {f"agent_{i}" for i in range(1, 6)} | {"coarse_sensor", "plant_sim"}
