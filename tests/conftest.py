@@ -43,6 +43,19 @@ def sweep_results(table: list[dict[str, str]]) -> list[list[str]]:
     return [[row["point"], *(row[key] for key in SWEEP_RESULTS)] for row in table]
 
 
+MAX_WORKERS = 8  # each integration test starts a run of several processes
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    """``-n auto`` (pytest.ini): one worker more than the cores this process may use (at
+    most MAX_WORKERS; PYTEST_XDIST_AUTO_NUM_WORKERS overrides). The suite has wall-bound
+    tests (realtime runs at r = 0.5, paced runs, bag play at its rate, pauses) that leave a
+    core idle; a third worker on 2 cores took the suite from 257 to 225 s (2026-12-18)."""
+    if (given := os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS")) is not None:
+        return int(given)
+    return min(len(os.sched_getaffinity(0)) + 1, MAX_WORKERS)
+
+
 def pytest_configure(config: pytest.Config) -> None:
     """An xdist worker runs in a session of its own: where the kernel schedules by session
     (autogroup), each worker then gets a session's share of the CPU, not the two of them
