@@ -1,11 +1,11 @@
-"""Scenario files that must be refused quickly, with the field and the fix, and nothing else:
+"""Scenario files that must be refused at once, with the field and the fix, and nothing else:
 no traceback, no memory blow-up."""
 
 from __future__ import annotations
 
 import copy
 import os
-import time
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -17,11 +17,20 @@ from conftest import PAPER
 GOOD = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
 
 
+PEAK_BYTES = 16 * 2**20  # what reading a refused file may allocate at most
+
+
 def refused(path: Path, *words: str) -> str:
-    started = time.monotonic()
-    with pytest.raises(ScenarioError) as caught:
-        load_scenario(path)
-    assert time.monotonic() - started < 5.0
+    """The refusal of ``path``, which allocated little on the way (numpy's arrays count:
+    tracemalloc traces them): nothing too large is built before it is refused."""
+    tracemalloc.start()
+    try:
+        with pytest.raises(ScenarioError) as caught:
+            load_scenario(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < PEAK_BYTES, f"{peak / 2**20:.0f} MiB allocated to refuse {path}"
     text = str(caught.value)
     for word in words:
         assert word in text, text

@@ -131,7 +131,11 @@ def _constructor(value: dict[str, Any]) -> Array:
     if name in ("kron", "block_diag", "scale") and not isinstance(arg, list):
         raise ValueError(f"{name} takes a list")
     if name == "kron":
-        first, second = (np.atleast_2d(array(a)) for a in _pair(arg, name))
+        pair = _pair(arg, name)
+        planned = [_planned_2d(a) for a in pair]
+        if planned[0] is not None and planned[1] is not None:  # refused before building
+            _allocation(planned[0][0] * planned[1][0], planned[0][1] * planned[1][1])
+        first, second = (np.atleast_2d(array(a)) for a in pair)
         _allocation(first.shape[0] * second.shape[0], first.shape[1] * second.shape[1])
         return np.asarray(np.kron(first, second), dtype=float)
     if name == "block_diag":
@@ -151,6 +155,30 @@ def _constructor(value: dict[str, Any]) -> Array:
         f"unknown matrix constructor {name!r}; use one of "
         "eye, zeros, diag, kron, block_diag, scale, transpose"
     )
+
+
+def _planned_2d(value: Any) -> tuple[int, int] | None:
+    """The shape ``np.atleast_2d(array(value))`` will have, from a constructor's arguments
+    alone (nothing built: a kron of two large ones is refused at once); None where only
+    building it tells."""
+    if not isinstance(value, dict) or len(value) != 1:
+        return None
+    ((name, arg),) = value.items()
+    if name == "eye":
+        n = _count(arg)
+        return n, n
+    if name == "zeros":
+        shape = [_count(a) for a in arg] if isinstance(arg, list) else [_count(arg)] * 2
+        return (
+            (1, shape[0]) if len(shape) == 1 else (shape[0], shape[1]) if len(shape) == 2 else None
+        )
+    if name == "scale" and isinstance(arg, list) and len(arg) == 2:
+        return _planned_2d(arg[1])
+    if name == "kron" and isinstance(arg, list) and len(arg) == 2:
+        first, second = _planned_2d(arg[0]), _planned_2d(arg[1])
+        if first is not None and second is not None:
+            return first[0] * second[0], first[1] * second[1]
+    return None
 
 
 def _pair(arg: list[Any], name: str) -> tuple[Any, Any]:
