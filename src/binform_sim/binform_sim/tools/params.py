@@ -121,7 +121,9 @@ def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
                 continue
             asked.add(host)
             request = GetParameters.Request(names=[HOSTED])
-            values = _call(node, GetParameters, f"{host}/get_parameters", request, 2.0).values
+            # what is left of the timeout (a loaded machine delays a first answer by seconds)
+            left = max(deadline - time.monotonic(), 2.0)
+            values = _call(node, GetParameters, f"{host}/get_parameters", request, left).values
             if values and name in values[0].string_array_value:  # unset: no such list
                 return host, f"{name}."
         if time.monotonic() >= deadline:
