@@ -37,3 +37,27 @@ def test_shape_errors_say_what_was_expected():
         values.array([[1, 2], [3]])
     with pytest.raises(ValueError, match="unknown matrix constructor"):
         values.array({"eyes": 2})
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        {"eye": 3},
+        {"zeros": 2},
+        {"zeros": [4]},
+        {"zeros": [2, 5]},
+        {"scale": [2, {"eye": 2}]},
+        {"kron": [{"eye": 2}, {"zeros": [1, 3]}]},
+        {"kron": [{"kron": [{"eye": 2}, {"zeros": [3]}]}, {"scale": [0.5, {"eye": 2}]}]},
+    ],
+)
+def test_a_planned_shape_is_the_shape_built(spec):
+    """The shape a kron's factors are checked by before they are built (so that a product
+    over the limit is refused at once) is the shape building them gives."""
+    assert values._planned_2d(spec) == np.atleast_2d(values.array(spec)).shape
+
+
+def test_a_kron_over_the_limit_is_refused_before_its_factors_are_built():
+    with pytest.raises(ValueError, match="9000000x9000000 matrix has more than the limit"):
+        values.array({"kron": [{"eye": 3000}, {"eye": 3000}]})
+    assert values._planned_2d([[1, 2]]) is None  # a literal: only building it tells

@@ -169,9 +169,10 @@ def _planned_2d(value: Any) -> tuple[int, int] | None:
         return n, n
     if name == "zeros":
         shape = [_count(a) for a in arg] if isinstance(arg, list) else [_count(arg)] * 2
-        return (
-            (1, shape[0]) if len(shape) == 1 else (shape[0], shape[1]) if len(shape) == 2 else None
-        )
+        if len(shape) == 1:
+            return 1, shape[0]
+        if len(shape) == 2:
+            return shape[0], shape[1]
     if name == "scale" and isinstance(arg, list) and len(arg) == 2:
         return _planned_2d(arg[1])
     if name == "kron" and isinstance(arg, list) and len(arg) == 2:
