@@ -300,7 +300,7 @@ class Launcher:
         """What happened, for run.json: what ran, exit codes, failures, times, CPU, memory,
         stalls (a realtime run also its rates)."""
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
-        ended = {n.name: n.exit_code() if n.process else None for n in self.nodes}
+        ended = {n.name: n.exit_code() for n in self.nodes}  # a hung teardown's decided code
         departed = {n.name for n in self.nodes if self.may_leave(n) and ended[n.name] != 0}
         failed = [name for name in failed if name not in departed]
         scenario, realtime = self.scenario, self.options.mode == "realtime"

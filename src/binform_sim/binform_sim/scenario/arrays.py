@@ -120,8 +120,7 @@ def _constructor(value: dict[str, Any]) -> Array:
         _allocation(n, n)
         return np.eye(n)
     if name == "zeros":
-        shape = [_count(a) for a in arg] if isinstance(arg, list) else [_count(arg)] * 2
-        return np.zeros(_allocation(*shape))
+        return np.zeros(_allocation(*_zeros_shape(arg)))
     if name == "diag":
         entries = array(arg)
         _allocation(entries.size, entries.size)
@@ -168,7 +167,7 @@ def _planned_2d(value: Any) -> tuple[int, int] | None:
         n = _count(arg)
         return n, n
     if name == "zeros":
-        shape = [_count(a) for a in arg] if isinstance(arg, list) else [_count(arg)] * 2
+        shape = _zeros_shape(arg)
         if len(shape) == 1:
             return 1, shape[0]
         if len(shape) == 2:
@@ -180,6 +179,11 @@ def _planned_2d(value: Any) -> tuple[int, int] | None:
         if first is not None and second is not None:
             return first[0] * second[0], first[1] * second[1]
     return None
+
+
+def _zeros_shape(arg: Any) -> list[int]:
+    """The shape ``{zeros: arg}`` gives: ``[rows, cols, ...]``, or ``n`` for n x n."""
+    return [_count(a) for a in arg] if isinstance(arg, list) else [_count(arg)] * 2
 
 
 def _pair(arg: list[Any], name: str) -> tuple[Any, Any]:
