@@ -124,11 +124,16 @@ def dask_cluster(
             client.wait_for_workers(len(workers), timeout=60)
         yield address, started
     finally:
-        for process in reversed(started.values()):
-            process.terminate()
-        for process in started.values():
-            try:
-                process.wait(20)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        # The workers first, then the scheduler: a worker closing while the scheduler closes
+        # too had its close cancelled and hung until killed (20 s, seen in the suite).
+        workers = [p for name, p in started.items() if name != "scheduler"]
+        scheduler = [p for name, p in started.items() if name == "scheduler"]
+        for group in (workers, scheduler):
+            for process in group:
+                process.terminate()
+            for process in group:
+                try:
+                    process.wait(20)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.wait()
