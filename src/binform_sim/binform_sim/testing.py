@@ -126,9 +126,9 @@ def dask_cluster(
     finally:
         # The workers first, then the scheduler: a worker closing while the scheduler closes
         # too had its close cancelled and hung until killed (20 s, seen in the suite).
-        workers = [p for name, p in started.items() if name != "scheduler"]
-        scheduler = [p for name, p in started.items() if name == "scheduler"]
-        for group in (workers, scheduler):
+        worker_processes = [p for name, p in started.items() if name != "scheduler"]
+        scheduler_process = [p for name, p in started.items() if name == "scheduler"]
+        for group in (worker_processes, scheduler_process):
             for process in group:
                 process.terminate()
             for process in group:
