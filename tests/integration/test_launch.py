@@ -77,6 +77,39 @@ def test_a_script_adds_a_monitor_that_prints_the_formation_error(tmp_path, ros_d
     assert shm.left_behind() == []
 
 
+ADDED_NODE_THAT_FAILS = """
+import sys
+from binform_sim.launch import LaunchDescription, launch
+
+run = LaunchDescription.from_scenario(sys.argv[1], out=sys.argv[2], placement="single",
+                                      analyze=False, record=False)
+run.add_node("camera", [sys.executable, "-c",
+                        "import sys; print('error: no camera'); sys.exit(3)"])
+sys.exit(launch(run))
+"""
+
+
+def test_an_added_node_that_ends_before_the_first_step_fails_the_run_naming_it(
+    tmp_path, ros_domain
+):
+    """The first step waits for an added node; one that cannot start ends the run at once
+    (not after the start-up timeout, waiting for it), with its own last lines. Its exit 3
+    is its own, not binform's "timed out waiting" (also 3)."""
+    scenario = shortened("a_leader_only", tmp_path, 0.5)
+    out = tmp_path / "run"
+    (tmp_path / "launch_it.py").write_text(ADDED_NODE_THAT_FAILS)
+    command = [sys.executable, str(tmp_path / "launch_it.py"), str(scenario), str(out)]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert result.returncode != 0
+    assert "error: camera failed (exit 3)" in result.stderr, result.stderr
+    assert "error: no camera" in result.stderr
+    assert result.stderr.count(" failed (") == 1  # the loop's nodes only stopped after it
+    summary = read_summary(out)
+    assert summary.added_nodes_exit_codes == {"camera": 3}
+    assert "camera" in summary.failed and summary.steps_done == 0
+    assert processes_of(out) == []
+
+
 @pytest.mark.parametrize("how", ["script", "cli"])
 def test_a_node_started_by_hand_joins_and_the_run_is_the_same(tmp_path, ros_domain, how):
     scenario = shortened("a_leader_only", tmp_path, 0.5)

@@ -229,7 +229,7 @@ def report_failures(launcher: Launcher, summary: RunSummary, out: Path) -> None:
     by themselves or, when every failed one only timed out waiting, the one their stalls
     waited on (paused, hung, starved: it may not have failed at all); then one line naming
     the processes that only waited or were stopped after it."""
-    failed, codes = summary.failed, summary.exit_codes
+    failed, codes = summary.failed, {**summary.added_nodes_exit_codes, **summary.exit_codes}
     process_of = {node: p.name for p in launcher.nodes for node in p.nodes}
     killed = set(summary.killed_after_stop)  # SIGKILLed by the stop: it did not stop
 
@@ -238,7 +238,12 @@ def report_failures(launcher: Launcher, summary: RunSummary, out: Path) -> None:
             return "killed by the launcher: it did not stop"
         return exit_text(codes.get(name))
 
-    causes = [n for n in failed if codes[n] not in WAITED and n not in killed]
+    # Not causes: processes the stop reached running (however they then ended: one
+    # interrupted while Python started exits 1), and those that only timed out waiting; an
+    # added node fails only by ending before the first step, and its exit code is its own.
+    stopped = {p.name for p in launcher.nodes if p.stopped} | killed
+    added = summary.added_nodes_exit_codes
+    causes = [n for n in failed if n in added or (codes[n] not in WAITED and n not in stopped)]
     if not causes:
         stalled_on = sorted({process_of.get(n, n) for n in summary.stalls_waited_on})
         for name in stalled_on:

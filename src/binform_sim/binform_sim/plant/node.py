@@ -4,7 +4,8 @@ Step k: publish every /agent_i/odom (pose x_i, twist x_i' over the last step), e
 /agent_i/velocity_error (y_i = xi_i) and /clock = t_k; once every agent's /agent_i/cmd_vel
 and /agent_i/force stamped t_k are in, integrate each plant over [t_k, t_k + dt) with them
 held (binform_sim.plant.dynamics) and publish step k+1. Before step 0 it waits until every
-expected node has announced itself on /binform/ready, and it never runs more than
+expected node has announced itself on /binform/ready and every node added to the run
+(parameter ``observers``) is on the ROS graph, and it never runs more than
 ``max_lead`` steps ahead of the recorder; with ``pace`` > 0 it publishes step k no earlier
 than k dt / pace wall seconds after step 0, and lets a late step move that schedule instead
 of catching up (the same run, slower). It prints
@@ -45,6 +46,10 @@ class PlantSimNode(BinformNode):
         self.max_lead = int(self.parameter("max_lead", 200))
         self.pace = float(self.parameter("pace", 0.0))  # sim s per wall s at most; 0: none
         self.peers = set(self.parameter("peers"))
+        # nodes added to the run (LaunchDescription.add_node): step 0 waits for them too
+        namespace = self.node.get_namespace()
+        observers = self.parameter("observers", [])
+        self._unseen = [topics.fully_qualified(namespace, name) for name in observers]
         self.recorded = bool(self.parameter("recorded", False))
         recorder = 1 if self.recorded else 0
         n, p = cfg.n, cfg.p
@@ -91,19 +96,35 @@ class PlantSimNode(BinformNode):
             self.control_subscription(UInt64, topics.RECORDED, self._on_recorded)
         self._started = self._last_report = self._paced_from = 0.0
 
+    def _unseen_observers(self) -> list[str]:
+        """The added nodes not yet on the ROS graph (each looked up until it is seen)."""
+        if self._unseen:
+            graph = self.node.get_node_names_and_namespaces()
+            seen = {topics.fully_qualified(namespace, name) for name, namespace in graph}
+            self._unseen = [name for name in self._unseen if name not in seen]
+        return self._unseen
+
+    def _awaited(self) -> str:
+        """What step 0 still waits for (a start-up timeout names it)."""
+        waits = []
+        if not self.peers <= self._announced:
+            missing = ", ".join(sorted(self.peers - self._announced))
+            waits.append(f"nodes to announce themselves on /binform/ready: {missing}")
+        if self._unseen:
+            waits.append(f"added nodes to appear on the ROS graph: {', '.join(self._unseen)}")
+        return "plant_sim: " + "; ".join(waits)
+
     def _on_recorded(self, msg: UInt64) -> None:
         self._recorder_done = int(msg.data) - 1  # last step fully recorded
         self._publish_if_due()
 
     def begin(self) -> None:
-        """Wait until every expected node has announced itself, then publish step 0."""
+        """Wait until every expected node has announced itself and every added node is on
+        the ROS graph, then publish step 0."""
         self.host.spin_until(
-            lambda: self.peers <= self._announced,
+            lambda: self.peers <= self._announced and not self._unseen_observers(),
             self.startup_timeout,
-            lambda: (
-                "plant_sim: nodes to announce themselves on /binform/ready: "
-                + ", ".join(sorted(self.peers - self._announced))
-            ),
+            self._awaited,
         )
         if self.host.stopping:
             return

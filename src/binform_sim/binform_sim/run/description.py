@@ -12,9 +12,10 @@ in Python, changes it, and hands it to :func:`binform_sim.launch.launch`::
 
 Nodes of the loop (agents, coarse sensor, plant sim, recorder) are the lockstep peers the
 plant sim waits for; nodes added with :meth:`add_node` are outside the loop: started with the
-run's environment before it, stopped (SIGINT) after it, and their exit does not decide the
-run's. An external node is not started: its parameters file and a script with the exact
-command are written, the command is printed, and the run waits for it at start-up.
+run's environment before it (its first step waits until they are on the ROS graph), stopped
+(SIGINT) after it, and their exit does not decide the run's. An external node is not
+started: its parameters file and a script with the exact command are written, the command
+is printed, and the run waits for it at start-up.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from binform_common import topics
 from binform_common.parameters import Flat
 from binform_sim.run.plan import (
     CONTAINER_MODULE,
+    PLANT,
     RunOptions,
     class_of,
     module_of,
@@ -129,13 +131,26 @@ class LaunchDescription:
             )
         node.parameters.update(parameters)
 
-    def add_node(self, name: str, command: list[str], parameters: Flat | None = None) -> NodeSpec:
-        """A node of your own, outside the loop (a monitor, a logger, a bridge)."""
+    def add_node(
+        self,
+        name: str,
+        command: list[str],
+        parameters: Flat | None = None,
+        awaited: bool = True,
+    ) -> NodeSpec:
+        """A node of your own, outside the loop (a monitor, a logger, a bridge). Awaited: the
+        plant sim's first step waits (startup_timeout_s at most) until node ``name`` is on
+        the ROS graph, so that however slowly it starts it misses at most the first steps
+        (its subscriptions match moments after its node is seen); False for a process that
+        is not a ROS node named ``name``."""
         if name in self.nodes:
             raise DescriptionError(f"this run already has a node {name!r}")
         if not command:
             raise DescriptionError(f"add_node({name!r}): give the command that starts it")
         self.nodes[name] = NodeSpec(name, dict(parameters or {}), list(command))
+        if awaited:
+            plant = self.node(PLANT).parameters
+            plant["observers"] = [*plant.get("observers", []), name]
         return self.nodes[name]
 
     def external(self, *names: str) -> None:

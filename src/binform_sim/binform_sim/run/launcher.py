@@ -82,6 +82,8 @@ class Launcher:
                 log = out / "logs" / f"{spec.name}.log"
                 self.extras.append(NodeProcess(spec.name, [spec.name], command, log))
         self.external = [spec for spec in description.nodes.values() if spec.external]
+        # added nodes that step 0 waits for (LaunchDescription.add_node, awaited)
+        self.awaited = set(description.nodes[PLANT].parameters.get("observers", []))
         # The live view is outside the lockstep (no peer of the plant sim, nobody waits for
         # it): started first, so that a client can connect before the run, it subscribes to
         # nothing until every node is ready (SIGUSR1; so it cannot take a place in anyone's
@@ -190,6 +192,12 @@ class Launcher:
         elif kind == "started":
             self.startup_s = time.monotonic() - self.started  # spawn, discover, all ready
 
+    def _gone_before_start(self) -> list[str]:
+        """Added nodes that step 0 waits for but that ended before it: the run cannot start."""
+        if self.startup_s is not None:
+            return []
+        return [n.name for n in self.extras if n.name in self.awaited and n.exit_code() is not None]
+
     def may_leave(self, node: NodeProcess) -> bool:
         """Realtime mode: a process of agents only may die (or be killed and started again
         by the user) without ending the run; the plant holds its last commands."""
@@ -206,6 +214,7 @@ class Launcher:
         group = self.nodes if group is None else group
         for sig, wait in ((signal.SIGINT, GRACE_S), (signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0)):
             for node in self._alive(group):
+                node.stopped = True
                 if sig == signal.SIGKILL:
                     self.killed.append(node.name)
                 with contextlib.suppress(ProcessLookupError):
@@ -258,7 +267,7 @@ class Launcher:
         processes (the plant sim's last: run.plan.processes)."""
         if self.view is not None:
             self.view.launch(env)
-        for extra in self.extras:  # outside the loop, so first: they see step 0
+        for extra in self.extras:  # outside the loop, so first (step 0 waits for them)
             self._start(extra, env)
         for name, script in self.external_commands(env):
             print(
@@ -280,7 +289,7 @@ class Launcher:
                 n.name
                 for n in self.nodes
                 if n.exit_code() not in (None, 0) and not self.may_leave(n)
-            ]
+            ] + self._gone_before_start()
             if failed or not self._alive(self.nodes):
                 return failed
             self._follow_view()

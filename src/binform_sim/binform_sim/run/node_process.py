@@ -35,6 +35,7 @@ class NodeProcess:
     decided: int | None = None  # the exit code it reported before its teardown ("closing")
     closed: bool = False  # its teardown returned (the "resources" report after it came)
     follower: threading.Thread | None = None  # reads its output to the end
+    stopped: bool = False  # the launcher's stop signalled it while it ran
 
     def exit_code(self) -> int | None:
         """Its exit code (None while it runs): the one it decided if only its teardown
