@@ -15,6 +15,7 @@ each command runs as its own process, as a user would run it:
 from __future__ import annotations
 
 import math
+import os
 import signal
 import subprocess
 import time
@@ -33,6 +34,7 @@ from support import (
     binform_all,
     cli,
     processes_of,
+    run_pids,
     shortened,
     wait_until_stepping,
 )
@@ -271,6 +273,17 @@ def check_params(out: Path) -> None:
     assert again.stdout == got.stdout  # unchanged
 
 
+def check_processes(out: Path, launcher: int) -> None:
+    """The run's processes (binform_sim.run.launcher): each leads a process group of its own
+    (a terminal's Ctrl-C reaches only the launcher), in the launcher's session (the run
+    weighs one program), as a batch job (lockstep)."""
+    nodes = [pid for pid in run_pids(out) if pid != launcher]
+    assert len(nodes) == 2, nodes  # agent_2, and a container of all the others
+    for pid in nodes:
+        assert os.getpgid(pid) == pid and os.getsid(pid) == os.getsid(launcher)
+        assert os.sched_getscheduler(pid) == os.SCHED_BATCH
+
+
 def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     # paced: alive for 120 s whatever the machine (unpaced, a 20 s one ended after 12 s in
     # CI), at a quarter of the robots' speed instead of a whole core; stopped by SIGINT when
@@ -292,6 +305,7 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     )  # containers: the graph is the same (each node keeps its name and endpoints)
     try:
         wait_until_stepping(out, run, STARTUP_S)
+        check_processes(out, run.pid)
         # The graph checks at once (each tool its own process), then hz alone: a participant
         # joining slows the run for a moment, which hz would measure.
         checks = (

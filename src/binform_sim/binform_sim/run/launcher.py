@@ -1,12 +1,13 @@
 """``binform run``: one process per node, a private ROS domain, progress, a complete bag.
 
 The launcher writes one ``ros__parameters`` file per node into DIR/params, starts every
-node as its own process in a session of its own (so that a terminal's Ctrl-C reaches only
-the launcher) with PR_SET_PDEATHSIG (so that nothing outlives a killed launcher),
-follows the plant sim's progress, and stops everything in order: on success each node exits
-by itself after the last step; on Ctrl-C, a failed node or a timeout it sends SIGINT to
-every node (the recorder drains and closes the bag), then SIGTERM and SIGKILL to whatever
-is left."""
+process in a process group of its own (so that a terminal's Ctrl-C reaches only the
+launcher), in the launcher's session (so that the run weighs one program), with
+PR_SET_PDEATHSIG (so that nothing outlives a killed launcher) and, in lockstep, as a batch
+job (binform_sim.run.node_process); it follows the plant sim's progress, and stops
+everything in order: on success each node exits by itself after the last step; on Ctrl-C,
+a failed node or a timeout it sends SIGINT to every node (the recorder drains and closes
+the bag), then SIGTERM and SIGKILL to whatever is left."""
 
 from __future__ import annotations
 
@@ -130,11 +131,11 @@ class Launcher:
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
-            # a session of its own: a terminal's Ctrl-C reaches only the launcher; and under
-            # autogroup scheduling a share of the machine of its own (in the launcher's
-            # session, a busy machine starved a per-node run's teardown: docs/concepts/
-            # lockstep.md, "Processes")
-            start_new_session=True,
+            # a process group of its own, so that a terminal's Ctrl-C reaches only the
+            # launcher; in the launcher's session, so that where the kernel schedules by
+            # session (autogroup) the run weighs one program (docs/concepts/lockstep.md,
+            # "Processes")
+            process_group=0,
             preexec_fn=self._preexec(node),
         )
         node.follower = threading.Thread(target=self._follow, args=(node, log), daemon=True)

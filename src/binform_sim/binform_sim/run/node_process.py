@@ -1,5 +1,6 @@
 """One process of a run as the launcher sees it (:class:`NodeProcess`), and what each runs
-in the child before exec: death with the launcher, and a niceness by its role."""
+in the child before exec: death with the launcher, and a scheduling policy and niceness by
+its role."""
 
 from __future__ import annotations
 
@@ -72,6 +73,17 @@ def _die_with_parent() -> None:
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def _batch() -> None:
+    """Lockstep: a batch job (SCHED_BATCH). Its results do not depend on its timing, and it
+    wakes for the messages of every step: as a normal process each wake-up preempts what
+    runs (the next node of the chain, or other work on the machine), which made a per-node
+    run slower alone and take most of a busy machine (docs/concepts/lockstep.md,
+    "Processes")."""
+    _die_with_parent()
+    with contextlib.suppress(OSError):  # where a sandbox forbids it: the normal policy
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+
+
 def _prompt() -> None:
     """Realtime mode: the loop's processes (plant sim, sensor, agents) ask for a higher
     priority, as a robot's control processes do, so that a busy machine delays their ticks
@@ -81,18 +93,27 @@ def _prompt() -> None:
         os.nice(REALTIME_NICENESS)
 
 
-def _background() -> None:
+def _background(lockstep: bool) -> Callable[[], None]:
     """The recorder is outside the lockstep chain: it takes the CPU the loop leaves idle
     (flow control bounds its lag), instead of delaying every step."""
-    _die_with_parent()
-    os.nice(RECORDER_NICENESS)
+
+    def background() -> None:
+        if lockstep:
+            _batch()
+        else:
+            _die_with_parent()
+        os.nice(RECORDER_NICENESS)
+
+    return background
 
 
 def before_exec(nodes: list[str], mode: str) -> Callable[[], None]:
     """What the process hosting ``nodes`` runs before exec: death with the launcher, the
-    recorder alone in the background, a realtime loop's processes prompt."""
+    recorder alone in the background, a lockstep run's processes batch jobs, a realtime
+    loop's processes prompt."""
+    lockstep = mode != "realtime"
     if nodes == [RECORDER]:
-        return _background
-    if mode == "realtime" and RECORDER not in nodes:
-        return _prompt
-    return _die_with_parent
+        return _background(lockstep)
+    if lockstep:
+        return _batch
+    return _prompt if RECORDER not in nodes else _die_with_parent

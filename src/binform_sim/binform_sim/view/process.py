@@ -1,10 +1,10 @@
 """The view as a child process, for whoever serves it next to a run or a replay.
 
 :class:`ViewProcess` writes the view's parameters file, starts ``python -m
-binform_sim.view.node`` in its own session (a terminal's Ctrl-C reaches only the parent,
-which stops it) with PR_SET_PDEATHSIG (it never outlives its parent), waits until its
-server listens, copies its output to a log, and stops it with SIGINT (then SIGTERM, SIGKILL).
-"""
+binform_sim.view.node`` in a process group of its own (a terminal's Ctrl-C reaches only
+the parent, which stops it; in the parent's session, so that the two weigh one program)
+with PR_SET_PDEATHSIG (it never outlives its parent), waits until its server listens,
+copies its output to a log, and stops it with SIGINT (then SIGTERM, SIGKILL)."""
 
 from __future__ import annotations
 
@@ -62,7 +62,7 @@ class ViewProcess:
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
-            start_new_session=True,
+            process_group=0,
             preexec_fn=_die_with_parent,
         )
         threading.Thread(target=self._follow, args=(self.ready,), daemon=True).start()
