@@ -44,6 +44,10 @@ FOREIGN_CHECK_S = 0.5  # how often a stepping host looks for foreign publishers
 WATCH_S = 0.02  # how often the one-writer subscriptions look for a second publisher
 ACK_AFTER_STOP_S = 2.0
 TEARDOWN_S = 10.0
+# After a stop signal (Ctrl-C) someone waits for the stop, and everything a node keeps is
+# closed before its teardown (the recorder's bag in node.end): a teardown that hangs ends
+# sooner (measured: a per-node paper run A stopped in 1.2-1.7 s, or 10.3 s with one hang).
+TEARDOWN_AFTER_STOP_S = 3.0
 # rmw_fastrtps publishes the participant's whole list of endpoints whenever one is created or
 # destroyed, so tearing down E endpoints costs O(E^2): measured 1.4 s for 800 and 6.8 s for
 # 1,600 (one container at N = 200 holds about 4,800). The watchdog allows for that, twice.
@@ -356,7 +360,8 @@ class Host:
         # rclpy's teardown has been seen to spin forever in destroy_when_not_in_use (holding
         # the GIL); faulthandler's C watchdog ends the process then.
         endpoints = sum(len([*n.node.publishers, *n.node.subscriptions]) for n in self.nodes)
-        watchdog = TEARDOWN_S + TEARDOWN_S_PER_KILO_ENDPOINTS_SQUARED * (endpoints / 1000) ** 2
+        base = TEARDOWN_AFTER_STOP_S if self.stopping else TEARDOWN_S
+        watchdog = base + TEARDOWN_S_PER_KILO_ENDPOINTS_SQUARED * (endpoints / 1000) ** 2
         faulthandler.dump_traceback_later(watchdog, exit=True)
         started = time.monotonic()
         self.executor.shutdown()
