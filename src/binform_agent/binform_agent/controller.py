@@ -23,7 +23,7 @@ import numpy as np
 from binform_agent.formation import formation_input
 from binform_agent.rejection import NoRejection, Rejection, RejectionState, Variant
 from binform_agent.velocity import VelocitySource, is_follower
-from binform_common.discretize import Array, ZeroOrderHold
+from binform_common.discretize import Array, ZeroOrderHold, dot
 from binform_common.exosystem import InternalModel
 from binform_common.inputs import SignAlphabet
 
@@ -104,6 +104,7 @@ class AgentController:
         self._velocity = cfg.velocity.discretize(cfg.dt)
         self._follower = cfg.is_follower
         self._rejection_step = cfg.rejection.discretize(cfg.dt)
+        self._gamma_v = cfg.velocity.gamma
 
     def initial_state(self) -> AgentState:
         v = self.config.velocity
@@ -115,16 +116,14 @@ class AgentController:
         u_hat = formation_input(self._incidence, signs)
         d_hat = self.config.rejection.estimate(state.rejection)
         u = u_hat - d_hat if d_hat is not None else u_hat
-        return Command(
-            u=u, v_r=self.config.velocity.gamma @ state.velocity, u_hat=u_hat, d_hat=d_hat
-        )
+        return Command(u=u, v_r=dot(self._gamma_v, state.velocity), u_hat=u_hat, d_hat=d_hat)
 
     def advance(self, state: AgentState, y: Array, command: Command) -> AgentState:
         """Controller state at k+1 from the state, measurement y_k and commands at k."""
         if self._follower:
             velocity = self._velocity.step(state.velocity, command.u_hat)
         else:
-            velocity = self._velocity.ad @ state.velocity
+            velocity = dot(self._velocity.ad, state.velocity)
         return AgentState(
             velocity=velocity, rejection=self._rejection_step(state.rejection, y, command.u)
         )

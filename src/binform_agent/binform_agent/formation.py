@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
-
-Array = NDArray[np.float64]
+from binform_common.discretize import Array, dot
 
 
 def formation_input(incidence: Array, signs: Array) -> Array:
     """u^_i from agent i's incidence entries b_ik (n_i,) and its edges' signs (n_i, p)."""
-    return -(incidence @ signs)
+    return -dot(incidence, signs)

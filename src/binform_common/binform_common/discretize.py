@@ -16,6 +16,14 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 
 
+def dot(a: Array, b: Array) -> Array:
+    """a @ b for a matrix and a vector (either way round): ``ndarray.dot`` makes the same BLAS
+    call as ``@``, to the same digits, at half its cost on arrays as small as these, where
+    the call is most of the work of a step. Every product of the control loop uses it."""
+    product: Array = a.dot(b)
+    return product
+
+
 def expm(a: Array) -> Array:
     """Matrix exponential by scaling and squaring of a degree-18 Taylor polynomial.
 
@@ -57,4 +65,4 @@ class ZeroOrderHold:
 
     def step(self, x: Array, u: Array) -> Array:
         """One sample period."""
-        return self.ad @ x + self.bd @ u
+        return dot(self.ad, x) + dot(self.bd, u)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from binform_common.discretize import Array, ZeroOrderHold
+from binform_common.discretize import Array, ZeroOrderHold, dot
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,7 @@ class Exosystem:
 
     def output(self, w: Array) -> Array:
         """Gamma w: v* = Gamma^v w^v (eq. exosv) or d_i = Gamma^d_i w^d_i (eq. exos.d)."""
-        return self.gamma @ w
+        return dot(self.gamma, w)
 
     def discretize(self, dt: float) -> ZeroOrderHold:
         """w_{k+1} = Ad w_k (an exosystem has no input; Bd is one zero column)."""
@@ -63,7 +63,7 @@ class InternalModel:
 
     def estimate(self, s: Array) -> Array:
         """Gamma s: v^r_i = Gamma^v eta_i (eq. imv) or d^_i = Gamma^d_i theta_i (eq. control.d)."""
-        return self.gamma @ s
+        return dot(self.gamma, s)
 
     def discretize(self, dt: float) -> ZeroOrderHold:
         """s_{k+1} = Ad s_k + Bd e_k for the correction e held over one step."""

@@ -35,14 +35,13 @@ one law on or off does not change another law's draws.
 from __future__ import annotations
 
 import bisect
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from binform_sensor.quantizer import binary_sign, edge_errors, edge_signs
+from binform_sensor.quantizer import binary_sign
 
 Array = NDArray[np.float64]
 Quantizer = Literal["sign", "hysteresis", "dead_zone"]
@@ -301,15 +300,10 @@ class Sensing:
         ]
 
 
-def sensed(
-    sensing: Sensing | None,
-    positions: Array,
-    heads: Sequence[int],
-    tails: Sequence[int],
-    z_star: Array,
-) -> Array:
-    """What the coarse sensor sends of every edge at one step (M, p): sign(z~_k) with the
-    ideal sensor (eq. a8), else each edge's model applied to z~_k (NaN rows: nothing sent)."""
+def sensed(sensing: Sensing | None, z_error: Array) -> Array:
+    """What the coarse sensor sends of every edge at one step (M, p) from the edge errors
+    z~_k (quantizer.edge_errors): sign(z~_k) with the ideal sensor (eq. a8), else each edge's
+    model applied to z~_k (NaN rows: nothing sent)."""
     if sensing is None:
-        return edge_signs(positions, heads, tails, z_star)
-    return sensing.step(edge_errors(positions, heads, tails, z_star))
+        return binary_sign(z_error)
+    return sensing.step(z_error)

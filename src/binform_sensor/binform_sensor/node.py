@@ -25,6 +25,7 @@ from binform_common.ros.host import Host, run_node
 from binform_common.ros.node import BinformNode
 from binform_sensor.models import Sensing, sensed
 from binform_sensor.parameters import from_parameters
+from binform_sensor.quantizer import edge_errors
 
 
 class SensorNode(BinformNode):
@@ -32,8 +33,8 @@ class SensorNode(BinformNode):
         super().__init__(host, "coarse_sensor", cli_args)
         self.cfg = cfg = from_parameters(self.parameters())
         recorder = 1 if self.parameter("recorded", False) else 0
-        self._heads = [h - 1 for h in cfg.heads]
-        self._tails = [t - 1 for t in cfg.tails]
+        self._heads = np.array([h - 1 for h in cfg.heads], dtype=np.intp)
+        self._tails = np.array([t - 1 for t in cfg.tails], dtype=np.intp)
         self._sign = wire.vector3_stamped(topics.WORLD_FRAME)
         self._pad = (0.0,) * (3 - cfg.p)
         self._pubs = [
@@ -60,7 +61,8 @@ class SensorNode(BinformNode):
     def on_step(self, values: list[Any]) -> None:
         """values: x_i(t_k) of every agent."""
         positions = np.array(values)
-        signs = sensed(self._sensing, positions, self._heads, self._tails, self.cfg.z_star)
+        z_error = edge_errors(positions, self._heads, self._tails, self.cfg.z_star)
+        signs = sensed(self._sensing, z_error)
         sec, nanosec = self.stamp
         for pub, s in zip(self._pubs, signs.tolist()):  # Python floats pack faster
             pub.send(self._sign.encode, sec, nanosec, (*s, *self._pad))

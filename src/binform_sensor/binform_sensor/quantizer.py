@@ -12,6 +12,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+Ends = Sequence[int] | NDArray[np.intp]
+"""0-based agent indices of the edges' heads or tails, one per edge."""
 
 
 def binary_sign(values: Array) -> Array:
@@ -19,20 +21,17 @@ def binary_sign(values: Array) -> Array:
     return np.where(values >= 0.0, 1.0, -1.0)
 
 
-def relative_positions(positions: Array, heads: Sequence[int], tails: Sequence[int]) -> Array:
-    """z (M, p) from positions x (N, p) and 0-based edge ends: z_k = x_head - x_tail."""
-    return positions[list(heads)] - positions[list(tails)]
+def relative_positions(positions: Array, heads: Ends, tails: Ends) -> Array:
+    """z (M, p) from positions x (N, p) and 0-based edge ends: z_k = x_head - x_tail
+    (the ends as an index array are used as they are, the fastest)."""
+    return positions[np.asarray(heads, dtype=np.intp)] - positions[np.asarray(tails, dtype=np.intp)]
 
 
-def edge_errors(
-    positions: Array, heads: Sequence[int], tails: Sequence[int], z_star: Array
-) -> Array:
+def edge_errors(positions: Array, heads: Ends, tails: Ends, z_star: Array) -> Array:
     """z~ = z - z* of every edge, (M, p): what the sensing models quantize."""
     return relative_positions(positions, heads, tails) - z_star
 
 
-def edge_signs(
-    positions: Array, heads: Sequence[int], tails: Sequence[int], z_star: Array
-) -> Array:
+def edge_signs(positions: Array, heads: Ends, tails: Ends, z_star: Array) -> Array:
     """The binary measurement of every edge, (M, p) entries in {-1, +1}."""
     return binary_sign(edge_errors(positions, heads, tails, z_star))

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from binform_common.discretize import Array, ZeroOrderHold
+from binform_common.discretize import Array, ZeroOrderHold, dot
 from binform_common.exosystem import Exosystem
 from binform_common.plant_model import PlantModel
 
@@ -71,7 +71,7 @@ class AgentPlant:
 
     def disturbance_value(self, state: PlantState) -> Array:
         """d_i = Gamma^d_i w^d_i (zero without a disturbance)."""
-        return self._gamma @ state.w
+        return dot(self._gamma, state.w)
 
     def _derivative(self, s: Array, u: Array, v_r: Array) -> Array:
         p = self.p

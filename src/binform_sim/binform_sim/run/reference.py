@@ -14,9 +14,11 @@ from collections.abc import Callable
 import numpy as np
 
 from binform_agent.controller import AgentController
+from binform_common.discretize import dot
 from binform_common.inputs import held_signs
 from binform_common.stamps import seconds, step_ns
 from binform_sensor.models import Sensing, sensed
+from binform_sensor.quantizer import edge_errors
 from binform_sim.plant.dynamics import step_all
 from binform_sim.run.summary import RunInfo
 from binform_sim.scenario.model import Scenario
@@ -26,8 +28,8 @@ from binform_sim.trajectory import Trajectory
 def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = None) -> Trajectory:
     """Simulate K = duration / dt steps; ``progress(k, K)`` is called now and then."""
     steps, n = s.steps, s.n
-    heads = [h - 1 for h, _ in s.edges]
-    tails = [t - 1 for _, t in s.edges]
+    heads = np.array([h - 1 for h, _ in s.edges], dtype=np.intp)
+    tails = np.array([t - 1 for _, t in s.edges], dtype=np.intp)
     controllers = [AgentController(s.agent_config(i)) for i in range(1, n + 1)]
     plants = s.plant_config().plants()
     agent_states = [c.initial_state() for c in controllers]
@@ -36,6 +38,14 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     followers = [c.config.is_follower for c in controllers]
     out = Trajectory.blank(s, steps + 1)
     out.t = seconds(np.arange(steps + 1, dtype=np.int64) * step_ns(s.dt))  # as stamped
+    # each agent's rows of its estimates (eta, theta, xi_hat: AgentConfig.state_layout), its
+    # disturbance state w^d and its d^ (a strategy that estimates d), filled in step by step
+    estimates = [
+        [getattr(out, label)[:, i, :size] for label, size in c.config.state_layout()]
+        for i, c in enumerate(controllers)
+    ]
+    w_d = [out.w_d[:, i, : ps.w.shape[0]] for i, ps in enumerate(plant_states)]
+    d_hat = [out.d_hat[:, i] for i in range(n)]
     exo = s.velocity
     w_v = exo.w0.copy()
     w_v_step = exo.discretize(s.dt).ad  # ground truth v*(t_k), for analysis only
@@ -44,33 +54,33 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     held = None  # what the agents hold of every edge (sensing models only)
     for k in range(steps + 1):
         x = np.array([ps.x for ps in plant_states])
-        received = sensed(sensing, x, heads, tails, s.z_star)  # what the coarse sensor sends
+        z_error = edge_errors(x, heads, tails, s.z_star)
+        received = sensed(sensing, z_error)  # what the coarse sensor sends
         if sensing is None:
             signs = received
             out.sent[k] = 1.0
         else:  # what the agents hold of it
             signs = held = held_signs(held, received)
             out.sent[k] = ~np.isnan(received[:, 0])
+        commands = [
+            ctrl.command(state, signs[edges])
+            for ctrl, state, edges in zip(controllers, agent_states, edge_index)
+        ]
         out.x[k], out.signs[k] = x, signs
-        out.z_error[k] = x[heads] - x[tails] - s.z_star
+        out.z_error[k] = z_error
         out.w_v[k], out.v_star[k] = w_v, exo.output(w_v)
-        commands = []
-        for i, (ctrl, state, ps) in enumerate(zip(controllers, agent_states, plant_states)):
-            cmd = ctrl.command(state, signs[edge_index[i]])
-            commands.append(cmd)
-            out.xi[k, i], out.u[k, i], out.u_hat[k, i], out.v_r[k, i] = (
-                ps.xi,
-                cmd.u,
-                cmd.u_hat,
-                cmd.v_r,
-            )
-            out.d[k, i] = plants[i].disturbance_value(ps)
+        out.xi[k] = [ps.xi for ps in plant_states]
+        out.u[k] = [c.u for c in commands]
+        out.u_hat[k] = [c.u_hat for c in commands]
+        out.v_r[k] = [c.v_r for c in commands]
+        out.d[k] = [pl.disturbance_value(ps) for pl, ps in zip(plants, plant_states)]
+        for i, (state, cmd, ps) in enumerate(zip(agent_states, commands, plant_states)):
             if cmd.d_hat is not None:
-                out.d_hat[k, i] = cmd.d_hat
-            for label, value in state.labelled(followers[i]).items():  # eta, theta, xi_hat
-                getattr(out, label)[k, i, : value.shape[0]] = value
+                d_hat[i][k] = cmd.d_hat
+            for row, value in zip(estimates[i], state.labelled(followers[i]).values()):
+                row[k] = value
             if ps.w.shape[0]:
-                out.w_d[k, i, : ps.w.shape[0]] = ps.w
+                w_d[i][k] = ps.w
         if k == steps:
             break
         for i, ctrl in enumerate(controllers):
@@ -79,7 +89,7 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
         plant_states = step_all(
             plants, plant_states, [c.u for c in commands], [c.v_r for c in commands]
         )
-        w_v = w_v_step @ w_v
+        w_v = dot(w_v_step, w_v)
         if progress is not None and k % report_every == 0:
             progress(k, steps)
     if progress is not None:
