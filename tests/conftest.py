@@ -47,13 +47,25 @@ MAX_WORKERS = 8  # each integration test starts a run of several processes
 
 
 def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
-    """``-n auto`` (pytest.ini): one worker more than the cores this process may use (at
-    most MAX_WORKERS; PYTEST_XDIST_AUTO_NUM_WORKERS overrides). The suite has wall-bound
-    tests (realtime runs at r = 0.5, paced runs, bag play at its rate, pauses) that leave a
-    core idle; a third worker on 2 cores took the suite from 257 to 225 s (2026-12-18)."""
+    """``-n auto`` (pytest.ini): a worker per core this process may use, and one more where
+    integration tests run (at most MAX_WORKERS; PYTEST_XDIST_AUTO_NUM_WORKERS overrides).
+    These have wall-bound tests (realtime runs at r = 0.5, paced runs, bag play at its rate,
+    pauses) that leave a core idle; a third worker on 2 cores took the suite from 257 to
+    225 s (2026-12-18). The unit tests never wait, so there a third worker only adds its
+    collection (about 2.5 CPU-s) and contention: tests/unit took 38-41 s with two workers
+    against 42-47 s with three (2026-12-22)."""
     if (given := os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS")) is not None:
         return int(given)
-    return min(len(os.sched_getaffinity(0)) + 1, MAX_WORKERS)
+    extra = 0 if only_unit_tests(config) else 1
+    return min(len(os.sched_getaffinity(0)) + extra, MAX_WORKERS)
+
+
+def only_unit_tests(config: pytest.Config) -> bool:
+    """Whether every path this run collects from (its arguments, else testpaths) lies in
+    tests/unit."""
+    given = [arg.split("::")[0] for arg in config.args] or config.getini("testpaths")
+    paths = [(config.invocation_params.dir / path).resolve() for path in given]
+    return all(path.is_relative_to(ROOT / "tests" / "unit") for path in paths)
 
 
 def pytest_configure(config: pytest.Config) -> None:

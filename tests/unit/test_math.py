@@ -183,11 +183,12 @@ def test_all_cubic_plants_at_once_agree_with_one_at_a_time():
 
 def test_rk4_substeps_from_the_accuracy_bound_match_a_fine_integration():
     """rk4_substeps: as few substeps as rate * h <= RK4_STEP allows (one at dt = 1 ms and
-    a = 30), and the result agrees with 40 substeps per step (an RK4 error 40^4 = 2.6e6
-    times smaller than one substep's) to 1e-9 over 1 s."""
+    a = 30), and the result agrees with 10 substeps per step (an RK4 error 10^4 times smaller
+    than one substep's: the two differ by 7e-10, 10 and 40 substeps by 7e-14) to 1e-9 over
+    1 s."""
     model = PlantModel("cubic", a=30.0, b=10.0, c=5.0)
     coarse = AgentPlant(model, p=2, dt=1e-3)
-    fine = AgentPlant(model, p=2, dt=1e-3, substeps=40)
+    fine = AgentPlant(model, p=2, dt=1e-3, substeps=10)
     assert rk4_substeps(coarse.rate_bound(np.array([0.5, -0.2])), 1e-3) == 1
     assert rk4_substeps(coarse.rate_bound(np.array([3.0, 0.0])), 1e-3) == 4  # 165 x 1e-3 / 0.05
     a = b = coarse.initial_state(np.zeros(2), np.array([2.0, -1.0]))

@@ -24,7 +24,7 @@ from binform_sim.sweep.grid import Point
 from binform_sim.sweep.jobs import run_reference_point
 from binform_sim.sweep.progress import Progress
 from binform_sim.trajectory import Trajectory
-from conftest import PAPER, SWEEP_RESULTS, sweep_results, sweep_rows
+from conftest import PAPER, SWEEP_RESULTS, sweep_rows
 
 DTS = [0.016, 0.008, 0.004, 0.002]
 REFUSED = 0.003  # 20 s is not a whole number of 3 ms steps
@@ -67,11 +67,12 @@ def test_dt_sweep_shows_the_first_order_law(dt_sweep):
 
 
 def test_a_slope_that_shows_no_law_is_flagged(tmp_path, capsys) -> None:
-    """Run A at T = 8 s, not settled before its tail (slope 0.10, -0.69 .. 0.88 in the
-    issue): the fit says that it shows no law, in sweep.md and on stderr."""
+    """Run A at T = 2 s, far from settled (the issue's case was T = 8 s, slope 0.10,
+    -0.69 .. 0.88; at 2 s the slope is 0.03, -0.07 .. 0.14): the fit says that it shows no
+    law, in sweep.md and on stderr."""
     out = tmp_path / "short"
     args = ["sweep", str(PAPER / "a_leader_only.yaml"), "--set", "time.dt=0.008,0.004,0.002"]
-    assert main([*args, "--set", "time.duration=8", "--out", str(out)]) == 0
+    assert main([*args, "--set", "time.duration=2", "--out", str(out)]) == 0
     said = "the band against time.dt has a slope indistinguishable from 0"
     assert f"warning: {said}" in capsys.readouterr().err
     assert f"**Warning:** {said}" in (out / "sweep.md").read_text()
@@ -146,8 +147,9 @@ def test_a_bad_set_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, option
 
 
 SWEEP = [sys.executable, "-m", "binform_sim.cli", "sweep", str(PAPER / "a_leader_only.yaml")]
-GRID = ["--set", f"time.dt={','.join(f'{v:g}' for v in [*DTS, REFUSED])}"]
-GRID += ["--set", "time.duration=20"]
+# Two points of the dt sweep: the shortest run (1,250 steps) ends first, and Ctrl-C comes while
+# the longest (10,000 steps, a second or more) runs.
+CUT = ["--set", "time.dt=0.016,0.002", "--set", "time.duration=20"]
 
 
 def test_a_row_is_the_reference_run_of_its_point_without_a_cluster(dt_sweep, tmp_path):
@@ -161,14 +163,15 @@ def test_a_row_is_the_reference_run_of_its_point_without_a_cluster(dt_sweep, tmp
     ]
 
 
-def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path):
+def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path, capsys):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) after the first point:
-    exit 130, the rest interrupted; --resume runs only those, keeps the finished rows as they
-    were, and the table equals the uninterrupted sweep's."""
+    exit 130, the rest interrupted; --resume (here, in this process) runs only those, keeps
+    the finished rows as they were, and every row's results equal those of the uninterrupted
+    sweep's row of its dt."""
     full, _ = dt_sweep
     out = tmp_path / "cut"
     sweep = subprocess.Popen(
-        [*SWEEP, *GRID, "--jobs", "1", "--out", str(out)],
+        [*SWEEP, *CUT, "--jobs", "1", "--out", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -177,7 +180,7 @@ def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path):
     )
     assert sweep.stdout is not None
     first = sweep.stdout.readline()
-    assert first.startswith("[1/5] 000_time.dt=0.016: ok"), first
+    assert first.startswith("[1/2] 000_time.dt=0.016: ok"), first
     os.killpg(sweep.pid, signal.SIGINT)
     _, err = sweep.communicate(timeout=60)
     assert sweep.returncode == 130, err
@@ -185,16 +188,19 @@ def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path):
     assert cut[0]["status"] == "ok" and "interrupted" in {r["status"] for r in cut}, cut
     done_before = [r for r in cut if r["status"] == "ok"]
     assert f"resume with: binform sweep {PAPER / 'a_leader_only.yaml'}" in err
-    again = subprocess.run(
-        [*SWEEP, *GRID, "--jobs", "1", "--out", str(out), "--resume"],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
-    assert again.returncode == 0, again.stderr
-    ran = [x for x in again.stdout.splitlines() if x.startswith("[")]
-    assert len(ran) == 5 - len(done_before)
-    assert f"({len(done_before)} done before, {len(ran)} to run)" in again.stderr
+    capsys.readouterr()
+    assert main([*SWEEP[3:], *CUT, "--jobs", "1", "--out", str(out), "--resume"]) == 0
+    again = capsys.readouterr()
+    ran = [x for x in again.out.splitlines() if x.startswith("[")]
+    assert len(ran) == 2 - len(done_before)
+    assert f"({len(done_before)} done before, {len(ran)} to run)" in again.err
     table = sweep_rows(out)
-    assert sweep_results(table) == sweep_results(sweep_rows(full))
+    uninterrupted = {row["time.dt"]: row for row in sweep_rows(full)}
+    assert [row["time.dt"] for row in table] == ["0.016", "0.002"]
+    for row in table:
+        assert [row[k] for k in SWEEP_RESULTS] == [
+            uninterrupted[row["time.dt"]][k] for k in SWEEP_RESULTS
+        ]
     for before in done_before:  # kept as they were, wall time and all
         assert next(r for r in table if r["point"] == before["point"]) == before
 
