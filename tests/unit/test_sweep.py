@@ -72,7 +72,7 @@ def test_a_slope_that_shows_no_law_is_flagged(tmp_path, capsys) -> None:
     law, in sweep.md and on stderr."""
     out = tmp_path / "short"
     args = ["sweep", str(PAPER / "a_leader_only.yaml"), "--set", "time.dt=0.008,0.004,0.002"]
-    assert main([*args, "--set", "time.duration=2", "--out", str(out)]) == 0
+    assert main([*args, "--set", "time.duration=2", "--jobs", "1", "--out", str(out)]) == 0
     said = "the band against time.dt has a slope indistinguishable from 0"
     assert f"warning: {said}" in capsys.readouterr().err
     assert f"**Warning:** {said}" in (out / "sweep.md").read_text()

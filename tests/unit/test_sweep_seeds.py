@@ -26,7 +26,7 @@ SEEDS = 5
 def seed_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("seeds") / "mc"
     grid = ["--set", "time.dt=0.004,0.002", "--set", "time.duration=2"]
-    grid += ["--set", "sensing.default.dropout=0.2", "--seeds", str(SEEDS)]
+    grid += ["--set", "sensing.default.dropout=0.2", "--seeds", str(SEEDS), "--jobs", "1"]
     assert main(["sweep", str(NOISE), *grid, "--out", str(out)]) == 0
     return out
 
