@@ -41,7 +41,7 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
     # each agent's rows of its estimates (eta, theta, xi_hat: AgentConfig.state_layout), its
     # disturbance state w^d and its d^ (a strategy that estimates d), filled in step by step
     estimates = [
-        [getattr(out, label)[:, i, :size] for label, size in c.config.state_layout()]
+        {label: getattr(out, label)[:, i, :size] for label, size in c.config.state_layout()}
         for i, c in enumerate(controllers)
     ]
     w_d = [out.w_d[:, i, : ps.w.shape[0]] for i, ps in enumerate(plant_states)]
@@ -77,8 +77,8 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
         for i, (state, cmd, ps) in enumerate(zip(agent_states, commands, plant_states)):
             if cmd.d_hat is not None:
                 d_hat[i][k] = cmd.d_hat
-            for row, value in zip(estimates[i], state.labelled(followers[i]).values()):
-                row[k] = value
+            for label, value in state.labelled(followers[i]).items():
+                estimates[i][label][k] = value
             if ps.w.shape[0]:
                 w_d[i][k] = ps.w
         if k == steps:
