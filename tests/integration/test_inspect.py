@@ -18,6 +18,7 @@ import math
 import os
 import signal
 import subprocess
+import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -338,7 +339,18 @@ def test_graph_tools_on_a_live_run(tmp_path: Path, ros_domain: int) -> None:
     assert not processes_of(out), processes_of(out)
 
 
-def test_nothing_to_inspect_and_bad_arguments(ros_domain: int) -> None:
+def test_nothing_to_inspect_and_bad_arguments(ros_domain: int, tmp_path: Path) -> None:
+    # Fast DDS logs on standard output (here: a profiles file it cannot parse); a tool keeps
+    # that out of its answer, on standard error (tools/streams.py)
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<profiles><unclosed")
+    logged = subprocess.Popen(
+        [sys.executable, "-m", "binform_sim.cli", "topic", "list", "--empty-after", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "FASTRTPS_DEFAULT_PROFILES_FILE": str(broken)},
+    )
     empty = [
         ["topic", "list"],
         ["node", "list"],
@@ -359,6 +371,9 @@ def test_nothing_to_inspect_and_bad_arguments(ros_domain: int) -> None:
             else "no node at all on"
         )
         assert said in result.stderr and "within 1 s" in result.stderr, result.stderr
+    out, err = logged.communicate(timeout=60)
+    assert logged.returncode == 1 and out == "", out
+    assert "XMLPARSER" in err and "no node at all on" in err, err
     bad = [
         ["topic", "pub", "/poke", "std_msgs/msg/String", "{dat: hi}", "--once"],
         ["topic", "pub", "/poke", "geometry_msgs/msg/Vector3", "{x: abc}", "--once"],

@@ -36,6 +36,7 @@ from rclpy.validate_namespace import validate_namespace
 from rclpy.validate_node_name import validate_node_name
 
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
+from binform_sim.tools.streams import native_output_to_stderr
 
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint whose node is not known yet
 POLL_S = 0.1
@@ -121,7 +122,9 @@ TOOL_PREFIX = "_binform_"  # the hidden node of every inspection tool
 @contextmanager
 def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
     """A private rclpy context and one hidden node (no rosout, no parameter or type
-    description services); torn down however the block ends."""
+    description services); torn down however the block ends. The middleware's log goes to
+    standard error, out of the answer (:mod:`.streams`)."""
+    native_output_to_stderr()
     discovery_defaults()
     domain = domain_of(domain_id)
     if not 0 <= domain <= 232:
