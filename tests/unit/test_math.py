@@ -12,7 +12,8 @@ from binform_agent.rejection import ObserverRejection
 from binform_common.discretize import ZeroOrderHold, expm
 from binform_common.exosystem import Exosystem
 from binform_common.plant_model import PlantModel
-from binform_sensor.quantizer import binary_sign, edge_signs
+from binform_sensor.models import sensed
+from binform_sensor.quantizer import binary_sign, edge_errors
 from binform_sim.plant.dynamics import AgentPlant, rk4_substeps, step_all
 from binform_sim.scenario import load_scenario
 from conftest import PAPER
@@ -25,7 +26,8 @@ def test_sign_of_zero_is_plus_one_and_values_are_exactly_unit():
 
 def test_edge_signs_compare_relative_position_with_its_target():
     x = np.array([[0.0, 0.0], [0.0, 3.0], [1.0, 1.0]])
-    signs = edge_signs(x, heads=[1, 2], tails=[0, 1], z_star=np.array([[0.0, 2.0], [1.0, -2.0]]))
+    z_error = edge_errors(x, heads=[1, 2], tails=[0, 1], z_star=np.array([[0.0, 2.0], [1.0, -2.0]]))
+    signs = sensed(None, z_error)  # the ideal coarse sensor
     # z1 = (0, 3) vs (0, 2): (0 >= 0 -> +1, +1); z2 = (1, -2) vs (1, -2): on the surface -> +1
     assert signs.tolist() == [[1.0, 1.0], [1.0, 1.0]]
 

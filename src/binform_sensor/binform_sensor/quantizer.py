@@ -30,8 +30,3 @@ def relative_positions(positions: Array, heads: Ends, tails: Ends) -> Array:
 def edge_errors(positions: Array, heads: Ends, tails: Ends, z_star: Array) -> Array:
     """z~ = z - z* of every edge, (M, p): what the sensing models quantize."""
     return relative_positions(positions, heads, tails) - z_star
-
-
-def edge_signs(positions: Array, heads: Ends, tails: Ends, z_star: Array) -> Array:
-    """The binary measurement of every edge, (M, p) entries in {-1, +1}."""
-    return binary_sign(edge_errors(positions, heads, tails, z_star))

@@ -77,7 +77,11 @@ class AgentPlant:
         p = self.p
         xi, w = s[p : 2 * p], s[2 * p :]
         return np.concatenate(
-            [xi + v_r, self.model.f(xi) + self.model.g * (u + self._gamma @ w), self._phi @ w]
+            [
+                xi + v_r,
+                self.model.f(xi) + self.model.g * (u + dot(self._gamma, w)),
+                dot(self._phi, w),
+            ]
         )
 
     def step(self, state: PlantState, u: Array, v_r: Array) -> PlantState:

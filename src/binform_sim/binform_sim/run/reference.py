@@ -70,9 +70,9 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
         out.z_error[k] = z_error
         out.w_v[k], out.v_star[k] = w_v, exo.output(w_v)
         out.xi[k] = [ps.xi for ps in plant_states]
-        out.u[k] = [c.u for c in commands]
+        us, v_rs = [c.u for c in commands], [c.v_r for c in commands]
+        out.u[k], out.v_r[k] = us, v_rs
         out.u_hat[k] = [c.u_hat for c in commands]
-        out.v_r[k] = [c.v_r for c in commands]
         out.d[k] = [pl.disturbance_value(ps) for pl, ps in zip(plants, plant_states)]
         for i, (state, cmd, ps) in enumerate(zip(agent_states, commands, plant_states)):
             if cmd.d_hat is not None:
@@ -86,9 +86,7 @@ def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = Non
         for i, ctrl in enumerate(controllers):
             y = plants[i].model.h(plant_states[i].xi)
             agent_states[i] = ctrl.advance(agent_states[i], y, commands[i])
-        plant_states = step_all(
-            plants, plant_states, [c.u for c in commands], [c.v_r for c in commands]
-        )
+        plant_states = step_all(plants, plant_states, us, v_rs)
         w_v = dot(w_v_step, w_v)
         if progress is not None and k % report_every == 0:
             progress(k, steps)
