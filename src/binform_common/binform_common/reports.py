@@ -10,6 +10,8 @@ Kinds and their fields (``binform_sim.run.launcher`` reads them back):
 - ``resumed``: a stall ended after ``seconds``;
 - ``not_running``: the process itself did not run for ``seconds`` (paused, starved);
 - ``realtime``: each timed node's statistics (``nodes``: name -> statistics);
+- ``unwritable`` (recorder): the bag ``file`` could not be written (``errno``, ``error``:
+  a full disk, a removed or read-only directory);
 - ``resources``: the process's ``cpu_s`` and peak resident memory ``maxrss_kb``, at its end.
 """
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from binform_common import files
 from binform_common.discretize import Array
 from binform_sim.scenario.model import Scenario
 
@@ -43,7 +44,10 @@ class Trajectory:
     sent: Array
 
     def save(self, path: Path) -> None:
-        np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
+        """Every signal into ``path`` (.npz), whole or not at all."""
+        with files.replaced(path) as temporary:
+            arrays = {f.name: getattr(self, f.name) for f in fields(self)}
+            np.savez_compressed(temporary, **arrays)
 
     @classmethod
     def blank(cls, s: Scenario, samples: int) -> Trajectory:

@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from numpy.typing import NDArray
 
+from binform_common import files
 from binform_sim.analysis.metrics import formation_error
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.graph import desired_positions
@@ -134,7 +135,7 @@ def write_animation(
 
     writer = FFMpegWriter(fps=fps) if suffix == ".mp4" else PillowWriter(fps=fps)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with writer.saving(fig, str(path), DPI):
+    with files.replaced(path) as temporary, writer.saving(fig, str(temporary), DPI):
         for k in index:
             c = centroid[k]
             ax.set_xlim(c[0] - half, c[0] + half)

@@ -7,7 +7,8 @@ import sys
 import time
 from pathlib import Path
 
-from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
+from binform_common.files import cannot_write
 from binform_sim.analysis.claims import secs
 from binform_sim.analysis.compare import compare_runs
 from binform_sim.analysis.report import analyze_run
@@ -22,6 +23,11 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     except AnalysisError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    except OSError as exc:  # a full disk: each file whole or not written
+        print(
+            cannot_write(exc, args.dir, f"run `binform analyze {args.dir}` again"), file=sys.stderr
+        )
+        return EXIT_FAILED
     out = Path(args.dir)
     fe = metrics["formation_error"]
     print(
@@ -46,6 +52,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     except AnalysisError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    except OSError as exc:  # --out on a full disk: each file whole or not written
+        print(cannot_write(exc, args.out, "compare again"), file=sys.stderr)
+        return EXIT_FAILED
     print(result.markdown, end="")
     if result.files:
         print("wrote " + ", ".join(map(str, result.files)), file=sys.stderr)
@@ -74,7 +83,12 @@ def cmd_export(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     out = Path(args.out) if args.out else Path(args.dir) / "export"
-    written = run.export(out, args.format, args.signals)
+    try:
+        written = run.export(out, args.format, args.signals)
+    except OSError as exc:  # a full disk: the tables written are removed again
+        again = f"export again (no table of this export was kept in {out})"
+        print(cannot_write(exc, out, again), file=sys.stderr)
+        return EXIT_FAILED
     rows = run.trajectory.t.size
     print(
         f"wrote {len(written)} tables of {rows} rows ({run.source} run) to {out}: "

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from binform_common import files
 from binform_sim.analysis.metrics import compute_metrics, formation_error, messages_per_second
 from binform_sim.analysis.plotting import DPI, upper_envelope
 from binform_sim.analysis.runs import load_run
@@ -104,7 +105,8 @@ def _overlay(
     )
     fig.subplots_adjust(left=0.08, right=0.97, bottom=0.11, top=0.91)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
+    with files.replaced(path) as temporary:
+        fig.savefig(temporary, dpi=DPI)
     return path
 
 
@@ -145,8 +147,8 @@ def compare_runs(dirs: list[Path], out: Path | None = None, tolerance: float = 0
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "compare.md").write_text(result.markdown)
-        (out / "compare.csv").write_text(to_csv(rows))
+        files.write_text(out / "compare.md", result.markdown)
+        files.write_text(out / "compare.csv", to_csv(rows))
         result.files = [
             out / "compare.md",
             out / "compare.csv",

@@ -15,6 +15,7 @@ DataFrames (indexed by ``t``) if pandas is installed.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from binform_common import files
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.analysis.runs import load_run
 from binform_sim.run.summary import RunInfo
@@ -142,16 +144,27 @@ class Run:
     def export(
         self, out: Path, fmt: str = "csv", signals: Sequence[str] | None = None
     ) -> list[Path]:
-        """One file per signal, ``out/<signal>.<fmt>``; the paths written."""
+        """One file per signal, ``out/<signal>.<fmt>``; the paths written. Each file is
+        written whole or not at all; on an OSError (a full disk) the tables this export
+        wrote are removed again (and ``out``, if it made it), and the error names the file."""
         if fmt not in FORMATS:
             raise ValueError(f"format {fmt!r}: use one of {', '.join(FORMATS)}")
-        out.mkdir(parents=True, exist_ok=True)
+        made = not out.exists()
         write = write_csv if fmt == "csv" else write_parquet
-        written = []
-        for signal, columns in tables(self.trajectory, signals).items():
-            path = out / f"{signal}.{fmt}"
-            write(path, columns)
-            written.append(path)
+        written: list[Path] = []
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            for signal, columns in tables(self.trajectory, signals).items():
+                path = out / f"{signal}.{fmt}"
+                with files.replaced(path) as temporary:
+                    write(temporary, columns)
+                written.append(path)
+        except OSError:
+            files.remove_all(written)
+            if made:
+                with contextlib.suppress(OSError):
+                    out.rmdir()
+            raise
         return written
 
 

@@ -15,6 +15,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from binform_common import files
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.paper_results import covering
 
@@ -83,7 +84,8 @@ def tail_window(t: Array, seconds: float = ZOOM_SECONDS) -> slice:
 def save(fig: Figure, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
+    with files.replaced(path) as temporary:
+        fig.savefig(temporary, dpi=DPI)
     return path
 
 

@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from binform_common import files
 from binform_sim.analysis.claims import REL_CONVERGED, REL_SHRINKING, paper_claims, secs
 from binform_sim.analysis.figures import write_figures
 from binform_sim.analysis.metrics import compute_metrics
@@ -293,6 +294,6 @@ def analyze_run(
     paths = write_figures(loaded.trajectory, s, fig_dir, tolerance=tolerance)
     figures = {name: os.path.relpath(p, run_dir) for name, p in paths.items()}
     metrics["figures"] = figures
-    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    (run_dir / "report.md").write_text(render_report(metrics, figures))
+    files.write_text(run_dir / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+    files.write_text(run_dir / "report.md", render_report(metrics, figures))
     return metrics

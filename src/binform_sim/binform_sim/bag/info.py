@@ -14,7 +14,8 @@ from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
 
 from binform_common import topics
-from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
+from binform_common.files import cannot_write
 from binform_sim.bag import mcap_index, recovery
 
 
@@ -184,7 +185,8 @@ def cmd_bag_recover(args: argparse.Namespace) -> int:
     except (NotABag, recovery.NothingToRecover) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
-    except OSError as exc:
-        print(f"error: recovering {args.bag}: {exc}; nothing was changed", file=sys.stderr)
-        return 1
+    except OSError as exc:  # a full disk: the partial copy removed, the bag as it was
+        then = f"run `binform bag recover {args.bag}` again (nothing was changed)"
+        print(cannot_write(exc, args.bag, then), file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_OK

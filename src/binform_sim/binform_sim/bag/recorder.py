@@ -39,6 +39,7 @@ from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import UInt64
 
 from binform_common import topics, wire
+from binform_common.reports import report
 from binform_common.ros.errors import RunError
 from binform_common.ros.host import Host, run_node
 from binform_common.ros.message_types import message_class
@@ -136,6 +137,7 @@ class RecorderNode(BinformNode):
 
     def _cannot_write(self, exc: OSError) -> RunError:
         self.write_error = exc
+        report("unwritable", file=str(self.path), errno=exc.errno, error=exc.strerror)
         return RunError(
             f"recorder: cannot write the bag {self.path}: {exc.strerror}; it holds "
             f"the steps written before (`binform bag recover` rebuilds it)"

@@ -17,7 +17,8 @@ from collections.abc import Callable, Sequence
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as installed
 
-from binform_common.exit_codes import EXIT_INTERRUPTED
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED
+from binform_common.files import cannot_write, is_disk_error
 from binform_sim.cli.analysis_args import add_analysis_commands
 from binform_sim.cli.bag_args import add_bag_commands
 from binform_sim.cli.common import COMPRESSIONS, DEFAULT_VIEW_PORT, shared_options
@@ -113,3 +114,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except OSError as exc:  # a disk that takes no more, where a command did not say it
+        if not is_disk_error(exc, writes_only=True):
+            raise
+        print(cannot_write(exc), file=sys.stderr)
+        return EXIT_FAILED

@@ -7,7 +7,8 @@ import sys
 import time
 from pathlib import Path
 
-from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
+from binform_common.files import cannot_write
 from binform_sim.analysis.animation import AnimationError, default_name, write_animation
 from binform_sim.analysis.runs import AnalysisError, load_run
 
@@ -26,6 +27,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
     except (AnalysisError, AnimationError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    except OSError as exc:  # a full disk: the animation is whole or not written
+        print(cannot_write(exc, out, "animate again"), file=sys.stderr)
+        return EXIT_FAILED
     frames = min(args.frames, loaded.trajectory.t.size)
     print(
         f"wrote {path}: {frames} frames at {args.fps} fps ({time.perf_counter() - started:.1f} s)"

@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from binform_common import files
 from binform_common.exit_codes import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
@@ -19,6 +20,7 @@ from binform_common.exit_codes import (
     EXIT_PEER_TIMEOUT,
     exit_text,
 )
+from binform_common.files import cannot_write
 from binform_common.topics import namespaced
 from binform_sim.bag import recovery
 from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
@@ -26,7 +28,7 @@ from binform_sim.commands.scenario_input import describe, seconds
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
 from binform_sim.run.launcher import Launcher
-from binform_sim.run.outdir import prepare_out, run_out_problem
+from binform_sim.run.outdir import RESERVE, prepare_out, run_out_problem
 from binform_sim.run.plan import AUTO_PER_NODE_MAX, RECORDER, RunOptions, step_topics
 from binform_sim.run.preflight import (
     capacity_problem,
@@ -40,7 +42,7 @@ from binform_sim.run.preflight import (
 )
 from binform_sim.run.progress import Progress, progress_steps
 from binform_sim.run.realtime_report import realtime_text
-from binform_sim.run.summary import RunSummary, save_summary
+from binform_sim.run.summary import RunSummary, save_summary, unsaved_summary
 from binform_sim.scenario import Scenario
 
 
@@ -150,11 +152,8 @@ def analyse(description: LaunchDescription, summary: RunSummary, how: str = "") 
     try:
         metrics = analyzed(out, description.tolerance, summary)
     except OSError as exc:
-        print(
-            f"error: cannot write the analysis ({exc.filename}: {exc.strerror}); the bag is "
-            f"complete: run `binform analyze {out}` when there is room",
-            file=sys.stderr,
-        )
+        then = f"run `binform analyze {out}` (the bag is complete)"
+        print(cannot_write(exc, out, then), file=sys.stderr)
         return EXIT_FAILED
     summary = replace(summary, analysis_s=time.monotonic() - started)
     if not save_summary(out, summary):
@@ -171,7 +170,7 @@ def analyse(description: LaunchDescription, summary: RunSummary, how: str = "") 
 
 def launch(description: LaunchDescription) -> int:
     """Run ``description`` to the end: the exit code of ``binform run`` (0, 1, 2, 130)."""
-    scenario, options = description.scenario, description.options
+    options = description.options
     out = options.out
     problem = (
         placement_problem(description)
@@ -188,6 +187,21 @@ def launch(description: LaunchDescription) -> int:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
     try:
+        return started(description)
+    finally:  # the room run.json was kept (taken once DIR is written)
+        files.release(out / RESERVE)
+
+
+def reserve_bytes(description: LaunchDescription) -> int:
+    """Disk space for run.json, above what it takes (about 2.5 KiB + 130 B per node)."""
+    return 64 * 1024 + 1024 * len(description.nodes)
+
+
+def started(description: LaunchDescription) -> int:
+    """The run from its domain on: DIR written, the nodes run, the bag, run.json, analysis."""
+    scenario, options = description.scenario, description.options
+    out = options.out
+    try:
         with claimed_domain(options.domain_id, options.namespace) as domain:
             explicit = options.domain_id is not None and not reserved_for_us(
                 domain, options.namespace
@@ -197,6 +211,7 @@ def launch(description: LaunchDescription) -> int:
                 print(f"error: {problem}", file=sys.stderr)
                 return EXIT_INVALID
             prepare_out(out, description.scenario_text)
+            files.reserve(out / RESERVE, reserve_bytes(description))
             print(describe(scenario), file=sys.stderr)
             launcher = Launcher(description)  # its placement said before the bar shows
             print(placement_text(launcher.placement, options.placement), file=sys.stderr)
@@ -214,7 +229,7 @@ def launch(description: LaunchDescription) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     except OSError as exc:  # writing DIR's files, starting a process
-        print(f"error: cannot write {exc.filename or out}: {exc.strerror}", file=sys.stderr)
+        print(cannot_write(exc, out, "run again"), file=sys.stderr)
         return EXIT_FAILED
     return finish(description, launcher, summary)
 
@@ -312,19 +327,47 @@ def notes(summary: RunSummary, out: Path) -> None:
             )
 
 
+def report_unwritable(summary: RunSummary, settled: SettledBag, out: Path) -> int:
+    """A recorder that could not write the bag (a full disk): one line naming the bag and
+    the way back, whether run.json is written, and the processes that stopped with it."""
+    bad = summary.unwritable or {}
+    exc = OSError(bad.get("errno"), bad.get("error"), bad.get("file"))
+    bag = bad.get("file", out / "bag")
+    if settled.recovered:  # there was room again: the launcher rebuilt it
+        then = f"run again ({settled.note})"
+    else:
+        then = f"run `binform bag recover {bag}` (it holds the steps recorded before)"
+    print(
+        cannot_write(exc, bag, then).replace("cannot write ", "cannot write the bag ", 1),
+        file=sys.stderr,
+    )
+    unsaved = unsaved_summary(out, summary)
+    print(unsaved or f"run.json is written: {out / 'run.json'}", file=sys.stderr)
+    if summary.failed:
+        print(
+            f"the run stopped with it: {', '.join(summary.failed)}; their logs are in {out}/logs",
+            file=sys.stderr,
+        )
+    return EXIT_FAILED
+
+
 def finish(description: LaunchDescription, launcher: Launcher, summary: RunSummary) -> int:
     """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
     scenario, options = description.scenario, description.options
     out, bag = options.out, options.out / "bag"
     settled = settle_bag(bag, scenario, options) if options.record else SettledBag()
-    summary = settled.into(summary)
-    saved = save_summary(out, summary)  # if not (a full disk): every other cause still said
+    summary = replace(settled.into(summary), unwritable=launcher.unwritable)
+    files.release(out / RESERVE)  # the room kept for run.json
+    if summary.unwritable is not None:  # the cause: the disk, then what it stopped
+        return report_unwritable(summary, settled, out)
+    unsaved = unsaved_summary(out, summary)
     if settled.note is not None:
         print(f"note: {settled.note}", file=sys.stderr)
     if summary.failed:
         report_failures(launcher, summary, out)
-        return EXIT_FAILED
-    if not saved:
+    if unsaved is not None:  # every other cause said first
+        print(unsaved, file=sys.stderr)
+    if summary.failed or unsaved is not None:
         return EXIT_FAILED
     if summary.interrupted:
         print(

@@ -8,7 +8,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
+from binform_common import files
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
+from binform_common.files import cannot_write
 from binform_sim.analysis.report import analyze_run
 from binform_sim.commands.scenario_input import describe, seconds
 from binform_sim.run.progress import Progress
@@ -25,20 +27,28 @@ def cmd_reference(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     print(describe(scenario), file=sys.stderr)
     started = time.perf_counter()
     with Progress(scenario.steps, scenario.dt, quiet=args.quiet) as bar:
         trajectory = run_reference(scenario, progress=bar.update)
     wall = time.perf_counter() - started
-    trajectory.save(out / "trajectory.npz")
-    (out / "scenario.yaml").write_text(text)
-
-    metrics = analyze_run(
-        out,
-        args.tolerance,
-        run_info=replace(run_info(scenario, wall), changes=list(args.set or [])),
-    )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        files.write_text(out / "scenario.yaml", text)
+        trajectory.save(out / "trajectory.npz")
+    except OSError as exc:  # a full disk: each file whole or not written
+        print(cannot_write(exc, out, "run the reference again"), file=sys.stderr)
+        return EXIT_FAILED
+    try:
+        metrics = analyze_run(
+            out,
+            args.tolerance,
+            run_info=replace(run_info(scenario, wall), changes=list(args.set or [])),
+        )
+    except OSError as exc:
+        then = f"run `binform analyze {out}` (its trajectory.npz is whole)"
+        print(cannot_write(exc, out, then), file=sys.stderr)
+        return EXIT_FAILED
     fe = metrics["formation_error"]
     print(
         f"wrote {out}/trajectory.npz, {out}/metrics.json, {out}/report.md: tail max |z~| = "

@@ -15,7 +15,9 @@ from typing import Any
 
 import yaml
 
+from binform_common import files
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK
+from binform_common.files import cannot_write
 from binform_sim.commands.scenario_input import load_or_exit
 from binform_sim.run.outdir import clear, out_problem
 from binform_sim.scenario import ScenarioError, parse_scenario
@@ -219,7 +221,7 @@ def _write_inputs(out: Path, points: list[Point], resume: bool) -> str | None:
                 text = yaml.safe_dump(point.doc, sort_keys=False)
                 (out / "scenarios" / f"{point.name}.yaml").write_text(text)
     except OSError as exc:
-        return f"cannot write {exc.filename or out}: {exc.strerror}"
+        return cannot_write(exc, out, "sweep again").removeprefix("error: ")
     return None
 
 
@@ -278,9 +280,15 @@ def _sweep(
     record.update(outcome.rows)
     record.save(final=True)
     summary = f"{jobs} point(s) at a time on {_where(args, cluster)}"
-    return _report(
-        args, record, summary, outcome.interrupted, time.monotonic() - started, len(kept)
-    )
+    try:
+        return _report(
+            args, record, summary, outcome.interrupted, time.monotonic() - started, len(kept)
+        )
+    except OSError as exc:  # a full disk: each table and plot whole or not written
+        again = rerun_command(args).removesuffix(" --overwrite") + " --resume"
+        then = f"run `{again}` (it runs only the points sweep.json does not hold as ok)"
+        print(cannot_write(exc, out, then), file=sys.stderr)
+        return EXIT_FAILED
 
 
 def _report(
@@ -318,8 +326,10 @@ def _report(
         "run dir (`binform analyze DIR/runs/POINT` for its figures and report).",
     ]
     names = [p.name for p in plots]
-    (out / "sweep.csv").write_text(to_csv(paths, rows))
-    (out / "sweep.md").write_text(to_markdown(record.title, preamble, paths, rows, fits, names))
+    files.write_text(out / "sweep.csv", to_csv(paths, rows))
+    files.write_text(
+        out / "sweep.md", to_markdown(record.title, preamble, paths, rows, fits, names)
+    )
     print(
         f"sweep: {len(rows)} points, {ok} ok, {bad} failed"
         + (", interrupted" if interrupted else "")

@@ -116,6 +116,7 @@ class Launcher:
         self.stalls_s: dict[str, list[float]] = {}  # waits over RESCUE_AFTER_S, per node
         self.realtime: dict[str, Any] = {}  # realtime mode: each timed node's statistics
         self.log_errors: set[str] = set()  # nodes whose log could not be written
+        self.unwritable: dict[str, Any] | None = None  # the bag the recorder could not write
         self.killed: list[str] = []  # processes that a stop had to SIGKILL (they did not stop)
         self.publisher_of = publisher_of(scenario)
         self.waits: dict[str, set[str]] = {}  # stalled node -> the nodes it waited on
@@ -174,6 +175,8 @@ class Launcher:
             self.rss_mb[node.name] = int(report["maxrss_kb"]) / 1024
         elif kind == "realtime":
             self.realtime.update(report["nodes"])
+        elif kind == "unwritable":  # the recorder's: a full disk (files.cannot_write says it)
+            self.unwritable = {k: report[k] for k in ("file", "errno", "error")}
         elif kind == "resumed":
             self.stalls_s.setdefault(node.name, []).append(float(report["seconds"]))
         elif kind == "not_running":

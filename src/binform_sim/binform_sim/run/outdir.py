@@ -26,6 +26,9 @@ def out_problem(out: Path, held: list[str], kind: str, overwrite: bool) -> str |
     return None
 
 
+# Disk space taken at a run's start for its run.json, given back just before it is
+# written: a disk the bag filled still takes run.json (binform_common.files.reserve).
+RESERVE = ".run.json.reserve"
 RUN_FILES = (
     "bag",
     "params",
@@ -56,6 +59,6 @@ def clear(out: Path, names: list[Path]) -> None:
 
 def prepare_out(out: Path, scenario_text: str) -> None:
     """--overwrite: remove the earlier run's files (nothing else); DIR/scenario.yaml."""
-    clear(out, [out / name for name in RUN_FILES])
+    clear(out, [out / name for name in (*RUN_FILES, RESERVE)])
     out.mkdir(parents=True, exist_ok=True)
     (out / "scenario.yaml").write_text(scenario_text)

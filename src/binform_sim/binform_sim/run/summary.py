@@ -6,24 +6,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
+from binform_common import files
+
 # The attribute whose JSON key is a Python builtin's name.
 _KEYS = {"changes": "set"}
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """``text`` into ``path`` whole or not at all (a temporary file, then a rename)."""
-    temporary = path.with_name(f".{path.name}.tmp")
-    try:
-        temporary.write_text(text)
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
 
 
 @dataclass(kw_only=True)
@@ -93,6 +84,7 @@ class RunSummary(RunInfo):
     stalls_waited_on: list[str]
     unwritten_logs: list[str]
     bag_recovered: bool | None = None  # set when the recorder died
+    unwritable: dict[str, Any] | None = None  # the bag could not be written: file, errno, error
     view: dict[str, Any] | None = None  # --view: url, exit_code
     mode: str | None = None  # realtime mode: "realtime", its rates and timing
     rates: dict[str, float] | None = None
@@ -104,6 +96,7 @@ class RunSummary(RunInfo):
             "pace",
             "departed",
             "bag_recovered",
+            "unwritable",
             "view",
             "mode",
             "rates",
@@ -134,11 +127,19 @@ def read_summary(run_dir: Path) -> RunSummary:
     return info
 
 
+def unsaved_summary(out: Path, summary: RunInfo) -> str | None:
+    """DIR/run.json written, whole or not at all; the error line if it cannot be (None if
+    it is written)."""
+    try:
+        files.write_text(out / "run.json", json.dumps(summary.to_json(), indent=2) + "\n")
+    except OSError as exc:
+        return files.cannot_write(exc, out / "run.json")
+    return None
+
+
 def save_summary(out: Path, summary: RunInfo) -> bool:
     """DIR/run.json, whole or not at all; False (and one line) if it cannot be written."""
-    try:
-        write_atomically(out / "run.json", json.dumps(summary.to_json(), indent=2) + "\n")
-    except OSError as exc:
-        print(f"error: cannot write {out / 'run.json'}: {exc.strerror}", file=sys.stderr)
+    if (line := unsaved_summary(out, summary)) is not None:
+        print(line, file=sys.stderr)
         return False
     return True

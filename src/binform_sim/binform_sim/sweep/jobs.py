@@ -32,6 +32,7 @@ from typing import IO, Any
 import numpy as np
 import yaml
 
+from binform_common import files
 from binform_common.exit_codes import exit_text
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.run.reference import run_info, run_reference
@@ -123,7 +124,7 @@ def run_reference_point(
     metrics["source"] = "reference"
     info = run_info(scenario, wall)
     metrics["run"] = info.to_json()
-    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    files.write_text(run_dir / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     row = measured(metrics, scenario.duration, scenario.steps)
     row["steps_per_s"] = info.steps_per_s
     return row

@@ -15,6 +15,7 @@ matplotlib.use("Agg")  # before anything imports pyplot: no display here
 import numpy as np
 from matplotlib.figure import Figure
 
+from binform_common import files
 from binform_sim.sweep.table import SlopeFit, fixed_text, is_positive_number
 
 DPI = 110
@@ -81,7 +82,8 @@ def band_plot(axis: str, fits: list[SlopeFit], rows: list[dict[str, Any]], out: 
     ax.set_title(f"Tail band against {axis} (log-log)", fontsize=10)
     fig.subplots_adjust(left=0.13, right=0.97, bottom=0.11, top=0.93)
     path = out / f"band_vs_{file_stem(axis)}.png"
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")  # every label inside the picture
+    with files.replaced(path) as temporary:  # every label inside the picture
+        fig.savefig(temporary, dpi=DPI, bbox_inches="tight")
     return path
 
 
@@ -122,5 +124,6 @@ def communication_plot(
     ax.set_title("Communication against accuracy", fontsize=10)
     fig.subplots_adjust(left=0.13, right=0.97, bottom=0.11, top=0.93)
     path = out / "communication.png"
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")  # every label inside the picture
+    with files.replaced(path) as temporary:  # every label inside the picture
+        fig.savefig(temporary, dpi=DPI, bbox_inches="tight")
     return path

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from binform_common import files
 from binform_sim.sweep import state
 from binform_sim.sweep.grid import Point
 from binform_sim.sweep.table import fit_slopes, rows_of, to_csv, to_markdown
@@ -62,11 +63,11 @@ class SweepRecord:
         pending = rows_of(self.points, self.results, PENDING)
         try:
             state.write(self.out, self.sweep, by_name)
-            (self.out / "sweep.csv").write_text(to_csv(self.paths, pending))
+            files.write_text(self.out / "sweep.csv", to_csv(self.paths, pending))
             if not final:
                 fits = fit_slopes(self.paths, pending)
                 md = to_markdown(f"{self.title} (running)", [], self.paths, pending, fits, [])
-                (self.out / "sweep.md").write_text(md)
+                files.write_text(self.out / "sweep.md", md)
         except OSError as exc:
             if not self._failed:
                 print(

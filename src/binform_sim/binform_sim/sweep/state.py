@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from binform_sim.run.summary import write_atomically
+from binform_common import files
 
 STATE_FILE = "sweep.json"
 VERSION = 1
@@ -85,7 +85,7 @@ def differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
 def write(out: Path, sweep: dict[str, Any], rows: dict[str, dict[str, Any]]) -> None:
     """sweep.json, replaced whole (a crash leaves the old one or the new one)."""
     text = json.dumps({"version": VERSION, "sweep": sweep, "rows": rows}, indent=1, default=str)
-    write_atomically(out / STATE_FILE, text)
+    files.write_text(out / STATE_FILE, text)
 
 
 def read(out: Path) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:

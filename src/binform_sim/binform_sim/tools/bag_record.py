@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -24,7 +25,8 @@ from rclpy.node import Node
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, TypesysError, get_typestore
 
-from binform_common.exit_codes import EXIT_OK
+from binform_common.exit_codes import EXIT_FAILED, EXIT_OK
+from binform_common.files import cannot_write
 from binform_common.ros.message_types import message_class
 from binform_sim.bag.compression import set_chunk_compression
 from binform_sim.bag.fast_write import message_writer
@@ -92,6 +94,15 @@ def _wanted(args: argparse.Namespace) -> re.Pattern[str] | set[str]:
     return {t if t.startswith("/") else f"/{t}" for t in args.topics}
 
 
+def closed(writer: Writer, failed: OSError | None) -> OSError | None:
+    """Close the bag; the first error of the recording or of its closing (None: none)."""
+    try:
+        writer.close()
+    except OSError as exc:
+        return failed or exc
+    return failed
+
+
 @guarded
 def cmd_bag_record(args: argparse.Namespace) -> int:
     wanted = _wanted(args)
@@ -102,11 +113,17 @@ def cmd_bag_record(args: argparse.Namespace) -> int:
         raise UsageError(f"--duration {args.duration:g}: give a positive number of seconds")
     with ros_session(args.domain_id, "bag_record") as node:
         writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
-        writer.open()
+        try:
+            writer.open()
+        except OSError as exc:  # nothing recorded yet: nothing to keep
+            shutil.rmtree(out, ignore_errors=True)
+            print(cannot_write(exc, out, f"record into -o {out} again"), file=sys.stderr)
+            return EXIT_FAILED
         recorder = TopicRecorder(node, writer, wanted)
         executor = SingleThreadedExecutor(context=node.context)
         executor.add_node(node)
         started = time.monotonic()
+        failed: OSError | None = None
         try:
             set_chunk_compression(writer, args.compression)
             next_discovery = started
@@ -117,9 +134,15 @@ def cmd_bag_record(args: argparse.Namespace) -> int:
                 executor.spin_once(timeout_sec=0.05)
         except KeyboardInterrupt:
             pass  # Ctrl-C is how a recording ends
+        except OSError as exc:  # a full disk, a removed or read-only directory
+            failed = exc
         finally:
             executor.shutdown(timeout_sec=0)
-            writer.close()
+            failed = closed(writer, failed)
+    if failed is not None:  # the bag is unclosed: `bag recover` keeps its complete chunks
+        recover = f"run `binform bag recover {out}` (it keeps what was recorded before)"
+        print(cannot_write(failed, out, recover), file=sys.stderr)
+        return EXIT_FAILED
     total = sum(recorder.counts.values())
     print(
         f"recorded {total} messages on {len(recorder.counts)} topics in "
