@@ -101,9 +101,12 @@ def release(path: Path) -> None:
         path.unlink(missing_ok=True)
 
 
-def cannot_write(exc: OSError, what: Path | str | None = None, then: str = "") -> str:
-    """One line: which file could not be written and why, and what to do. ``then`` is the
-    recovery, said after "free space, then" for a full disk (else after the cause)."""
+def cannot_write(
+    exc: OSError, what: Path | str | None = None, then: str = "", *, kind: str = ""
+) -> str:
+    """One line: which file could not be written (``exc``'s, else ``what``; ``kind``, e.g.
+    "the bag ", before its name) and why, and what to do. ``then`` is the recovery, said
+    after "free space, then" for a full disk (else after the cause)."""
     name = exc.filename if exc.filename is not None else what
     why = exc.strerror or str(exc)
     if exc.errno in FULL:
@@ -114,4 +117,4 @@ def cannot_write(exc: OSError, what: Path | str | None = None, then: str = "") -
         fix = f"give a place you may write, then {then}" if then else "give a place you may write"
     else:
         fix = then
-    return f"error: cannot write {name}: {why}" + (f"; {fix}" if fix else "")
+    return f"error: cannot write {kind}{name}: {why}" + (f"; {fix}" if fix else "")

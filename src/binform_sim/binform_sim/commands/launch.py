@@ -338,7 +338,7 @@ def report_unwritable(summary: RunSummary, settled: SettledBag, out: Path) -> in
     else:
         then = f"run `binform bag recover {bag}` (it holds the steps recorded before)"
     print(
-        cannot_write(exc, bag, then).replace("cannot write ", "cannot write the bag ", 1),
+        cannot_write(exc, bag, then, kind="the bag "),
         file=sys.stderr,
     )
     unsaved = unsaved_summary(out, summary)

@@ -188,6 +188,18 @@ class DistributedJob:
         self._log.close()
 
 
+def crashed(exc: Exception, run_dir: Path) -> dict[str, Any]:
+    """The row of a point that crashed: its traceback in ``run_dir``/error.txt; a point
+    the disk refused (full) is failed with that line, and its files removed."""
+    if files.is_disk_error(exc):
+        shutil.rmtree(run_dir, ignore_errors=True)
+        assert isinstance(exc, OSError)
+        return failed(files.cannot_write(exc, run_dir).removeprefix("error: "))
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "error.txt").write_text(traceback.format_exc())
+    return failed(f"{type(exc).__name__}: {exc} (traceback in {run_dir}/error.txt)")
+
+
 def interrupted() -> dict[str, Any]:
     return {"status": "interrupted", "error": "stopped by Ctrl-C"}
 
@@ -234,9 +246,7 @@ def run_point(
         except ScenarioError as exc:
             row = failed(refusal(exc))
         except Exception as exc:  # a crashed point is a row, not the end of the sweep
-            run_dir.mkdir(parents=True, exist_ok=True)
-            (run_dir / "error.txt").write_text(traceback.format_exc())
-            row = failed(f"{type(exc).__name__}: {exc} (traceback in {run_dir}/error.txt)")
+            row = crashed(exc, run_dir)
     else:
         scenario_file = out / "scenarios" / f"{name}.yaml"
         row = _distributed_point(doc, scenario_file, run_dir, options, stopped)

@@ -141,7 +141,7 @@ def cmd_bag_record(args: argparse.Namespace) -> int:
             failed = closed(writer, failed)
     if failed is not None:  # the bag is unclosed: `bag recover` keeps its complete chunks
         recover = f"run `binform bag recover {out}` (it keeps what was recorded before)"
-        print(cannot_write(failed, out, recover), file=sys.stderr)
+        print(cannot_write(failed, out, recover, kind="the bag "), file=sys.stderr)
         return EXIT_FAILED
     total = sum(recorder.counts.values())
     print(
