@@ -1,5 +1,5 @@
 """Faults during a run, with real node processes: a killed recorder or plant sim, a paused
-agent, a full disk. Each ends the way the "what happens when" table
+agent (a full disk: test_full_disk.py). Each ends the way the "what happens when" table
 (docs/reference/faults.md) says: the exit code, the message, what the bag holds up to the
 fault (equal to the reference run's first steps), and nothing left behind (no process, no
 Fast DDS shared-memory file)."""
@@ -207,58 +207,3 @@ def test_an_agent_paused_past_the_timeout_is_named_as_the_cause(tmp_path, ros_do
 def summary_nodes(out: Path) -> list[str]:
     """The nodes container_1 of the run in ``out`` hosted (run.json's placement)."""
     return read_summary(out).placement["container_1"]
-
-
-@pytest.fixture
-def small_disk(tmp_path):
-    """A 4 MiB tmpfs (root only: mount)."""
-    if os.geteuid() != 0 or shutil.which("mount") is None:
-        pytest.skip("mounting a tmpfs needs root")
-    mount = tmp_path / "disk"
-    mount.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], check=True)
-    try:
-        yield mount
-    finally:
-        subprocess.run(["umount", "-l", str(mount)], check=False)
-
-
-def test_a_full_disk_ends_the_run_with_one_line_and_a_recoverable_bag(
-    tmp_path, ros_domain, small_disk
-):
-    scenario_file = shortened("a_leader_only", tmp_path, duration=20.0)
-    out = small_disk / "run"
-    with ShmWatch() as shm:
-        result = binform(
-            "run",
-            str(scenario_file),
-            "--out",
-            str(out),
-            "--domain-id",
-            str(ros_domain),
-            "--quiet",
-            "--timeout",
-            "3",
-            "--compression",
-            "none",
-            "--placement",
-            "single",
-            check=False,
-            timeout=300,
-        )
-    assert result.returncode == 1, result.stderr
-    assert "Traceback" not in result.stderr + result.stdout
-    assert "No space left on device" in result.stderr
-    assert "recorder" in result.stderr  # the cause, also when run.json cannot be written
-    if not (out / "bag" / "metadata.yaml").exists():  # the way back, said
-        assert f"binform bag recover {out / 'bag'}" in result.stderr, result.stderr
-    assert not (out / ".run.json.tmp").exists()
-    if (out / "run.json").exists():  # whole, or not at all
-        read_summary(out)
-    assert processes_of(out) == []
-    assert shm.left_behind() == []
-    # With room again, the bag is rebuilt up to the last chunk that was written whole.
-    subprocess.run(["mount", "-o", "remount,size=64m", str(small_disk)], check=True)
-    if not (out / "bag" / "metadata.yaml").exists():
-        binform("bag", "recover", str(out))
-    assert assert_prefix_of_reference(out / "bag", scenario_file) > 100
