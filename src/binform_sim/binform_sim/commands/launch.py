@@ -193,7 +193,8 @@ def launch(description: LaunchDescription) -> int:
 
 
 def reserve_bytes(description: LaunchDescription) -> int:
-    """Disk space for run.json, above what it takes (about 2.5 KiB + 130 B per node)."""
+    """Disk space for run.json, well above what it takes (paper run A's, 8 nodes in one
+    container: 1.1 KiB)."""
     return 64 * 1024 + 1024 * len(description.nodes)
 
 
