@@ -81,6 +81,16 @@ def clear(disk: Path) -> None:
         shutil.rmtree(path) if path.is_dir() else path.unlink()
 
 
+def in_process(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str]:
+    """A ROS-free command run in this process (no interpreter to start): its exit code and
+    standard error; an exception out of it fails the test."""
+    from binform_sim.cli import main
+
+    capsys.readouterr()
+    code = main(list(args))
+    return code, capsys.readouterr().err
+
+
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory: pytest.TempPathFactory) -> RecordedRun:
     """Paper run A for 0.3 s in one container, recorded, not analysed, in a normal
@@ -90,7 +100,9 @@ def small_run(tmp_path_factory: pytest.TempPathFactory) -> RecordedRun:
     return record_run(scenario, tmp / "run", "--placement", "single", "--no-analysis")
 
 
-def test_run_on_a_full_disk_names_the_bag_first_and_writes_run_json(tmp_path, ros_domain, disk):
+def test_run_on_a_full_disk_names_the_bag_first_and_writes_run_json(
+    tmp_path, ros_domain, disk, capsys
+):
     scenario = shortened("a_leader_only", tmp_path, duration=3.0)
     out = disk / "run"
     try:
@@ -116,21 +128,21 @@ def test_run_on_a_full_disk_names_the_bag_first_and_writes_run_json(tmp_path, ro
             assert processes_of(out) == []
             assert shm.left_behind() == []
             # bag recover on the still full disk: one line, nothing changed
-            again = binform("bag", "recover", str(bag), check=False)
-            assert again.returncode == 1
-            assert error_lines(again.stderr) == [again.stderr.strip()], again.stderr
-            assert f"binform bag recover {bag}` again (nothing was changed)" in again.stderr
+            code, err = in_process(capsys, "bag", "recover", str(bag))
+            assert code == 1
+            assert error_lines(err) == [err.strip()], err
+            assert f"binform bag recover {bag}` again (nothing was changed)" in err
             assert sorted(p.name for p in out.iterdir()) == sorted(
                 ["bag", "logs", "params", "run.json", "scenario.yaml", "foxglove_layout.json"]
             )
             filler.unlink()
-            binform("bag", "recover", str(bag))  # with room again: the steps written whole
+            assert in_process(capsys, "bag", "recover", str(bag))[0] == 0  # with room again
         assert assert_prefix_of_reference(bag, scenario) > 50
     finally:
         clear(disk)
 
 
-def test_bag_record_on_a_full_disk_says_one_line_and_stays_recoverable(ros_domain, disk):
+def test_bag_record_on_a_full_disk_says_one_line_and_stays_recoverable(ros_domain, disk, capsys):
     from std_msgs.msg import String
 
     out = disk / "recorded"
@@ -159,23 +171,13 @@ def test_bag_record_on_a_full_disk_says_one_line_and_stays_recoverable(ros_domai
                 f"run `binform bag recover {out}` (it keeps what was recorded before)"
             ], result.stderr
             filler.unlink()
-            binform("bag", "recover", str(out))
+            assert in_process(capsys, "bag", "recover", str(out))[0] == 0
         assert bag_counts(out)["/chatter"] > 0
     finally:
         stop.set()
         sender.join(timeout=5)
         publisher.close()
         clear(disk)
-
-
-def in_process(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str]:
-    """A ROS-free command run in this process (no interpreter to start): its exit code and
-    standard error; an exception out of it fails the test."""
-    from binform_sim.cli import main
-
-    capsys.readouterr()
-    code = main(list(args))
-    return code, capsys.readouterr().err
 
 
 def test_export_analyze_animate_and_reference_on_a_full_disk(small_run, disk, capsys):

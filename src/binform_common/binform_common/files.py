@@ -107,7 +107,7 @@ def cannot_write(
     """One line: which file could not be written (``exc``'s, else ``what``; ``kind``, e.g.
     "the bag ", before its name) and why, and what to do. ``then`` is the recovery, said
     after "free space, then" for a full disk (else after the cause)."""
-    name = exc.filename if exc.filename is not None else what
+    name = exc.filename if exc.filename is not None else (what or "a file")
     why = exc.strerror or str(exc)
     if exc.errno in FULL:
         fix = f"free space, then {then}" if then else "free space and run it again"

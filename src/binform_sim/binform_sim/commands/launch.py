@@ -346,7 +346,7 @@ def report_unwritable(summary: RunSummary, settled: SettledBag, out: Path) -> in
     print(unsaved or f"run.json is written: {out / 'run.json'}", file=sys.stderr)
     if summary.failed:
         print(
-            f"the run stopped with it: {', '.join(summary.failed)}; their logs are in {out}/logs",
+            f"the run stopped with it: {', '.join(summary.failed)}; logs in {out}/logs",
             file=sys.stderr,
         )
     return EXIT_FAILED
