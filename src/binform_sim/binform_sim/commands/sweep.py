@@ -219,7 +219,7 @@ def _write_inputs(out: Path, points: list[Point], resume: bool) -> str | None:
         for point in points:
             if point.doc is not None:
                 text = yaml.safe_dump(point.doc, sort_keys=False)
-                (out / "scenarios" / f"{point.name}.yaml").write_text(text)
+                files.write_text(out / "scenarios" / f"{point.name}.yaml", text)
     except OSError as exc:
         return cannot_write(exc, out, "sweep again").removeprefix("error: ")
     return None

@@ -7,6 +7,8 @@ import os
 import shutil
 from pathlib import Path
 
+from binform_common import files
+
 
 def out_problem(out: Path, held: list[str], kind: str, overwrite: bool) -> str | None:
     """Why ``out`` cannot take this ``kind`` ("run", "sweep") whose files of an earlier one
@@ -61,4 +63,4 @@ def prepare_out(out: Path, scenario_text: str) -> None:
     """--overwrite: remove the earlier run's files (nothing else); DIR/scenario.yaml."""
     clear(out, [out / name for name in (*RUN_FILES, RESERVE)])
     out.mkdir(parents=True, exist_ok=True)
-    (out / "scenario.yaml").write_text(scenario_text)
+    files.write_text(out / "scenario.yaml", scenario_text)
