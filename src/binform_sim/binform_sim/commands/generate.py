@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from binform_common import files
 from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
 from binform_sim.scenario import ScenarioError, parse_scenario
 from binform_sim.scenario.generate import GeneratorOptions, generate, to_yaml
@@ -32,6 +33,6 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if args.out in (None, "-"):
         sys.stdout.write(text)
     else:
-        Path(args.out).write_text(text)
+        files.write_text(Path(args.out), text)  # a full disk: the command line's one line
         print(f"wrote {args.out}: {doc['description']}", file=sys.stderr)
     return EXIT_OK

@@ -140,6 +140,11 @@ def cmd_bag_record(args: argparse.Namespace) -> int:
             executor.shutdown(timeout_sec=0)
             failed = closed(writer, failed)
     if failed is not None:  # the bag is unclosed: `bag recover` keeps its complete chunks
+        if not any(p.stat().st_size for p in out.glob("*.mcap")):  # nothing to keep
+            shutil.rmtree(out, ignore_errors=True)
+            again = f"record into -o {out} again (nothing was recorded)"
+            print(cannot_write(failed, out, again, kind="the bag "), file=sys.stderr)
+            return EXIT_FAILED
         recover = f"run `binform bag recover {out}` (it keeps what was recorded before)"
         print(cannot_write(failed, out, recover, kind="the bag "), file=sys.stderr)
         return EXIT_FAILED
