@@ -32,6 +32,7 @@ from typing import IO, Any
 import numpy as np
 import yaml
 
+from binform_common import files
 from binform_common.exit_codes import exit_text
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.run.reference import run_info, run_reference
@@ -123,7 +124,7 @@ def run_reference_point(
     metrics["source"] = "reference"
     info = run_info(scenario, wall)
     metrics["run"] = info.to_json()
-    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    files.write_text(run_dir / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     row = measured(metrics, scenario.duration, scenario.steps)
     row["steps_per_s"] = info.steps_per_s
     return row
@@ -187,6 +188,18 @@ class DistributedJob:
         self._log.close()
 
 
+def crashed(exc: Exception, run_dir: Path) -> dict[str, Any]:
+    """The row of a point that crashed: its traceback in ``run_dir``/error.txt; a point
+    the disk refused (full) is failed with that line, and its files removed."""
+    if files.is_disk_error(exc):
+        shutil.rmtree(run_dir, ignore_errors=True)
+        assert isinstance(exc, OSError)
+        return failed(files.cannot_write(exc, run_dir).removeprefix("error: "))
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "error.txt").write_text(traceback.format_exc())
+    return failed(f"{type(exc).__name__}: {exc} (traceback in {run_dir}/error.txt)")
+
+
 def interrupted() -> dict[str, Any]:
     return {"status": "interrupted", "error": "stopped by Ctrl-C"}
 
@@ -233,9 +246,7 @@ def run_point(
         except ScenarioError as exc:
             row = failed(refusal(exc))
         except Exception as exc:  # a crashed point is a row, not the end of the sweep
-            run_dir.mkdir(parents=True, exist_ok=True)
-            (run_dir / "error.txt").write_text(traceback.format_exc())
-            row = failed(f"{type(exc).__name__}: {exc} (traceback in {run_dir}/error.txt)")
+            row = crashed(exc, run_dir)
     else:
         scenario_file = out / "scenarios" / f"{name}.yaml"
         row = _distributed_point(doc, scenario_file, run_dir, options, stopped)
