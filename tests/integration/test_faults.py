@@ -14,18 +14,21 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.summary import read_summary
 from conftest import RecordedRun
 from support import (
     ShmWatch,
+    SpinningNode,
     assert_prefix_of_reference,
     background_run,
     bag_counts,
     binform,
     pid_of,
     processes_of,
+    run_pids,
     shortened,
     steps_done,
     wait_until_stepping,
@@ -122,6 +125,78 @@ def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
     # The launcher was killed: nobody else removes the run's segments. Only this test's: a
     # machine-wide `binform shm clean` would take other tests' files from under them.
     shm.clean()
+
+
+def two_agents(tmp_path: Path) -> Path:
+    """The smallest team (2 agents, 30 s: it is stopped long before its end)."""
+    from binform_sim.scenario.generate import GeneratorOptions, generate
+
+    path = tmp_path / "two.yaml"
+    path.write_text(yaml.safe_dump(generate(GeneratorOptions(agents=2, dim=2, duration=30.0))))
+    return path
+
+
+def matched(out: Path) -> bool:
+    """A start-up point: a process passed its barrier's matching ("matched after")."""
+    return any("matched after" in log.read_text() for log in (out / "logs").glob("*.log"))
+
+
+@pytest.mark.parametrize(
+    ("placement", "point", "stop"),
+    [
+        ("single", "placed", "SIGTERM"),  # before any node process exists
+        ("per-node", "spawned", "SIGINT"),  # the interpreters start, import rclpy, mcap
+        ("per-node", "discovery", "SIGTERM"),  # nodes on the graph, not all matched
+        ("per-node", "barrier", "SIGINT"),  # one process matched, waiting for the others
+        ("single", "barrier", "SIGINT"),
+    ],
+)
+def test_a_stop_during_start_up_is_an_interruption(tmp_path, ros_domain, placement, point, stop):
+    """Ctrl-C or SIGTERM at any moment of start-up: exit 130, "interrupted during
+    start-up" (or after K steps, if the run got past it), no process reported failed, no
+    traceback in any log, no bag or a closed one, nothing left behind. Each process starts
+    with the stop signals blocked until its host takes them (run/node_process.py)."""
+    out = tmp_path / "run"
+    looker = SpinningNode("startup_looker") if point == "discovery" else None
+    nodes = {"agent_1", "agent_2", "coarse_sensor", "plant_sim", "recorder"}
+    reached = {
+        "placed": lambda: True,
+        "spawned": lambda: len(run_pids(out)) > 1,  # the launcher and a node
+        "discovery": lambda: bool(nodes & set(looker.node.get_node_names())),  # type: ignore[union-attr]
+        "barrier": lambda: matched(out),
+    }[point]
+    try:
+        with ShmWatch() as shm:
+            run = background_run(two_agents(tmp_path), out, ros_domain, "--placement", placement)
+            assert run.stderr is not None
+            for line in run.stderr:  # the launcher has placed the nodes and starts them now
+                if line.startswith("placement:"):
+                    break
+            deadline = time.monotonic() + 60
+            while not reached() and run.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.01)
+            run.send_signal(getattr(signal, stop))
+            stderr = run.communicate(timeout=60)[1]
+    finally:
+        if looker is not None:
+            looker.node.destroy_node()
+            looker.context.try_shutdown()
+    assert run.returncode == 130, stderr
+    logs = "".join(log.read_text() for log in (out / "logs").glob("*.log"))
+    assert "failed" not in stderr and "Traceback" not in stderr + logs, stderr + logs
+    if point != "barrier":  # at the barrier the run may just have begun its steps
+        assert "interrupted during start-up" in stderr, stderr
+    if "before any node was started" in stderr:  # the launcher had not started one yet
+        assert not (out / "run.json").exists() and not (out / "bag").exists()
+        return
+    assert point != "placed" or "before the first step" in stderr, stderr
+    summary = read_summary(out)
+    assert summary.interrupted and summary.failed == [], summary
+    if (out / "bag").exists():  # closed and readable, cut at one step
+        steps = [c for t, c in bag_counts(out / "bag").items() if t != "/binform/scenario"]
+        assert max(steps, default=0) <= min(steps, default=0) + 1, steps
+    assert processes_of(out) == []
+    assert (shm.left_behind() if shm.seen else []) == []
 
 
 @pytest.mark.parametrize("node", ["plant_sim", "coarse_sensor"])

@@ -358,9 +358,16 @@ def test_nothing_to_inspect_and_bad_arguments(ros_domain: int, tmp_path: Path) -
         ["topic", "hz", "/clock"],
         ["topic", "info", "/clock"],
         ["node", "info", "/agent_2"],
+        ["param", "get", "/agent_2", "dt", "--timeout", "60"],
+        ["param", "list", "/agent_2", "--timeout", "60"],
     ]
-    # an empty domain is said after --empty-after (default 3 s), not after --timeout (10 s)
-    for result in binform_all(*([*args, "--empty-after", "1"] for args in empty)):
+    # an empty domain is said after --empty-after (default 3 s), not after --timeout (10 s;
+    # 60 s for param, which waited it out): all at once, each a Python start and 1 s
+    started = time.monotonic()
+    results = binform_all(*([*args, "--empty-after", "1"] for args in empty))
+    took = time.monotonic() - started
+    assert took < 30.0, f"{took:.1f} s: a command waited for its --timeout"
+    for result in results:
         assert result.returncode == 1, (result.args, result.returncode, result.stderr)
         assert (
             f"ROS_DOMAIN_ID {ros_domain}" in result.stderr and "Traceback" not in result.stderr

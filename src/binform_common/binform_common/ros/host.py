@@ -35,6 +35,7 @@ from binform_common.fastdds import participant_ignoring_local_endpoints
 from binform_common.local_bus import LocalBus
 from binform_common.reports import report
 from binform_common.ros.errors import PeerTimeout, RunError
+from binform_common.ros.foreign import wrong_type_publishers
 from binform_common.ros.hosted import HostedNode
 from binform_common.ros.transport import Endpoints
 from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STARTED
@@ -76,6 +77,9 @@ class Host:
         rclpy.init(args=argv, context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         signal.signal(signal.SIGINT, self._on_signal)
         signal.signal(signal.SIGTERM, self._on_signal)
+        # the launcher starts its processes with both blocked (binform_sim.run.node_process):
+        # one that came while this process started is taken now, by the handler
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
         self.continued = False  # a SIGCONT came: the process had been stopped (SIGSTOP)
         signal.signal(signal.SIGCONT, self._on_continue)
         self.executor = EventsExecutor(context=self.context)
@@ -254,6 +258,7 @@ class Host:
         """RunError naming every input of a hosted node that has more than its one
         publisher (another run or a tool on this domain), with the publishers' GIDs."""
         foreign = [text for n in self.nodes for text in n.foreign_publishers()]
+        foreign += wrong_type_publishers([n.node for n in self.nodes])  # DDS matches none
         if foreign:
             raise RunError(
                 f"another run or tool publishes on this run's topics (ROS_DOMAIN_ID "

@@ -27,6 +27,7 @@ from std_msgs.msg import String
 from binform_common import topics
 from binform_common.inputs import Check, Decode, FromValues
 from binform_common.ros.errors import RunError
+from binform_common.ros.foreign import message_text
 from binform_common.ros.host import Host
 from binform_common.ros.lockstep import LockstepDriver
 from binform_common.ros.qos import LATCHED_QOS, READY_QOS, REALTIME_QOS, STEP_QOS
@@ -303,10 +304,13 @@ class BinformNode:
         this process, or while another participant publishes it too: maybe that one's,
         whatever it holds. RunError naming the topic and its publishers; nothing is used
         (the recorder leaves it out instead)."""
+        kind = next((s.dds.msg_type for s in self._inputs if s.topic == topic), None)
+        held = f" ({message_text(data, kind)})" if kind is not None else ""
         raise RunError(
-            f"{self.name}: {self.graph_name(topic)}: a message of {len(data)} bytes that may "
-            f"be another participant's: another run or tool publishes on this run's topics"
-            f"{self.publishers_note(topic)}; nothing was used"
+            f"{self.name}: {self.graph_name(topic)}: a message of {len(data)} bytes{held} "
+            f"that may be another participant's: another run "
+            f"or tool publishes on this run's topics{self.publishers_note(topic)}; nothing "
+            f"was used"
         )
 
     def announce(self) -> None:

@@ -28,10 +28,7 @@ def resolve_bag(path: str | Path) -> Path:
     path = Path(path)
     for candidate in (path, path / "bag"):
         if recovery.unclosed_files(candidate):
-            raise NotABag(
-                f"{candidate} was never closed (its recorder was killed, or the disk filled); "
-                f"`binform bag recover {path}` rebuilds it from its complete chunks"
-            )
+            raise NotABag(recovery.unclosed_problem(candidate))
         if (candidate / "metadata.yaml").is_file():
             return candidate
     if not path.exists():

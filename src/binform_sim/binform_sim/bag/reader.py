@@ -47,11 +47,9 @@ def read_raw(bag: Path, wanted: set[str] | None = None) -> dict[str, Messages]:
     """Raw messages per topic, in log order (ties in write order), topics in the order of
     their first message; every fixed-size topic as a (messages x size) uint8 array."""
     bag = Path(bag)
-    if recovery.unclosed_files(bag) or not (bag / "metadata.yaml").is_file():
-        raise BagError(
-            f"{bag} is not a rosbag2 directory (no metadata.yaml); a recording that was "
-            f"never closed (recorder killed, disk full) is rebuilt by `binform bag recover`"
-        )
+    problem = recovery.unclosed_problem(bag)
+    if problem is not None:
+        raise BagError(problem)
     try:
         return read_raw_indexed(bag, wanted)
     except mcap_index.Unsupported:

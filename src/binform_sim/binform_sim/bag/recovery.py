@@ -71,6 +71,28 @@ def unclosed_files(bag: Path) -> list[Path]:
     return files
 
 
+def unclosed_problem(bag: Path) -> str | None:
+    """Why ``bag`` cannot be read as it is, and what to do (None: it is a closed bag): no
+    metadata.yaml, an empty one, or an MCAP file that ends before its footer."""
+    files = sorted(bag.glob("*.mcap")) if bag.is_dir() else []
+    metadata = bag / "metadata.yaml"
+    recover = f"`binform bag recover {bag}` rebuilds it from its complete chunks"
+    if not metadata.is_file() and not files:
+        return f"{bag} is not a rosbag2 directory (no metadata.yaml, no MCAP file)"
+    if not metadata.is_file() or metadata.stat().st_size == 0:
+        return (
+            f"{bag} was never closed (its metadata.yaml is missing or empty: the recorder "
+            f"was killed, or the disk filled); {recover}"
+        )
+    cut = [path.name for path in files if not _closed(path)]
+    if cut:
+        return (
+            f"{bag}: {', '.join(cut)} ends before its footer (truncated, or its recorder "
+            f"was killed), although metadata.yaml is there; {recover}"
+        )
+    return None
+
+
 def _salvage(path: Path) -> Iterator[tuple[Channel, Schema | None, Message]]:
     """Every message of an MCAP file up to its first incomplete record, with its channel."""
     schemas: dict[int, Schema] = {}

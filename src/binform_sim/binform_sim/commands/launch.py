@@ -187,6 +187,8 @@ def launch(description: LaunchDescription) -> int:
     if problem is not None:
         print(f"error: {problem}", file=sys.stderr)
         return EXIT_INVALID
+    # until the launcher takes it, SIGTERM stops the command as Ctrl-C does
+    previous_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         with claimed_domain(options.domain_id, options.namespace) as domain:
             explicit = options.domain_id is not None and not reserved_for_us(
@@ -213,9 +215,14 @@ def launch(description: LaunchDescription) -> int:
     except RuntimeError as exc:  # the domain: held by another run, or none free
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM before the launcher took them: no node runs
+        print("interrupted during start-up, before any node was started", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except OSError as exc:  # writing DIR's files, starting a process
         print(f"error: cannot write {exc.filename or out}: {exc.strerror}", file=sys.stderr)
         return EXIT_FAILED
+    finally:
+        signal.signal(signal.SIGTERM, previous_term)
     return finish(description, launcher, summary)
 
 
@@ -312,6 +319,20 @@ def notes(summary: RunSummary, out: Path) -> None:
             )
 
 
+def interrupted_text(summary: RunSummary, bag: Path | None) -> str:
+    """What a run stopped by Ctrl-C or SIGTERM says: when (during start-up, or after K of N
+    steps) and what the bag holds."""
+    if summary.startup_s is None:  # the plant sim never started stepping
+        when = "interrupted during start-up, before the first step"
+        if bag is None:
+            return when
+        if not bag.exists():
+            return f"{when}; no bag was written"
+        return f"{when}; the bag in {bag} is closed and readable, and holds no step"
+    steps = f"interrupted after {max(0, summary.steps_done - 1)} of {summary.steps} steps"
+    return steps + (f"; the bag in {bag} is closed and readable" if bag is not None else "")
+
+
 def finish(description: LaunchDescription, launcher: Launcher, summary: RunSummary) -> int:
     """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
     scenario, options = description.scenario, description.options
@@ -327,11 +348,7 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: RunSumma
     if not saved:
         return EXIT_FAILED
     if summary.interrupted:
-        print(
-            f"interrupted after {max(0, summary.steps_done - 1)} of {scenario.steps} steps"
-            + (f"; the bag in {bag} is closed and readable" if options.record else ""),
-            file=sys.stderr,
-        )
+        print(interrupted_text(summary, bag if options.record else None), file=sys.stderr)
         return EXIT_INTERRUPTED
     if options.mode == "realtime":
         return finish_realtime(description, summary)

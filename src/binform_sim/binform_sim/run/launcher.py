@@ -33,7 +33,7 @@ from binform_common.topics import namespaced, parameters_key
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
-from binform_sim.run.node_process import NodeProcess, before_exec
+from binform_sim.run.node_process import NodeProcess, before_exec, stopped_cleanly
 from binform_sim.run.plan import PLANT, RECORDER, SENSOR, publisher_of, step_topics
 from binform_sim.run.realtime_report import realtime_summary
 from binform_sim.run.shm import SegmentUse, remove_stale_segments
@@ -142,7 +142,9 @@ class Launcher:
         node.follower.start()
 
     def _preexec(self, node: NodeProcess) -> Callable[[], None]:
-        return before_exec(node.nodes, self.options.mode)
+        # the loop's own processes take a stop at any moment of their start (node_process)
+        guarded = node.name in self.placement and node.name not in self.options.prefixes
+        return before_exec(node.nodes, self.options.mode, guarded)
 
     def _follow(self, node: NodeProcess, log: IO[str]) -> None:
         assert node.process is not None and node.process.stdout is not None
@@ -278,6 +280,8 @@ class Launcher:
                 flush=True,
             )
         for node in self.nodes:
+            if self.interrupted:  # Ctrl-C while starting: start no more
+                return
             self._start(node, env)
 
     def _watch(self, segments: SegmentUse) -> list[str]:
@@ -312,6 +316,15 @@ class Launcher:
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
         ended = {n.name: n.exit_code() for n in self.nodes}  # a hung teardown's decided code
         departed = {n.name for n in self.nodes if self.may_leave(n) and ended[n.name] != 0}
+        # ended by the stop the user asked for (Ctrl-C, SIGTERM), or not started before it:
+        # stopped, not failed
+        stopped = {
+            n.name
+            for n in self.nodes
+            if self.interrupted
+            and (n.process is None or (n.stopped and stopped_cleanly(ended[n.name])))
+        }
+        departed |= stopped
         failed = [name for name in failed if name not in departed]
         scenario, realtime = self.scenario, self.options.mode == "realtime"
         summary = RunSummary(
@@ -334,7 +347,7 @@ class Launcher:
             failed=sorted(set(failed) | {k for k, v in ended.items() if v != 0} - departed),
             teardown_hung=sorted(n.name for n in self.nodes if n.teardown_hung()),
             killed_after_stop=sorted(self.killed),
-            departed=sorted(departed) if realtime else None,
+            departed=sorted(departed - stopped) if realtime else None,
             wall_time_s=self.finished - self.started,
             startup_s=self.startup_s,
             plant_wall_s=self.plant_wall_s,

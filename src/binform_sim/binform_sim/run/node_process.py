@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from binform_common.exit_codes import EXIT_FAILED
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED
 from binform_sim.run.plan import RECORDER
 
 RECORDER_NICENESS = 10
@@ -107,13 +107,45 @@ def _background(lockstep: bool) -> Callable[[], None]:
     return background
 
 
-def before_exec(nodes: list[str], mode: str) -> Callable[[], None]:
-    """What the process hosting ``nodes`` runs before exec: death with the launcher, the
-    recorder alone in the background, a lockstep run's processes batch jobs, a realtime
-    loop's processes prompt."""
+def _role(nodes: list[str], mode: str) -> Callable[[], None]:
     lockstep = mode != "realtime"
     if nodes == [RECORDER]:
         return _background(lockstep)
     if lockstep:
         return _batch
     return _prompt if RECORDER not in nodes else _die_with_parent
+
+
+def before_exec(nodes: list[str], mode: str, guarded: bool = False) -> Callable[[], None]:
+    """What the process hosting ``nodes`` runs before exec: death with the launcher, the
+    recorder alone in the background, a lockstep run's processes batch jobs, a realtime
+    loop's processes prompt; ``guarded`` (a binform process of the loop, started without
+    a --prefix program): SIGINT and SIGTERM blocked until its host can take them."""
+    role = _role(nodes, mode)
+    if not guarded:
+        return role
+
+    def guard() -> None:
+        role()
+        block_stop_signals()
+
+    return guard
+
+
+STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+def block_stop_signals() -> None:
+    """In the child before exec: SIGINT and SIGTERM blocked. The mask outlives exec, so a
+    stop that comes while the interpreter starts and imports rclpy (seconds on a busy
+    machine) waits, pending, instead of ending the process with a KeyboardInterrupt
+    traceback or "killed by SIGTERM"; the process's host unblocks them once its handlers
+    are in place (binform_common.ros.host.Host) and then stops cleanly. Not for a
+    --prefix program (ssh, a debugger), which would pass the mask on to what it starts."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+
+
+def stopped_cleanly(code: int | None) -> bool:
+    """An exit code that a stop signal gives a process: its host's "interrupted" (130), or
+    the signal itself (a process that could not take it, e.g. an added node)."""
+    return code in (EXIT_INTERRUPTED, -signal.SIGINT, -signal.SIGTERM)

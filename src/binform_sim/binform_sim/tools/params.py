@@ -25,8 +25,10 @@ from binform_common.ros.container import HOSTED
 from binform_common.ros.node import SERVED_UP_TO
 from binform_sim.tools.session import (
     InspectError,
+    alone,
     full_node_name,
     guarded,
+    nothing_found,
     ros_session,
     split_node_name,
 )
@@ -98,14 +100,18 @@ def _domain() -> str:
 LIST = "/list_parameters"
 
 
-def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
+def server_of(
+    node: Node, target: str, timeout: float, empty_after: float | None = None
+) -> tuple[str, str]:
     """(the node that serves ``target``'s parameters, the prefix of their names there):
     ``target`` itself, or, once ``target`` is discovered without parameter services of its
     own, the container hosting it (its names ``agent_7.dt``): the node of ``target``'s
-    namespace whose HOSTED parameter names it; InspectError after ``timeout`` s."""
+    namespace whose HOSTED parameter names it; InspectError after ``timeout`` s, or after
+    ``empty_after`` s on a domain with no other node at all (--empty-after)."""
     namespace, _, name = target.rpartition("/")
     asked: set[str] = set()
-    deadline = time.monotonic() + timeout
+    start = time.monotonic()
+    deadline = start + timeout
     while True:
         try:
             own = {s for s, _ in node.get_service_names_and_types_by_node(name, namespace or "/")}
@@ -126,7 +132,10 @@ def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
             values = _call(node, GetParameters, f"{host}/get_parameters", request, left).values
             if values and name in values[0].string_array_value:  # unset: no such list
                 return host, f"{name}."
-        if time.monotonic() >= deadline:
+        now = time.monotonic()
+        if empty_after is not None and now - start >= empty_after and alone(node):
+            raise nothing_found(f"no node {target} discovered", timeout, node, empty_after)
+        if now >= deadline:
             raise InspectError(
                 f"no node serves the parameters of {target} within {timeout:g} s on "
                 f"ROS_DOMAIN_ID {_domain()} (binform node list shows the nodes; a container "
@@ -137,11 +146,15 @@ def server_of(node: Node, target: str, timeout: float) -> tuple[str, str]:
 
 
 def parameters_of(
-    node: Node, target: str, timeout: float, names: list[str] | None = None
+    node: Node,
+    target: str,
+    timeout: float,
+    names: list[str] | None = None,
+    empty_after: float | None = None,
 ) -> dict[str, ParameterValue]:
     """{name: value} of node ``target`` (every parameter, or ``names``), from the node or
     from the container that serves its parameters (:func:`server_of`)."""
-    server, prefix = server_of(node, target, timeout)
+    server, prefix = server_of(node, target, timeout, empty_after)
     if names is None:
         request = ListParameters.Request(prefixes=[prefix[:-1]] if prefix else [])
         listed = _call(node, ListParameters, f"{server}{LIST}", request, timeout)
@@ -163,7 +176,7 @@ def _target(args: argparse.Namespace) -> str:
 def cmd_param_list(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "param_list") as node:
         target = _target(args)
-        values = parameters_of(node, target, args.timeout)
+        values = parameters_of(node, target, args.timeout, empty_after=args.empty_after)
     for name in sorted(values):
         print(f"  {name}")
     return EXIT_OK
@@ -173,7 +186,7 @@ def cmd_param_list(args: argparse.Namespace) -> int:
 def cmd_param_get(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "param_get") as node:
         target = _target(args)
-        value = parameters_of(node, target, args.timeout, [args.name])[args.name]
+        value = parameters_of(node, target, args.timeout, [args.name], args.empty_after)[args.name]
     print(get_text(value))
     return EXIT_OK
 
@@ -182,6 +195,7 @@ def cmd_param_get(args: argparse.Namespace) -> int:
 def cmd_param_dump(args: argparse.Namespace) -> int:
     with ros_session(args.domain_id, "param_dump") as node:
         target = _target(args)
-        values = {n: plain(v) for n, v in parameters_of(node, target, args.timeout).items()}
+        got = parameters_of(node, target, args.timeout, empty_after=args.empty_after)
+        values = {n: plain(v) for n, v in got.items()}
     print(yaml.safe_dump({target: {"ros__parameters": nested(values)}}, sort_keys=False), end="")
     return EXIT_OK

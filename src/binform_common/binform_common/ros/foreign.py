@@ -1,0 +1,98 @@
+"""What a host can say of foreign traffic on a run's topics: the values of a message that
+is not the run's, and the publishers of another type than the run's on the live graph.
+
+DDS matches a subscription only with writers of its own type, so a publisher of another
+type (``binform topic pub /agent_1/cmd_vel std_msgs/msg/String ...``) is never counted
+among a subscription's publishers; the graph lists it, by name and type, all the same.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+
+TEXT_MAX = 240  # characters of a message's values in an error line
+
+
+def type_name(msg_type: type) -> str:
+    """``geometry_msgs/msg/TwistStamped`` for the class of that message."""
+    return f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
+
+
+def _leaves(message: Any, prefix: str = "") -> Iterator[tuple[str, Any]]:
+    for name in message.get_fields_and_field_types():
+        value = getattr(message, name)
+        if hasattr(value, "get_fields_and_field_types"):
+            yield from _leaves(value, f"{prefix}{name}.")
+        else:
+            yield prefix + name, value
+
+
+def _value(value: Any) -> str:
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else f"{value:g}"
+    if isinstance(value, str):
+        return repr(value)
+    if hasattr(value, "__len__") and not isinstance(value, bytes):
+        return (
+            "["
+            + ", ".join(_value(v) for v in list(value)[:6])
+            + (", ..." if len(value) > 6 else "")
+            + "]"
+        )
+    return str(value)
+
+
+def message_text(data: bytes, msg_type: type) -> str:
+    """A message's fields and values in one line (``twist.linear.x = nan, ...``), cut at
+    TEXT_MAX characters; or why it cannot be read as ``msg_type``."""
+    try:
+        message = deserialize_message(data, msg_type)
+    except Exception:  # not CDR of that type: its size alone says something
+        return f"not a {type_name(msg_type)}"
+    text = ", ".join(f"{name} = {_value(value)}" for name, value in _leaves(message))
+    return text if len(text) <= TEXT_MAX else text[: TEXT_MAX - 3] + "..."
+
+
+def _publisher(info: Any) -> str:
+    node = (
+        "a participant discovery has not named yet"
+        if info.node_name == "_NODE_NAME_UNKNOWN_"
+        else f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+    )
+    gid = ".".join(f"{b:02x}" for b in info.endpoint_gid)
+    return f"{node} ({info.topic_type}, gid {gid})"
+
+
+def wrong_type_publishers(nodes: Sequence[Node]) -> list[str]:
+    """For each topic that ``nodes`` (one process's) subscribe to: its publishers of another
+    type than the subscription's, named with their types and GIDs. One look at the graph's
+    topics and types for the whole process; the publishers are asked for only of a topic
+    that has more than one type."""
+    if not nodes:
+        return []
+    types = dict(nodes[0].get_topic_names_and_types())
+    found: list[str] = []
+    looked: set[str] = set()
+    for node in nodes:
+        for sub in node.subscriptions:
+            topic = sub.topic_name
+            if topic in looked or len(types.get(topic, ())) < 2:
+                continue
+            looked.add(topic)
+            expected = type_name(sub.msg_type)
+            wrong = [
+                info
+                for info in node.get_publishers_info_by_topic(topic)
+                if info.topic_type != expected
+            ]
+            if wrong:
+                found.append(
+                    f"{len(wrong)} publisher(s) of another type than the run's {expected} on "
+                    f"{topic}: {', '.join(map(_publisher, wrong))}"
+                )
+    return found
