@@ -72,6 +72,9 @@ def test_a_killed_recorder_leaves_a_bag_that_is_recovered(killed_recorder: Recor
     assert killed_recorder.result.returncode == 1, stderr
     assert "recorder failed (killed by SIGKILL)" in stderr
     assert "the recorder did not close the bag: recovered" in stderr
+    # the cause first, at once; then the recovery, which takes a while for a large bag
+    cause = stderr.index("error: recorder failed")
+    assert cause < stderr.index("recovering") < stderr.index("did not close the bag: recovered")
     summary = read_summary(out)
     assert summary.bag_recovered is True and summary.steps_done_from == "bag"
     steps = assert_prefix_of_reference(out / "bag", killed_recorder.scenario_file)

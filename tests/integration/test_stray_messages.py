@@ -41,6 +41,8 @@ class Intruder(SpinningNode):
 
 SIGN = ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1")
 COMMAND = ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan")
+# what a message refused as another participant's says it held (binform_common/ros/foreign.py)
+HELD = {"/edge_1/sign": "vector.x = 3,", "/agent_2/cmd_vel": "twist.linear.x = nan,"}
 
 
 @pytest.mark.parametrize(
@@ -100,6 +102,8 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     # publisher found by the stepping nodes' check every 0.5 s (test_domains); either way the
     # topic and its publishers with their GIDs are named and nothing is integrated.
     assert words in stderr or "another run or tool publishes on this run's topics" in stderr
+    if ": a message of " in stderr:  # refused as another participant's: its values named
+        assert f" s, header.frame_id = 'world', {HELD[topic]}" in stderr, stderr
     assert "2 publishers on /" in stderr and "(gid " in stderr, stderr
     assert "Traceback" not in stderr
     assert 'File "' not in stderr and "Error occurred at" not in stderr  # no rclpy frames
@@ -123,3 +127,35 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     )
     own = reference.signs[:steps, 0] if topic == "/edge_1/sign" else reference.v_r[:steps, 1]
     assert np.array_equal(recorded[:, :2], own)
+
+
+def test_a_publisher_of_another_type_on_a_run_topic_ends_the_run_naming_it(
+    tmp_path: Path, ros_domain: int
+) -> None:
+    """As ``binform topic pub /agent_2/cmd_vel std_msgs/msg/String ...`` during a run: DDS
+    matches it with no subscription (another type), but the live graph lists it; the
+    stepping nodes' look every 0.5 s finds it: exit 1 naming the publisher and its type."""
+    from std_msgs.msg import String
+
+    scenario = shortened("a_leader_only", tmp_path, 60.0)
+    out = tmp_path / "run"
+    options = ("--no-record", "--placement", "single", "--pace", "0.25")
+    with ShmWatch() as shm:
+        run = background_run(scenario, out, ros_domain, *options, nice=10)
+        wait_until_stepping(out, run)
+        intruder = SpinningNode("intruder")
+        intruder.node.create_publisher(String, "/agent_2/cmd_vel", 10).publish(String(data="hi"))
+        intruder.start()
+        try:
+            _, stderr = run.communicate(timeout=60)
+        finally:
+            intruder.close()
+            shm.clean()
+    assert run.returncode == 1, stderr
+    assert "another run or tool publishes on this run's topics" in stderr, stderr
+    assert (
+        "1 publisher(s) of another type than the run's geometry_msgs/msg/TwistStamped on "
+        "/agent_2/cmd_vel: /intruder (std_msgs/msg/String, gid "
+    ) in stderr, stderr
+    assert "Traceback" not in stderr
+    assert processes_of(out) == []

@@ -37,3 +37,19 @@ def test_a_process_runs_with_the_policy_and_niceness_of_its_role(
         check=True,
     ).stdout.split()
     assert [int(seen[0]), int(seen[1])] == [policy, os.nice(0) + niceness]
+
+
+@pytest.mark.parametrize("guarded", [True, False])
+def test_a_loop_process_starts_with_the_stop_signals_blocked(guarded: bool) -> None:
+    """A binform process of the loop starts with SIGINT and SIGTERM blocked (its host
+    unblocks them once its handlers are in place), so that a stop during its start-up waits
+    instead of killing it mid-import; any other process (an added node, a --prefix program)
+    starts as the launcher would start it without."""
+    blocked = subprocess.run(
+        [sys.executable, "-c", "import signal; print(sorted(signal.pthread_sigmask(0, [])))"],
+        preexec_fn=before_exec(["agent_1"], "lockstep", guarded),
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    assert blocked == ("[<Signals.SIGINT: 2>, <Signals.SIGTERM: 15>]" if guarded else "[]")

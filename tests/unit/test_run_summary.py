@@ -140,3 +140,23 @@ def test_a_teardown_that_hung_keeps_the_exit_code_decided_before_it(
     assert node.exit_code() == expected
     assert node.teardown_hung() == (expected != 1)
     assert not teardown_hung(0, 0, False) and not teardown_hung(None, 0, False)
+
+
+def test_a_failure_is_not_pushed_out_of_the_last_lines_by_reports(tmp_path: Path) -> None:
+    """A container's nodes go on reporting progress after one of them failed: the lines
+    shown for it (Launcher.tail) are its failure, not ``report: {...}`` lines."""
+    from binform_common.reports import report_line
+
+    node = NodeProcess("container_1", ["agent_1", "plant_sim"], [], tmp_path / "c.log")
+    said = ["Traceback (most recent call last):", "  File x", "ValueError: a bad value"]
+    for line in ["[INFO] matched after 0.4 s", *said]:
+        assert node.take(line + "\n") is None
+    for done in range(40):
+        assert node.take(report_line("progress", done=done, total=100) + "\n") == {
+            "kind": "progress",
+            "done": done,
+            "total": 100,
+        }
+    node.take("error: plant_sim: stopped\n")
+    assert node.tail() == ["error: plant_sim: stopped", "[INFO] matched after 0.4 s", *said]
+    assert not any(line.startswith("report: ") for line in node.lines)

@@ -24,17 +24,26 @@ def type_name(msg_type: type) -> str:
 
 
 def _leaves(message: Any, prefix: str = "") -> Iterator[tuple[str, Any]]:
-    for name in message.get_fields_and_field_types():
+    """(dotted name, value) of every field of a message; a stamp as one, in seconds."""
+    for name, kind in message.get_fields_and_field_types().items():
         value = getattr(message, name)
-        if hasattr(value, "get_fields_and_field_types"):
+        if kind == "builtin_interfaces/Time":
+            yield prefix + name, Seconds(f"{value.sec}.{value.nanosec:09d} s")
+        elif hasattr(value, "get_fields_and_field_types"):
             yield from _leaves(value, f"{prefix}{name}.")
         else:
             yield prefix + name, value
 
 
+class Seconds(str):
+    """A stamp's text: shown as it is, not quoted."""
+
+
 def _value(value: Any) -> str:
     if isinstance(value, float):
         return "nan" if math.isnan(value) else f"{value:g}"
+    if isinstance(value, Seconds):
+        return str(value)
     if isinstance(value, str):
         return repr(value)
     if hasattr(value, "__len__") and not isinstance(value, bytes):

@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import contextlib
 import shutil
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Message, Schema
@@ -26,6 +25,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from binform_common import topics
 from binform_sim.bag.compression import COMPRESSORS, DEFAULT, set_chunk_compression
+from binform_sim.bag.fast_write import message_writer
 from binform_sim.bag.mcap_index import MAGIC
 
 DAMAGED_SUFFIX = ".damaged"
@@ -125,7 +125,7 @@ def _write(files: list[Path], target: Path) -> tuple[dict[str, int], int]:
     writer = Writer(target, version=9, storage_plugin=StoragePlugin.MCAP)
     writer.open()
     set_chunk_compression(writer, _chunk_compression(files[0]))
-    connections: dict[tuple[str, str], Any] = {}
+    writes: dict[tuple[str, str], Callable[[int, bytes], None]] = {}
     counts: dict[str, int] = {}
     last = 0
     try:
@@ -133,11 +133,10 @@ def _write(files: list[Path], target: Path) -> tuple[dict[str, int], int]:
             for channel, schema, message in _salvage(path):
                 msgtype = schema.name if schema is not None else topics.STRING_TYPE
                 key = (channel.topic, msgtype)
-                if key not in connections:
-                    connections[key] = writer.add_connection(
-                        channel.topic, msgtype, typestore=typestore
-                    )
-                writer.write(connections[key], message.log_time, message.data)
+                if key not in writes:
+                    connection = writer.add_connection(channel.topic, msgtype, typestore=typestore)
+                    writes[key] = message_writer(writer, connection)  # Writer.write's bytes
+                writes[key](message.log_time, message.data)
                 counts[channel.topic] = counts.get(channel.topic, 0) + 1
                 last = max(last, message.log_time)
     finally:

@@ -87,7 +87,14 @@ def settle_bag(bag: Path, scenario: Scenario, options: RunOptions) -> SettledBag
     mode = options.mode
     steps = [namespaced(options.namespace, topic) for topic, _ in step_topics(scenario)]
     recovered, note = None, None
-    if recovery.unclosed_files(bag):
+    if files := recovery.unclosed_files(bag):
+        megabytes = sum(f.stat().st_size for f in files) / 2**20
+        print(
+            f"note: the recorder did not close the bag; recovering {megabytes:.0f} MB of it "
+            f"(Ctrl-C leaves it as it is, for `binform bag recover {bag}`)",
+            file=sys.stderr,
+            flush=True,
+        )
         try:
             result = recovery.recover(bag)
         except OSError as exc:
@@ -95,6 +102,12 @@ def settle_bag(bag: Path, scenario: Scenario, options: RunOptions) -> SettledBag
                 recovered=False,
                 note=f"the recorder did not close the bag, and it cannot be rebuilt here "
                 f"({exc.strerror}): free space, then run `binform bag recover {bag}`",
+            )
+        except KeyboardInterrupt:  # the partial copy is removed, the bag left as it was
+            return SettledBag(
+                recovered=False,
+                note=f"recovery interrupted; the bag is as the recorder left it: "
+                f"`binform bag recover {bag}` rebuilds it",
             )
         recovered = True
         note = (
@@ -337,13 +350,14 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: RunSumma
     """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
     scenario, options = description.scenario, description.options
     out, bag = options.out, options.out / "bag"
+    if summary.failed:  # the cause at once: recovering a large bag takes a while
+        report_failures(launcher, summary, out)
     settled = settle_bag(bag, scenario, options) if options.record else SettledBag()
     summary = settled.into(summary)
     saved = save_summary(out, summary)  # if not (a full disk): every other cause still said
     if settled.note is not None:
         print(f"note: {settled.note}", file=sys.stderr)
     if summary.failed:
-        report_failures(launcher, summary, out)
         return EXIT_FAILED
     if not saved:
         return EXIT_FAILED

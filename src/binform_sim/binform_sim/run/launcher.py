@@ -28,7 +28,6 @@ from typing import IO, Any
 import yaml
 
 from binform_common.parameters import parameters_file
-from binform_common.reports import parse_report
 from binform_common.topics import namespaced, parameters_key
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
@@ -158,10 +157,7 @@ class Launcher:
                         self.log_errors.add(node.name)
                         with contextlib.suppress(OSError):
                             log.close()
-                node.lines = (node.lines + [line.rstrip()])[-30:]
-                if line.startswith("error: ") and len(node.errors) < 5:
-                    node.errors.append(line.rstrip())
-                if (report := parse_report(line)) is not None:
+                if (report := node.take(line)) is not None:
                     with contextlib.suppress(KeyError, TypeError, ValueError):  # not ours
                         self._take(node, report)
 
@@ -402,7 +398,7 @@ class Launcher:
         node = next((n for n in self.nodes + self.extras if n.name == name), None)
         if node is None:
             return []
-        return node.errors + [line for line in node.lines[-8:] if line not in node.errors]
+        return node.tail()
 
     def label(self, name: str) -> str:
         return next((n.label for n in self.nodes if n.name == name), name)

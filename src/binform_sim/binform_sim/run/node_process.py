@@ -1,6 +1,7 @@
-"""One process of a run as the launcher sees it (:class:`NodeProcess`), and what each runs
-in the child before exec: death with the launcher, and a scheduling policy and niceness by
-its role."""
+"""One process of a run as the launcher sees it (:class:`NodeProcess`: its last lines, its
+reports, how it ended), and what each runs in the child before exec: death with the
+launcher, a scheduling policy and niceness by its role, and for binform's own processes the
+stop signals blocked until their host takes them."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED
+from binform_common.reports import parse_report
 from binform_sim.run.plan import RECORDER
 
 RECORDER_NICENESS = 10
@@ -54,6 +57,23 @@ class NodeProcess:
         return teardown_hung(
             self.process.returncode if self.process else None, self.decided, self.closed
         )
+
+    def take(self, line: str) -> dict[str, Any] | None:
+        """One line of its output: the report it carries (binform_common.reports), or a
+        line for its reader, kept among the last 30 (and the first 5 "error: " lines), so
+        that a failure is not pushed out of what is shown by the reports after it."""
+        if (report := parse_report(line)) is not None:
+            return report
+        line = line.rstrip()
+        self.lines = (self.lines + [line])[-30:]
+        if line.startswith("error: ") and len(self.errors) < 5:
+            self.errors.append(line)
+        return None
+
+    def tail(self) -> list[str]:
+        """What it said last: its error lines (a container's may be followed by many lines
+        of the nodes it hosts), then its last 8 lines besides."""
+        return self.errors + [line for line in self.lines[-8:] if line not in self.errors]
 
     @property
     def label(self) -> str:
