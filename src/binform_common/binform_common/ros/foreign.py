@@ -18,7 +18,7 @@ from rclpy.serialization import deserialize_message
 TEXT_MAX = 240  # characters of a message's values in an error line
 
 
-def type_name(msg_type: type) -> str:
+def type_name(msg_type: Any) -> str:
     """``geometry_msgs/msg/TwistStamped`` for the class of that message."""
     return f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
 
@@ -56,7 +56,7 @@ def _value(value: Any) -> str:
     return str(value)
 
 
-def message_text(data: bytes, msg_type: type) -> str:
+def message_text(data: bytes, msg_type: Any) -> str:
     """A message's fields and values in one line (``twist.linear.x = nan, ...``), cut at
     TEXT_MAX characters; or why it cannot be read as ``msg_type``."""
     try:
