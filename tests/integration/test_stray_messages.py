@@ -4,6 +4,7 @@ and what was wrong with it, integrates nothing of it, and its bag holds none of 
 from __future__ import annotations
 
 import math
+import signal
 import time
 from pathlib import Path
 
@@ -147,8 +148,11 @@ def test_a_publisher_of_another_type_on_a_run_topic_ends_the_run_naming_it(
         intruder.node.create_publisher(String, "/agent_2/cmd_vel", 10).publish(String(data="hi"))
         intruder.start()
         try:
-            _, stderr = run.communicate(timeout=60)
+            _, stderr = run.communicate(timeout=30)  # found within 0.5 s of its discovery
         finally:
+            if run.poll() is None:  # not found: stopped, as a user would
+                run.send_signal(signal.SIGINT)
+                run.wait(timeout=30)
             intruder.close()
             shm.clean()
     assert run.returncode == 1, stderr

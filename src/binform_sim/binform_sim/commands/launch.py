@@ -96,6 +96,7 @@ def settle_bag(bag: Path, scenario: Scenario, options: RunOptions) -> SettledBag
             flush=True,
         )
         try:
+            started = time.monotonic()
             result = recovery.recover(bag)
         except OSError as exc:
             return SettledBag(
@@ -112,7 +113,8 @@ def settle_bag(bag: Path, scenario: Scenario, options: RunOptions) -> SettledBag
         recovered = True
         note = (
             f"the recorder did not close the bag: {recovered_text(result)} (binform bag "
-            f"recover); steps 0..{result.complete_steps(steps) - 1} are complete in {bag}"
+            f"recover, {time.monotonic() - started:.1f} s); steps "
+            f"0..{result.complete_steps(steps) - 1} are complete in {bag}"
         )
     if mode == "realtime":  # topics at their own rates: the plant's count stands
         return SettledBag(recovered=recovered, note=note)
