@@ -185,12 +185,12 @@ def test_a_stop_during_start_up_is_an_interruption(tmp_path, ros_domain, placeme
             looker.node.destroy_node()
             looker.context.try_shutdown()
     assert run.returncode == 130, stderr
-    logs = "".join(log.read_text() for log in (out / "logs").glob("*.log"))
+    logs = "".join(log.read_text() for log in out.glob("logs/*.log"))
     assert "failed" not in stderr and "Traceback" not in stderr + logs, stderr + logs
     if point != "barrier":  # at the barrier the run may just have begun its steps
         assert "interrupted during start-up" in stderr, stderr
     if "before any node was started" in stderr:  # the launcher had not started one yet
-        assert not (out / "run.json").exists() and not (out / "bag").exists()
+        assert not out.exists()  # what it had written is removed
         return
     assert point != "placed" or "before the first step" in stderr, stderr
     summary = read_summary(out)

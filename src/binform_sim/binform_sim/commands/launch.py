@@ -4,6 +4,7 @@ sure of the bag (recover it if its recorder died), write run.json and analyse th
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import sys
 import time
@@ -26,7 +27,7 @@ from binform_sim.commands.scenario_input import describe, seconds
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
 from binform_sim.run.launcher import Launcher
-from binform_sim.run.outdir import prepare_out, run_out_problem
+from binform_sim.run.outdir import RUN_FILES, clear, prepare_out, run_out_problem
 from binform_sim.run.plan import AUTO_PER_NODE_MAX, RECORDER, RunOptions, step_topics
 from binform_sim.run.preflight import (
     capacity_problem,
@@ -42,6 +43,7 @@ from binform_sim.run.progress import Progress, progress_steps
 from binform_sim.run.realtime_report import realtime_text
 from binform_sim.run.summary import RunSummary, save_summary
 from binform_sim.scenario import Scenario
+from binform_sim.view.layout import LAYOUT_FILE
 
 
 def number(value: float | None, spec: str) -> str:
@@ -204,6 +206,7 @@ def launch(description: LaunchDescription) -> int:
         return EXIT_INVALID
     # until the launcher takes it, SIGTERM stops the command as Ctrl-C does
     previous_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    fresh, writing, launcher = not out.exists(), False, None
     try:
         with claimed_domain(options.domain_id, options.namespace) as domain:
             explicit = options.domain_id is not None and not reserved_for_us(
@@ -213,6 +216,7 @@ def launch(description: LaunchDescription) -> int:
             if problem is not None:
                 print(f"error: {problem}", file=sys.stderr)
                 return EXIT_INVALID
+            writing = True  # from here on, DIR's run files are this run's
             prepare_out(out, description.scenario_text)
             print(describe(scenario), file=sys.stderr)
             launcher = Launcher(description)  # its placement said before the bar shows
@@ -231,6 +235,11 @@ def launch(description: LaunchDescription) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM before the launcher took them: no node runs
+        if launcher is not None and any(n.process for n in launcher.nodes + launcher.extras):
+            print(f"interrupted; what the run wrote is in {out}", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        if writing:
+            unwrite(out, fresh)
         print("interrupted during start-up, before any node was started", file=sys.stderr)
         return EXIT_INTERRUPTED
     except OSError as exc:  # writing DIR's files, starting a process
@@ -239,6 +248,15 @@ def launch(description: LaunchDescription) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous_term)
     return finish(description, launcher, summary)
+
+
+def unwrite(out: Path, fresh: bool) -> None:
+    """After a stop before any node started: the files this run wrote into ``out`` (an
+    earlier run's were removed before, by --overwrite), and ``out`` itself if it made it."""
+    clear(out, [out / name for name in (*RUN_FILES, LAYOUT_FILE)])
+    if fresh:
+        with contextlib.suppress(OSError):  # not empty: what else is there is not ours
+            out.rmdir()
 
 
 # How a node ends that waited on another, or was stopped by the launcher after a failure

@@ -32,7 +32,7 @@ from binform_common.topics import namespaced, parameters_key
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
-from binform_sim.run.node_process import NodeProcess, before_exec, stopped_cleanly
+from binform_sim.run.node_process import NodeProcess, before_exec
 from binform_sim.run.plan import PLANT, RECORDER, SENSOR, publisher_of, step_topics
 from binform_sim.run.realtime_report import realtime_summary
 from binform_sim.run.shm import SegmentUse, remove_stale_segments
@@ -312,14 +312,8 @@ class Launcher:
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
         ended = {n.name: n.exit_code() for n in self.nodes}  # a hung teardown's decided code
         departed = {n.name for n in self.nodes if self.may_leave(n) and ended[n.name] != 0}
-        # ended by the stop the user asked for (Ctrl-C, SIGTERM), or not started before it:
-        # stopped, not failed
-        stopped = {
-            n.name
-            for n in self.nodes
-            if self.interrupted
-            and (n.process is None or (n.stopped and stopped_cleanly(ended[n.name])))
-        }
+        # the user's Ctrl-C or SIGTERM stopped them (or came before they started): not failed
+        stopped = {n.name for n in self.nodes if self.interrupted and n.ended_by_stop()}
         departed |= stopped
         failed = [name for name in failed if name not in departed]
         scenario, realtime = self.scenario, self.options.mode == "realtime"

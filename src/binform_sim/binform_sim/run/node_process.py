@@ -58,6 +58,11 @@ class NodeProcess:
             self.process.returncode if self.process else None, self.decided, self.closed
         )
 
+    def ended_by_stop(self) -> bool:
+        """Not started, or ended by the launcher's stop (it was signalled while it ran) as a
+        stop ends a process: not a failure when the user stopped the run."""
+        return self.process is None or (self.stopped and stopped_cleanly(self.exit_code()))
+
     def take(self, line: str) -> dict[str, Any] | None:
         """One line of its output: the report it carries (binform_common.reports), or a
         line for its reader, kept among the last 30 (and the first 5 "error: " lines), so
