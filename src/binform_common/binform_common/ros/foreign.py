@@ -9,6 +9,7 @@ among a subscription's publishers; the graph lists it, by name and type, all the
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Iterator, Sequence
 from typing import Any
 
@@ -75,6 +76,26 @@ def _publisher(info: Any) -> str:
     )
     gid = ".".join(f"{b:02x}" for b in info.endpoint_gid)
     return f"{node} ({info.topic_type}, gid {gid})"
+
+
+class OtherTypes:
+    """:func:`wrong_type_publishers` as often as asked, but at most MAX_SHARE of the time:
+    the graph's topics cost about 9 ms per call at 600 topics (N = 100 in one container,
+    under load), so at N = 1,000 a look every 0.5 s would take a fifth of a core; it is
+    then made every few seconds instead."""
+
+    MAX_SHARE = 0.02
+
+    def __init__(self) -> None:
+        self._next = 0.0
+
+    def __call__(self, nodes: Sequence[Node]) -> list[str]:
+        started = time.monotonic()
+        if started < self._next:
+            return []
+        found = wrong_type_publishers(nodes)
+        self._next = started + (time.monotonic() - started) / self.MAX_SHARE
+        return found
 
 
 def wrong_type_publishers(nodes: Sequence[Node]) -> list[str]:

@@ -35,7 +35,7 @@ from binform_common.fastdds import participant_ignoring_local_endpoints
 from binform_common.local_bus import LocalBus
 from binform_common.reports import report
 from binform_common.ros.errors import PeerTimeout, RunError
-from binform_common.ros.foreign import wrong_type_publishers
+from binform_common.ros.foreign import OtherTypes
 from binform_common.ros.hosted import HostedNode
 from binform_common.ros.transport import Endpoints
 from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STARTED
@@ -93,6 +93,7 @@ class Host:
         self._done: Callable[[], bool] = lambda: False
         self._check_foreign = False
         self._foreign_checked = 0.0
+        self._other_types = OtherTypes()  # publishers of another type on the graph
         self._looked = 0.0
         self.failure: RunError | None = None  # what a callback failed with (callback())
         self._closing = False  # in close(): a signal only shortens its bounded waits
@@ -258,7 +259,7 @@ class Host:
         """RunError naming every input of a hosted node that has more than its one
         publisher (another run or a tool on this domain), with the publishers' GIDs."""
         foreign = [text for n in self.nodes for text in n.foreign_publishers()]
-        foreign += wrong_type_publishers([n.node for n in self.nodes])  # DDS matches none
+        foreign += self._other_types([n.node for n in self.nodes])  # DDS matches none
         if foreign:
             raise RunError(
                 f"another run or tool publishes on this run's topics (ROS_DOMAIN_ID "
