@@ -6,6 +6,7 @@ Fast DDS shared-memory file)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -103,6 +104,23 @@ def test_bag_recover_by_hand_and_what_bag_info_says_first(
     for command in (("bag", "info"), ("analyze",)):
         result = binform(*command, str(out), check=False)
         assert result.returncode == 2 and "binform bag recover" in result.stderr, result.stderr
+    # what the recovery copies: every message mcap's own stream reader reads, in its order
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    from binform_sim.bag.mcap_salvage import salvage
+
+    mcap = next((out / "bag").glob("*.mcap"))
+    expected, channels, schemas = [], {}, {}
+    with mcap.open("rb") as stream, contextlib.suppress(Exception):  # to its torn end
+        for record in StreamReader(stream, record_size_limit=1 << 31).records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record.name
+            elif isinstance(record, Channel):
+                channels[record.id] = (record.topic, schemas.get(record.schema_id))
+            elif isinstance(record, Message) and record.channel_id in channels:
+                expected.append((*channels[record.channel_id], record.log_time, record.data))
+    assert list(salvage(mcap)) == expected and len(expected) > 10_000
     result = binform("bag", "recover", str(out))
     assert "recovered" in result.stdout and "bag.damaged" in result.stdout
     assert assert_prefix_of_reference(out / "bag", killed_recorder.scenario_file) > 500

@@ -3,22 +3,23 @@
 A recorder that is killed (SIGKILL, a crash) or cannot write (a full disk) leaves an MCAP
 file without its summary and footer, and the bag without metadata.yaml: no indexed reader
 opens it. Its records up to the last complete chunk are intact, though (rosbags' writer
-writes a chunk, 1 MiB of records, at a time), and an MCAP *stream* reader reads them in file
-order until the first incomplete record. Recovery copies those messages into a new bag with
-rosbags' writer (chunk indexes, summary, metadata.yaml), swaps it in, and keeps the damaged
-directory beside it: like ``ros2 bag reindex``, but the MCAP file itself is repaired too.
+writes a chunk, 1 MiB of records, at a time), and they are read in file order until the
+first incomplete record (binform_sim.bag.mcap_salvage). Recovery copies those messages into
+a new bag with rosbags' writer (chunk indexes, summary, metadata.yaml; through
+binform_sim.bag.fast_write), swaps it in, and keeps the damaged directory beside it: like
+``ros2 bag reindex``, but the MCAP file itself is repaired too.
 """
 
 from __future__ import annotations
 
 import contextlib
 import shutil
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Chunk, Message, Schema
+from mcap.records import Chunk
 from mcap.stream_reader import StreamReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -27,6 +28,7 @@ from binform_common import topics
 from binform_sim.bag.compression import COMPRESSORS, DEFAULT, set_chunk_compression
 from binform_sim.bag.fast_write import message_writer
 from binform_sim.bag.mcap_index import MAGIC
+from binform_sim.bag.mcap_salvage import salvage
 
 DAMAGED_SUFFIX = ".damaged"
 
@@ -93,22 +95,6 @@ def unclosed_problem(bag: Path) -> str | None:
     return None
 
 
-def _salvage(path: Path) -> Iterator[tuple[Channel, Schema | None, Message]]:
-    """Every message of an MCAP file up to its first incomplete record, with its channel."""
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    # A killed writer leaves a torn record at the end: EndOfFile or garbage lengths.
-    with path.open("rb") as stream, contextlib.suppress(McapError, EOFError, ValueError):
-        for record in StreamReader(stream, record_size_limit=1 << 31).records:
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                channels[record.id] = record
-            elif isinstance(record, Message) and record.channel_id in channels:
-                channel = channels[record.channel_id]
-                yield channel, schemas.get(channel.schema_id), record
-
-
 def _chunk_compression(path: Path) -> str:
     """The compression of the file's first chunk, as binform names it (zstd, lz4, none)."""
     with path.open("rb") as stream, contextlib.suppress(McapError, EOFError, ValueError):
@@ -130,15 +116,14 @@ def _write(files: list[Path], target: Path) -> tuple[dict[str, int], int]:
     last = 0
     try:
         for path in files:
-            for channel, schema, message in _salvage(path):
-                msgtype = schema.name if schema is not None else topics.STRING_TYPE
-                key = (channel.topic, msgtype)
+            for topic, schema, log_time, data in salvage(path):
+                key = (topic, schema or topics.STRING_TYPE)
                 if key not in writes:
-                    connection = writer.add_connection(channel.topic, msgtype, typestore=typestore)
+                    connection = writer.add_connection(*key, typestore=typestore)
                     writes[key] = message_writer(writer, connection)  # Writer.write's bytes
-                writes[key](message.log_time, message.data)
-                counts[channel.topic] = counts.get(channel.topic, 0) + 1
-                last = max(last, message.log_time)
+                writes[key](log_time, data)
+                counts[topic] = counts.get(topic, 0) + 1
+                last = max(last, log_time)
     finally:
         writer.close()
     return counts, last
