@@ -77,9 +77,6 @@ class Host:
         rclpy.init(args=argv, context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         signal.signal(signal.SIGINT, self._on_signal)
         signal.signal(signal.SIGTERM, self._on_signal)
-        # the launcher starts its processes with both blocked (binform_sim.run.node_process):
-        # one that came while this process started is taken now, by the handler
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
         self.continued = False  # a SIGCONT came: the process had been stopped (SIGSTOP)
         signal.signal(signal.SIGCONT, self._on_continue)
         self.executor = EventsExecutor(context=self.context)
@@ -97,6 +94,9 @@ class Host:
         self._looked = 0.0
         self.failure: RunError | None = None  # what a callback failed with (callback())
         self._closing = False  # in close(): a signal only shortens its bounded waits
+        # the launcher starts its processes with both blocked (binform_sim.run.node_process):
+        # one that came while this process started is taken now, by the handler
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
     def callback(self, callback: Callable[..., None]) -> Callable[..., None]:
         """``callback`` as an executor callback: then :meth:`notify`. A RunError it raises is
