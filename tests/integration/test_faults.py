@@ -11,6 +11,7 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -218,6 +219,28 @@ def test_a_stop_during_start_up_is_an_interruption(tmp_path, ros_domain, placeme
         assert max(steps, default=0) <= min(steps, default=0) + 1, steps
     assert processes_of(out) == []
     assert (shm.left_behind() if shm.seen else []) == []
+
+
+def test_a_host_takes_the_stops_that_came_while_its_process_started() -> None:
+    """The launcher's stop and then its SIGTERM, both pending while a loop process starts
+    (on a busy machine its imports can outlast the stop's 10 s grace): its host, once made,
+    takes them as a stop and then as a second one (130), with no traceback."""
+    from binform_sim.run.node_process import before_exec
+
+    child = (
+        "import os, signal, sys\n"
+        "os.kill(os.getpid(), signal.SIGINT); os.kill(os.getpid(), signal.SIGTERM)\n"
+        "from binform_common.ros.host import Host\n"
+        "try:\n    Host('probe')\nexcept KeyboardInterrupt:\n    sys.exit(130)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", child],
+        preexec_fn=before_exec(["agent_1"], "lockstep", guarded=True),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 130 and "Traceback" not in result.stderr, result.stderr
 
 
 @pytest.mark.parametrize("node", ["plant_sim", "coarse_sensor"])
