@@ -204,6 +204,7 @@ def test_a_stop_during_start_up_is_an_interruption(tmp_path, ros_domain, placeme
             looker.node.destroy_node()
             looker.context.try_shutdown()
     assert run.returncode == 130, stderr
+    assert processes_of(out) == []
     logs = "".join(log.read_text() for log in out.glob("logs/*.log"))
     assert "failed" not in stderr and "Traceback" not in stderr + logs, stderr + logs
     if point != "barrier":  # at the barrier the run may just have begun its steps
@@ -217,7 +218,6 @@ def test_a_stop_during_start_up_is_an_interruption(tmp_path, ros_domain, placeme
     if (out / "bag").exists():  # closed and readable, cut at one step
         steps = [c for t, c in bag_counts(out / "bag").items() if t != "/binform/scenario"]
         assert max(steps, default=0) <= min(steps, default=0) + 1, steps
-    assert processes_of(out) == []
     assert (shm.left_behind() if shm.seen else []) == []
 
 
