@@ -6,26 +6,31 @@ Fast DDS shared-memory file)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.summary import read_summary
 from conftest import RecordedRun
 from support import (
     ShmWatch,
+    SpinningNode,
     assert_prefix_of_reference,
     background_run,
     bag_counts,
     binform,
     pid_of,
     processes_of,
+    run_pids,
     shortened,
     steps_done,
     wait_until_stepping,
@@ -69,6 +74,9 @@ def test_a_killed_recorder_leaves_a_bag_that_is_recovered(killed_recorder: Recor
     assert killed_recorder.result.returncode == 1, stderr
     assert "recorder failed (killed by SIGKILL)" in stderr
     assert "the recorder did not close the bag: recovered" in stderr
+    # the cause first, at once; then the recovery, which takes a while for a large bag
+    cause = stderr.index("error: recorder failed")
+    assert cause < stderr.index("recovering") < stderr.index("did not close the bag: recovered")
     summary = read_summary(out)
     assert summary.bag_recovered is True and summary.steps_done_from == "bag"
     steps = assert_prefix_of_reference(out / "bag", killed_recorder.scenario_file)
@@ -97,6 +105,23 @@ def test_bag_recover_by_hand_and_what_bag_info_says_first(
     for command in (("bag", "info"), ("analyze",)):
         result = binform(*command, str(out), check=False)
         assert result.returncode == 2 and "binform bag recover" in result.stderr, result.stderr
+    # what the recovery copies: every message mcap's own stream reader reads, in its order
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    from binform_sim.bag.mcap_salvage import salvage
+
+    mcap = next((out / "bag").glob("*.mcap"))
+    expected, channels, schemas = [], {}, {}
+    with mcap.open("rb") as stream, contextlib.suppress(Exception):  # to its torn end
+        for record in StreamReader(stream, record_size_limit=1 << 31).records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record.name
+            elif isinstance(record, Channel):
+                channels[record.id] = (record.topic, schemas.get(record.schema_id))
+            elif isinstance(record, Message) and record.channel_id in channels:
+                expected.append((*channels[record.channel_id], record.log_time, record.data))
+    assert list(salvage(mcap)) == expected and len(expected) > 10_000
     result = binform("bag", "recover", str(out))
     assert "recovered" in result.stdout and "bag.damaged" in result.stdout
     assert assert_prefix_of_reference(out / "bag", killed_recorder.scenario_file) > 500
@@ -122,6 +147,100 @@ def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path, ros_domain):
     # The launcher was killed: nobody else removes the run's segments. Only this test's: a
     # machine-wide `binform shm clean` would take other tests' files from under them.
     shm.clean()
+
+
+def two_agents(tmp_path: Path) -> Path:
+    """The smallest team (2 agents, 30 s: it is stopped long before its end)."""
+    from binform_sim.scenario.generate import GeneratorOptions, generate
+
+    path = tmp_path / "two.yaml"
+    path.write_text(yaml.safe_dump(generate(GeneratorOptions(agents=2, dim=2, duration=30.0))))
+    return path
+
+
+def matched(out: Path) -> bool:
+    """A start-up point: a process passed its barrier's matching ("matched after")."""
+    return any("matched after" in log.read_text() for log in (out / "logs").glob("*.log"))
+
+
+@pytest.mark.parametrize(
+    ("placement", "point", "stop"),
+    [
+        ("single", "placed", "SIGTERM"),  # before any node process exists
+        ("per-node", "spawned", "SIGINT"),  # the interpreters start, import rclpy, mcap
+        ("per-node", "discovery", "SIGTERM"),  # nodes on the graph, not all matched
+        ("per-node", "barrier", "SIGINT"),  # one process matched, waiting for the others
+        ("single", "barrier", "SIGINT"),
+    ],
+)
+def test_a_stop_during_start_up_is_an_interruption(tmp_path, ros_domain, placement, point, stop):
+    """Ctrl-C or SIGTERM at any moment of start-up: exit 130, "interrupted during
+    start-up" (or after K steps, if the run got past it), no process reported failed, no
+    traceback in any log, no bag or a closed one, nothing left behind. Each process starts
+    with the stop signals blocked until its host takes them (run/node_process.py)."""
+    out = tmp_path / "run"
+    looker = SpinningNode("startup_looker") if point == "discovery" else None
+    nodes = {"agent_1", "agent_2", "coarse_sensor", "plant_sim", "recorder"}
+    reached = {
+        "placed": lambda: True,
+        "spawned": lambda: len(run_pids(out)) > 1,  # the launcher and a node
+        "discovery": lambda: bool(nodes & set(looker.node.get_node_names())),  # type: ignore[union-attr]
+        "barrier": lambda: matched(out),
+    }[point]
+    try:
+        with ShmWatch() as shm:
+            run = background_run(two_agents(tmp_path), out, ros_domain, "--placement", placement)
+            assert run.stderr is not None
+            for line in run.stderr:  # the launcher has placed the nodes and starts them now
+                if line.startswith("placement:"):
+                    break
+            deadline = time.monotonic() + 60
+            while not reached() and run.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.01)
+            run.send_signal(getattr(signal, stop))
+            stderr = run.communicate(timeout=60)[1]
+    finally:
+        if looker is not None:
+            looker.node.destroy_node()
+            looker.context.try_shutdown()
+    assert run.returncode == 130, stderr
+    assert processes_of(out) == []
+    logs = "".join(log.read_text() for log in out.glob("logs/*.log"))
+    assert "failed" not in stderr and "Traceback" not in stderr + logs, stderr + logs
+    if point != "barrier":  # at the barrier the run may just have begun its steps
+        assert "interrupted during start-up" in stderr, stderr
+    if "before any node was started" in stderr:  # the launcher had not started one yet
+        assert not out.exists()  # what it had written is removed
+        return
+    assert point != "placed" or "before the first step" in stderr, stderr
+    summary = read_summary(out)
+    assert summary.interrupted and summary.failed == [], summary
+    if (out / "bag").exists():  # closed and readable, cut at one step
+        steps = [c for t, c in bag_counts(out / "bag").items() if t != "/binform/scenario"]
+        assert max(steps, default=0) <= min(steps, default=0) + 1, steps
+    assert (shm.left_behind() if shm.seen else []) == []
+
+
+def test_a_host_takes_the_stops_that_came_while_its_process_started() -> None:
+    """The launcher's stop and then its SIGTERM, both pending while a loop process starts
+    (on a busy machine its imports can outlast the stop's 10 s grace): its host, once made,
+    takes them as a stop and then as a second one (130), with no traceback."""
+    from binform_sim.run.node_process import before_exec
+
+    child = (
+        "import os, signal, sys\n"
+        "os.kill(os.getpid(), signal.SIGINT); os.kill(os.getpid(), signal.SIGTERM)\n"
+        "from binform_common.ros.host import Host\n"
+        "try:\n    Host('probe')\nexcept KeyboardInterrupt:\n    sys.exit(130)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", child],
+        preexec_fn=before_exec(["agent_1"], "lockstep", guarded=True),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 130 and "Traceback" not in result.stderr, result.stderr
 
 
 @pytest.mark.parametrize("node", ["plant_sim", "coarse_sensor"])

@@ -4,6 +4,7 @@ sure of the bag (recover it if its recorder died), write run.json and analyse th
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import sys
 import time
@@ -28,7 +29,7 @@ from binform_sim.commands.scenario_input import describe, seconds
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us
 from binform_sim.run.launcher import Launcher
-from binform_sim.run.outdir import RESERVE, prepare_out, run_out_problem
+from binform_sim.run.outdir import RESERVE, RUN_FILES, clear, prepare_out, run_out_problem
 from binform_sim.run.plan import AUTO_PER_NODE_MAX, RECORDER, RunOptions, step_topics
 from binform_sim.run.preflight import (
     capacity_problem,
@@ -44,6 +45,7 @@ from binform_sim.run.progress import Progress, progress_steps
 from binform_sim.run.realtime_report import realtime_text
 from binform_sim.run.summary import RunSummary, save_summary, unsaved_summary
 from binform_sim.scenario import Scenario
+from binform_sim.view.layout import LAYOUT_FILE
 
 
 def number(value: float | None, spec: str) -> str:
@@ -89,8 +91,16 @@ def settle_bag(bag: Path, scenario: Scenario, options: RunOptions) -> SettledBag
     mode = options.mode
     steps = [namespaced(options.namespace, topic) for topic, _ in step_topics(scenario)]
     recovered, note = None, None
-    if recovery.unclosed_files(bag):
+    if files := recovery.unclosed_files(bag):
+        megabytes = sum(f.stat().st_size for f in files) / 2**20
+        print(
+            f"note: the recorder did not close the bag; recovering {megabytes:.0f} MB of it "
+            f"(Ctrl-C leaves it as it is, for `binform bag recover {bag}`)",
+            file=sys.stderr,
+            flush=True,
+        )
         try:
+            started = time.monotonic()
             result = recovery.recover(bag)
         except OSError as exc:
             return SettledBag(
@@ -98,10 +108,17 @@ def settle_bag(bag: Path, scenario: Scenario, options: RunOptions) -> SettledBag
                 note=f"the recorder did not close the bag, and it cannot be rebuilt here "
                 f"({exc.strerror}): free space, then run `binform bag recover {bag}`",
             )
+        except KeyboardInterrupt:  # the partial copy is removed, the bag left as it was
+            return SettledBag(
+                recovered=False,
+                note=f"recovery interrupted; the bag is as the recorder left it: "
+                f"`binform bag recover {bag}` rebuilds it",
+            )
         recovered = True
         note = (
             f"the recorder did not close the bag: {recovered_text(result)} (binform bag "
-            f"recover); steps 0..{result.complete_steps(steps) - 1} are complete in {bag}"
+            f"recover, {time.monotonic() - started:.1f} s); steps "
+            f"0..{result.complete_steps(steps) - 1} are complete in {bag}"
         )
     if mode == "realtime":  # topics at their own rates: the plant's count stands
         return SettledBag(recovered=recovered, note=note)
@@ -202,6 +219,9 @@ def started(description: LaunchDescription) -> int:
     """The run from its domain on: DIR written, the nodes run, the bag, run.json, analysis."""
     scenario, options = description.scenario, description.options
     out = options.out
+    # until the launcher takes it, SIGTERM stops the command as Ctrl-C does
+    previous_term = signal.signal(signal.SIGTERM, signal.default_int_handler)
+    fresh, writing, launcher = not out.exists(), False, None
     try:
         with claimed_domain(options.domain_id, options.namespace) as domain:
             explicit = options.domain_id is not None and not reserved_for_us(
@@ -211,6 +231,7 @@ def started(description: LaunchDescription) -> int:
             if problem is not None:
                 print(f"error: {problem}", file=sys.stderr)
                 return EXIT_INVALID
+            writing = True  # from here on, DIR's run files are this run's
             prepare_out(out, description.scenario_text)
             files.reserve(out / RESERVE, reserve_bytes(description))
             print(describe(scenario), file=sys.stderr)
@@ -229,10 +250,29 @@ def started(description: LaunchDescription) -> int:
     except RuntimeError as exc:  # the domain: held by another run, or none free
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM before the launcher took them: no node runs
+        if launcher is not None and any(n.process for n in launcher.nodes + launcher.extras):
+            print(f"interrupted; what the run wrote is in {out}", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        if writing:
+            unwrite(out, fresh)
+        print("interrupted during start-up, before any node was started", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except OSError as exc:  # writing DIR's files, starting a process
         print(cannot_write(exc, out, "run again"), file=sys.stderr)
         return EXIT_FAILED
+    finally:
+        signal.signal(signal.SIGTERM, previous_term)
     return finish(description, launcher, summary)
+
+
+def unwrite(out: Path, fresh: bool) -> None:
+    """After a stop before any node started: the files this run wrote into ``out`` (an
+    earlier run's were removed before, by --overwrite), and ``out`` itself if it made it."""
+    clear(out, [out / name for name in (*RUN_FILES, LAYOUT_FILE)])
+    if fresh:
+        with contextlib.suppress(OSError):  # not empty: what else is there is not ours
+            out.rmdir()
 
 
 # How a node ends that waited on another, or was stopped by the launcher after a failure
@@ -352,10 +392,26 @@ def report_unwritable(summary: RunSummary, settled: SettledBag, out: Path) -> in
     return EXIT_FAILED
 
 
+def interrupted_text(summary: RunSummary, bag: Path | None) -> str:
+    """What a run stopped by Ctrl-C or SIGTERM says: when (during start-up, or after K of N
+    steps) and what the bag holds."""
+    if summary.startup_s is None:  # the plant sim never started stepping
+        when = "interrupted during start-up, before the first step"
+        if bag is None:
+            return when
+        if not bag.exists():
+            return f"{when}; no bag was written"
+        return f"{when}; the bag in {bag} is closed and readable, and holds no step"
+    steps = f"interrupted after {max(0, summary.steps_done - 1)} of {summary.steps} steps"
+    return steps + (f"; the bag in {bag} is closed and readable" if bag is not None else "")
+
+
 def finish(description: LaunchDescription, launcher: Launcher, summary: RunSummary) -> int:
     """After the nodes: the bag made sure of, run.json, what happened, the analysis."""
     scenario, options = description.scenario, description.options
     out, bag = options.out, options.out / "bag"
+    if summary.failed and launcher.unwritable is None:  # the cause at once: recovering a
+        report_failures(launcher, summary, out)  # large bag takes a while
     settled = settle_bag(bag, scenario, options) if options.record else SettledBag()
     summary = replace(settled.into(summary), unwritable=launcher.unwritable)
     files.release(out / RESERVE)  # the room kept for run.json
@@ -364,18 +420,12 @@ def finish(description: LaunchDescription, launcher: Launcher, summary: RunSumma
     unsaved = unsaved_summary(out, summary)
     if settled.note is not None:
         print(f"note: {settled.note}", file=sys.stderr)
-    if summary.failed:
-        report_failures(launcher, summary, out)
     if unsaved is not None:  # every other cause said first
         print(unsaved, file=sys.stderr)
     if summary.failed or unsaved is not None:
         return EXIT_FAILED
     if summary.interrupted:
-        print(
-            f"interrupted after {max(0, summary.steps_done - 1)} of {scenario.steps} steps"
-            + (f"; the bag in {bag} is closed and readable" if options.record else ""),
-            file=sys.stderr,
-        )
+        print(interrupted_text(summary, bag if options.record else None), file=sys.stderr)
         return EXIT_INTERRUPTED
     if options.mode == "realtime":
         return finish_realtime(description, summary)

@@ -28,7 +28,6 @@ from typing import IO, Any
 import yaml
 
 from binform_common.parameters import parameters_file
-from binform_common.reports import parse_report
 from binform_common.topics import namespaced, parameters_key
 from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
@@ -143,7 +142,9 @@ class Launcher:
         node.follower.start()
 
     def _preexec(self, node: NodeProcess) -> Callable[[], None]:
-        return before_exec(node.nodes, self.options.mode)
+        # the loop's own processes take a stop at any moment of their start (node_process)
+        guarded = node.name in self.placement and node.name not in self.options.prefixes
+        return before_exec(node.nodes, self.options.mode, guarded)
 
     def _follow(self, node: NodeProcess, log: IO[str]) -> None:
         assert node.process is not None and node.process.stdout is not None
@@ -157,10 +158,7 @@ class Launcher:
                         self.log_errors.add(node.name)
                         with contextlib.suppress(OSError):
                             log.close()
-                node.lines = (node.lines + [line.rstrip()])[-30:]
-                if line.startswith("error: ") and len(node.errors) < 5:
-                    node.errors.append(line.rstrip())
-                if (report := parse_report(line)) is not None:
+                if (report := node.take(line)) is not None:
                     with contextlib.suppress(KeyError, TypeError, ValueError):  # not ours
                         self._take(node, report)
 
@@ -281,6 +279,8 @@ class Launcher:
                 flush=True,
             )
         for node in self.nodes:
+            if self.interrupted:  # Ctrl-C while starting: start no more
+                return
             self._start(node, env)
 
     def _watch(self, segments: SegmentUse) -> list[str]:
@@ -315,6 +315,9 @@ class Launcher:
         codes = {n.name: (n.process.returncode if n.process else None) for n in self.nodes}
         ended = {n.name: n.exit_code() for n in self.nodes}  # a hung teardown's decided code
         departed = {n.name for n in self.nodes if self.may_leave(n) and ended[n.name] != 0}
+        # the user's Ctrl-C or SIGTERM stopped them (or came before they started): not failed
+        stopped = {n.name for n in self.nodes if self.interrupted and n.ended_by_stop()}
+        departed |= stopped
         failed = [name for name in failed if name not in departed]
         scenario, realtime = self.scenario, self.options.mode == "realtime"
         summary = RunSummary(
@@ -337,7 +340,7 @@ class Launcher:
             failed=sorted(set(failed) | {k for k, v in ended.items() if v != 0} - departed),
             teardown_hung=sorted(n.name for n in self.nodes if n.teardown_hung()),
             killed_after_stop=sorted(self.killed),
-            departed=sorted(departed) if realtime else None,
+            departed=sorted(departed - stopped) if realtime else None,
             wall_time_s=self.finished - self.started,
             startup_s=self.startup_s,
             plant_wall_s=self.plant_wall_s,
@@ -392,7 +395,7 @@ class Launcher:
         node = next((n for n in self.nodes + self.extras if n.name == name), None)
         if node is None:
             return []
-        return node.errors + [line for line in node.lines[-8:] if line not in node.errors]
+        return node.tail()
 
     def label(self, name: str) -> str:
         return next((n.label for n in self.nodes if n.name == name), name)

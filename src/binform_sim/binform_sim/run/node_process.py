@@ -1,6 +1,7 @@
-"""One process of a run as the launcher sees it (:class:`NodeProcess`), and what each runs
-in the child before exec: death with the launcher, and a scheduling policy and niceness by
-its role."""
+"""One process of a run as the launcher sees it (:class:`NodeProcess`: its last lines, its
+reports, how it ended), and what each runs in the child before exec: death with the
+launcher, a scheduling policy and niceness by its role, and for binform's own processes the
+stop signals blocked until their host takes them."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from binform_common.exit_codes import EXIT_FAILED
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED
+from binform_common.reports import parse_report
 from binform_sim.run.plan import RECORDER
 
 RECORDER_NICENESS = 10
@@ -54,6 +57,28 @@ class NodeProcess:
         return teardown_hung(
             self.process.returncode if self.process else None, self.decided, self.closed
         )
+
+    def ended_by_stop(self) -> bool:
+        """Not started, or ended by the launcher's stop (it was signalled while it ran) as a
+        stop ends a process: not a failure when the user stopped the run."""
+        return self.process is None or (self.stopped and stopped_cleanly(self.exit_code()))
+
+    def take(self, line: str) -> dict[str, Any] | None:
+        """One line of its output: the report it carries (binform_common.reports), or a
+        line for its reader, kept among the last 30 (and the first 5 "error: " lines), so
+        that a failure is not pushed out of what is shown by the reports after it."""
+        if (report := parse_report(line)) is not None:
+            return report
+        line = line.rstrip()
+        self.lines = (self.lines + [line])[-30:]
+        if line.startswith("error: ") and len(self.errors) < 5:
+            self.errors.append(line)
+        return None
+
+    def tail(self) -> list[str]:
+        """What it said last: its error lines (a container's may be followed by many lines
+        of the nodes it hosts), then its last 8 lines besides."""
+        return self.errors + [line for line in self.lines[-8:] if line not in self.errors]
 
     @property
     def label(self) -> str:
@@ -107,13 +132,45 @@ def _background(lockstep: bool) -> Callable[[], None]:
     return background
 
 
-def before_exec(nodes: list[str], mode: str) -> Callable[[], None]:
-    """What the process hosting ``nodes`` runs before exec: death with the launcher, the
-    recorder alone in the background, a lockstep run's processes batch jobs, a realtime
-    loop's processes prompt."""
+def _role(nodes: list[str], mode: str) -> Callable[[], None]:
     lockstep = mode != "realtime"
     if nodes == [RECORDER]:
         return _background(lockstep)
     if lockstep:
         return _batch
     return _prompt if RECORDER not in nodes else _die_with_parent
+
+
+def before_exec(nodes: list[str], mode: str, guarded: bool = False) -> Callable[[], None]:
+    """What the process hosting ``nodes`` runs before exec: death with the launcher, the
+    recorder alone in the background, a lockstep run's processes batch jobs, a realtime
+    loop's processes prompt; ``guarded`` (a binform process of the loop, started without
+    a --prefix program): SIGINT and SIGTERM blocked until its host can take them."""
+    role = _role(nodes, mode)
+    if not guarded:
+        return role
+
+    def guard() -> None:
+        role()
+        block_stop_signals()
+
+    return guard
+
+
+STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+def block_stop_signals() -> None:
+    """In the child before exec: SIGINT and SIGTERM blocked. The mask outlives exec, so a
+    stop that comes while the interpreter starts and imports rclpy (seconds on a busy
+    machine) waits, pending, instead of ending the process with a KeyboardInterrupt
+    traceback or "killed by SIGTERM"; the process's host unblocks them once its handlers
+    are in place (binform_common.ros.host.Host) and then stops cleanly. Not for a
+    --prefix program (ssh, a debugger), which would pass the mask on to what it starts."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+
+
+def stopped_cleanly(code: int | None) -> bool:
+    """An exit code that a stop signal gives a process: its host's "interrupted" (130), or
+    the signal itself (a process that could not take it, e.g. an added node)."""
+    return code in (EXIT_INTERRUPTED, -signal.SIGINT, -signal.SIGTERM)
