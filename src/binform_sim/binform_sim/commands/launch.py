@@ -269,7 +269,7 @@ def started(description: LaunchDescription) -> int:
 def unwrite(out: Path, fresh: bool) -> None:
     """After a stop before any node started: the files this run wrote into ``out`` (an
     earlier run's were removed before, by --overwrite), and ``out`` itself if it made it."""
-    clear(out, [out / name for name in (*RUN_FILES, LAYOUT_FILE)])
+    clear(out, [out / name for name in (*RUN_FILES, LAYOUT_FILE, RESERVE)])
     if fresh:
         with contextlib.suppress(OSError):  # not empty: what else is there is not ours
             out.rmdir()
