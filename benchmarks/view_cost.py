@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import socket
 import statistics
 import sys
 import tempfile
@@ -32,6 +31,7 @@ from harness import binform_run  # noqa: E402
 
 from binform_common.reports import parse_report  # noqa: E402
 from binform_sim.run.summary import RunSummary  # noqa: E402
+from binform_sim.testing import free_port  # noqa: E402
 from binform_sim.view.client import Watcher  # noqa: E402
 
 CASES = ("no view", "view + layout client", "view + all-channel client")
@@ -46,12 +46,6 @@ def layout_topics() -> list[str]:
         if key.startswith("Plot!"):
             topics |= {p["value"].split(".")[0] for p in c["paths"]}
     return sorted(topics)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def loop_cpu_ms_per_step(run: RunSummary) -> float:

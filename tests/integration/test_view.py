@@ -27,26 +27,22 @@ from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
+from binform_sensor.quantizer import edge_errors
 from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import read_summary
 from binform_sim.scenario import Scenario, load_scenario
+from binform_sim.testing import free_port
 from binform_sim.view.client import Sample, sample
 from binform_sim.view.config import ERROR_TOPIC, SCENE_TOPIC
-from binform_sim.view.scene import TOO_LARGE, TOO_SMALL, edge_errors
+from binform_sim.view.scene import TOO_LARGE, TOO_SMALL
 from support import background_run, bag_messages, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 STORE = get_typestore(Stores.ROS2_JAZZY)
 WATCHED = [SCENE_TOPIC, ERROR_TOPIC, "/clock", "/agent_1/odom", "/edge_1/sign", "/agent_1/force"]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def port_is_free(port: int) -> bool:
@@ -154,7 +150,7 @@ def check_messages(seen: Sample, bag: Path, s: Scenario) -> None:
     ghost = np.array([[s.pose.position.x, s.pose.position.y] for s in entity.spheres[n:]])
     agents = np.array([[s.pose.position.x, s.pose.position.y] for s in entity.spheres[:n]])
     np.testing.assert_allclose(ghost.mean(axis=0), agents.mean(axis=0), atol=1e-9)
-    z_tilde = edge_errors(agents, s.edges, s.z_star)
+    z_tilde = edge_errors(agents, s.heads, s.tails, s.z_star)
     for k in range(m):  # each axis leg of edge k coloured by sign(z~_k) on that axis
         legs = entity.lines[3 * k + 1]
         colors = [(c.r, c.g, c.b) for c in legs.colors[::2]]

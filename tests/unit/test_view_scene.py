@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from binform_common.parameters import ParameterError
+from binform_sensor.quantizer import edge_ends, edge_errors, formation_error, relative_positions
 from binform_sim.analysis.metrics import formation_error as metrics_formation_error
 from binform_sim.run.plan import step_topics
 from binform_sim.scenario import load_scenario
@@ -31,23 +32,31 @@ def test_edge_errors_are_b_transpose_kron_i_x_minus_z_star(paper_a) -> None:
     x = rng.normal(size=(s.n, s.p))
     b = incidence_matrix(s.n, s.edges)
     expected = (np.kron(b.T, np.eye(s.p)) @ x.ravel()).reshape(s.m, s.p) - s.z_star
-    np.testing.assert_allclose(scene.edge_errors(x, s.edges, s.z_star), expected, atol=1e-12)
+    np.testing.assert_allclose(edge_errors(x, s.heads, s.tails, s.z_star), expected, atol=1e-12)
+    doubled = (np.kron(b.T, np.eye(s.p)) @ (2 * x).ravel()).reshape(s.m, s.p) - s.z_star
+    run = np.stack([x, 2 * x])  # a run's samples (K+1, N, p) at once: the same per sample
+    np.testing.assert_allclose(
+        edge_errors(run, s.heads, s.tails, s.z_star), np.stack([expected, doubled]), atol=1e-12
+    )
 
 
-def test_formation_error_is_the_analysis_definition(paper_a) -> None:
+def test_the_formation_error_is_the_largest_edge_error_and_the_analysis_one(paper_a) -> None:
     s = paper_a
     x = np.random.default_rng(2).normal(size=(s.n, s.p))
-    z_tilde = scene.edge_errors(x, s.edges, s.z_star)
-    assert scene.formation_error(z_tilde) == pytest.approx(
-        float(metrics_formation_error(z_tilde[None])[0]), rel=1e-12
+    z_tilde = edge_errors(x, s.heads, s.tails, s.z_star)
+    largest = max(float(np.linalg.norm(z)) for z in z_tilde)
+    assert float(formation_error(z_tilde)) == pytest.approx(largest, rel=1e-12)
+    np.testing.assert_allclose(
+        formation_error(np.stack([z_tilde, 2 * z_tilde])), [largest, 2 * largest], rtol=1e-12
     )
-    assert scene.formation_error(np.zeros((0, 2))) == 0.0
+    assert float(formation_error(np.zeros((0, 2)))) == 0.0
+    assert metrics_formation_error is formation_error  # the analysis's e(t) and the view's e
 
 
 def test_desired_shape_realizes_z_star_with_its_centroid_at_the_origin(paper_a) -> None:
     s = paper_a
     shape = desired_positions(s.n, s.edges, s.z_star)
-    np.testing.assert_allclose(scene.relative_positions(shape, s.edges), s.z_star, atol=1e-12)
+    np.testing.assert_allclose(relative_positions(shape, s.heads, s.tails), s.z_star, atol=1e-12)
     np.testing.assert_allclose(shape.mean(axis=0), 0.0, atol=1e-12)
 
 
@@ -63,19 +72,21 @@ def test_the_ghost_sits_at_the_centroid_and_has_no_formation_error(
     rng = np.random.default_rng(seed)
     edges = [(i + 1, int(rng.integers(1, i + 1))) for i in range(1, n)]  # a random tree
     x_star = rng.normal(size=(n, p))
-    z_star = scene.relative_positions(x_star, edges)  # feasible by construction
+    heads, tails = edge_ends([h for h, _ in edges], [t for _, t in edges])
+    z_star = relative_positions(x_star, heads, tails)  # feasible by construction
     x = rng.normal(size=(n, p)) * 5
     ghost = scene.ghost_positions(x, desired_positions(n, edges, z_star))
     np.testing.assert_allclose(ghost.mean(axis=0), x.mean(axis=0), atol=1e-9)
-    assert scene.formation_error(scene.edge_errors(ghost, edges, z_star)) < 1e-9
-    assert scene.formation_error(scene.edge_errors(x_star, edges, z_star)) < 1e-12
+    assert formation_error(edge_errors(ghost, heads, tails, z_star)) < 1e-9
+    assert formation_error(edge_errors(x_star, heads, tails, z_star)) < 1e-12
 
 
 def test_the_scene_has_a_sphere_per_agent_and_ghost_and_three_lines_per_edge(paper_a) -> None:
     s = paper_a
     x = np.arange(s.n * s.p, dtype=float).reshape(s.n, s.p)
     signs = np.ones((s.m, s.p))
-    view = scene.formation_scene(x, s.edges, signs, desired_positions(s.n, s.edges, s.z_star))
+    shape = desired_positions(s.n, s.edges, s.z_star)
+    view = scene.formation_scene(x, s.heads, s.tails, signs, shape)
     ids = [sp.id for sp in view.spheres]
     assert ids == [f"agent_{i}" for i in range(1, 6)] + [f"ghost_{i}" for i in range(1, 6)]
     assert [sp.center[:2] for sp in view.spheres[:5]] == [tuple(r) for r in x]
@@ -86,13 +97,13 @@ def test_the_scene_has_a_sphere_per_agent_and_ghost_and_three_lines_per_edge(pap
 
 def test_each_axis_leg_of_an_edge_shows_that_axis_sign() -> None:
     x = np.array([[0.0, 0.0], [2.0, 1.0]])
-    edges = [(2, 1)]  # z_1 = x_2 - x_1 = (2, 1)
+    heads, tails = edge_ends([2], [1])  # z_1 = x_2 - x_1 = (2, 1)
     signs = np.array([[1.0, -1.0]])  # too far along x, too close along y
-    view = scene.formation_scene(x, edges, signs, np.zeros((2, 2)))
+    view = scene.formation_scene(x, heads, tails, signs, np.zeros((2, 2)))
     legs = next(line for line in view.lines if line.id == "edge_1_sign")
     assert legs.points == ((0.0, 0.0, 0.0), (2.0, 0.0, 0.0), (2.0, 1.0, 0.0))
     assert legs.colors == (scene.TOO_LARGE, scene.TOO_SMALL)
-    unknown = scene.formation_scene(x, edges, None, np.zeros((2, 2)))
+    unknown = scene.formation_scene(x, heads, tails, None, np.zeros((2, 2)))
     legs = next(line for line in unknown.lines if line.id == "edge_1_sign")
     assert legs.colors == (scene.UNKNOWN, scene.UNKNOWN)
 

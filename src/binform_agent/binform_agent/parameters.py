@@ -2,137 +2,107 @@
 
 The parameters hold exactly what agent i may know: its id, its edges with b_ik, its velocity
 source (the exosystem for the leader, the internal model for a follower) and its own
-disturbance-rejection strategy; never B, z*, positions or another agent's state.
+disturbance-rejection strategy; never B, z*, positions or another agent's state. Written
+and read by the one codec of every node (:mod:`binform_common.codec`).
 """
 
 from __future__ import annotations
 
 from binform_agent.controller import AgentConfig
-from binform_agent.rejection import (
-    VARIANTS,
-    InternalModelRejection,
-    NoRejection,
-    ObserverRejection,
-    Rejection,
-)
-from binform_agent.velocity import VelocitySource
+from binform_agent.rejection import InternalModelRejection, NoRejection, ObserverRejection
+from binform_common.codec import BOOL, FLOAT, INT, Columns, List, Matrix, Record, Tagged, choice
 from binform_common.exosystem import Exosystem, InternalModel
 from binform_common.inputs import SignAlphabet
-from binform_common.parameters import Flat, ParameterError, get_matrix, put_matrix
+from binform_common.parameters import Flat
 from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 
 
-def _put_model(out: Flat, prefix: str, model: InternalModel, initial: str) -> None:
-    for name, value in (
-        ("phi", model.phi),
-        ("gamma", model.gamma),
-        ("g", model.g),
-        (initial, model.s0),
-    ):
-        put_matrix(out, f"{prefix}.{name}", value)
+def _model(initial: str) -> Record[InternalModel]:
+    """(Phi, Gamma, G) and the initial state, named ``initial``."""
+    matrices = {name: (name, Matrix()) for name in ("phi", "gamma", "g")}
+    return Record(InternalModel, {**matrices, "s0": (initial, Matrix())})
 
 
-def _get_model(params: Flat, prefix: str, initial: str) -> InternalModel:
-    return InternalModel(
-        *(get_matrix(params, f"{prefix}.{name}") for name in ("phi", "gamma", "g", initial))
-    )
+_OBSERVER_PLANT = Record(
+    PlantModel,
+    {
+        "family": ("plant_family", choice(PLANT_FAMILIES)),
+        **{name: (f"plant_{name}", FLOAT) for name in ("a", "b", "c")},
+    },
+)
+_REJECTION = Tagged(
+    "variant",
+    {
+        "plain": (NoRejection, Record(NoRejection, {})),
+        "internal_model": (
+            InternalModelRejection,
+            Record(InternalModelRejection, {"model": ("disturbance", _model("theta0"))}),
+        ),
+        "observer": (
+            ObserverRejection,
+            Record(
+                ObserverRejection,
+                {
+                    "model": ("disturbance", _model("theta0")),
+                    "h": ("observer.h", Matrix()),
+                    "plant": ("observer", _OBSERVER_PLANT),
+                    "xi_hat0": ("observer.xi_hat0", Matrix()),
+                },
+            ),
+        ),
+    },
+)
+_VELOCITY = Tagged(
+    "kind",
+    {
+        "internal_model": (InternalModel, _model("initial")),
+        "known": (
+            Exosystem,
+            Record(
+                Exosystem,
+                {
+                    "phi": ("phi", Matrix()),
+                    "gamma": ("gamma", Matrix()),
+                    "w0": ("initial", Matrix()),
+                },
+            ),
+        ),
+    },
+)
+
+
+def _per_edge(cfg: AgentConfig) -> str | None:
+    m = len(cfg.edges)
+    if len(cfg.incidence) != m:
+        return f"incidence has {len(cfg.incidence)} entries; expected one per edge ({m})"
+    if cfg.signs and len(cfg.signs) != m:
+        return f"sign_zero and sign_hold have {len(cfg.signs)} entries; expected one per edge ({m})"
+    return None
+
+
+CODEC = Record(
+    AgentConfig,
+    {
+        "index": ("agent", INT),
+        "dt": ("dt", FLOAT),
+        "edges": ("edges", List(INT)),
+        "incidence": ("incidence", List(FLOAT)),
+        "velocity": ("velocity", _VELOCITY),
+        "rejection": ("", _REJECTION),
+        "signs": (
+            "",  # only where the scenario has a sensing: section
+            Columns(SignAlphabet, {"zero": ("sign_zero", BOOL), "hold": ("sign_hold", BOOL)}, True),
+        ),
+    },
+    check=_per_edge,
+)
 
 
 def to_parameters(cfg: AgentConfig) -> Flat:
-    out: Flat = {
-        "agent": cfg.index,
-        "dt": float(cfg.dt),
-        "edges": list(cfg.edges),
-        "incidence": [float(b) for b in cfg.incidence],
-        "variant": cfg.variant,
-    }
-    v = cfg.velocity
-    out["velocity.kind"] = "internal_model" if isinstance(v, InternalModel) else "known"
-    if isinstance(v, InternalModel):
-        _put_model(out, "velocity", v, "initial")
-    else:
-        for name, value in (("phi", v.phi), ("gamma", v.gamma), ("initial", v.w0)):
-            put_matrix(out, f"velocity.{name}", value)
-    if cfg.signs:  # only where the scenario has a sensing: section
-        out["sign_zero"] = [a.zero for a in cfg.signs]
-        out["sign_hold"] = [a.hold for a in cfg.signs]
-    r = cfg.rejection
-    if isinstance(r, (InternalModelRejection, ObserverRejection)):
-        _put_model(out, "disturbance", r.model, "theta0")
-    if isinstance(r, ObserverRejection):
-        put_matrix(out, "observer.h", r.h)
-        put_matrix(out, "observer.xi_hat0", r.xi_hat0)
-        out.update(
-            {
-                "observer.plant_family": r.plant.family,
-                "observer.plant_a": r.plant.a,
-                "observer.plant_b": r.plant.b,
-                "observer.plant_c": r.plant.c,
-            }
-        )
-    return out
-
-
-def _velocity(params: Flat) -> VelocitySource:
-    kind = params["velocity.kind"]
-    if kind == "internal_model":
-        return _get_model(params, "velocity", "initial")
-    if kind == "known":
-        return Exosystem(
-            *(get_matrix(params, f"velocity.{name}") for name in ("phi", "gamma", "initial"))
-        )
-    raise ParameterError(f"velocity.kind is {kind!r}; expected internal_model or known")
-
-
-def _rejection(params: Flat) -> Rejection:
-    variant = params["variant"]
-    if variant not in VARIANTS:
-        raise ParameterError(f"variant is {variant!r}; expected one of {', '.join(VARIANTS)}")
-    if variant == "plain":
-        return NoRejection()
-    model = _get_model(params, "disturbance", "theta0")
-    if variant == "internal_model":
-        return InternalModelRejection(model)
-    family = params["observer.plant_family"]
-    if family not in PLANT_FAMILIES:
-        raise ParameterError(
-            f"observer.plant_family is {family!r}; expected one of {', '.join(PLANT_FAMILIES)}"
-        )
-    plant = PlantModel(
-        family=family,
-        a=float(params["observer.plant_a"]),
-        b=float(params["observer.plant_b"]),
-        c=float(params["observer.plant_c"]),
-    )
-    return ObserverRejection(
-        model=model,
-        h=get_matrix(params, "observer.h"),
-        plant=plant,
-        xi_hat0=get_matrix(params, "observer.xi_hat0"),
-    )
+    return CODEC.to_parameters(cfg)
 
 
 def from_parameters(params: Flat) -> AgentConfig:
-    """Inverse of :func:`to_parameters`; KeyError names a missing parameter,
-    ParameterError a value out of its domain."""
-    return AgentConfig(
-        index=int(params["agent"]),
-        dt=float(params["dt"]),
-        edges=tuple(int(k) for k in params["edges"]),
-        incidence=tuple(float(b) for b in params["incidence"]),
-        velocity=_velocity(params),
-        rejection=_rejection(params),
-        signs=_signs(params),
-    )
-
-
-def _signs(params: Flat) -> tuple[SignAlphabet, ...]:
-    if "sign_zero" not in params:
-        return ()
-    zero, hold = list(params["sign_zero"]), list(params["sign_hold"])
-    if not len(zero) == len(hold) == len(params["edges"]):
-        raise ParameterError(
-            f"sign_zero and sign_hold have {len(zero)} and {len(hold)} entries; expected one "
-            f"per edge ({len(params['edges'])})"
-        )
-    return tuple(SignAlphabet(zero=bool(z), hold=bool(h)) for z, h in zip(zero, hold))
+    """Inverse of :func:`to_parameters`; ParameterError names a missing parameter or a value
+    out of its domain."""
+    return CODEC.from_parameters(params)

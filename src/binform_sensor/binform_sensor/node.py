@@ -33,8 +33,7 @@ class SensorNode(BinformNode):
         super().__init__(host, "coarse_sensor", cli_args)
         self.cfg = cfg = from_parameters(self.parameters())
         recorder = 1 if self.parameter("recorded", False) else 0
-        self._heads = np.array([h - 1 for h in cfg.heads], dtype=np.intp)
-        self._tails = np.array([t - 1 for t in cfg.tails], dtype=np.intp)
+        self._heads, self._tails = cfg.ends
         self._sign = wire.vector3_stamped(topics.WORLD_FRAME)
         self._pad = (0.0,) * (3 - cfg.p)
         self._pubs = [

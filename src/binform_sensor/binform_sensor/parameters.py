@@ -1,6 +1,6 @@
 """The coarse sensor's ROS parameters: the edge list, z*, and (when the scenario has a
 ``sensing:`` section) every edge's sensing model and the seed. It is the only node that
-knows z*."""
+knows z*. Written and read by the one codec of every node (:mod:`binform_common.codec`)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from binform_common.parameters import Flat, ParameterError, get_matrix, put_matrix
-from binform_sensor.models import BAND_CHOICES, QUANTIZERS, EdgeModel, SensingConfig
+from binform_common.codec import FLOAT, INT, Columns, List, Matrix, Optional, Record, Scalar, choice
+from binform_common.parameters import Flat
+from binform_sensor.models import (
+    BAND_CHOICES,
+    MAX_SEED,
+    QUANTIZERS,
+    EdgeModel,
+    SensingConfig,
+    sensing_problem,
+)
+from binform_sensor.quantizer import Ends0, edge_ends
 
 Array = NDArray[np.float64]
 
@@ -28,67 +37,63 @@ class SensorConfig:
     def p(self) -> int:
         return int(self.z_star.shape[1])
 
+    @property
+    def ends(self) -> tuple[Ends0, Ends0]:
+        """The edges' heads and tails as 0-based index arrays."""
+        return edge_ends(self.heads, self.tails)
+
+
+def _edges_of(cfg: SensorConfig) -> str | None:
+    m = len(cfg.heads)
+    if len(cfg.tails) != m or cfg.z_star.shape[0] != m:
+        return (
+            f"heads ({m}), tails ({len(cfg.tails)}) and z_star ({cfg.z_star.shape[0]} rows) "
+            "must have one entry per edge"
+        )
+    if cfg.sensing is not None and len(cfg.sensing.edges) != m:
+        return f"sensing has {len(cfg.sensing.edges)} edge models; expected {m}"
+    return None
+
+
+_SENSING = Record(
+    SensingConfig,
+    {
+        "seed": ("seed", Scalar(int, lambda v: None if 0 <= v <= MAX_SEED else "use 0..2^63 - 1")),
+        "edges": (
+            "",
+            Columns(
+                EdgeModel,
+                {
+                    "quantizer": ("quantizer", choice(QUANTIZERS)),
+                    "band_choice": ("band_choice", choice(BAND_CHOICES)),
+                    **{name: (name, FLOAT) for name in ("delta", "noise", "band", "dropout")},
+                    "delay": (("delay_min", "delay_max"), INT),
+                    "heartbeat": ("heartbeat", INT),
+                },
+            ),
+        ),
+    },
+    check=sensing_problem,  # the rules the scenario's sensing: section is read by, too
+)
+CODEC = Record(
+    SensorConfig,
+    {
+        "n": ("agents", INT),
+        "dt": ("dt", FLOAT),
+        "heads": ("heads", List(INT)),
+        "tails": ("tails", List(INT)),
+        "z_star": ("z_star", Matrix()),
+        "sensing": ("sensing", Optional(_SENSING, "seed")),
+    },
+    check=_edges_of,
+)
+
 
 def to_parameters(cfg: SensorConfig) -> Flat:
-    out: Flat = {
-        "agents": cfg.n,
-        "dt": float(cfg.dt),
-        "heads": list(cfg.heads),
-        "tails": list(cfg.tails),
-    }
-    put_matrix(out, "z_star", cfg.z_star)
-    if cfg.sensing is not None:
-        edges = cfg.sensing.edges
-        out["sensing.seed"] = int(cfg.sensing.seed)
-        out["sensing.quantizer"] = [e.quantizer for e in edges]
-        out["sensing.band_choice"] = [e.band_choice for e in edges]
-        for name in ("delta", "noise", "band", "dropout"):
-            out[f"sensing.{name}"] = [float(getattr(e, name)) for e in edges]
-        out["sensing.delay_min"] = [int(e.delay[0]) for e in edges]
-        out["sensing.delay_max"] = [int(e.delay[1]) for e in edges]
-        out["sensing.heartbeat"] = [int(e.heartbeat) for e in edges]
-    return out
-
-
-def _sensing(params: Flat, m: int) -> SensingConfig | None:
-    if "sensing.seed" not in params:
-        return None
-    names = ("quantizer", "band_choice", "delta", "noise", "band", "dropout")
-    columns = {name: list(params[f"sensing.{name}"]) for name in names}
-    for name in ("delay_min", "delay_max", "heartbeat"):
-        columns[name] = list(params[f"sensing.{name}"])
-    for name, values in columns.items():
-        if len(values) != m:
-            raise ParameterError(f"sensing.{name} has {len(values)} entries; expected {m}")
-    for name, options in (("quantizer", QUANTIZERS), ("band_choice", BAND_CHOICES)):
-        for value in columns[name]:
-            if value not in options:
-                raise ParameterError(
-                    f"sensing.{name} holds {value!r}; expected one of {', '.join(options)}"
-                )
-    edges = tuple(
-        EdgeModel(
-            quantizer=columns["quantizer"][k],
-            delta=float(columns["delta"][k]),
-            noise=float(columns["noise"][k]),
-            band=float(columns["band"][k]),
-            band_choice=columns["band_choice"][k],
-            dropout=float(columns["dropout"][k]),
-            delay=(int(columns["delay_min"][k]), int(columns["delay_max"][k])),
-            heartbeat=int(columns["heartbeat"][k]),
-        )
-        for k in range(m)
-    )
-    return SensingConfig(seed=int(params["sensing.seed"]), edges=edges)
+    return CODEC.to_parameters(cfg)
 
 
 def from_parameters(params: Flat) -> SensorConfig:
-    heads = tuple(int(h) for h in params["heads"])
-    return SensorConfig(
-        n=int(params["agents"]),
-        dt=float(params["dt"]),
-        heads=heads,
-        tails=tuple(int(t) for t in params["tails"]),
-        z_star=get_matrix(params, "z_star"),
-        sensing=_sensing(params, len(heads)),
-    )
+    """Inverse of :func:`to_parameters`; ParameterError names a missing parameter or a value
+    out of its domain."""
+    return CODEC.from_parameters(params)

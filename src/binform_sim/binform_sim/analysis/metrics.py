@@ -1,7 +1,9 @@
 """Metrics of a run: how close it came to what the paper proves.
 
 Norms are Euclidean per agent or per edge; "peak" is the maximum over the run, "tail" the
-last ``tail_fraction`` of the samples. The formation error is e(t) = max_k |z~_k(t)|.
+last ``tail_fraction`` of the samples. The formation error is e(t) = max_k |z~_k(t)|
+(``formation_error``: the sensor's own, ``binform_sensor.quantizer``, which the live view
+shows too).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from binform_sensor.quantizer import formation_error as formation_error  # e(t), re-exported
 from binform_sim.trajectory import Trajectory
 
 Array = NDArray[np.float64]
@@ -45,11 +48,6 @@ def rms_over_time(a: Array) -> Array:
     digits."""
     per_entity = np.ascontiguousarray(np.square(a).T)  # (E, samples): samples contiguous
     return np.asarray(np.sqrt(np.mean(per_entity, axis=1)), dtype=float)
-
-
-def formation_error(z_error: Array) -> Array:
-    """e(t) = max_k |z~_k(t)|, shape (K+1,)."""
-    return np.asarray(np.max(_norms(z_error), axis=1), dtype=float)
 
 
 def time_to_tolerance(

@@ -29,6 +29,7 @@ from binform_common import topics
 from binform_common.discretize import Array, expm
 from binform_common.stamps import seconds
 from binform_common.wire import OdometryCodec, array_layout, vector3_stamped
+from binform_sensor.quantizer import edge_errors
 from binform_sim.bag import mcap_index, recovery
 from binform_sim.bag.resample import grid_ns, zero_order_hold
 from binform_sim.scenario import Scenario, parse_scenario
@@ -217,12 +218,10 @@ def trajectory_from_raw(raw: dict[str, Messages], bag: Path) -> tuple[Scenario, 
     signs = per(topics.edge_sign, 3, vec_offset, m)
     sent, signs = held_over(signs)
     t = seconds(_stamps_ns(raw[topics.CLOCK][:samples]))
-    heads = [h - 1 for h, _ in s.edges]
-    tails = [tl - 1 for _, tl in s.edges]
     traj = _recomputed(s, samples)
     traj.t, traj.x, traj.xi, traj.u, traj.v_r, traj.signs = t, x, xi, u, v_r, signs
     traj.sent = sent
-    traj.z_error = np.ascontiguousarray(x[:, heads] - x[:, tails] - s.z_star)
+    traj.z_error = np.ascontiguousarray(edge_errors(x, s.heads, s.tails, s.z_star))
     for i in range(1, n + 1):
         msgs = raw.get(topics.controller_state(i))
         if msgs is None or len(msgs) == 0:
@@ -280,9 +279,7 @@ def realtime_trajectory(
     traj.v_r = np.stack([held(topics.cmd_vel(i), vec_offset, 6) for i in range(1, n + 1)], 1)
     traj.u = np.stack([held(topics.force(i), vec_offset, 6) for i in range(1, n + 1)], 1)
     traj.signs = np.stack([held(topics.edge_sign(k), vec_offset, 3) for k in range(1, m + 1)], 1)
-    heads = [h - 1 for h, _ in s.edges]
-    tails = [tl - 1 for _, tl in s.edges]
-    traj.z_error = traj.x[:, heads] - traj.x[:, tails] - s.z_star
+    traj.z_error = edge_errors(traj.x, s.heads, s.tails, s.z_star)
     for i in range(1, n + 1):
         msgs = raw.get(topics.controller_state(i))
         if msgs is None or len(msgs) == 0:

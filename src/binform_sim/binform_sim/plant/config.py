@@ -1,15 +1,17 @@
 """The plant simulator's ROS parameters: every agent's plant, initial state and disturbance.
 
-That is all the plant simulator knows: no graph, no z*, no controller."""
+That is all the plant simulator knows: no graph, no z*, no controller. Written and read by
+the one codec of every node (:mod:`binform_common.codec`)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from binform_common.codec import FLOAT, INT, Matrix, Numbered, Optional, Record, choice
 from binform_common.discretize import Array
 from binform_common.exosystem import Exosystem
-from binform_common.parameters import Flat, get_matrix, put_matrix
-from binform_common.plant_model import PlantModel
+from binform_common.parameters import Flat
+from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 from binform_sim.plant.dynamics import AgentPlant
 
 
@@ -37,54 +39,43 @@ class PlantSimConfig:
         ]
 
 
+_AGENT_PLANT = Record(
+    PlantModel,
+    {"family": ("family", choice(PLANT_FAMILIES)), **{n: (n, FLOAT) for n in ("a", "b", "c")}},
+)
+_DISTURBANCE = Optional(
+    Record(Exosystem, {n: (n, Matrix()) for n in ("phi", "gamma", "w0")}), "phi"
+)
+
+
+def _per_agent(cfg: PlantSimConfig) -> str | None:
+    if cfg.xi0.shape != cfg.x0.shape:
+        return f"xi0 has shape {cfg.xi0.shape}; expected that of x0, {cfg.x0.shape}"
+    if len(cfg.models) != cfg.n:
+        return f"agents is {len(cfg.models)}; x0 has {cfg.n} rows (one per agent)"
+    return None
+
+
+CODEC = Record(
+    PlantSimConfig,
+    {
+        "dt": ("dt", FLOAT),
+        "steps": ("steps", INT),
+        "x0": ("x0", Matrix()),
+        "xi0": ("xi0", Matrix()),
+        "models": ("", Numbered("agent_{}", _AGENT_PLANT, count="agents")),
+        "disturbances": ("", Numbered("agent_{}.disturbance", _DISTURBANCE, count="agents")),
+    },
+    written={"agents": (lambda cfg: cfg.n, INT)},
+    check=_per_agent,
+)
+
+
 def to_parameters(cfg: PlantSimConfig) -> Flat:
-    out: Flat = {"dt": float(cfg.dt), "steps": cfg.steps, "agents": cfg.n}
-    put_matrix(out, "x0", cfg.x0)
-    put_matrix(out, "xi0", cfg.xi0)
-    for i, (model, dist) in enumerate(zip(cfg.models, cfg.disturbances), start=1):
-        key = f"agent_{i}"
-        out.update(
-            {
-                f"{key}.family": model.family,
-                f"{key}.a": float(model.a),
-                f"{key}.b": float(model.b),
-                f"{key}.c": float(model.c),
-            }
-        )
-        if dist is not None:
-            for name in ("phi", "gamma", "w0"):
-                put_matrix(out, f"{key}.disturbance.{name}", getattr(dist, name))
-    return out
+    return CODEC.to_parameters(cfg)
 
 
 def from_parameters(params: Flat) -> PlantSimConfig:
-    n = int(params["agents"])
-    models, disturbances = [], []
-    for i in range(1, n + 1):
-        key = f"agent_{i}"
-        models.append(
-            PlantModel(
-                family=params[f"{key}.family"],
-                a=float(params[f"{key}.a"]),
-                b=float(params[f"{key}.b"]),
-                c=float(params[f"{key}.c"]),
-            )
-        )
-        disturbances.append(
-            Exosystem(
-                **{
-                    name: get_matrix(params, f"{key}.disturbance.{name}")
-                    for name in ("phi", "gamma", "w0")
-                }
-            )
-            if f"{key}.disturbance.phi" in params
-            else None
-        )
-    return PlantSimConfig(
-        dt=float(params["dt"]),
-        steps=int(params["steps"]),
-        x0=get_matrix(params, "x0"),
-        xi0=get_matrix(params, "xi0"),
-        models=tuple(models),
-        disturbances=tuple(disturbances),
-    )
+    """Inverse of :func:`to_parameters`; ParameterError names a missing parameter or a value
+    out of its domain."""
+    return CODEC.from_parameters(params)

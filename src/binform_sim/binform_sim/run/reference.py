@@ -28,8 +28,7 @@ from binform_sim.trajectory import Trajectory
 def run_reference(s: Scenario, progress: Callable[[int, int], None] | None = None) -> Trajectory:
     """Simulate K = duration / dt steps; ``progress(k, K)`` is called now and then."""
     steps, n = s.steps, s.n
-    heads = np.array([h - 1 for h, _ in s.edges], dtype=np.intp)
-    tails = np.array([t - 1 for _, t in s.edges], dtype=np.intp)
+    heads, tails = s.heads, s.tails
     controllers = [AgentController(s.agent_config(i)) for i in range(1, n + 1)]
     plants = s.plant_config().plants()
     agent_states = [c.initial_state() for c in controllers]

@@ -28,6 +28,7 @@ from binform_common.inputs import SignAlphabet
 from binform_common.plant_model import PlantModel
 from binform_sensor.models import SensingConfig
 from binform_sensor.parameters import SensorConfig
+from binform_sensor.quantizer import Ends0, edge_ends
 from binform_sim.plant.config import PlantSimConfig
 from binform_sim.scenario.graph import Edge, incidence_matrix
 from binform_sim.scenario.realtime import RealtimeRates, default_rates
@@ -115,6 +116,19 @@ class Scenario:
     def steps(self) -> int:
         """Number of integration steps K; samples are k = 0..K."""
         return int(round(self.duration / self.dt))
+
+    @property
+    def heads(self) -> Ends0:
+        """Every edge's head as a 0-based agent index (edge k = ``edges[k]``)."""
+        return edge_ends(*self._ends())[0]
+
+    @property
+    def tails(self) -> Ends0:
+        """Every edge's tail as a 0-based agent index."""
+        return edge_ends(*self._ends())[1]
+
+    def _ends(self) -> tuple[list[int], list[int]]:
+        return [h for h, _ in self.edges], [t for _, t in self.edges]
 
     @property
     def incidence(self) -> Array:

@@ -1,5 +1,7 @@
 """The ``sensing:`` section of a scenario: a seed, a default model for every edge and
-per-edge models (:mod:`binform_sensor.models`), each law's fields checked."""
+per-edge models (:mod:`binform_sensor.models`): each field read as YAML writes it, then each
+model checked by the rules the sensor node checks its parameters by too
+(``binform_sensor.models.edge_model_problems``)."""
 
 from __future__ import annotations
 
@@ -7,12 +9,14 @@ from typing import Any
 
 from binform_sensor.models import (
     BAND_CHOICES,
+    MAX_DELAY,
     MAX_SEED,
     QUANTIZERS,
     BandChoice,
     EdgeModel,
     Quantizer,
     SensingConfig,
+    edge_model_problems,
 )
 from binform_sim.scenario.reader import (
     Reader,
@@ -25,7 +29,6 @@ from binform_sim.scenario.reader import (
 )
 
 _EDGE_MODEL_KEYS = {"quantizer", "delta", "noise", "band", "dropout", "delay", "event_triggered"}
-MAX_DELAY = 10_000  # steps a sample may spend in transit (the delay line holds them all)
 
 
 def seed_value(value: Any) -> int:
@@ -87,7 +90,7 @@ def read_edge_model(r: Reader, doc: Any, where: str) -> EdgeModel | None:
         )
         or 0.0
     )
-    band, choice = _band(r, spec.get("band"), where, quantizer)
+    band, choice = _band(r, spec.get("band"), where)
     dropout = (
         r.value(
             spec,
@@ -103,7 +106,7 @@ def read_edge_model(r: Reader, doc: Any, where: str) -> EdgeModel | None:
     heartbeat = _heartbeat(r, spec.get("event_triggered"), where)
     if len(r.problems) > before or quantizer is None or choice is None or delay is None:
         return None
-    return EdgeModel(
+    model = EdgeModel(
         quantizer=quantizer,
         delta=delta,
         noise=noise,
@@ -113,6 +116,9 @@ def read_edge_model(r: Reader, doc: Any, where: str) -> EdgeModel | None:
         delay=delay,
         heartbeat=heartbeat,
     )
+    for name, what, fix in edge_model_problems(model):
+        r.problem(f"{where}.{name}", what, fix)
+    return None if len(r.problems) > before else model
 
 
 def _quantizer(r: Reader, spec: dict[str, Any], where: str) -> tuple[Quantizer | None, float]:
@@ -137,28 +143,15 @@ def _quantizer(r: Reader, spec: dict[str, Any], where: str) -> tuple[Quantizer |
             )
             or 0.0
         )
-    elif "delta" in spec:
-        r.problem(
-            f"{where}.delta",
-            "applies only to quantizer hysteresis or dead_zone.",
-            "remove it, or choose one of those quantizers",
-        )
+    elif "delta" in spec:  # refused with the model (edge_model_problems)
+        delta = r.value(spec, "delta", where, finite(positive), fix="remove it") or 0.0
     return quantizer, delta
 
 
-def _band(
-    r: Reader, doc: Any, where: str, quantizer: str | None
-) -> tuple[float, BandChoice | None]:
+def _band(r: Reader, doc: Any, where: str) -> tuple[float, BandChoice | None]:
     """``band: {epsilon, choice}`` of the sign quantizer: its width and how a sign inside it
     is chosen (default: no band)."""
     if doc is None:
-        return 0.0, "random"
-    if quantizer != "sign":
-        r.problem(
-            f"{where}.band",
-            f"applies only to quantizer sign ({quantizer} has its own threshold delta).",
-            "remove it or use quantizer: sign",
-        )
         return 0.0, "random"
     bd = r.section(doc, f"{where}.band", {"epsilon", "choice"})
     epsilon = (
@@ -211,10 +204,7 @@ def read_delay(r: Reader, doc: Any, where: str) -> tuple[int, int] | None:
         hi = r.value(spec, "max", where, steps, fix=fix)
         if lo is None or hi is None:
             return None
-        if lo > hi:
-            r.problem(where, f"has min {lo} above max {hi}.", "make min <= max")
-            return None
-        return lo, hi
+        return lo, hi  # min <= max: edge_model_problems
     try:
         d = steps(doc)
     except (ValueError, TypeError) as exc:

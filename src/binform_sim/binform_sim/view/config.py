@@ -17,7 +17,9 @@ from typing import Any
 import numpy as np
 
 from binform_common import topics as run_topics
-from binform_common.parameters import Array, Flat, ParameterError, get_matrix, put_matrix
+from binform_common.codec import INT, STR, List, Matrix, Record, Scalar
+from binform_common.parameters import Array, Flat
+from binform_sensor.quantizer import Ends0, edge_ends
 from binform_sim.scenario.model import Scenario
 
 NODE_NAME = "view"
@@ -71,6 +73,11 @@ class ViewConfig:
     def edges(self) -> list[tuple[int, int]]:
         return list(zip(self.heads, self.tails))
 
+    @property
+    def ends(self) -> tuple[Ends0, Ends0]:
+        """The edges' heads and tails as 0-based index arrays."""
+        return edge_ends(self.heads, self.tails)
+
     def named(self, topic: str) -> str:
         """A run's topic (or the view's scene/error channel) in the run's namespace."""
         return run_topics.namespaced(self.namespace, topic)
@@ -90,85 +97,88 @@ def view_parameters(
     what the scene needs (N, the edges and z*), and whether it waits for SIGUSR1 before it
     subscribes to anything (a launcher that starts it next to nodes still in their start-up
     barrier)."""
-    names = [t for t, _ in topics]
-    out: Flat = {
-        "namespace": run_topics.full_namespace(namespace),
-        "port": int(port),
-        "host": host,
-        "display_rate_hz": float(display_rate_hz),
-        "wait_for_start": bool(wait_for_start),
-        "topics": names,
-        "types": [t for _, t in topics],
-        "agents": scenario.n,
-        "heads": [h for h, _ in scenario.edges],
-        "tails": [t for _, t in scenario.edges],
-    }
-    put_matrix(out, "z_star", scenario.z_star)
+    cfg = ViewConfig(
+        port=int(port),
+        host=host,
+        display_rate_hz=float(display_rate_hz),
+        topics=tuple(t for t, _ in topics),
+        types=tuple(t for _, t in topics),
+        n=scenario.n,
+        heads=tuple(h for h, _ in scenario.edges),
+        tails=tuple(t for _, t in scenario.edges),
+        z_star=scenario.z_star,
+        wait_for_start=bool(wait_for_start),
+        namespace=run_topics.full_namespace(namespace),
+    )
+    out = CODEC.to_parameters(cfg)
     from_parameters(out)  # refuse now what the node would refuse later
     return out
 
 
-def _need(params: Flat, name: str) -> Any:
-    if name not in params:
-        raise ParameterError(f"view parameter {name!r} is missing; write it with view_parameters")
-    return params[name]
+def _view(**fields: Any) -> ViewConfig:
+    fields["z_star"] = np.atleast_2d(fields["z_star"])
+    fields["namespace"] = run_topics.full_namespace(fields["namespace"])
+    return ViewConfig(**fields)
+
+
+def _problem(cfg: ViewConfig) -> str | None:
+    """What the scene cannot show, naming the parameters."""
+    if len(cfg.topics) != len(cfg.types):
+        return (
+            f"view parameters 'topics' ({len(cfg.topics)}) and 'types' ({len(cfg.types)}) "
+            "must be of the same length: one type per topic"
+        )
+    m = cfg.z_star.shape[0]
+    if not len(cfg.heads) == len(cfg.tails) == m:
+        return (
+            f"view parameters 'heads' ({len(cfg.heads)}), 'tails' ({len(cfg.tails)}) and "
+            f"'z_star' ({m} rows) must have one entry per edge"
+        )
+    bad = [a for a in cfg.heads + cfg.tails if not 1 <= a <= cfg.n]
+    if bad:
+        return f"view parameters 'heads'/'tails' name agent {bad[0]}: use 1..{cfg.n}"
+    if not 1 <= cfg.z_star.shape[1] <= 3:
+        return f"view parameter 'z_star' has {cfg.z_star.shape[1]} columns: use 1..3"
+    return None
+
+
+CODEC = Record(
+    _view,
+    {
+        "port": (
+            "port",
+            Scalar(int, lambda v: None if 0 <= v <= 65535 else "give 0..65535 (0: any free)"),
+        ),
+        "host": ("host", Scalar(str, default=DEFAULT_HOST)),
+        "display_rate_hz": (
+            "display_rate_hz",
+            Scalar(
+                float,
+                lambda v: None if 0 < v <= MAX_RATE_HZ else f"give a rate in (0, {MAX_RATE_HZ:g}]",
+            ),
+        ),
+        "topics": ("topics", List(STR)),
+        "types": ("types", List(STR)),
+        "n": (
+            "agents",
+            Scalar(int, lambda v: None if v >= 1 else "give the number of agents, >= 1"),
+        ),
+        "heads": ("heads", List(INT)),
+        "tails": ("tails", List(INT)),
+        "z_star": ("z_star", Matrix()),
+        "wait_for_start": ("wait_for_start", Scalar(bool, default=False)),
+        "namespace": (
+            "namespace",
+            Scalar(str, run_topics.namespace_problem, default=run_topics.ROOT),
+        ),
+    },
+    check=_problem,
+)
 
 
 def from_parameters(params: Flat) -> ViewConfig:
     """The view's configuration; ParameterError naming the parameter and the fix."""
-    port = _need(params, "port")
-    if not isinstance(port, int) or isinstance(port, bool) or not 0 <= port <= 65535:
-        raise ParameterError(f"view parameter 'port' = {port!r}: give 0..65535 (0: any free)")
-    rate = _need(params, "display_rate_hz")
-    if not isinstance(rate, (int, float)) or not 0 < float(rate) <= MAX_RATE_HZ:
-        raise ParameterError(
-            f"view parameter 'display_rate_hz' = {rate!r}: give a rate in (0, {MAX_RATE_HZ:g}]"
-        )
-    topics = [str(t) for t in _need(params, "topics")]
-    types = [str(t) for t in _need(params, "types")]
-    if len(topics) != len(types):
-        raise ParameterError(
-            f"view parameters 'topics' ({len(topics)}) and 'types' ({len(types)}) must be "
-            "of the same length: one type per topic"
-        )
-    n = _need(params, "agents")
-    if not isinstance(n, int) or n < 1:
-        raise ParameterError(f"view parameter 'agents' = {n!r}: give the number of agents, >= 1")
-    heads = tuple(int(h) for h in _need(params, "heads"))
-    tails = tuple(int(t) for t in _need(params, "tails"))
-    _need(params, "z_star")
-    z_star = np.atleast_2d(get_matrix(params, "z_star"))
-    if not (len(heads) == len(tails) == z_star.shape[0]):
-        raise ParameterError(
-            f"view parameters 'heads' ({len(heads)}), 'tails' ({len(tails)}) and 'z_star' "
-            f"({z_star.shape[0]} rows) must have one entry per edge"
-        )
-    bad = [a for a in heads + tails if not 1 <= a <= n]
-    if bad:
-        raise ParameterError(f"view parameters 'heads'/'tails' name agent {bad[0]}: use 1..{n}")
-    if not 1 <= z_star.shape[1] <= 3:
-        raise ParameterError(f"view parameter 'z_star' has {z_star.shape[1]} columns: use 1..3")
-    return ViewConfig(
-        port=port,
-        host=str(params.get("host", DEFAULT_HOST)),
-        display_rate_hz=float(rate),
-        topics=tuple(topics),
-        types=tuple(types),
-        n=n,
-        heads=heads,
-        tails=tails,
-        z_star=z_star,
-        wait_for_start=bool(params.get("wait_for_start", False)),
-        namespace=_namespace(params),
-    )
-
-
-def _namespace(params: Flat) -> str:
-    namespace = str(params.get("namespace", run_topics.ROOT))
-    problem = run_topics.namespace_problem(namespace)
-    if problem is not None:
-        raise ParameterError(f"view parameter 'namespace': {problem}")
-    return run_topics.full_namespace(namespace)
+    return CODEC.from_parameters(params)
 
 
 def view_command(params_file: Path, namespace: str = run_topics.ROOT) -> list[str]:

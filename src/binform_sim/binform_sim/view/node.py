@@ -66,7 +66,7 @@ from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from binform_common.parameters import ParameterError
 from binform_common.reports import report
 from binform_common.ros.message_types import message_class
-from binform_sensor.quantizer import binary_sign
+from binform_sensor.quantizer import binary_sign, edge_errors, formation_error
 from binform_sim.scenario.graph import desired_positions
 from binform_sim.view import scene as formation
 from binform_sim.view.config import (
@@ -182,6 +182,7 @@ class View:
         self.odom = {cfg.named(topics.odom(i)): i - 1 for i in range(1, cfg.n + 1)}
         self.x = np.full((cfg.n, cfg.p), np.nan)
         self.shape = desired_positions(cfg.n, cfg.edges, cfg.z_star)
+        self.ends = cfg.ends
         self.following = True  # False: subscribe to nothing yet (wait_for_start)
         self.latest_ns = -1  # the newest stamp of the last tick that took a sample
         self.forwarded = self.scenes = 0
@@ -234,17 +235,18 @@ class View:
             self._publish_state(self.latest_ns)
 
     def _publish_state(self, stamp: int) -> None:
-        z_tilde = formation.edge_errors(self.x, self.cfg.edges, self.cfg.z_star)
+        heads, tails = self.ends
+        z_tilde = edge_errors(self.x, heads, tails, self.cfg.z_star)
         # The sensor's own law on the same positions (eq. b1): what /edge_k/sign carries, at
         # no extra subscription on the loop's topics.
         signs = binary_sign(z_tilde)
-        scene = formation.formation_scene(self.x, self.cfg.edges, signs, self.shape)
+        scene = formation.formation_scene(self.x, heads, tails, signs, self.shape)
         self.scene_channel.log(scene_update(scene, stamp), log_time=stamp)
         norms = np.sqrt(np.sum(z_tilde**2, axis=1))
         self.error_channel.log(
             {
                 "t": stamp * 1e-9,
-                "error": formation.formation_error(z_tilde),
+                "error": float(formation_error(z_tilde)),
                 "z_tilde_norm": [float(v) for v in norms],
                 "z_tilde": [dict(zip("xyz", map(float, formation.point3(z)))) for z in z_tilde],
             },

@@ -5,7 +5,9 @@ Notation as in the paper (Sec. 2): positions x_i in R^p, edges k = (head, tail) 
 z_k = x_head - x_tail, i.e. z = (B^T (x) I_p) x (eq. a8), the desired z*, the error
 z~_k = z_k - z*_k and the one bit per axis that the agents receive,
 s_k = sign(z~_k) with sign(0) = +1 (eq. b1). The formation error is
-e = max_k |z~_k|, as ``binform_sim.analysis.metrics.formation_error`` defines it.
+e = max_k |z~_k|; z, z~ and e are the sensor's own (``binform_sensor.quantizer``:
+``relative_positions``, ``edge_errors``, ``formation_error``), the edges' ends 0-based
+index arrays (``quantizer.edge_ends``).
 
 The scene is plain data (:class:`Scene`); ``binform_sim.view.node`` turns it into a
 foxglove.SceneUpdate. Everything is in the ``world`` frame; p < 3 is padded with zeros.
@@ -19,8 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from binform_sensor.quantizer import Ends
+
 Array = NDArray[np.float64]
-Edge = tuple[int, int]
 Color = tuple[float, float, float, float]
 Point = tuple[float, float, float]
 
@@ -71,25 +74,6 @@ class Scene:
     lines: list[Line] = field(default_factory=list)
 
 
-def relative_positions(x: Array, edges: Sequence[Edge]) -> Array:
-    """z_k = x_head - x_tail for every edge (eq. a8), shape (M, p); x is (N, p), 1-based edges."""
-    heads = [h - 1 for h, _ in edges]
-    tails = [t - 1 for _, t in edges]
-    return np.asarray(x[heads] - x[tails], dtype=float)
-
-
-def edge_errors(x: Array, edges: Sequence[Edge], z_star: Array) -> Array:
-    """z~_k = z_k - z*_k, shape (M, p)."""
-    return np.asarray(relative_positions(x, edges) - np.asarray(z_star, dtype=float), dtype=float)
-
-
-def formation_error(z_tilde: Array) -> float:
-    """e = max_k |z~_k| (Euclidean per edge); 0 for a graph without edges."""
-    if z_tilde.shape[0] == 0:
-        return 0.0
-    return float(np.max(np.sqrt(np.sum(z_tilde**2, axis=1))))
-
-
 def ghost_positions(x: Array, shape: Array) -> Array:
     """The desired shape placed at the agents' current centroid (a translation only: the
     paper's formation is defined up to translation, and z* fixes its orientation)."""
@@ -125,19 +109,20 @@ def axis_legs(tail: Array, head: Array) -> tuple[Point, ...]:
 
 def formation_scene(
     x: Array,
-    edges: Sequence[Edge],
+    heads: Ends,
+    tails: Ends,
     signs: Array | None,
     shape: Array,
     diameter: float = 0.2,
 ) -> Scene:
     """The scene at one instant.
 
-    ``x``: positions (N, p); ``signs``: s_k per edge and axis (M, p), or None (or a row of
-    zeros) where not yet known; ``shape``: the desired positions
-    (:func:`binform_sim.scenario.graph.desired_positions`). Per agent a sphere; per
-    edge a thin straight line tail -> head and its axis staircase (:func:`axis_legs`), leg a
-    coloured by the sign on axis a; the ghost: the desired shape at the agents' centroid
-    (translucent spheres and edges)."""
+    ``x``: positions (N, p); ``heads``, ``tails``: the edges' ends (0-based); ``signs``:
+    s_k per edge and axis (M, p), or None (or a row of zeros) where not yet known;
+    ``shape``: the desired positions (:func:`binform_sim.scenario.graph.desired_positions`).
+    Per agent a sphere; per edge a thin straight line tail -> head and its axis staircase
+    (:func:`axis_legs`), leg a coloured by the sign on axis a; the ghost: the desired shape
+    at the agents' centroid (translucent spheres and edges)."""
     x = np.asarray(x, dtype=float)
     n, p = x.shape
     scene = Scene()
@@ -147,12 +132,12 @@ def formation_scene(
     ghost = ghost_positions(x, shape)
     for i in range(n):
         scene.spheres.append(Sphere(f"ghost_{i + 1}", point3(ghost[i]), diameter, GHOST))
-    for k, (head, tail) in enumerate(edges):
-        h, t = x[head - 1], x[tail - 1]
+    for k, (head, tail) in enumerate(zip(heads, tails)):
+        h, t = x[head], x[tail]
         scene.lines.append(Line(f"edge_{k + 1}", (point3(t), point3(h)), (EDGE,), 0.01))
         row = signs[k] if signs is not None else np.zeros(p)
         colors = tuple(sign_color(float(row[a])) for a in range(p))
         scene.lines.append(Line(f"edge_{k + 1}_sign", axis_legs(t, h), colors, 0.03))
-        gh, gt = ghost[head - 1], ghost[tail - 1]
+        gh, gt = ghost[head], ghost[tail]
         scene.lines.append(Line(f"ghost_edge_{k + 1}", (point3(gt), point3(gh)), (GHOST,), 0.01))
     return scene
