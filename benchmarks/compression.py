@@ -22,9 +22,9 @@ from pathlib import Path
 
 import yaml
 
+from binform_sim.testing import binform_run
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(Path(__file__).parent))
-from harness import binform_run  # noqa: E402
 
 PAPER = {
     "a": "a_leader_only",

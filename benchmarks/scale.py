@@ -24,11 +24,13 @@ from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(Path(__file__).parent))
-from harness import binform_run, reference_rate  # noqa: E402
+from binform_sim.testing import (
+    binform_run,
+    cli,
+    reference_rate,
+)
 
-from binform_sim.testing import cli  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 DURATION = {5: 3.0, 10: 2.0, 20: 1.5, 50: 1.0, 100: 0.5, 200: 0.3}  # simulated s per case
 DDS_MAX_AGENTS = 100  # N = 200 over DDS: the floor was still starting after 4 minutes

@@ -25,11 +25,12 @@ from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(Path(__file__).parent))
-from harness import binform_run  # noqa: E402
+from binform_sim.testing import (
+    binform_run,
+    cpu_seconds,
+)
 
-from binform_sim.testing import cpu_seconds  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 
 # -- one process of the pattern ----------------------------------------------------------

@@ -25,14 +25,15 @@ from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(Path(__file__).parent))
-from harness import binform_run  # noqa: E402
+from binform_common.reports import parse_report
+from binform_sim.run.summary import RunSummary
+from binform_sim.testing import (
+    binform_run,
+    free_port,
+)
+from binform_sim.view.client import Watcher
 
-from binform_common.reports import parse_report  # noqa: E402
-from binform_sim.run.summary import RunSummary  # noqa: E402
-from binform_sim.testing import free_port  # noqa: E402
-from binform_sim.view.client import Watcher  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 CASES = ("no view", "view + layout client", "view + all-channel client")
 LAYOUT = ROOT / "config" / "foxglove" / "binform_layout.json"

@@ -1,18 +1,14 @@
-"""Shared fixtures: paths, the paper's scenarios, and a private ROS domain per test.
-
-Integration tests start real nodes in real processes (``binform run``) and, where they look
-at the live graph, an ordinary rclpy node on the same domain.
+"""Fixtures and hooks only: the paper's scenarios, a private ROS domain per test, paper run D
+recorded once, and how the suite spreads over xdist workers. The helpers the tests import
+are in support.py (and binform_sim.testing, which the benchmarks share).
 """
 
 from __future__ import annotations
 
 import contextlib
-import csv
 import os
 import signal
-import subprocess
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -20,28 +16,19 @@ import pytest
 from binform_sim.run.domains import claimed_domain
 from binform_sim.testing import stat_fields
 
-ROOT = Path(__file__).resolve().parent.parent
-PAPER = ROOT / "config" / "paper"
-# The columns of sweep.csv that a point's run decides (not its wall time, host or run dir).
-SWEEP_RESULTS = ["status", "band", "band_rms", "settling_time", "steps", "messages_per_edge_per_s"]
-PAPER_RUNS = [
-    "a_leader_only",
-    "b_case1_constant_disturbance",
-    "c_case2_harmonic_tree",
-    "d_sec5_observer",
-]
-
-
-def sweep_rows(out: Path) -> list[dict[str, str]]:
-    """The rows of ``out/sweep.csv``."""
-    with open(out / "sweep.csv") as f:
-        return list(csv.DictReader(f))
-
-
-def sweep_results(table: list[dict[str, str]]) -> list[list[str]]:
-    """Each row's point and SWEEP_RESULTS: what two sweeps of the same grid must share."""
-    return [[row["point"], *(row[key] for key in SWEEP_RESULTS)] for row in table]
-
+# The fixtures' helpers; the other names are here for tests that still import them from
+# conftest (import them from support).
+from support import (  # noqa: F401
+    PAPER,
+    PAPER_RUNS,
+    ROOT,
+    SWEEP_RESULTS,
+    RecordedRun,
+    record_run,
+    shortened,
+    sweep_results,
+    sweep_rows,
+)
 
 MAX_WORKERS = 8  # each integration test starts a run of several processes
 
@@ -129,36 +116,10 @@ def ros_domain(monkeypatch: pytest.MonkeyPatch) -> Iterator[int]:
         yield domain
 
 
-@dataclass(frozen=True)
-class RecordedRun:
-    """A finished ``binform run``: its scenario file, its --out, its exit code and what it
-    printed, and the shared-memory segments its processes left behind (support.ShmWatch)."""
-
-    scenario_file: Path
-    out: Path
-    result: subprocess.CompletedProcess
-    left_behind: list[str]
-
-
-def record_run(scenario_file: Path, out: Path, *options: str) -> RecordedRun:
-    """``binform run`` of ``scenario_file`` into ``out`` on a domain of its own, watched;
-    fails the test if it does not exit 0."""
-    from support import ShmWatch, binform
-
-    with claimed_domain() as domain, ShmWatch() as shm:
-        result = binform(
-            "run", str(scenario_file), "--out", str(out), "--domain-id", str(domain),
-            "--quiet", *options,
-        )  # fmt: skip
-    return RecordedRun(scenario_file, out, result, shm.left_behind())
-
-
 @pytest.fixture(scope="session")
 def paper_run_d(tmp_path_factory: pytest.TempPathFactory) -> RecordedRun:
     """Paper run D (Sec. 5: the observer; every kind of topic) for 0.5 s, one process per
     node, recorded (zstd chunks, the default) and analysed: the one run that the equality,
     bag-reader and compression tests all read (tests never change it)."""
-    from support import shortened
-
     tmp = tmp_path_factory.mktemp("paper_run_d")
     return record_run(shortened("d_sec5_observer", tmp, 0.5), tmp / "run")

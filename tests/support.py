@@ -1,7 +1,11 @@
-"""Helpers for the integration tests: the binform command line and shortened paper runs."""
+"""The tests' helpers, in one module (conftest.py holds only fixtures and hooks): the
+repository's paths and the paper's runs, the binform command line, shortened paper runs, recorded runs,
+bags, shared-memory watching, sweeps' tables, an rclpy node of the test's own. What the
+benchmarks share with the tests is binform_sim.testing's (re-exported here)."""
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import os
 import re
@@ -9,11 +13,43 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from binform_sim.testing import cli, pid_of, processes_of, run_pids, steps_done  # noqa: F401 - the tests import them from here
-from conftest import PAPER
+from binform_sim.run.domains import claimed_domain
+from binform_sim.testing import (  # noqa: F401 - the tests import them from here
+    cli,
+    cpu_seconds,
+    free_port,
+    pid_of,
+    processes_of,
+    run_pids,
+    stat_fields,
+    steps_done,
+)
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "config" / "paper"
+# The columns of sweep.csv that a point's run decides (not its wall time, host or run dir).
+SWEEP_RESULTS = ["status", "band", "band_rms", "settling_time", "steps", "messages_per_edge_per_s"]
+PAPER_RUNS = [
+    "a_leader_only",
+    "b_case1_constant_disturbance",
+    "c_case2_harmonic_tree",
+    "d_sec5_observer",
+]
+
+
+def sweep_rows(out: Path) -> list[dict[str, str]]:
+    """The rows of ``out/sweep.csv``."""
+    with open(out / "sweep.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def sweep_results(table: list[dict[str, str]]) -> list[list[str]]:
+    """Each row's point and SWEEP_RESULTS: what two sweeps of the same grid must share."""
+    return [[row["point"], *(row[key] for key in SWEEP_RESULTS)] for row in table]
 
 
 def binform(
@@ -227,3 +263,25 @@ def background_run(
         env=dict(os.environ),
         preexec_fn=(lambda: os.nice(nice)) if nice else None,
     )
+
+
+@dataclass(frozen=True)
+class RecordedRun:
+    """A finished ``binform run``: its scenario file, its --out, its exit code and what it
+    printed, and the shared-memory segments its processes left behind (support.ShmWatch)."""
+
+    scenario_file: Path
+    out: Path
+    result: subprocess.CompletedProcess
+    left_behind: list[str]
+
+
+def record_run(scenario_file: Path, out: Path, *options: str) -> RecordedRun:
+    """``binform run`` of ``scenario_file`` into ``out`` on a domain of its own, watched;
+    fails the test if it does not exit 0."""
+    with claimed_domain() as domain, ShmWatch() as shm:
+        result = binform(
+            "run", str(scenario_file), "--out", str(out), "--domain-id", str(domain),
+            "--quiet", *options,
+        )  # fmt: skip
+    return RecordedRun(scenario_file, out, result, shm.left_behind())

@@ -20,7 +20,7 @@ import yaml
 
 from binform_sim.cli import COMMANDS, build_parser
 from binform_sim.scenario import ScenarioError, parse_scenario
-from conftest import PAPER, ROOT
+from support import PAPER, ROOT
 
 DOCS = ROOT / "docs"
 PROBE = "__probe__"

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 from test_site import DOCS, nav_pages
 
-from conftest import ROOT
+from support import ROOT
 
 BLOCK = re.compile(
     r"^<!-- runnable(?P<attrs>[^>]*?)-->\n```(?P<lang>bash|python)\n(?P<code>.*?)^```", re.M | re.S

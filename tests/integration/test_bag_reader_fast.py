@@ -14,7 +14,7 @@ from binform_sim.bag.reader import (
     read_trajectory,
     trajectory_from_raw,
 )
-from conftest import RecordedRun
+from support import RecordedRun
 
 pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("paper_run_d")]
 

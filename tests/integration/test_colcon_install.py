@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT
+from support import ROOT
 
 pytestmark = pytest.mark.integration
 PACKAGES = ("binform_common", "binform_agent", "binform_sensor", "binform_sim")

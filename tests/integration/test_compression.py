@@ -14,8 +14,7 @@ from mcap_ros2.decoder import DecoderFactory
 from binform_sim.bag import compression, mcap_index
 from binform_sim.bag.reader import read_raw, read_raw_rosbags
 from binform_sim.cli import COMPRESSIONS
-from conftest import RecordedRun, record_run
-from support import bag_messages, binform
+from support import RecordedRun, bag_messages, binform, record_run
 
 pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("paper_run_d")]
 

@@ -29,8 +29,8 @@ from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
-from conftest import RecordedRun, record_run
 from support import (
+    RecordedRun,
     ShmWatch,
     SpinningNode,
     background_run,
@@ -40,6 +40,7 @@ from support import (
     binform_all,
     pid_of,
     processes_of,
+    record_run,
     shortened,
     wait_until_stepping,
 )

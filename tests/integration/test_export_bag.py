@@ -10,8 +10,7 @@ import pytest
 
 import binform_sim
 from binform_sim.bag.reader import read_trajectory
-from conftest import RecordedRun
-from support import binform
+from support import RecordedRun, binform
 
 pytestmark = [pytest.mark.integration, pytest.mark.xdist_group("paper_run_d")]
 

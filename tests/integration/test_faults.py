@@ -17,8 +17,8 @@ import pytest
 
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.summary import read_summary
-from conftest import RecordedRun
 from support import (
+    RecordedRun,
     ShmWatch,
     assert_prefix_of_reference,
     background_run,

@@ -16,8 +16,7 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
-from conftest import ROOT
-from support import ShmWatch, cli, processes_of, shortened
+from support import ROOT, ShmWatch, cli, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 LAUNCH = ROOT / "launch"

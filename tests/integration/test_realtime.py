@@ -43,8 +43,7 @@ from binform_sim.run.plan import RunOptions
 from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
-from conftest import ROOT
-from support import ShmWatch, background_run, binform, processes_of, steps_done
+from support import ROOT, ShmWatch, background_run, binform, processes_of, steps_done
 
 pytestmark = pytest.mark.integration
 RATES = {

@@ -24,8 +24,7 @@ from binform_sim.bag.reader import read_trajectory
 from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import read_summary
 from binform_sim.scenario import load_scenario
-from conftest import ROOT
-from support import bag_messages, binform, processes_of
+from support import ROOT, bag_messages, binform, processes_of
 
 pytestmark = pytest.mark.integration
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

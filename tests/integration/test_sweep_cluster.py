@@ -19,8 +19,7 @@ from pathlib import Path
 import pytest
 
 from binform_sim import testing
-from conftest import PAPER, sweep_results, sweep_rows
-from support import binform, processes_of
+from support import PAPER, binform, processes_of, sweep_results, sweep_rows
 
 pytestmark = pytest.mark.integration
 

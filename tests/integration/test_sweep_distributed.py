@@ -7,8 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import PAPER, sweep_rows
-from support import binform, processes_of
+from support import PAPER, binform, processes_of, sweep_rows
 
 pytestmark = pytest.mark.integration
 

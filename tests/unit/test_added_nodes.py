@@ -10,7 +10,7 @@ import pytest
 
 from binform_sim.run.description import DescriptionError, LaunchDescription
 from binform_sim.run.plan import PLANT
-from conftest import ROOT
+from support import ROOT
 
 RUN_A = ROOT / "config" / "paper" / "a_leader_only.yaml"
 

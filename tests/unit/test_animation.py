@@ -20,7 +20,7 @@ from binform_sim.analysis.animation import (
 from binform_sim.cli import main
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import parse_scenario
-from conftest import PAPER
+from support import PAPER
 
 
 @pytest.fixture(scope="module")

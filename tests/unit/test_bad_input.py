@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from binform_sim.scenario import ScenarioError, load_scenario
-from conftest import PAPER
+from support import PAPER
 
 GOOD = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
 

@@ -25,7 +25,7 @@ from binform_common.parameters import ParameterError
 from binform_sensor import parameters as sensor_params
 from binform_sensor.models import EdgeModel, SensingConfig
 from binform_sim.scenario import load_scenario
-from conftest import ROOT
+from support import ROOT
 
 
 @dataclass(frozen=True)

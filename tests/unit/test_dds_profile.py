@@ -86,7 +86,7 @@ def test_a_stall_names_the_node_that_stopped_answering() -> None:
     from binform_sim.run.plan import publisher_of
     from binform_sim.run.stalls import awaited, stall_causes
     from binform_sim.scenario import load_scenario
-    from conftest import PAPER
+    from support import PAPER
 
     publishers = publisher_of(load_scenario(PAPER / "a_leader_only.yaml"))
     reports = {

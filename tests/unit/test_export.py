@@ -12,7 +12,7 @@ import pytest
 import binform_sim
 from binform_sim.analysis.export import SIGNALS, table, tables
 from binform_sim.cli import main
-from conftest import PAPER
+from support import PAPER
 
 
 @pytest.fixture(scope="module")

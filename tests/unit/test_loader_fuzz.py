@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from binform_sim.scenario import ScenarioError, load_scenario
-from conftest import PAPER
+from support import PAPER
 
 GOOD = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
 SECONDS_PER_FILE = 5.0

@@ -16,7 +16,7 @@ from binform_sensor.models import sensed
 from binform_sensor.quantizer import binary_sign, edge_errors
 from binform_sim.plant.dynamics import AgentPlant, rk4_substeps, step_all
 from binform_sim.scenario import load_scenario
-from conftest import PAPER
+from support import PAPER
 
 
 def test_sign_of_zero_is_plus_one_and_values_are_exactly_unit():

@@ -12,7 +12,7 @@ from binform_sim.cli import main
 from binform_sim.scenario import ScenarioError, load_scenario, parse_scenario
 from binform_sim.scenario.overrides import changes, load_changed
 from binform_sim.scenario.text import parse_yaml
-from conftest import PAPER
+from support import PAPER
 
 RUN_A = PAPER / "a_leader_only.yaml"
 

@@ -25,7 +25,7 @@ from binform_sim.analysis.claims import REL_CONVERGED, REL_SHRINKING
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import load_scenario, parse_scenario
-from conftest import PAPER, PAPER_RUNS
+from support import PAPER, PAPER_RUNS
 
 CONVERGENT = {  # what each run's result proves converges (besides z~)
     "a_leader_only": ["xi", "eta_error"],  # Prop. 2

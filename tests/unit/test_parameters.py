@@ -13,7 +13,7 @@ from binform_sensor import parameters as sensor_params
 from binform_sim.plant import config as plant_parameters
 from binform_sim.run.plan import RunOptions, node_parameters
 from binform_sim.scenario import load_scenario
-from conftest import PAPER, PAPER_RUNS, ROOT
+from support import PAPER, PAPER_RUNS, ROOT
 
 
 def _through_yaml(flat: dict, name: str) -> dict:

@@ -25,7 +25,7 @@ from binform_sim.bag.resample import grid_ns, sample_age_s, zero_order_hold
 from binform_sim.run.plan import RunOptions, node_parameters
 from binform_sim.scenario import ScenarioError, parse_scenario
 from binform_sim.scenario.realtime import RealtimeRates, default_rates
-from conftest import PAPER
+from support import PAPER
 
 MS = 1_000_000
 

@@ -14,7 +14,7 @@ import pytest
 
 from binform_sim.run.node_process import NodeProcess, teardown_hung
 from binform_sim.run.summary import RunInfo, RunSummary, read_summary, save_summary
-from conftest import ROOT
+from support import ROOT
 
 
 def a_summary(**changes: object) -> RunSummary:

@@ -35,7 +35,7 @@ from binform_sim.commands.scenario_input import describe
 from binform_sim.run.reference import run_reference
 from binform_sim.scenario import ScenarioError, load_scenario, parse_scenario
 from binform_sim.trajectory import held_over
-from conftest import PAPER, ROOT
+from support import PAPER, ROOT
 
 SENSING = ROOT / "config" / "sensing"
 RUN_A = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())

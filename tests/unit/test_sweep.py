@@ -24,7 +24,7 @@ from binform_sim.sweep.grid import Point
 from binform_sim.sweep.jobs import run_reference_point
 from binform_sim.sweep.progress import Progress
 from binform_sim.trajectory import Trajectory
-from conftest import PAPER, SWEEP_RESULTS, sweep_rows
+from support import PAPER, SWEEP_RESULTS, sweep_rows
 
 DTS = [0.016, 0.008, 0.004, 0.002]
 REFUSED = 0.003  # 20 s is not a whole number of 3 ms steps

@@ -22,7 +22,7 @@ from binform_sim.scenario.fields import (
 )
 from binform_sim.scenario.overrides import axis_problems
 from binform_sim.sweep.grid import SweepInputError, grid_points, parse_axes
-from conftest import PAPER
+from support import PAPER
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ from binform_sim.cli import main
 from binform_sim.sweep.state import differences, spec
 from binform_sim.sweep.table import mean_interval
 from binform_sim.trajectory import Trajectory
-from conftest import ROOT, sweep_rows
+from support import ROOT, sweep_rows
 
 NOISE = ROOT / "config" / "sensing" / "noise.yaml"  # sigma = 0.01 m, seed 1
 SEEDS = 5

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from binform_sim.scenario import ScenarioError, load_scenario, parse_scenario
 from binform_sim.scenario.graph import formation_from_offsets
-from conftest import PAPER, PAPER_RUNS
+from support import PAPER, PAPER_RUNS
 
 
 def paper(name: str) -> dict:

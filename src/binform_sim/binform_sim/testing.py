@@ -1,7 +1,8 @@
 """What tests and benchmarks of binform runs share (and a user's own may use): the
-``binform`` command line, the live processes of a run found by its ``--out``, a process's
-CPU time, and a Dask scheduler with workers started as separate processes, the way a
-cluster's hosts start them. ROS-free: everything is read from /proc."""
+``binform`` command line, a run of it and its run.json, the reference run's rate, the live
+processes of a run found by its ``--out``, a process's CPU time, a free port, and a Dask
+scheduler with workers started as separate processes, the way a cluster's hosts start them.
+ROS-free: everything is read from /proc."""
 
 from __future__ import annotations
 
@@ -10,15 +11,38 @@ import os
 import socket
 import subprocess
 import sys
+import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from binform_common.reports import parse_report
+from binform_sim.run.summary import RunSummary, read_summary
 
 
 def cli(*args: str) -> list[str]:
     """The command line of ``binform ARGS...`` with this Python."""
     return [sys.executable, "-m", "binform_sim.cli", *args]
+
+
+def binform_run(scenario: Path, out: Path, *options: str) -> RunSummary:
+    """`binform run SCENARIO --out OUT --quiet --overwrite OPTIONS`, the way a user runs it;
+    its DIR/run.json, or RuntimeError with the end of its output."""
+    command = cli("run", str(scenario), "--out", str(out), "--quiet", "--overwrite", *options)
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    if result.returncode != 0:
+        raise RuntimeError(f"binform run exited {result.returncode}:\n{result.stderr[-2000:]}")
+    return read_summary(out)
+
+
+def reference_rate(scenario: Path) -> float:
+    """Steps/s of the centralized reference run of ``scenario`` (in this process)."""
+    from binform_sim.run.reference import run_reference
+    from binform_sim.scenario import load_scenario
+
+    s = load_scenario(scenario)
+    started = time.perf_counter()
+    run_reference(s)
+    return s.steps / (time.perf_counter() - started)
 
 
 def _command_lines() -> Iterator[tuple[int, list[bytes]]]:
