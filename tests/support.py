@@ -1,7 +1,7 @@
 """The tests' helpers, in one module (conftest.py holds only fixtures and hooks): the
-repository's paths and the paper's runs, the binform command line, shortened paper runs, recorded runs,
-bags, shared-memory watching, sweeps' tables, an rclpy node of the test's own. What the
-benchmarks share with the tests is binform_sim.testing's (re-exported here)."""
+repository's paths and the paper's runs, the binform command line, shortened paper runs,
+recorded runs, bags, shared-memory watching, sweeps' tables, an rclpy node of the test's
+own. What the benchmarks share with the tests is binform_sim.testing's (re-exported here)."""
 
 from __future__ import annotations
 

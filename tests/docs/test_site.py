@@ -237,6 +237,90 @@ def test_the_layout_page_lists_every_module_of_the_tree() -> None:
     assert headings == packages
 
 
+ARCHITECTURE = DOCS / "contributors" / "architecture.md"
+IDENTIFIER = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(\.[A-Za-z_][A-Za-z0-9_]*)?(\(.*\))?")
+
+
+def _path_exists(name: str) -> bool:
+    """A file or folder the page names: from the repository, a package's source folder, a
+    room of binform_sim or binform_common's ros/."""
+    name = name.rstrip("/")
+    bases = [ROOT, *(ROOT / "src").glob("*"), *(ROOT / "src").glob("*/*")]
+    bases += [ROOT / "src" / "binform_common" / "binform_common" / "ros"]
+    return any((base / name).exists() for base in bases)
+
+
+def _defined(name: str, source: str) -> bool:
+    """``name`` is defined in ``source``: a def, a class, an assignment, a field or an
+    attribute set in a method."""
+    pattern = rf"^\s*(def |class |self\.)?{re.escape(name)}\b\s*[(:=]"
+    return bool(re.search(pattern, source, re.M))
+
+
+def _definitions(name: str) -> list[Path]:
+    """The modules of the tree that define ``name`` (or class ``A`` and its ``b`` for
+    ``A.b``)."""
+    owner, _, member = name.partition(".")
+    found = []
+    for path in (ROOT / "src").glob("*/*/**/*.py"):
+        source = path.read_text()
+        if _defined(owner, source) and (not member or _defined(member, source)):
+            found.append(path)
+    return found
+
+
+def test_the_architecture_page_names_modules_and_functions_of_the_tree() -> None:
+    """Every path architecture.md names exists, every function, class or method it names is
+    defined (where it says where: there), and its contract table is .importlinter's."""
+    page = re.sub(r"^```.*?^```$", "", ARCHITECTURE.read_text(), flags=re.M | re.S)
+    missing_paths, undefined = [], []
+    for match in re.finditer(r"`([^`]+)`(?: \(`([^`]+\.py)`\))?", page):
+        span, where = match.group(1), match.group(2)
+        if span.endswith((".py", "/")) and not span.startswith(".."):
+            if not _path_exists(span):
+                missing_paths.append(span)
+            continue
+        code = IDENTIFIER.fullmatch(span)
+        if code is None or span.startswith("binform"):  # a package, a command, a glob
+            continue
+        name = code.group(1) + (code.group(2) or "")
+        if "_" not in name and name.islower():  # a plain word (mode, layout, ...)
+            continue
+        if _path_exists(f"{name}.py") or any((ROOT / "src").glob(f"*/*/**/{name}.py")):
+            continue  # a module (the contract table's layers)
+        homes = _definitions(name)
+        if where is not None:
+            homes = [h for h in homes if h.as_posix().endswith(where)]
+        if not homes:
+            undefined.append(f"{name} ({where})" if where else name)
+    assert missing_paths == [], "architecture.md names paths that do not exist"
+    assert undefined == [], f"architecture.md names what the tree does not define: {undefined}"
+
+
+def _importlinter_layers() -> dict[str, list[set[str]]]:
+    """Each layers contract of .importlinter: its layers, top first, as sets of modules."""
+    import configparser
+
+    config = configparser.ConfigParser()
+    config.read(ROOT / ".importlinter")
+    out = {}
+    for section in config.sections():
+        if section.startswith("importlinter:contract:") and config[section]["type"] == "layers":
+            lines = [ln.strip() for ln in config[section]["layers"].splitlines() if ln.strip()]
+            out[section.split(":")[-1]] = [{n.strip() for n in ln.split("|")} for ln in lines]
+    return out
+
+
+def test_the_architecture_page_states_the_contracts_that_are_checked() -> None:
+    rows = dict(re.findall(r"^\| (\w[\w-]*) \| (.+) \|$", ARCHITECTURE.read_text(), re.M))
+    for name, layers in _importlinter_layers().items():
+        assert name in rows, f"the contract table has no row for contract {name}"
+        text = rows[name].split(":")[1 if "layers inside" in rows[name] else 0]
+        text = text.removeprefix("layers ")
+        stated = [set(re.findall(r"`([\w.]+)`", level)) for level in text.split(" > ")]
+        assert stated == layers, f"contract {name}: the page says {stated}, the check {layers}"
+
+
 def test_the_readme_fits_two_screens_and_its_links_resolve() -> None:
     readme = (ROOT / "README.md").read_text()
     assert len(readme.splitlines()) <= 150

@@ -122,8 +122,16 @@ def test_realtime_run_a_converges_to_the_band_its_timing_predicts(tmp_path, ros_
     assert set(summary.realtime) == timed
     for name, stats in summary.realtime.items():
         # each timer ticks on wall time, for at least DURATION / r wall seconds; the plant's
-        # falls behind on a loaded machine (sim_lag_s) and counts its lost ticks
-        assert stats["ticks"] > (0.5 * DURATION * stats["rate_hz"] if name != "plant_sim" else 0)
+        # falls behind on a loaded machine (sim_lag_s), counts its lost ticks and catches
+        # them up: its clock reaches the end, and each of its periods either ticked or was
+        # counted lost (a late tick's fraction of a period at most short, per overrun)
+        if name == "plant_sim":
+            periods = DURATION * stats["rate_hz"]
+            assert stats["sim_time_s"] == pytest.approx(DURATION, abs=2 / stats["rate_hz"])
+            done = stats["ticks"] + stats["lost_ticks"]
+            assert periods - stats["overruns"] - 1 <= done <= periods + 1, stats
+        else:
+            assert stats["ticks"] > 0.5 * DURATION * stats["rate_hz"], (name, stats)
         assert stats["age_at_use"]["count"] > 0 and stats["age_at_use"]["p99_s"] > 0, name
 
     # topics at their own rates, recorded as they came

@@ -26,10 +26,12 @@ def test_sign_of_zero_is_plus_one_and_values_are_exactly_unit():
 
 def test_edge_signs_compare_relative_position_with_its_target():
     x = np.array([[0.0, 0.0], [0.0, 3.0], [1.0, 1.0]])
-    z_error = edge_errors(x, heads=[1, 2], tails=[0, 1], z_star=np.array([[0.0, 2.0], [1.0, -2.0]]))
+    z_star = np.array([[0.5, 2.0], [1.0, -2.0], [2.0, 0.0]])
+    z_error = edge_errors(x, heads=[1, 2, 0], tails=[0, 1, 2], z_star=z_star)
     signs = sensed(None, z_error)  # the ideal coarse sensor
-    # z1 = (0, 3) vs (0, 2): (0 >= 0 -> +1, +1); z2 = (1, -2) vs (1, -2): on the surface -> +1
-    assert signs.tolist() == [[1.0, 1.0], [1.0, 1.0]]
+    # z1 = (0, 3) vs (0.5, 2): (-1, +1); z2 = (1, -2) vs (1, -2): on the surface -> +1;
+    # z3 = x1 - x3 = (-1, -1) vs (2, 0): (-1, -1)
+    assert signs.tolist() == [[-1.0, 1.0], [1.0, 1.0], [-1.0, -1.0]]
 
 
 def test_formation_input_is_minus_b_times_signs():

@@ -4,6 +4,7 @@ for one run, checked as sweep checks its axes, and recorded as the run's scenari
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -47,7 +48,9 @@ def test_no_change_keeps_the_files_own_text() -> None:
 
 def test_a_field_the_file_lacks_but_the_reader_knows_is_created() -> None:
     changed, _ = load_changed(RUN_A, ["sensing.default.noise=0.01"])
-    assert changed.sensing is not None
+    assert changed.sensing is not None and len(changed.sensing.edges) == changed.m
+    assert {e.noise for e in changed.sensing.edges} == {0.01}  # every edge, the value given
+    assert all(replace(e, noise=0.0).ideal for e in changed.sensing.edges)  # nothing else
 
 
 @pytest.mark.parametrize(

@@ -15,11 +15,19 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
-from binform_sim.analysis.metrics import compute_metrics
+from binform_sim.analysis.metrics import (
+    compute_metrics,
+    formation_error,
+    tail_start,
+    time_to_tolerance,
+)
 from binform_sim.cli import main
+from binform_sim.run.reference import run_reference
+from binform_sim.scenario import parse_scenario
 from binform_sim.sweep.grid import Point
 from binform_sim.sweep.jobs import run_reference_point
 from binform_sim.sweep.progress import Progress
@@ -153,7 +161,9 @@ CUT = ["--set", "time.dt=0.016,0.002", "--set", "time.duration=20"]
 
 
 def test_a_row_is_the_reference_run_of_its_point_without_a_cluster(dt_sweep, tmp_path):
-    """The row a worker sent back equals the same point run here, in this process."""
+    """The row a worker sent back equals the same point run here, in this process, and its
+    numbers are that run's by their definitions: the band max e(t) and its rms over the last
+    10 % of the samples, the settling time, the steps, one sensor message per edge and step."""
     out, _ = dt_sweep
     first = sweep_rows(out)[0]
     doc = yaml.safe_load((out / "scenarios" / f"{first['point']}.yaml").read_text())
@@ -161,6 +171,16 @@ def test_a_row_is_the_reference_run_of_its_point_without_a_cluster(dt_sweep, tmp
     assert ["" if here[k] is None else str(here[k]) for k in SWEEP_RESULTS] == [
         first[k] for k in SWEEP_RESULTS
     ]
+    s = parse_scenario(doc, "point")
+    traj = run_reference(s)
+    error = formation_error(traj.z_error)
+    tail = error[tail_start(error.size) :]
+    settled = time_to_tolerance(traj.t, error, 0.05)[1]
+    assert first["status"] == "ok" and int(first["steps"]) == s.steps
+    assert float(first["band"]) == float(tail.max())
+    assert float(first["band_rms"]) == pytest.approx(float(np.sqrt(np.mean(tail**2))), rel=1e-12)
+    assert first["settling_time"] == ("" if settled is None else str(settled))
+    assert float(first["messages_per_edge_per_s"]) == pytest.approx((s.steps + 1) / s.duration)
 
 
 def test_resume_after_ctrl_c_runs_only_the_missing_points(dt_sweep, tmp_path, capsys):

@@ -68,3 +68,17 @@ class InternalModel:
     def discretize(self, dt: float) -> ZeroOrderHold:
         """s_{k+1} = Ad s_k + Bd e_k for the correction e held over one step."""
         return ZeroOrderHold.of(self.phi, self.g, dt)
+
+
+def orbit(ad: Array, w0: Array, samples: int) -> Array:
+    """w_k = Ad^k w0 for k < samples, by doubling: log2(samples) matrix products instead of
+    one Python step per sample (agrees with the step-by-step recurrence to rounding)."""
+    out = np.empty((samples, w0.shape[0]))
+    out[0] = w0
+    filled, power = 1, ad
+    while filled < samples:
+        count = min(filled, samples - filled)
+        out[filled : filled + count] = out[:count] @ power.T
+        filled += count
+        power = power @ power
+    return out

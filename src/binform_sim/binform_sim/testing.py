@@ -16,7 +16,9 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from binform_common.reports import parse_report
+from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import RunSummary, read_summary
+from binform_sim.scenario import load_scenario
 
 
 def cli(*args: str) -> list[str]:
@@ -36,9 +38,6 @@ def binform_run(scenario: Path, out: Path, *options: str) -> RunSummary:
 
 def reference_rate(scenario: Path) -> float:
     """Steps/s of the centralized reference run of ``scenario`` (in this process)."""
-    from binform_sim.run.reference import run_reference
-    from binform_sim.scenario import load_scenario
-
     s = load_scenario(scenario)
     started = time.perf_counter()
     run_reference(s)

@@ -1,5 +1,4 @@
-"""``binform bag info``: ros2 bag info's summary of a bag, from its metadata (no ROS needed);
-and the checks a run makes of its own bag."""
+"""``binform bag info``: ros2 bag info's summary of a bag, from its metadata (no ROS needed)."""
 
 from __future__ import annotations
 
@@ -7,52 +6,12 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 import yaml
-from rosbags.rosbag2 import Reader
-from rosbags.rosbag2.errors import ReaderError
 
-from binform_common import topics
 from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
-from binform_sim.bag import mcap_index, recovery
-
-
-class NotABag(ValueError):
-    """The path holds no readable rosbag2 bag; the message says what to pass instead."""
-
-
-def resolve_bag(path: str | Path) -> Path:
-    """The rosbag2 directory of PATH: PATH itself (it holds metadata.yaml) or PATH/bag (a run
-    directory); NotABag otherwise, naming `binform bag recover` for a bag never closed."""
-    path = Path(path)
-    for candidate in (path, path / "bag"):
-        if recovery.unclosed_files(candidate):
-            raise NotABag(
-                f"{candidate} was never closed (its recorder was killed, or the disk filled); "
-                f"`binform bag recover {path}` rebuilds it from its complete chunks"
-            )
-        if (candidate / "metadata.yaml").is_file():
-            return candidate
-    if not path.exists():
-        raise NotABag(
-            f"{path} does not exist; pass a run directory (binform run --out DIR) "
-            f"or its bag directory DIR/bag"
-        )
-    raise NotABag(
-        f"{path} is neither a rosbag2 directory (no metadata.yaml) nor a run "
-        f"directory (no bag/metadata.yaml)"
-    )
-
-
-def open_reader(bag: Path) -> Any:
-    """An opened rosbags Reader, or NotABag naming why the bag cannot be read."""
-    try:
-        reader = Reader(bag)
-        reader.open()
-    except (ReaderError, OSError) as exc:
-        raise NotABag(f"cannot read the bag {bag}: {exc}") from None
-    return reader
+from binform_sim.bag import mcap_index
+from binform_sim.bag.locate import NotABag, open_reader, resolve_bag
 
 
 def _stamp(ns: int) -> str:
@@ -134,57 +93,10 @@ def _storage_id(bag: Path) -> str:
     return str(meta.get("rosbag2_bagfile_information", {}).get("storage_identifier", "?"))
 
 
-def topic_counts(bag: Path) -> dict[str, int]:
-    """Messages per topic of a closed bag, from its metadata."""
-    with Reader(bag) as reader:
-        return {c.topic: c.msgcount for c in reader.connections}
-
-
-def incomplete_topics(bag: Path, steps: int) -> dict[str, int]:
-    """Topics of a finished run's bag that hold fewer than ``steps`` messages (the scenario:
-    fewer than one)."""
-    return {
-        topic: count
-        for topic, count in topic_counts(bag).items()
-        if count < (1 if topic.endswith(topics.SCENARIO) else steps)  # also /team_a/binform/...
-    }
-
-
 def cmd_bag_info(args: argparse.Namespace) -> int:
     try:
         print(info_text(resolve_bag(args.bag)))
     except NotABag as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
-    return EXIT_OK
-
-
-def unclosed_bag(path: str | Path) -> Path:
-    """The rosbag2 directory of PATH (itself or PATH/bag) that was never closed."""
-    path = Path(path)
-    for candidate in (path, path / "bag"):
-        if recovery.unclosed_files(candidate):
-            return candidate
-    resolve_bag(path)  # raises NotABag naming what PATH is
-    raise recovery.NothingToRecover(f"{path}: the bag was closed properly; nothing to recover")
-
-
-def recovered_text(result: recovery.Recovered) -> str:
-    counts = result.counts
-    return (
-        f"recovered {result.messages} messages on {len(counts)} topics, up to "
-        f"t = {result.last_ns / 1e9:.3f} s; the damaged original is kept in {result.damaged}"
-    )
-
-
-def cmd_bag_recover(args: argparse.Namespace) -> int:
-    try:
-        bag = unclosed_bag(args.bag)
-        print(recovered_text(recovery.recover(bag)))
-    except (NotABag, recovery.NothingToRecover) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INVALID
-    except OSError as exc:
-        print(f"error: recovering {args.bag}: {exc}; nothing was changed", file=sys.stderr)
-        return 1
     return EXIT_OK

@@ -55,7 +55,7 @@ COMMANDS = {  # (command, subcommand) -> "module:function"
     ("param", "dump"): "binform_sim.tools.params:cmd_param_dump",
     ("bag", "info"): "binform_sim.bag.info:cmd_bag_info",
     ("bag", "play"): "binform_sim.tools.bag_play:cmd_bag_play",
-    ("bag", "recover"): "binform_sim.bag.info:cmd_bag_recover",
+    ("bag", "recover"): "binform_sim.bag.recover_command:cmd_bag_recover",
     ("bag", "record"): "binform_sim.tools.bag_record:cmd_bag_record",
 }
 

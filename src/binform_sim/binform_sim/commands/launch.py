@@ -21,7 +21,8 @@ from binform_common.exit_codes import (
 )
 from binform_common.topics import namespaced
 from binform_sim.bag import recovery
-from binform_sim.bag.info import incomplete_topics, recovered_text, topic_counts
+from binform_sim.bag.checks import incomplete_topics, topic_counts
+from binform_sim.bag.recover_command import recovered_text
 from binform_sim.commands.scenario_input import describe, seconds
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.domains import claimed_domain, domain_problem, reserved_for_us

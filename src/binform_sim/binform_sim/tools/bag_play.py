@@ -33,7 +33,7 @@ from binform_common.exit_codes import EXIT_OK
 from binform_common.parameters import ParameterError
 from binform_common.ros.message_types import message_class
 from binform_common.wire import ClockCodec
-from binform_sim.bag.info import NotABag, open_reader, resolve_bag
+from binform_sim.bag.locate import NotABag, open_reader, resolve_bag
 from binform_sim.bag.reader import BagError, read_raw, scenario_of
 from binform_sim.scenario.model import ScenarioError
 from binform_sim.tools.session import InspectError, UsageError, guarded, ros_session
