@@ -17,7 +17,6 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-argcomplete</exec_depend>
@@ -25,10 +24,16 @@
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-websockets</exec_depend>
   <exec_depend>python3-protobuf</exec_depend>
-  <exec_depend>python3-pandas</exec_depend>
-  <exec_depend>python3-pyarrow</exec_depend>
-  <exec_depend>python3-dask</exec_depend>
-  <exec_depend>python3-distributed</exec_depend>
+  <!-- The analysis (binform analyze, compare, export, animate, sweep, and the figures at the
+       end of binform run): no node imports these, so a deployment of the plant, recorder or
+       view node goes without them; rosdep installs them with BINFORM_ANALYSIS=1
+       (`BINFORM_ANALYSIS=1 rosdep install ...`), pip with the extras of setup.py
+       (`pip install src/binform_sim[analysis,sweep]`) or requirements.txt. -->
+  <exec_depend condition="$BINFORM_ANALYSIS == 1">python3-matplotlib</exec_depend>
+  <exec_depend condition="$BINFORM_ANALYSIS == 1">python3-pandas</exec_depend>
+  <exec_depend condition="$BINFORM_ANALYSIS == 1">python3-pyarrow</exec_depend>
+  <exec_depend condition="$BINFORM_ANALYSIS == 1">python3-dask</exec_depend>
+  <exec_depend condition="$BINFORM_ANALYSIS == 1">python3-distributed</exec_depend>
   <!-- From PyPI only (requirements.txt has the tested versions): foxglove-sdk (the live view),
        mcap-ros2-support, backports.zstd (MCAP chunk compression); optional: bokeh (the Dask
        dashboard of a sweep: without it a sweep runs and says no dashboard is served). -->

@@ -27,6 +27,11 @@ setup(
         ),
     ],
     install_requires=["setuptools"],
+    # What the analysis needs and no node imports (package.xml: BINFORM_ANALYSIS=1)
+    extras_require={
+        "analysis": ["matplotlib", "pandas", "pyarrow"],
+        "sweep": ["dask", "distributed", "matplotlib"],
+    },
     zip_safe=True,
     maintainer="binform developers",
     maintainer_email="binform@example.org",

@@ -93,7 +93,7 @@ def test_scenarios_layout_and_launch_scripts_are_installed(install: Path) -> Non
 def test_each_package_xml_declares_what_its_code_imports(install: Path) -> None:
     for package in PACKAGES:
         xml = (install / package / "share" / package / "package.xml").read_text()
-        declared = set(re.findall(r"<exec_depend>([^<]+)</exec_depend>", xml))
+        declared = set(re.findall(r"<exec_depend(?: [^>]*)?>([^<]+)</exec_depend>", xml))
         used = imports(ROOT / "src" / package / package) - set(sys.stdlib_module_names)
         missing = sorted(
             name for name in used - {package} - PIP_ONLY if (KEYS.get(name) or name) not in declared
@@ -102,3 +102,41 @@ def test_each_package_xml_declares_what_its_code_imports(install: Path) -> None:
         if used & PIP_ONLY:
             named = re.search(r"<!--(.*?)-->", xml, re.S)
             assert named is not None, f"{package}: say where {used & PIP_ONLY} come from"
+
+
+ANALYSIS = {"matplotlib", "pandas", "pyarrow", "dask", "distributed"}  # no node imports them
+NODES = (  # every module a node's process runs (a container hosts any of them)
+    "binform_agent.node",
+    "binform_sensor.node",
+    "binform_sim.plant.node",
+    "binform_sim.bag.recorder",
+    "binform_sim.view.node",
+    "binform_common.ros.container",
+)
+
+
+def unconditional_depends() -> set[str]:
+    """What every binform package's package.xml makes rosdep install whatever the
+    environment: its exec_depends without a condition."""
+    xml = "".join((ROOT / "src" / p / "package.xml").read_text() for p in PACKAGES)
+    return set(re.findall(r"<exec_depend>([^<]+)</exec_depend>", xml))
+
+
+def test_a_node_deployment_installs_what_the_nodes_import_and_not_the_analysis() -> None:
+    """Every node's module, imported in one process (as a container hosting them all
+    starts): every third-party package of binform's own imports that they load is an
+    unconditional exec_depend (or comes from PyPI), and none of them is the analysis's, whose
+    exec_depends are conditional (BINFORM_ANALYSIS=1)."""
+    binform_imports = set().union(*(imports(ROOT / "src" / p / p) for p in PACKAGES))
+    loaded = subprocess.run(
+        [sys.executable, "-c", f"import sys, {', '.join(NODES)}; print(*sorted(sys.modules))"],
+        capture_output=True, text=True, check=True,
+    ).stdout.split()  # fmt: skip
+    needs = {name.split(".")[0] for name in loaded} & binform_imports
+    needs -= set(sys.stdlib_module_names) | set(PACKAGES) | PIP_ONLY
+    assert needs & ANALYSIS == set(), f"the nodes import the analysis's {needs & ANALYSIS}"
+    always = unconditional_depends()
+    undeclared = sorted(n for n in needs if (KEYS.get(n) or n) not in always)
+    assert undeclared == [], f"the nodes need {undeclared}: not unconditional exec_depends"
+    assert {"numpy", "rclpy", "rosbags", "yaml"} <= needs  # what they import, seen
+    assert {KEYS[name] for name in ANALYSIS} & always == set()  # only with BINFORM_ANALYSIS=1
