@@ -51,7 +51,12 @@ def test_animate_writes_a_file_with_the_frames_asked_for(run_dir, capsys):
 def test_the_default_file_is_mp4_with_ffmpeg_else_gif(run_dir):
     assert main(["animate", str(run_dir), "--frames", "3", "--fps", "5"]) == 0
     name = "animation.mp4" if ffmpeg_available() else "animation.gif"
-    assert (run_dir / name).stat().st_size > 0
+    if name.endswith(".mp4"):  # an MP4 container: its first box is ftyp
+        assert (run_dir / name).read_bytes()[4:8] == b"ftyp"
+    else:
+        with Image.open(run_dir / name) as gif:
+            assert gif.format == "GIF" and gif.n_frames == 3
+            assert gif.info["duration"] == 200  # 5 fps
 
 
 def test_bad_requests_exit_2_with_the_fix(run_dir, capsys, tmp_path):

@@ -13,7 +13,6 @@ from binform_agent.rejection import InternalModelRejection, NoRejection, Observe
 from binform_common.codec import BOOL, FLOAT, INT, Columns, List, Matrix, Record, Tagged, choice
 from binform_common.exosystem import Exosystem, InternalModel
 from binform_common.inputs import SignAlphabet
-from binform_common.parameters import Flat
 from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 
 
@@ -98,11 +97,7 @@ CODEC = Record(
 )
 
 
-def to_parameters(cfg: AgentConfig) -> Flat:
-    return CODEC.to_parameters(cfg)
-
-
-def from_parameters(params: Flat) -> AgentConfig:
-    """Inverse of :func:`to_parameters`; ParameterError names a missing parameter or a value
-    out of its domain."""
-    return CODEC.from_parameters(params)
+# AgentConfig -> flat parameters, and back (ParameterError names a missing parameter or a value
+# out of its domain)
+to_parameters = CODEC.to_parameters
+from_parameters = CODEC.from_parameters

@@ -10,7 +10,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from binform_common.codec import FLOAT, INT, Columns, List, Matrix, Optional, Record, Scalar, choice
-from binform_common.parameters import Flat
 from binform_sensor.models import (
     BAND_CHOICES,
     MAX_SEED,
@@ -89,11 +88,7 @@ CODEC = Record(
 )
 
 
-def to_parameters(cfg: SensorConfig) -> Flat:
-    return CODEC.to_parameters(cfg)
-
-
-def from_parameters(params: Flat) -> SensorConfig:
-    """Inverse of :func:`to_parameters`; ParameterError names a missing parameter or a value
-    out of its domain."""
-    return CODEC.from_parameters(params)
+# SensorConfig -> flat parameters, and back (ParameterError names a missing parameter or a value
+# out of its domain)
+to_parameters = CODEC.to_parameters
+from_parameters = CODEC.from_parameters

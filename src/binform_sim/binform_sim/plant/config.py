@@ -10,7 +10,6 @@ from dataclasses import dataclass
 from binform_common.codec import FLOAT, INT, Matrix, Numbered, Optional, Record, choice
 from binform_common.discretize import Array
 from binform_common.exosystem import Exosystem
-from binform_common.parameters import Flat
 from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 from binform_sim.plant.dynamics import AgentPlant
 
@@ -71,11 +70,7 @@ CODEC = Record(
 )
 
 
-def to_parameters(cfg: PlantSimConfig) -> Flat:
-    return CODEC.to_parameters(cfg)
-
-
-def from_parameters(params: Flat) -> PlantSimConfig:
-    """Inverse of :func:`to_parameters`; ParameterError names a missing parameter or a value
-    out of its domain."""
-    return CODEC.from_parameters(params)
+# PlantSimConfig -> flat parameters, and back (ParameterError names a missing parameter or a value
+# out of its domain)
+to_parameters = CODEC.to_parameters
+from_parameters = CODEC.from_parameters
