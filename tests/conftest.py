@@ -14,7 +14,6 @@ from pathlib import Path
 import pytest
 
 from binform_sim.run.domains import claimed_domain
-from binform_sim.testing import stat_fields
 
 # The fixtures' helpers; the other names are here for tests that still import them from
 # conftest (import them from support).
@@ -26,6 +25,7 @@ from support import (  # noqa: F401
     RecordedRun,
     record_run,
     shortened,
+    stat_fields,
     sweep_results,
     sweep_rows,
 )

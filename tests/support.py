@@ -21,6 +21,7 @@ from binform_sim.run.domains import claimed_domain
 from binform_sim.testing import (  # noqa: F401 - the tests import them from here
     cli,
     cpu_seconds,
+    dask_cluster,
     free_port,
     pid_of,
     processes_of,

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from binform_sim import testing
+import support
 from support import PAPER, binform, processes_of, sweep_results, sweep_rows
 
 pytestmark = pytest.mark.integration
@@ -32,7 +32,7 @@ def dask_cluster(logs: Path) -> Iterator[tuple[str, dict[str, subprocess.Popen[b
     users to set) and two one-thread `dask worker`s, w1 and w2, without a nanny (a killed
     one stays dead); all stopped at the end."""
     env = {**os.environ, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
-    with testing.dask_cluster(logs, ("w1", "w2"), nanny=False, env=env) as started:
+    with support.dask_cluster(logs, ("w1", "w2"), nanny=False, env=env) as started:
         yield started
 
 

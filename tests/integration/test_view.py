@@ -34,11 +34,10 @@ from binform_sim.run.plan import bag_topics, step_topics
 from binform_sim.run.reference import run_reference
 from binform_sim.run.summary import read_summary
 from binform_sim.scenario import Scenario, load_scenario
-from binform_sim.testing import free_port
 from binform_sim.view.client import Sample, sample
 from binform_sim.view.config import ERROR_TOPIC, SCENE_TOPIC
 from binform_sim.view.scene import TOO_LARGE, TOO_SMALL
-from support import background_run, bag_messages, processes_of, shortened
+from support import background_run, bag_messages, free_port, processes_of, shortened
 
 pytestmark = pytest.mark.integration
 STORE = get_typestore(Stores.ROS2_JAZZY)
