@@ -139,13 +139,13 @@ def write_animation(
             c = centroid[k]
             ax.set_xlim(c[0] - half, c[0] + half)
             ax.set_ylim(c[1] - half, c[1] + half)
-            for e, (head, tail) in enumerate(s.edges):
-                a, b = pos[k, head - 1], pos[k, tail - 1]
+            for e, (head, tail) in enumerate(zip(s.heads, s.tails)):
+                a, b = pos[k, head], pos[k, tail]
                 edge_lines[e].set_data([a[0], b[0]], [a[1], b[1]])
                 edge_lines[e].set_color(sign_colour(traj.signs[k, e]))
                 edge_text[e].set_position(((a[0] + b[0]) / 2, (a[1] + b[1]) / 2))
                 edge_text[e].set_text(sign_text(traj.signs[k, e]))
-                ga, gb = ghost[head - 1] + c, ghost[tail - 1] + c
+                ga, gb = ghost[head] + c, ghost[tail] + c
                 ghost_lines[e].set_data([ga[0], gb[0]], [ga[1], gb[1]])
             first = max(0, k - trail)
             for i in range(s.n):

@@ -108,6 +108,6 @@ def title(s: Scenario, name: str, what: str, like: str) -> str:
 
 
 def draw_formation(ax: Axes, s: Scenario, pos: Array, **style: Any) -> None:
-    for head, tail in s.edges:
-        a, b = pos[head - 1], pos[tail - 1]
+    for head, tail in zip(s.heads, s.tails):
+        a, b = pos[head], pos[tail]
         ax.plot([a[0], b[0]], [a[1], b[1]], **style)

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from binform_sensor.quantizer import edge_ends, relative_positions
+
 Array = NDArray[np.float64]
 Edge = tuple[int, int]
 
@@ -173,4 +175,5 @@ def short_cycles(n_agents: int, edges: list[Edge]) -> list[Cycle]:
 
 def formation_from_offsets(edges: list[Edge], x_star: Array) -> Array:
     """z* (M, p) of a formation given by positions x* (N, p): z*_k = x*_head - x*_tail."""
-    return np.array([x_star[h - 1] - x_star[t - 1] for h, t in edges])
+    heads, tails = edge_ends([h for h, _ in edges], [t for _, t in edges])
+    return relative_positions(np.asarray(x_star, dtype=float), heads, tails)
