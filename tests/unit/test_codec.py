@@ -12,10 +12,10 @@ from binform_common.codec import (
     FLOAT,
     INT,
     Columns,
+    IfPresent,
     List,
     Matrix,
     Numbered,
-    Optional,
     Record,
     Scalar,
     Tagged,
@@ -92,11 +92,11 @@ CODEC = Record(
             "",
             Numbered(
                 "item_{}",
-                Optional(Record(Pair, {"lo": ("lo", INT), "hi": ("hi", INT)}), "lo"),
+                IfPresent(Record(Pair, {"lo": ("lo", INT), "hi": ("hi", INT)}), "lo"),
                 "count",
             ),
         ),
-        "extra": ("extra", Optional(Record(Pair, {"lo": ("lo", INT), "hi": ("hi", INT)}), "lo")),
+        "extra": ("extra", IfPresent(Record(Pair, {"lo": ("lo", INT), "hi": ("hi", INT)}), "lo")),
     },
 )
 THING = Thing(

@@ -156,7 +156,7 @@ class Record(Codec[T]):
         return value
 
 
-class Optional(Codec["T | None"]):
+class IfPresent(Codec["T | None"]):
     """A part that is there as a whole or not at all (None): present when ``marker`` (a
     parameter below the name) is."""
 

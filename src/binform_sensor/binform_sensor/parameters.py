@@ -9,7 +9,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from binform_common.codec import FLOAT, INT, Columns, List, Matrix, Optional, Record, Scalar, choice
+from binform_common.codec import (
+    FLOAT,
+    INT,
+    Columns,
+    IfPresent,
+    List,
+    Matrix,
+    Record,
+    Scalar,
+    choice,
+)
 from binform_sensor.models import (
     BAND_CHOICES,
     MAX_SEED,
@@ -82,7 +92,7 @@ CODEC = Record(
         "heads": ("heads", List(INT)),
         "tails": ("tails", List(INT)),
         "z_star": ("z_star", Matrix()),
-        "sensing": ("sensing", Optional(_SENSING, "seed")),
+        "sensing": ("sensing", IfPresent(_SENSING, "seed")),
     },
     check=_edges_of,
 )

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from binform_common.codec import FLOAT, INT, Matrix, Numbered, Optional, Record, choice
+from binform_common.codec import FLOAT, INT, IfPresent, Matrix, Numbered, Record, choice
 from binform_common.discretize import Array
 from binform_common.exosystem import Exosystem
 from binform_common.plant_model import PLANT_FAMILIES, PlantModel
@@ -42,7 +42,7 @@ _AGENT_PLANT = Record(
     PlantModel,
     {"family": ("family", choice(PLANT_FAMILIES)), **{n: (n, FLOAT) for n in ("a", "b", "c")}},
 )
-_DISTURBANCE = Optional(
+_DISTURBANCE = IfPresent(
     Record(Exosystem, {n: (n, Matrix()) for n in ("phi", "gamma", "w0")}), "phi"
 )
 
