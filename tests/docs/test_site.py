@@ -237,6 +237,13 @@ def test_the_layout_page_lists_every_module_of_the_tree() -> None:
     assert headings == packages
 
 
+def test_the_layout_page_names_every_benchmark() -> None:
+    page = (DOCS / "contributors" / "layout.md").read_text()
+    (row,) = [line for line in page.splitlines() if line.startswith("| `benchmarks/` |")]
+    named = set(re.findall(r"`([a-z_]+\.py)`", row))
+    assert named == {p.name for p in (ROOT / "benchmarks").glob("*.py")}
+
+
 ARCHITECTURE = DOCS / "contributors" / "architecture.md"
 IDENTIFIER = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(\.[A-Za-z_][A-Za-z0-9_]*)?(\(.*\))?")
 
