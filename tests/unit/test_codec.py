@@ -168,7 +168,7 @@ def test_scalars_take_ints_for_floats_defaults_and_checks() -> None:
 
 
 def test_the_sensor_refuses_a_model_the_scenario_would_refuse() -> None:
-    """The sensing rules are checked once (binform_sensor.models.edge_model_problems): the
+    """The sensing rules are checked once (binform_sensor.rules): the
     sensor node's parameters go through the rules the scenario's section is read by."""
     s = load_scenario(ROOT / "config" / "sensing" / "mixed.yaml")
     assert s.sensing is not None

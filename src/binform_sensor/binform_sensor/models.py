@@ -49,7 +49,6 @@ QUANTIZERS: tuple[Quantizer, ...] = ("sign", "hysteresis", "dead_zone")
 BandChoice = Literal["random", "adversarial"]
 BAND_CHOICES: tuple[BandChoice, ...] = ("random", "adversarial")
 MAX_SEED = 2**63 - 1  # a ROS integer parameter is int64
-MAX_DELAY = 10_000  # steps a sample may spend in transit (the delay line holds them all)
 # Stream numbers of the random laws (part of the seed derivation: do not renumber).
 NOISE, BAND, DROPOUT, DELAY = 0, 1, 2, 3
 _UNUSED: Array = np.zeros(0)  # the draw of a law that is off (never read)
@@ -113,53 +112,6 @@ class SensingConfig:
 
     seed: int
     edges: tuple[EdgeModel, ...]
-
-
-def edge_model_problems(m: EdgeModel) -> list[tuple[str, str, str]]:
-    """Why an edge's model cannot run, as (field, what is wrong, the fix) for every rule it
-    breaks: the one check of a model, which the scenario's ``sensing:`` section and the
-    sensor node's parameters both go through."""
-    out: list[tuple[str, str, str]] = []
-    if m.quantizer not in QUANTIZERS:
-        out.append(("quantizer", f"is {m.quantizer!r}.", f"use one of {', '.join(QUANTIZERS)}"))
-    if m.band_choice not in BAND_CHOICES:
-        out.append(
-            ("band.choice", f"is {m.band_choice!r}.", f"use one of {', '.join(BAND_CHOICES)}")
-        )
-    thresholded = m.quantizer in ("hysteresis", "dead_zone")
-    if thresholded and not (np.isfinite(m.delta) and m.delta > 0):
-        out.append(("delta", f"must be positive, got {m.delta!r}.", "e.g. delta: 0.01"))
-    if not thresholded and m.delta != 0:
-        fix = "remove it, or choose one of those quantizers"
-        out.append(("delta", "applies only to quantizer hysteresis or dead_zone.", fix))
-    if not (np.isfinite(m.noise) and m.noise >= 0):
-        out.append(("noise", f"must not be negative or infinite, got {m.noise!r}.", "noise: 0.01"))
-    if not (np.isfinite(m.band) and m.band >= 0):
-        out.append(("band.epsilon", f"must be positive, got {m.band!r}.", "band: {epsilon: 0.01}"))
-    if m.band and m.quantizer != "sign":
-        why = f"applies only to quantizer sign ({m.quantizer} has its own threshold delta)."
-        out.append(("band", why, "remove it or use quantizer: sign"))
-    if not 0 <= m.dropout < 1:
-        out.append(("dropout", f"must be a probability in [0, 1), got {m.dropout!r}.", "0.1"))
-    lo, hi = m.delay
-    if not 0 <= lo <= MAX_DELAY or not 0 <= hi <= MAX_DELAY:
-        out.append(("delay", f"must be whole steps 0..{MAX_DELAY}, got {lo}..{hi}.", "delay: 3"))
-    elif lo > hi:
-        out.append(("delay", f"has min {lo} above max {hi}.", "make min <= max"))
-    if m.heartbeat < 0:
-        out.append(("event_triggered.heartbeat", f"is {m.heartbeat}.", "give N >= 1 steps"))
-    return out
-
-
-def sensing_problem(config: SensingConfig) -> str | None:
-    """Why a sensing configuration cannot run (its seed, the first broken rule of an edge's
-    model: :func:`edge_model_problems`), or None."""
-    if not 0 <= config.seed <= MAX_SEED:
-        return f"seed {config.seed} is outside 0..2^63 - 1"
-    for k, model in enumerate(config.edges, start=1):
-        for name, what, fix in edge_model_problems(model):
-            return f"edge {k}'s {name} {what} Fix: {fix}"
-    return None
 
 
 # -- the laws: pure functions ----------------------------------------------------------------

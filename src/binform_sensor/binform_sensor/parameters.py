@@ -20,15 +20,9 @@ from binform_common.codec import (
     Scalar,
     choice,
 )
-from binform_sensor.models import (
-    BAND_CHOICES,
-    MAX_SEED,
-    QUANTIZERS,
-    EdgeModel,
-    SensingConfig,
-    sensing_problem,
-)
+from binform_sensor.models import BAND_CHOICES, MAX_SEED, QUANTIZERS, EdgeModel, SensingConfig
 from binform_sensor.quantizer import Ends0, edge_ends
+from binform_sensor.rules import sensing_problem
 
 Array = NDArray[np.float64]
 

@@ -1,32 +1,24 @@
 """The ``sensing:`` section of a scenario: a seed, a default model for every edge and
-per-edge models (:mod:`binform_sensor.models`): each field read as YAML writes it, then each
-model checked by the rules the sensor node checks its parameters by too
-(``binform_sensor.models.edge_model_problems``)."""
+per-edge models (:mod:`binform_sensor.models`). Each field is read by the rule the sensor
+node checks its parameters by too (:data:`binform_sensor.rules.FIELD_RULES`), then each
+model by the rules between its fields (:func:`binform_sensor.rules.edge_model_problems`)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from binform_sensor.models import (
     BAND_CHOICES,
-    MAX_DELAY,
     MAX_SEED,
     QUANTIZERS,
     BandChoice,
     EdgeModel,
-    Quantizer,
     SensingConfig,
-    edge_model_problems,
 )
-from binform_sim.scenario.reader import (
-    Reader,
-    finite,
-    non_negative,
-    one_of,
-    positive,
-    probability,
-    whole,
-)
+from binform_sensor.rules import FIELD_RULES, edge_model_problems
+from binform_sim.scenario.arrays import scalar
+from binform_sim.scenario.reader import Reader, one_of, whole
 
 _EDGE_MODEL_KEYS = {"quantizer", "delta", "noise", "band", "dropout", "delay", "event_triggered"}
 
@@ -35,6 +27,25 @@ def seed_value(value: Any) -> int:
     if type(value) is not int or not 0 <= value <= MAX_SEED:
         raise ValueError(f"must be a whole number from 0 to 2^63 - 1, got {value!r}")
     return value
+
+
+def ruled(name: str, steps: bool = False) -> Callable[[Any], Any]:
+    """A YAML value of field ``name`` (a number, or whole ``steps``) held to its rule."""
+    rule = FIELD_RULES[name][0]
+
+    def convert(value: Any) -> Any:
+        number = whole(0)(value) if steps else scalar(value)
+        why = rule(number)
+        if why is not None:
+            raise ValueError(why)
+        return number
+
+    return convert
+
+
+def _field(r: Reader, spec: dict[str, Any], key: str, where: str, name: str, **kw: Any) -> Any:
+    """Field ``key`` of ``spec`` by the rule (and with the fix) of model field ``name``."""
+    return r.value(spec, key, where, ruled(name, **kw), fix=FIELD_RULES[name][1])
 
 
 def read_sensing(r: Reader, doc: Any, m: int) -> SensingConfig | None:
@@ -78,30 +89,17 @@ def read_edge_model(r: Reader, doc: Any, where: str) -> EdgeModel | None:
     spec = r.section(doc, where, _EDGE_MODEL_KEYS)
     if not isinstance(doc, dict):
         return None
-    quantizer, delta = _quantizer(r, spec, where)
-    noise = (
-        r.value(
-            spec,
-            "noise",
-            where,
-            finite(non_negative),
-            default=0.0,
-            fix="give sigma >= 0 of the noise on z~ (z^ = z~ + sigma n), e.g. noise: 0.01",
-        )
-        or 0.0
-    )
+    quantizer = r.value(
+        spec, "quantizer", where, one_of(QUANTIZERS), default="sign",
+        fix=f"use one of {', '.join(QUANTIZERS)}",
+    )  # fmt: skip
+    thresholded = quantizer in ("hysteresis", "dead_zone")
+    if thresholded and "delta" not in spec:
+        r.problem(f"{where}.delta", "is missing.", f"give the {quantizer} threshold: delta: 0.01")
+    delta = _field(r, spec, "delta", where, "delta") if "delta" in spec else 0.0
+    noise = _field(r, spec, "noise", where, "noise") if "noise" in spec else 0.0
     band, choice = _band(r, spec.get("band"), where)
-    dropout = (
-        r.value(
-            spec,
-            "dropout",
-            where,
-            probability,
-            default=0.0,
-            fix="give the probability of losing a sample, e.g. dropout: 0.1 (1 would lose all)",
-        )
-        or 0.0
-    )
+    dropout = _field(r, spec, "dropout", where, "dropout") if "dropout" in spec else 0.0
     delay = read_delay(r, spec.get("delay"), f"{where}.delay")
     heartbeat = _heartbeat(r, spec.get("event_triggered"), where)
     if len(r.problems) > before or quantizer is None or choice is None or delay is None:
@@ -121,57 +119,17 @@ def read_edge_model(r: Reader, doc: Any, where: str) -> EdgeModel | None:
     return None if len(r.problems) > before else model
 
 
-def _quantizer(r: Reader, spec: dict[str, Any], where: str) -> tuple[Quantizer | None, float]:
-    """The quantizer and its threshold delta (hysteresis and dead zone only)."""
-    quantizer = r.value(
-        spec,
-        "quantizer",
-        where,
-        one_of(QUANTIZERS),
-        default="sign",
-        fix=f"use one of {', '.join(QUANTIZERS)}",
-    )
-    delta = 0.0
-    if quantizer in ("hysteresis", "dead_zone"):
-        delta = (
-            r.value(
-                spec,
-                "delta",
-                where,
-                finite(positive),
-                fix=f"give the {quantizer} threshold, e.g. delta: 0.01",
-            )
-            or 0.0
-        )
-    elif "delta" in spec:  # refused with the model (edge_model_problems)
-        delta = r.value(spec, "delta", where, finite(positive), fix="remove it") or 0.0
-    return quantizer, delta
-
-
 def _band(r: Reader, doc: Any, where: str) -> tuple[float, BandChoice | None]:
     """``band: {epsilon, choice}`` of the sign quantizer: its width and how a sign inside it
     is chosen (default: no band)."""
     if doc is None:
         return 0.0, "random"
     bd = r.section(doc, f"{where}.band", {"epsilon", "choice"})
-    epsilon = (
-        r.value(
-            bd,
-            "epsilon",
-            f"{where}.band",
-            finite(positive),
-            fix="e.g. band: {epsilon: 0.01}",
-        )
-        or 0.0
-    )
+    epsilon = _field(r, bd, "epsilon", f"{where}.band", "band.epsilon") or 0.0
     choice = r.value(
-        bd,
-        "choice",
-        f"{where}.band",
-        one_of(BAND_CHOICES),
-        default="random",
+        bd, "choice", f"{where}.band", one_of(BAND_CHOICES), default="random",
         fix=f"use one of {', '.join(BAND_CHOICES)}",
-    )
+    )  # fmt: skip
     return epsilon, choice
 
 
@@ -180,34 +138,23 @@ def _heartbeat(r: Reader, doc: Any, where: str) -> int:
     if doc is None:
         return 0
     ed = r.section(doc, f"{where}.event_triggered", {"heartbeat"})
-    return (
-        r.value(
-            ed,
-            "heartbeat",
-            f"{where}.event_triggered",
-            whole(1),
-            fix="send at least every N steps: event_triggered: {heartbeat: 100}",
-        )
-        or 0
-    )
+    name = "event_triggered.heartbeat"
+    return _field(r, ed, "heartbeat", f"{where}.event_triggered", name, steps=True) or 0
 
 
 def read_delay(r: Reader, doc: Any, where: str) -> tuple[int, int] | None:
-    """``delay: d`` (steps) or ``delay: {min: a, max: b}`` (uniform in [a, b])."""
-    steps = whole(0, MAX_DELAY)
-    fix = f"give whole steps 0..{MAX_DELAY}: delay: 3 or delay: {{min: 1, max: 4}}"
+    """``delay: d`` (steps) or ``delay: {min: a, max: b}`` (uniform in [a, b]; min <= max is
+    a rule of the model: edge_model_problems)."""
     if doc is None:
         return 0, 0
     if isinstance(doc, dict):
         spec = r.section(doc, where, {"min", "max"})
-        lo = r.value(spec, "min", where, steps, fix=fix)
-        hi = r.value(spec, "max", where, steps, fix=fix)
-        if lo is None or hi is None:
-            return None
-        return lo, hi  # min <= max: edge_model_problems
+        lo = _field(r, spec, "min", where, "delay", steps=True)
+        hi = _field(r, spec, "max", where, "delay", steps=True)
+        return None if lo is None or hi is None else (lo, hi)
     try:
-        d = steps(doc)
+        d = ruled("delay", steps=True)(doc)
     except (ValueError, TypeError) as exc:
-        r.problem(where, f"{exc}.", fix)
+        r.problem(where, f"{exc}.", FIELD_RULES["delay"][1])
         return None
     return d, d
