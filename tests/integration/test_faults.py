@@ -20,8 +20,8 @@ import yaml
 
 from binform_sim.run.domains import claimed_domain
 from binform_sim.run.summary import read_summary
-from conftest import RecordedRun
 from support import (
+    RecordedRun,
     ShmWatch,
     SpinningNode,
     assert_prefix_of_reference,
