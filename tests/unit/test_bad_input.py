@@ -159,8 +159,8 @@ REALTIME = yaml.safe_load((PAPER.parent / "realtime" / "a_leader_only.yaml").rea
 @pytest.mark.parametrize(
     ("base", "changes", "words"),
     [
-        (GOOD, {"time__duration": 1e308}, ("time.duration", "inf steps")),
-        (GOOD, {"time__dt": 1e-300}, ("time.duration", "limit")),
+        (GOOD, {"time__duration": 1e308}, ("time.duration", "limit of 1e+12")),
+        (GOOD, {"time__dt": 1e-300}, ("time.dt", "whole number of nanoseconds")),
         (GOOD, {"agents": 1e30}, ("agents", "from 2 to 10000")),
         (GOOD, {"agents": 2**63}, ("agents", "from 2 to 10000")),
         (REALTIME, {"realtime__control_rate_hz": 1e-300}, ("control_rate_hz", "too long")),
@@ -168,7 +168,7 @@ REALTIME = yaml.safe_load((PAPER.parent / "realtime" / "a_leader_only.yaml").rea
         (
             OBSERVER,
             {"disturbance__Phi": [[1e308 * (i == j) for j in range(6)] for i in range(6)]},
-            ("(Gamma^d, Phi^d)", "too large to analyse"),
+            ("disturbance.Phi", "limit of 1e+12"),
         ),
         (
             OBSERVER,
@@ -176,7 +176,7 @@ REALTIME = yaml.safe_load((PAPER.parent / "realtime" / "a_leader_only.yaml").rea
                 "disturbance__w0": [1e308] * 6,
                 "disturbance__Gamma": [[1, 1, 1, 0, 0, 0], [0, 0, 0, 1, 1, 1]],
             },
-            ("disturbance (agent 1).w0", "not a finite number"),
+            ("disturbance.w0", "limit of 1e+12"),
         ),
     ],
 )

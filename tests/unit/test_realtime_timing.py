@@ -147,7 +147,7 @@ def test_realtime_section_defaults_and_values() -> None:
         ({"odom_rate_hz": 300}, "realtime.odom_rate_hz", "whole number of plant steps"),
         ({"real_time_factor": 0}, "realtime.real_time_factor", "must be positive"),
         ({"real_time_factor": 10}, "realtime.real_time_factor", "wall second"),
-        ({"sensor_rate_hz": "fast"}, "realtime.sensor_rate_hz", "must be a number"),
+        ({"sensor_rate_hz": "fast"}, "realtime.sensor_rate_hz", "as a number"),
         ({"control_rate_hz": 3e8}, "realtime.control_rate_hz", "faster than the plant"),
         ({"plant_rate_hz": 3e8}, "realtime.plant_rate_hz", "whole number of nanoseconds"),
         ({"plant_rate_hz": 0.16}, "realtime.plant_rate_hz", "time.duration"),

@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
 NS_PER_S = 1_000_000_000
+MAX_STAMP_S = 2**31 - 1  # a ROS stamp's sec is an int32: about 68 years
 
 
 def step_ns(dt: float) -> int:
-    """dt in whole nanoseconds; ValueError if dt is not a whole number of ns."""
-    ns = round(dt * NS_PER_S)
+    """dt in whole nanoseconds; ValueError if dt is not a whole number of ns, or not a time
+    a stamp holds (more than MAX_STAMP_S, infinite, NaN)."""
+    exact = dt * NS_PER_S
+    if not (math.isfinite(exact) and abs(exact) <= MAX_STAMP_S * NS_PER_S):
+        raise ValueError(f"dt = {dt!r} s is more than a stamp holds ({MAX_STAMP_S} s)")
+    ns = round(exact)
     if ns <= 0 or abs(ns - dt * NS_PER_S) > 1e-6 * max(1.0, dt * NS_PER_S):
         raise ValueError(f"dt = {dt!r} s is not a whole number of nanoseconds")
     return ns

@@ -11,88 +11,22 @@ Errors are :class:`ValueError` with a message fit for the user; the caller adds 
 
 from __future__ import annotations
 
-import ast
 import math
-import operator
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from binform_sim.scenario.numbers import MAX_MAGNITUDE, number
+
 Array = NDArray[np.float64]
-MAX_EXPRESSION = 200  # characters of one arithmetic string ("-2 - sqrt(3)")
 MAX_ELEMENTS = 10_000_000  # entries of any one matrix (80 MB); N = 1000 needs ~10^6 at most
-
-_BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
-    ast.Add: operator.add,
-    ast.Sub: operator.sub,
-    ast.Mult: operator.mul,
-    ast.Div: operator.truediv,
-    ast.Pow: operator.pow,
-}
-_UNARY: dict[type[ast.unaryop], Callable[[float], float]] = {
-    ast.UAdd: operator.pos,
-    ast.USub: operator.neg,
-}
-_FUNCTIONS: dict[str, Callable[[float], float]] = {
-    "sqrt": math.sqrt,
-    "sin": math.sin,
-    "cos": math.cos,
-    "exp": math.exp,
-}
-_CONSTANTS = {"pi": math.pi, "e": math.e}
-
-
-def _evaluate(node: ast.AST) -> float:
-    if (
-        isinstance(node, ast.Constant)
-        and isinstance(node.value, (int, float))
-        and not isinstance(node.value, bool)
-    ):
-        return float(node.value)
-    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-        return _BINARY[type(node.op)](_evaluate(node.left), _evaluate(node.right))
-    if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
-        return _UNARY[type(node.op)](_evaluate(node.operand))
-    if isinstance(node, ast.Name) and node.id in _CONSTANTS:
-        return _CONSTANTS[node.id]
-    if (
-        isinstance(node, ast.Call)
-        and isinstance(node.func, ast.Name)
-        and node.func.id in _FUNCTIONS
-        and len(node.args) == 1
-        and not node.keywords
-    ):
-        return _FUNCTIONS[node.func.id](_evaluate(node.args[0]))
-    raise ValueError("only numbers, + - * / **, pi, e, sqrt, sin, cos, exp are allowed")
 
 
 def scalar(value: Any) -> float:
-    """A float from a number or an arithmetic string."""
-    if isinstance(value, bool):
-        raise ValueError(f"expected a number, got {value!r}")
-    if isinstance(value, (int, float)):
-        result = float(value)
-    elif isinstance(value, str):
-        if len(value) > MAX_EXPRESSION:
-            raise ValueError(
-                f"an expression of {len(value)} characters is longer than the "
-                f"limit of {MAX_EXPRESSION}"
-            )
-        try:
-            result = _evaluate(ast.parse(value, mode="eval").body)
-        except SyntaxError as exc:
-            raise ValueError(f"cannot read {value!r} as a number") from exc
-        except (RecursionError, MemoryError) as exc:
-            raise ValueError(f"{value[:40]!r}... nests too deeply to read") from exc
-        except (ValueError, ZeroDivisionError, OverflowError) as exc:
-            raise ValueError(f"cannot read {value!r} as a number: {exc}") from exc
-    else:
-        raise ValueError(f"expected a number, got {type(value).__name__} {value!r}")
-    if not math.isfinite(result):
-        raise ValueError(f"{value!r} is not finite")
-    return result
+    """A float from a number or an arithmetic string: :func:`binform_sim.scenario.numbers.number`
+    (finite, at most MAX_MAGNITUDE in magnitude)."""
+    return number(value)
 
 
 def array(value: Any) -> Array:
@@ -136,7 +70,7 @@ def _constructor(value: dict[str, Any]) -> Array:
             _allocation(planned[0][0] * planned[1][0], planned[0][1] * planned[1][1])
         first, second = (np.atleast_2d(array(a)) for a in pair)
         _allocation(first.shape[0] * second.shape[0], first.shape[1] * second.shape[1])
-        return np.asarray(np.kron(first, second), dtype=float)
+        return _bounded(np.asarray(np.kron(first, second), dtype=float), "kron")
     if name == "block_diag":
         blocks = [np.atleast_2d(array(a)) for a in arg]
         out = np.zeros(
@@ -149,11 +83,21 @@ def _constructor(value: dict[str, Any]) -> Array:
         return out
     if name == "scale":
         factor, matrix = _pair(arg, name)
-        return scalar(factor) * array(matrix)
+        return _bounded(scalar(factor) * array(matrix), "scale")
     raise ValueError(
         f"unknown matrix constructor {name!r}; use one of "
         "eye, zeros, diag, kron, block_diag, scale, transpose"
     )
+
+
+def _bounded(result: Array, name: str) -> Array:
+    """``result`` of a constructor, unless an entry passes MAX_MAGNITUDE (a scale of large
+    numbers)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        worst = float(np.max(np.abs(result), initial=0.0))
+    if not worst <= MAX_MAGNITUDE:
+        raise ValueError(f"{name} gives an entry beyond the limit of {MAX_MAGNITUDE:.0e}")
+    return result
 
 
 def _planned_2d(value: Any) -> tuple[int, int] | None:

@@ -4,14 +4,11 @@ converters the readers share."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-import numpy as np
-
-from binform_sim.scenario import arrays
 from binform_sim.scenario.model import Problem
+from binform_sim.scenario.numbers import NON_NEGATIVE, POSITIVE, PROBABILITY, Whole
 
 T = TypeVar("T")
 C = TypeVar("C", bound=str)
@@ -74,30 +71,14 @@ class Reader:
             return None
 
 
-def positive(value: Any) -> float:
-    number = arrays.scalar(value)
-    if number <= 0:
-        raise ValueError(f"must be positive, got {number}")
-    return number
+positive = POSITIVE  # the converters of numeric fields: binform_sim.scenario.numbers
+non_negative = NON_NEGATIVE
+probability = PROBABILITY
 
 
-def non_negative(value: Any) -> float:
-    number = arrays.scalar(value)
-    if number < 0:
-        raise ValueError(f"must not be negative, got {number}")
-    return number
-
-
-def whole(low: int, high: int | None = None) -> Callable[[Any], int]:
-    def convert(value: Any) -> int:
-        number = arrays.scalar(value)
-        out_of_range = number < low or (high is not None and number > high)
-        if not math.isfinite(number) or number != int(number) or out_of_range:  # finite first
-            bound = f"from {low} to {high}" if high is not None else f"at least {low}"
-            raise ValueError(f"must be a whole number {bound}, got {value!r}")
-        return int(number)
-
-    return convert
+def whole(low: int, high: int) -> Whole:
+    """A whole number from ``low`` to ``high``: every whole field has an upper bound."""
+    return Whole(low, high)
 
 
 def one_of(options: tuple[C, ...]) -> Callable[[Any], C]:
@@ -107,20 +88,3 @@ def one_of(options: tuple[C, ...]) -> Callable[[Any], C]:
         return options[options.index(value)]
 
     return convert
-
-
-def probability(value: Any) -> float:
-    number = arrays.scalar(value)
-    if not 0.0 <= number < 1.0:
-        raise ValueError(f"must be a probability from 0 up to (not including) 1, got {number}")
-    return number
-
-
-def finite(convert: Callable[[Any], float]) -> Callable[[Any], float]:
-    def checked(value: Any) -> float:
-        number = convert(value)
-        if not np.isfinite(number):
-            raise ValueError(f"must be finite, got {number}")
-        return number
-
-    return checked

@@ -12,7 +12,7 @@ from typing import Any
 
 from binform_agent.rejection import VARIANTS, Variant
 from binform_common.discretize import Array
-from binform_common.stamps import step_ns
+from binform_common.stamps import MAX_STAMP_S, step_ns
 from binform_sim.scenario import arrays
 from binform_sim.scenario.dynamics_reading import (
     per_agent_matrix,
@@ -23,6 +23,7 @@ from binform_sim.scenario.dynamics_reading import (
 )
 from binform_sim.scenario.graph import Edge, edges_from_incidence, formation_from_offsets
 from binform_sim.scenario.model import Problem, Scenario, ScenarioError
+from binform_sim.scenario.numbers import MAX_AGENTS, MAX_STEPS, steps_problem
 from binform_sim.scenario.reader import (
     Reader,
     one_of,
@@ -52,26 +53,26 @@ SECTIONS = {
     "validation",
     "sensing",
 }  # the top-level keys of a scenario file
-MAX_STEPS = 10**8  # about 3 hours of the reference run of the paper's scenario
-MAX_AGENTS = 10**4  # read before anything per agent is built (a team of 10^30 never ends)
 
 
 def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     """Build a :class:`Scenario` from a parsed YAML document and validate it."""
     r = Reader()
-    top = r.section(doc, "scenario", SECTIONS, required=True)
-    if not top:
-        raise ScenarioError(source, r.problems or [Problem("scenario", "is empty.")])
+    if not isinstance(doc, dict) or not doc:
+        raise ScenarioError(source, [_not_a_scenario(doc)])
+    top = r.section(doc, "scenario", SECTIONS)
     name = str(top.get("name") or Path(source).stem)
     p, n = _read_size(r, top)
     if p is None or n is None:
         raise ScenarioError(source, r.problems)
 
     graph = r.section(top.get("graph"), "graph", {"edges", "incidence"}, required=True)
+    before = len(r.problems)
     edges = _read_edges(r, graph, n)
     m = len(edges)
-
-    z_star = _read_formation(r, top.get("formation"), edges, n, p)
+    # with an edge refused, z*'s rows cannot be matched to edges: its shape is not checked
+    edges_read = len(r.problems) == before
+    z_star = _read_formation(r, top.get("formation"), edges if edges_read else None, n, p)
 
     x0, xi0 = _read_initial(r, top.get("initial"), n, p)
 
@@ -135,6 +136,19 @@ def parse_scenario(doc: Any, source: str = "<scenario>") -> Scenario:
     return scenario
 
 
+def _not_a_scenario(doc: Any) -> Problem:
+    """What a document that is not a mapping of sections is told."""
+    got = {type(None): "nothing", dict: "an empty mapping"}.get(
+        type(doc), f"a {type(doc).__name__}"
+    )
+    return Problem(
+        "scenario",
+        f"is {'empty' if not doc else 'not a mapping'}: the file holds {got}, not sections.",
+        "write its sections as top-level keys (dimension: 2, agents: 5, graph:, formation:, "
+        "initial:, reference_velocity:, time:, ...), as config/paper/a_leader_only.yaml does",
+    )
+
+
 def _read_size(r: Reader, top: dict[str, Any]) -> tuple[int | None, int | None]:
     """p (``dimension``) and N (``agents``), read before anything per agent is built."""
     p = r.value(top, "dimension", "", whole(1, 3), fix="set dimension: 1, 2 or 3 (p)")
@@ -185,9 +199,11 @@ def _read_controller(
     return variant, gains, xi_hat0
 
 
-def _read_formation(r: Reader, doc: Any, edges: list[Edge], n: int, p: int) -> Array | None:
-    """``formation:``: z* per edge, or the positions x* it is taken from."""
-    m = len(edges)
+def _read_formation(
+    r: Reader, doc: Any, edges: list[Edge] | None, n: int, p: int
+) -> Array | None:
+    """``formation:``: z* per edge, or the positions x* it is taken from (edges None: the
+    graph was refused, so z*'s numbers are read but not its shape)."""
     formation = r.section(doc, "formation", {"z_star", "positions"}, required=True)
     z_star = None
     if "z_star" in formation and "positions" in formation:
@@ -195,7 +211,10 @@ def _read_formation(r: Reader, doc: Any, edges: list[Edge], n: int, p: int) -> A
     elif "positions" in formation:
         x_star = r.value(formation, "positions", "formation", lambda v: arrays.matrix(v, n, p))
         z_star = formation_from_offsets(edges, x_star) if x_star is not None and edges else None
+    elif edges is None:
+        r.value(formation, "z_star", "formation", arrays.array)
     else:
+        m = len(edges)
         z_star = r.value(
             formation,
             "z_star",
@@ -209,7 +228,7 @@ def _read_formation(r: Reader, doc: Any, edges: list[Edge], n: int, p: int) -> A
 
 def _read_time(r: Reader, doc: Any) -> tuple[float | None, float | None]:
     """``time:``: dt (a whole number of nanoseconds) and a duration of whole steps of it,
-    at most MAX_STEPS."""
+    from 1 to MAX_STEPS, its last stamp within what a stamp holds."""
     timing = r.section(doc, "time", {"dt", "duration"}, required=True)
     dt = r.value(timing, "dt", "time", positive, fix="set time.dt, e.g. 0.001 (seconds)")
     duration = r.value(
@@ -224,21 +243,17 @@ def _read_time(r: Reader, doc: Any) -> tuple[float | None, float | None]:
                 f"{exc}; stamps carry whole nanoseconds.",
                 "use a dt such as 0.001 or 2.5e-4",
             )
-    if dt is not None and duration is not None:
-        steps = duration / dt  # inf when it overflows: too many, before rounding
-        if steps > MAX_STEPS:
-            r.problem(
-                "time.duration",
-                f"is {steps:.3g} steps of dt={dt}, more than the limit of {MAX_STEPS:.0e} "
-                "(the reference run makes about 10^4 steps/s, a distributed run 10^2-10^3).",
-                "shorten the run or raise dt",
-            )
-        elif abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
-            r.problem(
-                "time.duration",
-                f"is not a whole number of steps of dt={dt} ({steps:.6g} steps).",
-                "make duration a multiple of dt",
-            )
+            dt = None
+    if duration is not None and duration > MAX_STAMP_S:
+        r.problem(
+            "time.duration",
+            f"is {duration:g} s, more than a stamp holds ({MAX_STAMP_S} s, about 68 years).",
+            "shorten the run",
+        )
+    elif dt is not None and duration is not None:
+        problem = steps_problem(duration / dt, dt)
+        if problem is not None:
+            r.problem("time.duration", *problem)
     return dt, duration
 
 
@@ -262,8 +277,8 @@ def _read_realtime(
     if dt is None or duration is None or doc is None:
         return None
     rates, bad = read_rates(section, dt)
-    for name in bad:
-        r.problem(f"realtime.{name}", "must be a number.", f"set realtime.{name}, e.g. 100")
+    for name, why in bad:
+        r.problem(f"realtime.{name}", f"{why}.", f"set realtime.{name}, e.g. 100")
     if rates is None:
         return None
     for where, message, fix in realtime_problems(rates, duration):

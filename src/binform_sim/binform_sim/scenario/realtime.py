@@ -10,12 +10,12 @@ Lockstep runs ignore the section.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
+from binform_common.stamps import MAX_STAMP_S
 from binform_common.timing import period_ns
-from binform_sim.scenario import arrays
+from binform_sim.scenario.numbers import number, steps_problem
 
 FIELDS = (
     "plant_rate_hz",
@@ -103,23 +103,10 @@ def realtime_problems(rates: RealtimeRates, duration: float) -> list[tuple[str, 
                 "make plant_rate_hz a whole multiple of odom_rate_hz",
             )
         )
-    steps = duration * plant
-    if not math.isfinite(steps):
-        out.append(
-            (
-                where + "plant_rate_hz",
-                f"makes {steps:g} plant steps in time.duration.",
-                "use a plant rate such as 500 or 1000",
-            )
-        )
-    elif abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
-        out.append(
-            (
-                where + "plant_rate_hz",
-                f"time.duration is not a whole number of plant steps ({steps:.6g}).",
-                "make time.duration a multiple of 1/plant_rate_hz",
-            )
-        )
+    steps = steps_problem(duration * plant, 1.0 / plant)
+    if steps is not None:
+        out.append((where + "plant_rate_hz", f"at {plant:g} Hz, time.duration {steps[0]}", steps[1]))
+    out += _timer_problems(rates, duration)
     wall = plant * rates.real_time_factor
     if wall > MAX_WALL_TICK_HZ:
         out.append(
@@ -133,20 +120,58 @@ def realtime_problems(rates: RealtimeRates, duration: float) -> list[tuple[str, 
     return out
 
 
-def read_rates(section: dict[str, Any], dt: float) -> tuple[RealtimeRates | None, list[str]]:
+def _timer_problems(rates: RealtimeRates, duration: float) -> list[tuple[str, str, str]]:
+    """Timers and timeouts a realtime run cannot make: a rate that never ticks within the
+    run, a timeout or a run's wall time longer than a stamp holds (rclpy's timers and the
+    nodes' clocks count int64 nanoseconds; r = 1e-300 made a timer period of 1e300 s)."""
+    out = []
+    for name in FIELDS[1:4]:
+        if getattr(rates, name) * duration < 1.0:
+            out.append(
+                (
+                    f"realtime.{name}",
+                    f"is {getattr(rates, name):g} Hz: not one tick in time.duration "
+                    f"({duration:g} s).",
+                    f"raise it to at least {1.0 / duration:g}",
+                )
+            )
+    if rates.command_timeout_s > MAX_STAMP_S:
+        out.append(
+            (
+                "realtime.command_timeout_s",
+                f"is {rates.command_timeout_s:g} s, more than a stamp holds ({MAX_STAMP_S} s).",
+                "use e.g. 0.5",
+            )
+        )
+    wall = duration / rates.real_time_factor
+    if not wall <= MAX_STAMP_S:
+        out.append(
+            (
+                "realtime.real_time_factor",
+                f"is {rates.real_time_factor:g}: the run would last {wall:.3g} s of wall time, "
+                f"more than a stamp holds ({MAX_STAMP_S} s).",
+                "raise real_time_factor (1 is real time)",
+            )
+        )
+    return out
+
+
+def read_rates(
+    section: dict[str, Any], dt: float
+) -> tuple[RealtimeRates | None, list[tuple[str, str]]]:
     """The rates a ``realtime:`` mapping gives (defaults from :func:`default_rates`), or the
-    fields whose values are not numbers (then None)."""
+    fields whose values are not numbers a scenario holds, each with why (then None)."""
     base = default_rates(dt)
     values: dict[str, float] = {}
-    bad: list[str] = []
+    bad: list[tuple[str, str]] = []
     for name in FIELDS:
         raw = section.get(name)
         if raw is None:
             continue
         try:
-            values[name] = arrays.scalar(raw)
-        except (ValueError, TypeError):
-            bad.append(name)
+            values[name] = number(raw)
+        except ValueError as exc:
+            bad.append((name, str(exc)))
     if bad:
         return None, bad
     if "odom_rate_hz" not in values and "sensor_rate_hz" in values:

@@ -14,9 +14,9 @@ from binform_sensor.models import (
     Quantizer,
     SensingConfig,
 )
+from binform_sim.scenario.numbers import MAX_STEPS, shown
 from binform_sim.scenario.reader import (
     Reader,
-    finite,
     non_negative,
     one_of,
     positive,
@@ -26,11 +26,12 @@ from binform_sim.scenario.reader import (
 
 _EDGE_MODEL_KEYS = {"quantizer", "delta", "noise", "band", "dropout", "delay", "event_triggered"}
 MAX_DELAY = 10_000  # steps a sample may spend in transit (the delay line holds them all)
+MAX_HEARTBEAT = MAX_STEPS  # steps: a run has no more
 
 
 def seed_value(value: Any) -> int:
     if type(value) is not int or not 0 <= value <= MAX_SEED:
-        raise ValueError(f"must be a whole number from 0 to 2^63 - 1, got {value!r}")
+        raise ValueError(f"must be a whole number from 0 to 2^63 - 1, got {shown(value)}")
     return value
 
 
@@ -81,7 +82,7 @@ def read_edge_model(r: Reader, doc: Any, where: str) -> EdgeModel | None:
             spec,
             "noise",
             where,
-            finite(non_negative),
+            non_negative,
             default=0.0,
             fix="give sigma >= 0 of the noise on z~ (z^ = z~ + sigma n), e.g. noise: 0.01",
         )
@@ -132,7 +133,7 @@ def _quantizer(r: Reader, spec: dict[str, Any], where: str) -> tuple[Quantizer |
                 spec,
                 "delta",
                 where,
-                finite(positive),
+                positive,
                 fix=f"give the {quantizer} threshold, e.g. delta: 0.01",
             )
             or 0.0
@@ -166,7 +167,7 @@ def _band(
             bd,
             "epsilon",
             f"{where}.band",
-            finite(positive),
+            positive,
             fix="e.g. band: {epsilon: 0.01}",
         )
         or 0.0
@@ -192,7 +193,7 @@ def _heartbeat(r: Reader, doc: Any, where: str) -> int:
             ed,
             "heartbeat",
             f"{where}.event_triggered",
-            whole(1),
+            whole(1, MAX_HEARTBEAT),
             fix="send at least every N steps: event_triggered: {heartbeat: 100}",
         )
         or 0
