@@ -8,9 +8,12 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from binform_common.exit_codes import EXIT_INVALID, EXIT_OK
+import numpy as np
+
+from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from binform_sim.analysis.report import analyze_run
 from binform_sim.commands.scenario_input import describe, seconds
+from binform_sim.run.finite import first_non_finite
 from binform_sim.run.progress import Progress
 from binform_sim.run.reference import run_info, run_reference
 from binform_sim.scenario import ScenarioError
@@ -25,12 +28,20 @@ def cmd_reference(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     print(describe(scenario), file=sys.stderr)
     started = time.perf_counter()
-    with Progress(scenario.steps, scenario.dt, quiet=args.quiet) as bar:
-        trajectory = run_reference(scenario, progress=bar.update)
+    with Progress(scenario.steps, scenario.dt, quiet=args.quiet) as bar, np.errstate(all="ignore"):
+        trajectory = run_reference(scenario, progress=bar.update)  # overflows: checked next
     wall = time.perf_counter() - started
+    overflow = first_non_finite(trajectory)
+    if overflow is not None:
+        print(
+            f"error: the reference run failed: {overflow.describe()}; nothing written. Fix: "
+            "lower the plant's or the exosystems' gains, the initial state or time.dt",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
+    out.mkdir(parents=True, exist_ok=True)
     trajectory.save(out / "trajectory.npz")
     (out / "scenario.yaml").write_text(text)
 

@@ -105,9 +105,15 @@ class AgentPlant:
 RK4_STEP = 0.05  # largest rate x substep: RK4's local error is about (rate h)^5 / 120 = 3e-9
 
 
+MAX_RUN_SUBSTEPS = 10_000  # beyond it a state diverges (validation refuses > 1000: horizon.py)
+
+
 def rk4_substeps(rate: float, dt: float) -> int:
-    """The fewest RK4 substeps of dt with rate * (dt / n) <= RK4_STEP."""
-    return max(1, math.ceil(rate * dt / RK4_STEP))
+    """The fewest RK4 substeps of dt with rate * (dt / n) <= RK4_STEP, at most
+    MAX_RUN_SUBSTEPS; 1 for a state that is no longer finite (the run reports it)."""
+    if not math.isfinite(rate):
+        return 1
+    return max(1, min(MAX_RUN_SUBSTEPS, math.ceil(rate * dt / RK4_STEP)))
 
 
 def step_all(

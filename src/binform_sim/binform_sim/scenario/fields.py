@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -103,6 +104,35 @@ def parse_axis(option: str) -> Axis:
     tokens = parse_path(path)
     parsed = tuple(parse_value(v) for v in split_values(values))
     return Axis(path.strip(), tokens, parsed, option)
+
+
+def _canonical(tokens: tuple[Token, ...]) -> tuple[Token, ...]:
+    """A digits segment and an index as the same token: initial.x.2 is initial.x[2]."""
+    return tuple(int(t) if isinstance(t, str) and t.isdigit() else t for t in tokens)
+
+
+def conflicts(axes: Sequence[Axis], same: bool = True) -> list[str]:
+    """Why some ``--set``s cannot be applied together: two that set the same field, or one a
+    field inside the other's (``time=5`` and ``time.duration=1``: the second would step
+    into a number, or the first overwrite the second; ``same=False``: those only). Empty
+    when they can be applied, in any order."""
+    out = []
+    for n, later in enumerate(axes):
+        for earlier in axes[:n]:
+            a, b = _canonical(earlier.tokens), _canonical(later.tokens)
+            if a == b and same:
+                out.append(
+                    f"--set {later.option!r}: {path_text(b)} is also set by "
+                    f"--set {earlier.option!r}; give each field once"
+                )
+            elif a != b and (a == b[: len(a)] or b == a[: len(b)]):
+                outer, inner = (earlier, later) if len(a) < len(b) else (later, earlier)
+                out.append(
+                    f"--set {earlier.option!r} and --set {later.option!r} conflict: "
+                    f"{inner.path} is inside {outer.path}; set {inner.path} alone, or "
+                    f"{outer.path} whole"
+                )
+    return out
 
 
 def path_text(tokens: tuple[Token, ...]) -> str:

@@ -21,6 +21,7 @@ import yaml
 from binform_sim.scenario.fields import (
     Axis,
     FieldPathError,
+    conflicts,
     has_field,
     parse_axis,
     parse_path,
@@ -122,10 +123,14 @@ def load_changed(path: str | Path, sets: Sequence[str] | Mapping[str, Any]) -> t
     if problems:
         raise ScenarioError(source, problems)
     axes, refused = _axes(sets)
-    refused += axis_problems(doc, axes, source)
+    refused += [Problem("--set", f"{why}.") for why in conflicts(axes)]
+    refused += axis_problems(doc, axes, source) if not refused else []
     if refused:
         raise ScenarioError(source, refused)
-    for axis in axes:
-        doc = with_field(doc, axis.tokens, axis.values[0])
+    try:
+        for axis in axes:
+            doc = with_field(doc, axis.tokens, axis.values[0])
+    except FieldPathError as exc:  # (conflicts() finds every case known; never a traceback)
+        raise ScenarioError(source, [Problem(f"--set {axis.option!r}", f"{exc}.")]) from None
     said = f"{source} with --set {' '.join(options)}"
     return parse_scenario(doc, said), f"# {said}\n" + yaml.safe_dump(doc, sort_keys=False)

@@ -19,6 +19,7 @@ import numpy as np
 
 from binform_agent.rejection import ObserverRejection
 from binform_common.discretize import Array
+from binform_sim.scenario.horizon import horizon_problems
 from binform_sim.scenario.graph import Cycle, components, fundamental_cycles, short_cycles
 from binform_sim.scenario.model import Problem, Scenario
 from binform_sim.scenario.paper_results import TOLERANCE, covering
@@ -52,6 +53,7 @@ def validate(s: Scenario) -> list[Problem]:
     """Every reason the scenario must not run (empty when it may)."""
     problems = _graph_problems(s)
     problems += _overflow_problems(s)
+    problems += horizon_problems(s) if not problems else []
     problems += _velocity_problems(s)
     problems += _disturbance_problems(s)
     if s.require_guarantee:

@@ -13,7 +13,14 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from binform_sim.scenario.fields import Axis, FieldPathError, parse_axis, path_text, with_field
+from binform_sim.scenario.fields import (
+    Axis,
+    FieldPathError,
+    conflicts,
+    parse_axis,
+    path_text,
+    with_field,
+)
 
 MAX_POINTS = 10_000
 
@@ -50,6 +57,7 @@ def parse_axes(options: list[str]) -> list[Axis]:
             )
         seen.add(canonical)
         axes.append(axis)
+    problems += conflicts(axes, same=False)  # a field swept twice: said above
     if not options:
         problems.append("no --set given; sweep at least one field, e.g. --set time.dt=0.004,0.002")
     if problems:
