@@ -137,7 +137,7 @@ def _alarm(signum: int, frame: Any) -> None:
 def command(argv: list[str], seconds: float) -> tuple[str, str]:
     """(outcome, stderr) of ``binform ARGV`` in this process: "0", "1", "2", ...,
     "traceback: <type>" or "hang"."""
-    from binform_sim.cli import main  # noqa: PLC0415 - the checkout this interpreter has
+    from binform_sim.cli import main
 
     err, out = io.StringIO(), io.StringIO()
     signal.signal(signal.SIGALRM, _alarm)
@@ -150,7 +150,7 @@ def command(argv: list[str], seconds: float) -> tuple[str, str]:
         outcome = str(exc.code if isinstance(exc.code, int) else 1)
     except Timeout:
         outcome = "hang"
-    except Exception as exc:  # noqa: BLE001 - what we count
+    except Exception as exc:
         outcome = f"traceback: {type(exc).__name__}"
         err.write(traceback.format_exc())
     finally:

@@ -30,6 +30,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         f"{fe['tail_max']:.4g}, settles below {args.tolerance:g} at t = "
         f"{secs(fe['settling_time'])}"
     )
+    if "figures_skipped" in metrics:
+        print(f"  {metrics['figures_skipped']}")
     for claim in metrics["claims"]:
         print(f"  {claim['verdict']:>28}: {claim['claim']} ({claim['measured']})")
     return EXIT_OK

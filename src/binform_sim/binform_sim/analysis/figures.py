@@ -20,6 +20,7 @@ that chatters by min/max envelope (:func:`envelope`), so a switching band stays 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import fields
 from pathlib import Path
 
 import matplotlib
@@ -52,6 +53,7 @@ from binform_sim.analysis.plotting import (
     tail_window,
     title,
 )
+from binform_sim.run.finite import first_non_finite
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.graph import desired_positions
 from binform_sim.trajectory import Trajectory
@@ -282,6 +284,23 @@ FIGURES: dict[str, Callable[..., Path]] = {
     "disturbance": figure_disturbance,
     "formation_error": figure_formation_error,
 }
+
+
+PLOT_LIMIT = 1e100  # beyond it matplotlib's limits and margins overflow (1e300 did)
+
+
+def unplottable(traj: Trajectory) -> str | None:
+    """Why the figures of ``traj`` cannot be drawn (a value not finite, or beyond
+    PLOT_LIMIT), or None."""
+    bad = first_non_finite(traj)
+    if bad is not None:
+        return bad.describe()
+    for f in fields(traj):
+        a = np.asarray(getattr(traj, f.name), dtype=np.float64)
+        finite = np.abs(a[np.isfinite(a)])
+        if finite.size and float(finite.max()) > PLOT_LIMIT:
+            return f"{f.name} reaches {float(finite.max()):.3g}, beyond {PLOT_LIMIT:.0e}"
+    return None
 
 
 def write_figures(

@@ -12,11 +12,14 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from binform_sim.analysis.claims import REL_CONVERGED, REL_SHRINKING, paper_claims, secs
-from binform_sim.analysis.figures import write_figures
+from binform_sim.analysis.figures import unplottable, write_figures
 from binform_sim.analysis.metrics import compute_metrics
 from binform_sim.analysis.realtime import realtime_block
 from binform_sim.analysis.runs import load_run
@@ -241,6 +244,8 @@ def _claims_lines(metrics: dict[str, Any]) -> list[str]:
 def _figure_lines(metrics: dict[str, Any], figures: dict[str, str]) -> list[str]:
     s, paper_figs = metrics["scenario"], metrics.get("paper_figures", {})
     lines = ["## Figures", ""]
+    if "figures_skipped" in metrics:
+        lines += [metrics["figures_skipped"][0].upper() + metrics["figures_skipped"][1:] + ".", ""]
     for name, rel in figures.items():
         ref = (
             f"paper {paper_figs[name]}" if name in paper_figs else "not a paper figure for this run"
@@ -268,7 +273,9 @@ def analyze_run(
 
     loaded = load_run(run_dir)
     run_dir, s = loaded.run_dir, loaded.scenario
-    metrics = compute_metrics(loaded.trajectory, tolerance=tolerance)
+    with np.errstate(all="ignore"), warnings.catch_warnings():  # a run that overflowed:
+        warnings.simplefilter("ignore", RuntimeWarning)  # its infinities are said below
+        metrics = compute_metrics(loaded.trajectory, tolerance=tolerance)
     info = run_info if run_info is not None else loaded.run_info
     metrics["run"] = info.to_json() if info is not None else None
     metrics["source"] = loaded.source
@@ -290,7 +297,10 @@ def analyze_run(
     fig_dir = run_dir / "figures"
     for stale in FIGURE_CAPTIONS:  # from an earlier analysis of another kind of run
         (fig_dir / f"{stale}.png").unlink(missing_ok=True)
-    paths = write_figures(loaded.trajectory, s, fig_dir, tolerance=tolerance)
+    skipped = unplottable(loaded.trajectory)
+    if skipped is not None:
+        metrics["figures_skipped"] = f"no figure drawn: {skipped}"
+    paths = {} if skipped else write_figures(loaded.trajectory, s, fig_dir, tolerance=tolerance)
     figures = {name: os.path.relpath(p, run_dir) for name, p in paths.items()}
     metrics["figures"] = figures
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")

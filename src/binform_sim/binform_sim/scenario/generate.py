@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 
 from binform_sim.scenario.graph import Edge
+from binform_sim.scenario.numbers import MAX_AGENTS, shown
 
 GRAPHS = ("ring", "grid", "random", "complete")
 DISTURBANCES = ("none", "constant", "harmonic")
@@ -40,8 +41,11 @@ class GeneratorOptions:
     def problems(self) -> list[str]:
         """Every option that cannot make a valid scenario, with the fix."""
         out = []
-        if self.agents < 2:
-            out.append(f"--agents {self.agents}: give at least 2")
+        if not 2 <= self.agents <= MAX_AGENTS:  # checked before anything per agent is built
+            out.append(
+                f"--agents {shown(self.agents)}: give 2 to {MAX_AGENTS}, the team sizes a "
+                "scenario may have"
+            )
         if self.dim not in (1, 2, 3):
             out.append(f"--dim {self.dim}: give 1, 2 or 3")
         if self.graph not in GRAPHS:

@@ -80,8 +80,7 @@ def _evaluate(node: ast.AST) -> float:
 def _expression(value: str) -> float:
     if len(value) > MAX_EXPRESSION:
         raise ValueError(
-            f"an expression of {len(value)} characters is longer than the limit of "
-            f"{MAX_EXPRESSION}"
+            f"an expression of {len(value)} characters is longer than the limit of {MAX_EXPRESSION}"
         )
     try:
         result = _evaluate(ast.parse(value, mode="eval").body)

@@ -124,7 +124,7 @@ def load_changed(path: str | Path, sets: Sequence[str] | Mapping[str, Any]) -> t
         raise ScenarioError(source, problems)
     axes, refused = _axes(sets)
     refused += [Problem("--set", f"{why}.") for why in conflicts(axes)]
-    refused += axis_problems(doc, axes, source) if not refused else []
+    refused += axis_problems(doc, axes, source)
     if refused:
         raise ScenarioError(source, refused)
     try:

@@ -23,7 +23,7 @@ from binform_sim.scenario.dynamics_reading import (
 )
 from binform_sim.scenario.graph import Edge, edges_from_incidence, formation_from_offsets
 from binform_sim.scenario.model import Problem, Scenario, ScenarioError
-from binform_sim.scenario.numbers import MAX_AGENTS, MAX_STEPS, steps_problem
+from binform_sim.scenario.numbers import MAX_AGENTS, steps_problem
 from binform_sim.scenario.reader import (
     Reader,
     one_of,
@@ -199,9 +199,7 @@ def _read_controller(
     return variant, gains, xi_hat0
 
 
-def _read_formation(
-    r: Reader, doc: Any, edges: list[Edge] | None, n: int, p: int
-) -> Array | None:
+def _read_formation(r: Reader, doc: Any, edges: list[Edge] | None, n: int, p: int) -> Array | None:
     """``formation:``: z* per edge, or the positions x* it is taken from (edges None: the
     graph was refused, so z*'s numbers are read but not its shape)."""
     formation = r.section(doc, "formation", {"z_star", "positions"}, required=True)

@@ -105,7 +105,9 @@ def realtime_problems(rates: RealtimeRates, duration: float) -> list[tuple[str, 
         )
     steps = steps_problem(duration * plant, 1.0 / plant)
     if steps is not None:
-        out.append((where + "plant_rate_hz", f"at {plant:g} Hz, time.duration {steps[0]}", steps[1]))
+        out.append(
+            (where + "plant_rate_hz", f"at {plant:g} Hz, time.duration {steps[0]}", steps[1])
+        )
     out += _timer_problems(rates, duration)
     wall = plant * rates.real_time_factor
     if wall > MAX_WALL_TICK_HZ:

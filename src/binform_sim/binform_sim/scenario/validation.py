@@ -19,8 +19,8 @@ import numpy as np
 
 from binform_agent.rejection import ObserverRejection
 from binform_common.discretize import Array
-from binform_sim.scenario.horizon import horizon_problems
 from binform_sim.scenario.graph import Cycle, components, fundamental_cycles, short_cycles
+from binform_sim.scenario.horizon import horizon_problems
 from binform_sim.scenario.model import Problem, Scenario
 from binform_sim.scenario.paper_results import TOLERANCE, covering
 
