@@ -176,8 +176,9 @@ class Whole:
             if not self.low <= value <= self.high:
                 raise ValueError(bound)
             return value
-        finite_float = isinstance(value, float) and math.isfinite(value)
-        x = value if finite_float else number(value)  # finite: int(x) is defined
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ValueError(bound)
+        x = value if isinstance(value, float) else number(value)  # finite: int(x) is defined
         if x != int(x) or not self.low <= x <= self.high:
             raise ValueError(bound)
         return int(x)
