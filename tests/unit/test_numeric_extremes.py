@@ -152,12 +152,16 @@ def binform(*argv: str) -> tuple[int, str]:
     """(exit code, standard error) of ``binform ARGV`` run in this process; a traceback or a
     hang fails the test."""
     err = io.StringIO()
-    with bounded(SECONDS_PER_COMMAND), contextlib.redirect_stderr(err):
-        with contextlib.redirect_stdout(io.StringIO()):
-            try:
-                code = main(list(argv))
-            except SystemExit as exc:
-                code = exc.code if isinstance(exc.code, int) else 1
+    out = io.StringIO()
+    with (
+        bounded(SECONDS_PER_COMMAND),
+        contextlib.redirect_stderr(err),
+        contextlib.redirect_stdout(out),
+    ):
+        try:
+            code = main(list(argv))
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else 1
     return code, err.getvalue()
 
 
