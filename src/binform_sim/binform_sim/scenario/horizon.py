@@ -3,7 +3,7 @@ cheaply: the RK4 sub-steps of each cubic plant, and whether an exosystem's state
 
 - The cubic plant xi' = -a xi - c xi^3 + b (u + d) (eq. d1) is integrated by RK4 with
   n = ceil(rate dt / RK4_STEP) sub-steps per step, rate = a + 3 c |xi|^2
-  (:func:`binform_sim.plant.dynamics.rk4_substeps`). Along the run |xi| stays below
+  (:func:`binform_sim.plant.dynamics.rk4_substeps`, which caps n at run time). Along the run |xi| stays below
   X = max(|xi(0)|, b (deg + 2 |d|) / a) per axis: the drift dominates every input beyond it
   (|u^_i| <= deg_i per axis, eq. u; |d_i| <= |Gamma^d_i| |w^d_i(0)|, a skew Phi^d_i keeps
   |w^d_i|; the rejection term is counted once more). n at X is bounded by MAX_SUBSTEPS per
@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from binform_common.exosystem import Exosystem
-from binform_sim.plant.dynamics import AgentPlant, rk4_substeps
+from binform_sim.plant.dynamics import RK4_STEP, AgentPlant
 from binform_sim.scenario.model import Problem, Scenario
 from binform_sim.scenario.numbers import MAX_STEPS
 
@@ -28,19 +28,20 @@ MAX_SUBSTEPS = 1000  # RK4 sub-steps of one plant in one step
 MAX_STATE = 1e150  # of any state along a run: its squares and cubes stay finite
 
 
-def substeps_bound(s: Scenario, agent: int, degree: int) -> int:
+def substeps_bound(s: Scenario, agent: int, degree: int) -> float:
     """The RK4 sub-steps per step agent ``agent`` (1-based, ``degree`` edges) needs at the
     largest |xi| its run can reach (1 for a linear plant, which is not integrated by RK4)."""
     model = s.plants[agent - 1]
     if model.family != "cubic":
-        return 1
+        return 1.0
     disturbance = s.disturbances[agent - 1]
     exo = disturbance.exosystem if disturbance is not None else None
     d = _output_bound(exo) if exo is not None else 0.0
     xi0 = float(np.max(np.abs(s.xi0[agent - 1]), initial=0.0))
     x = max(xi0, model.b * (degree + 2 * d) / model.a)
     rate = AgentPlant(model=model, p=s.p, dt=s.dt, disturbance=exo).rate_bound(np.full(s.p, x))
-    return rk4_substeps(rate, s.dt) if math.isfinite(rate) else MAX_STEPS + 1
+    need = rate * s.dt / RK4_STEP  # rk4_substeps() without its cap at run time
+    return float(max(1, math.ceil(need))) if math.isfinite(need) else math.inf
 
 
 def _substeps_problems(s: Scenario) -> list[Problem]:

@@ -276,7 +276,8 @@ def _read_realtime(
         return None
     rates, bad = read_rates(section, dt)
     for name, why in bad:
-        r.problem(f"realtime.{name}", f"{why}.", f"set realtime.{name}, e.g. 100")
+        example = "0.5" if name in ("real_time_factor", "command_timeout_s") else "100"
+        r.problem(f"realtime.{name}", f"{why}.", f"set realtime.{name}, e.g. {example}")
     if rates is None:
         return None
     for where, message, fix in realtime_problems(rates, duration):
