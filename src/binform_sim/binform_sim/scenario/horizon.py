@@ -3,11 +3,11 @@ cheaply: the RK4 sub-steps of each cubic plant, and whether an exosystem's state
 
 - The cubic plant xi' = -a xi - c xi^3 + b (u + d) (eq. d1) is integrated by RK4 with
   n = ceil(rate dt / RK4_STEP) sub-steps per step, rate = a + 3 c |xi|^2
-  (:func:`binform_sim.plant.dynamics.rk4_substeps`, which caps n at run time). Along the run |xi| stays below
-  X = max(|xi(0)|, b (deg + 2 |d|) / a) per axis: the drift dominates every input beyond it
-  (|u^_i| <= deg_i per axis, eq. u; |d_i| <= |Gamma^d_i| |w^d_i(0)|, a skew Phi^d_i keeps
-  |w^d_i|; the rejection term is counted once more). n at X is bounded by MAX_SUBSTEPS per
-  step, and the run's sub-steps in all by MAX_STEPS.
+  (:func:`binform_sim.plant.dynamics.rk4_substeps`, which caps n at run time). Along the
+  run |xi| stays below X = max(|xi(0)|, b (deg + 2 |d|) / a) per axis: the drift dominates
+  every input beyond it (|u^_i| <= deg_i per axis, eq. u; |d_i| <= |Gamma^d_i| |w^d_i(0)|,
+  a skew Phi^d_i keeps |w^d_i|; the rejection term is counted once more). n at X is
+  bounded by MAX_SUBSTEPS per step, and the run's sub-steps in all by MAX_STEPS.
 - An exosystem w' = Phi w has |w(t)| <= |w(0)| e^(mu t), mu the largest eigenvalue of
   (Phi + Phi^T) / 2: a Phi that is skew only within the tolerance of validation can still
   grow its output past MAX_STATE within time.duration.
