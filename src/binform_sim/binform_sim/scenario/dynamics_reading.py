@@ -14,6 +14,7 @@ from binform_common.exosystem import Exosystem
 from binform_common.plant_model import PLANT_FAMILIES, PlantModel
 from binform_sim.scenario import arrays
 from binform_sim.scenario.model import AgentDisturbance
+from binform_sim.scenario.numbers import shown
 from binform_sim.scenario.reader import (
     Reader,
     non_negative,
@@ -50,7 +51,7 @@ def agent_overrides(
     for key, override in raw.items():
         if type(key) is not int or not 1 <= key <= n:  # a bool is not an agent number
             r.problem(
-                f"{where}.per_agent.{key}",
+                f"{where}.per_agent.{shown(key) if isinstance(key, int) else key}",
                 f"names no agent (agents are 1..{n}).",
                 f"use agent numbers from 1 to {n}",
             )

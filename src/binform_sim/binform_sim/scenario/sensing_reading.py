@@ -56,7 +56,7 @@ def read_sensing(r: Reader, doc: Any, m: int) -> SensingConfig | None:
     for key, model in raw.items():
         if type(key) is not int or not 1 <= key <= m:
             r.problem(
-                f"{where}.per_edge.{key}",
+                f"{where}.per_edge.{shown(key) if isinstance(key, int) else key}",
                 f"names no edge (edges are 1..{m}, in graph order).",
                 f"use edge numbers from 1 to {m}",
             )
