@@ -18,6 +18,7 @@ from binform_sensor.models import (
 )
 from binform_sensor.rules import FIELD_RULES, edge_model_problems
 from binform_sim.scenario.arrays import scalar
+from binform_sim.scenario.numbers import MAX_STEPS, shown
 from binform_sim.scenario.reader import Reader, one_of, whole
 
 _EDGE_MODEL_KEYS = {"quantizer", "delta", "noise", "band", "dropout", "delay", "event_triggered"}
@@ -25,7 +26,7 @@ _EDGE_MODEL_KEYS = {"quantizer", "delta", "noise", "band", "dropout", "delay", "
 
 def seed_value(value: Any) -> int:
     if type(value) is not int or not 0 <= value <= MAX_SEED:
-        raise ValueError(f"must be a whole number from 0 to 2^63 - 1, got {value!r}")
+        raise ValueError(f"must be a whole number from 0 to 2^63 - 1, got {shown(value)}")
     return value
 
 
@@ -34,7 +35,7 @@ def ruled(name: str, steps: bool = False) -> Callable[[Any], Any]:
     rule = FIELD_RULES[name][0]
 
     def convert(value: Any) -> Any:
-        number = whole(0)(value) if steps else scalar(value)
+        number = whole(0, MAX_STEPS)(value) if steps else scalar(value)
         why = rule(number)
         if why is not None:
             raise ValueError(why)
@@ -69,7 +70,7 @@ def read_sensing(r: Reader, doc: Any, m: int) -> SensingConfig | None:
     for key, model in raw.items():
         if type(key) is not int or not 1 <= key <= m:
             r.problem(
-                f"{where}.per_edge.{key}",
+                f"{where}.per_edge.{shown(key) if isinstance(key, int) else key}",
                 f"names no edge (edges are 1..{m}, in graph order).",
                 f"use edge numbers from 1 to {m}",
             )
