@@ -13,7 +13,7 @@ time, by each value of :data:`VALUES`. A reference run is shortened to ``--steps
 (``--set time.duration=...``) unless the value replaced is a field of ``time:`` itself.
 Everything runs in this one process (the command line's ``main``), each command under a
 SIGALRM of ``--timeout`` seconds. Run it with another checkout's interpreter to measure that
-checkout, e.g. ``/work/main/.venv/bin/python benchmarks/numeric_fuzz.py``.
+checkout, e.g. ``OTHER/.venv/bin/python benchmarks/numeric_fuzz.py`` from this one.
 """
 
 from __future__ import annotations
