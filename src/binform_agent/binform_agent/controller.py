@@ -20,11 +20,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from binform_agent.batch import ControllerBatch
 from binform_agent.formation import formation_input
-from binform_agent.rejection import NoRejection, Rejection, RejectionState, Variant
+from binform_agent.rejection import (
+    NoRejection,
+    ObserverRejection,
+    Rejection,
+    RejectionState,
+    Variant,
+)
 from binform_agent.velocity import VelocitySource, is_follower
-from binform_common.discretize import Array, ZeroOrderHold, dot
-from binform_common.exosystem import InternalModel
+from binform_common.discretize import Array
 from binform_common.inputs import SignAlphabet
 
 StateLayout = tuple[tuple[str, int], ...]
@@ -71,10 +77,12 @@ class AgentConfig:
 
 @dataclass(frozen=True)
 class AgentState:
-    """The controller states held by agent i."""
+    """The controller states held by agent i (views of its packed row, see
+    binform_agent.batch, when the controller made them)."""
 
     velocity: Array  # w (an exosystem copy) or eta (a follower's internal model)
     rejection: RejectionState  # theta (and xi^) of the disturbance rejection
+    packed: Array | None = field(default=None, compare=False)
 
     def labelled(self, follower: bool) -> dict[str, Array]:
         """The estimates by label, as :meth:`AgentConfig.state_layout` lists them."""
@@ -93,37 +101,44 @@ class Command:
 
 @dataclass
 class AgentController:
-    """Agent i's controller with its discretized maps precomputed once."""
+    """Agent i's controller: a batch of one of binform_agent.batch, the reference run's
+    kernels on this agent alone."""
 
     config: AgentConfig
-    _velocity: ZeroOrderHold = field(init=False)
 
     def __post_init__(self) -> None:
         cfg = self.config
         self._incidence = np.asarray(cfg.incidence, dtype=float)
-        self._velocity = cfg.velocity.discretize(cfg.dt)
-        self._follower = cfg.is_follower
-        self._rejection_step = cfg.rejection.discretize(cfg.dt)
-        self._gamma_v = cfg.velocity.gamma
+        self._batch = ControllerBatch([cfg])
+        self._q = cfg.velocity.size
+        self._observer = isinstance(cfg.rejection, ObserverRejection)
+
+    def _state(self, packed: Array) -> AgentState:
+        q = self._q
+        return AgentState(
+            velocity=packed[:q], rejection=self.config.rejection.unpack(packed[q:]), packed=packed
+        )
+
+    def _packed(self, state: AgentState) -> Array:
+        if state.packed is not None:
+            return state.packed
+        rejection = state.rejection
+        if self._observer:
+            rejection = {"xi_hat": rejection["xi_hat"], "theta": rejection["theta"]}
+        return np.concatenate([state.velocity, *rejection.values()])
 
     def initial_state(self) -> AgentState:
-        v = self.config.velocity
-        start = v.s0 if isinstance(v, InternalModel) else v.w0
-        return AgentState(velocity=start.copy(), rejection=self.config.rejection.initial_state())
+        return self._state(self._batch.initial()[0])
 
     def command(self, state: AgentState, signs: Array) -> Command:
         """Commands at step k from the edge signs s_k (n_i, p) and the state at k."""
         u_hat = formation_input(self._incidence, signs)
-        d_hat = self.config.rejection.estimate(state.rejection)
-        u = u_hat - d_hat if d_hat is not None else u_hat
-        return Command(u=u, v_r=dot(self._gamma_v, state.velocity), u_hat=u_hat, d_hat=d_hat)
+        u, v_r, d_hat = self._batch.command(self._packed(state)[None], u_hat[None])
+        return Command(u=u[0], v_r=v_r[0], u_hat=u_hat, d_hat=None if d_hat is None else d_hat[0])
 
     def advance(self, state: AgentState, y: Array, command: Command) -> AgentState:
         """Controller state at k+1 from the state, measurement y_k and commands at k."""
-        if self._follower:
-            velocity = self._velocity.step(state.velocity, command.u_hat)
-        else:
-            velocity = dot(self._velocity.ad, state.velocity)
-        return AgentState(
-            velocity=velocity, rejection=self._rejection_step(state.rejection, y, command.u)
+        packed = self._batch.advance(
+            self._packed(state)[None], y[None], command.u_hat[None], command.u[None]
         )
+        return self._state(packed[0])

@@ -11,13 +11,14 @@ Sec. 5 observer-based design (eq. im.d2 and the observer below it):
 The observer sees the applied input u, so g (u + Gamma^d theta) = g u^ (erratum 3: the
 printed "rephrased" controller adds Gamma^d theta a second time).
 
-Each strategy owns its initial state, its estimate d^, its exact zero-order-hold step and the
-layout of its states on /agent_i/controller_state; nothing else works them out.
+Each strategy owns its initial state, the layout of its states on /agent_i/controller_state
+and, for the batched kernels of :mod:`binform_agent.batch`, its states packed in one vector,
+the inputs its exact zero-order-hold map is driven by, that map and the matrix of its
+estimate d^ on the packed states; nothing else works them out.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, Literal
 
@@ -32,8 +33,8 @@ VARIANTS: tuple[Variant, ...] = ("plain", "internal_model", "observer")
 
 RejectionState = dict[str, Array]
 """A strategy's states by label ("theta", "xi_hat"), in the order of its layout."""
-RejectionStep = Callable[[RejectionState, Array, Array], RejectionState]
-"""(state at k, measurement y_k, applied input u_k) -> state at k+1."""
+Inputs = Literal["none", "y", "f_y_u"]
+"""What drives a strategy's map: nothing, y_k (Prop. 3), or (f(y_k), y_k, u_k) (Sec. 5)."""
 
 
 @dataclass(frozen=True)
@@ -48,11 +49,19 @@ class NoRejection:
     def initial_state(self) -> RejectionState:
         return {}
 
-    def estimate(self, state: RejectionState) -> Array | None:
+    inputs: ClassVar[Inputs] = "none"
+
+    def packed(self, p: int) -> int:
+        return 0
+
+    def unpack(self, packed: Array) -> RejectionState:
+        return {}
+
+    def estimator(self, p: int) -> Array | None:
         return None
 
-    def discretize(self, dt: float) -> RejectionStep:
-        return lambda state, y, u: state
+    def discretize(self, dt: float, p: int) -> ZeroOrderHold:
+        return ZeroOrderHold(ad=np.zeros((0, 0)), bd=np.zeros((0, 0)))
 
 
 @dataclass(frozen=True)
@@ -68,14 +77,21 @@ class InternalModelRejection:
     def initial_state(self) -> RejectionState:
         return {"theta": self.model.s0.copy()}
 
-    def estimate(self, state: RejectionState) -> Array | None:
-        """d^_i = Gamma^d_i theta_i."""
-        return self.model.estimate(state["theta"])
+    inputs: ClassVar[Inputs] = "y"
 
-    def discretize(self, dt: float) -> RejectionStep:
+    def packed(self, p: int) -> int:
+        return self.model.size
+
+    def unpack(self, packed: Array) -> RejectionState:
+        return {"theta": packed}
+
+    def estimator(self, p: int) -> Array | None:
+        """d^_i = Gamma^d_i theta_i on the packed states."""
+        return self.model.gamma
+
+    def discretize(self, dt: float, p: int) -> ZeroOrderHold:
         """theta_{k+1} from theta_k and the held measurement y_k."""
-        zoh = self.model.discretize(dt)
-        return lambda state, y, u: {"theta": zoh.step(state["theta"], y)}
+        return self.model.discretize(dt)
 
 
 @dataclass(frozen=True)
@@ -98,9 +114,18 @@ class ObserverRejection:
     def initial_state(self) -> RejectionState:
         return {"theta": self.model.s0.copy(), "xi_hat": self.xi_hat0.copy()}
 
-    def estimate(self, state: RejectionState) -> Array | None:
-        """d^_i = Gamma^d_i theta_i."""
-        return self.model.estimate(state["theta"])
+    inputs: ClassVar[Inputs] = "f_y_u"
+
+    def packed(self, p: int) -> int:
+        """(xi^, theta), the order of the joint map."""
+        return p + self.model.size
+
+    def unpack(self, packed: Array) -> RejectionState:
+        return {"theta": packed[self.p :], "xi_hat": packed[: self.p]}
+
+    def estimator(self, p: int) -> Array | None:
+        """d^_i = Gamma^d_i theta_i on the packed states (xi^, theta)."""
+        return np.hstack([np.zeros((p, p)), self.model.gamma])
 
     def error_matrix(self) -> Array:
         """Matrix of the estimation error system (eq. est.err.var), state (xi~, theta~)."""
@@ -119,16 +144,8 @@ class ObserverRejection:
         )
         return ZeroOrderHold.of(a, b, dt)
 
-    def discretize(self, dt: float) -> RejectionStep:
-        zoh, f, p = self.joint_map(dt), self.plant.f, self.p
-
-        def step(state: RejectionState, y: Array, u: Array) -> RejectionState:
-            joint = zoh.step(
-                np.concatenate([state["xi_hat"], state["theta"]]), np.concatenate([f(y), y, u])
-            )
-            return {"theta": joint[p:], "xi_hat": joint[:p]}
-
-        return step
+    def discretize(self, dt: float, p: int) -> ZeroOrderHold:
+        return self.joint_map(dt)
 
 
 Rejection = NoRejection | InternalModelRejection | ObserverRejection

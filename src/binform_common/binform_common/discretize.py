@@ -13,15 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from binform_common.kernels import Product, times
+
 Array = NDArray[np.float64]
 
 
-def dot(a: Array, b: Array) -> Array:
-    """a @ b for a matrix and a vector (either way round): ``ndarray.dot`` makes the same BLAS
-    call as ``@``, to the same digits, at half its cost on arrays as small as these, where
-    the call is most of the work of a step. Every product of the control loop uses it."""
-    product: Array = a.dot(b)
-    return product
+_MAPS: dict[tuple[bytes, bytes, tuple[int, ...], tuple[int, ...], float], ZeroOrderHold] = {}
+_MAPS_KEPT = 4096  # distinct (A, B, dt) kept: a team of identical agents discretizes once
 
 
 def expm(a: Array) -> Array:
@@ -53,16 +51,27 @@ class ZeroOrderHold:
 
     @classmethod
     def of(cls, a: Array, b: Array, dt: float) -> ZeroOrderHold:
-        """Discretize via the exponential of the augmented matrix [[A, B], [0, 0]] dt."""
+        """Discretize via the exponential of the augmented matrix [[A, B], [0, 0]] dt (once
+        per distinct A, B and dt: the same matrices give the same map)."""
         a = np.atleast_2d(np.asarray(a, dtype=float))
         b = np.asarray(b, dtype=float).reshape(a.shape[0], -1)
+        key = (a.tobytes(), b.tobytes(), a.shape, b.shape, float(dt))
+        known = _MAPS.get(key)
+        if known is not None:
+            return known
         n, m = b.shape
         augmented = np.zeros((n + m, n + m))
         augmented[:n, :n] = a
         augmented[:n, n:] = b
         phi = expm(augmented * dt)
-        return cls(ad=phi[:n, :n].copy(), bd=phi[:n, n:].copy())
+        made = cls(ad=phi[:n, :n].copy(), bd=phi[:n, n:].copy())
+        made.ad.flags.writeable = made.bd.flags.writeable = False  # shared between callers
+        if len(_MAPS) < _MAPS_KEPT:
+            _MAPS[key] = made
+        return made
 
     def step(self, x: Array, u: Array) -> Array:
-        """One sample period."""
-        return dot(self.ad, x) + dot(self.bd, u)
+        """One sample period: Ad x + Bd u as the kernels compute it (binform_common.kernels),
+        x then u, term by term."""
+        both = np.concatenate([self.ad, self.bd], axis=1)
+        return times(Product.of([both]), np.concatenate([x, u]))

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from binform_common.discretize import Array, ZeroOrderHold, dot
+from binform_common.discretize import Array, ZeroOrderHold
+from binform_common.kernels import Product, times
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,11 @@ class Exosystem:
 
     def output(self, w: Array) -> Array:
         """Gamma w: v* = Gamma^v w^v (eq. exosv) or d_i = Gamma^d_i w^d_i (eq. exos.d)."""
-        return dot(self.gamma, w)
+        return times(Product.of([self.gamma]), w)
+
+    def outputs(self, w: Array) -> Array:
+        """Gamma w_k of every row of ``w`` (samples, q): each row as :meth:`output` of it."""
+        return Product.of([self.gamma]).times(w)
 
     def discretize(self, dt: float) -> ZeroOrderHold:
         """w_{k+1} = Ad w_k (an exosystem has no input; Bd is one zero column)."""
@@ -63,8 +68,19 @@ class InternalModel:
 
     def estimate(self, s: Array) -> Array:
         """Gamma s: v^r_i = Gamma^v eta_i (eq. imv) or d^_i = Gamma^d_i theta_i (eq. control.d)."""
-        return dot(self.gamma, s)
+        return times(Product.of([self.gamma]), s)
 
     def discretize(self, dt: float) -> ZeroOrderHold:
         """s_{k+1} = Ad s_k + Bd e_k for the correction e held over one step."""
         return ZeroOrderHold.of(self.phi, self.g, dt)
+
+
+def orbit(ad: Array, w0: Array, samples: int) -> Array:
+    """w_k = Ad w_{k-1} for k < samples, stepped one sample at a time by the kernels, as the
+    reference run and a bag's reader both compute v*'s exosystem (the same bits)."""
+    out = np.empty((samples, w0.shape[0]))
+    step = Product.of([ad])
+    w = out[0] = w0
+    for k in range(1, samples):
+        w = out[k] = step.times(w[None])[0]
+    return out

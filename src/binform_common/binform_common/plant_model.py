@@ -23,6 +23,15 @@ PlantFamily = Literal["linear", "cubic"]
 PLANT_FAMILIES: tuple[PlantFamily, ...] = ("linear", "cubic")
 
 
+def drift(family: PlantFamily, a: float | Array, c: float | Array, xi: Array) -> Array:
+    """f(xi) = -a xi (- c xi^3) elementwise, for one agent (a, c numbers) or a batch (a, c
+    columns (B, 1)): the same operations either way, the cube as two products (a power
+    may take another path for another shape)."""
+    if family == "cubic":
+        return -a * xi - c * (xi * xi * xi)
+    return -a * xi
+
+
 @dataclass(frozen=True)
 class PlantModel:
     """Parameters of one agent's velocity-error dynamics."""
@@ -34,9 +43,7 @@ class PlantModel:
 
     def f(self, xi: Array) -> Array:
         """Drift f(xi) of eq. a5."""
-        if self.family == "cubic":
-            return -self.a * xi - self.c * xi**3
-        return -self.a * xi
+        return drift(self.family, self.a, self.c, xi)
 
     @property
     def g(self) -> float:

@@ -23,8 +23,11 @@ def binary_sign(values: Array) -> Array:
 
 def relative_positions(positions: Array, heads: Ends, tails: Ends) -> Array:
     """z (M, p) from positions x (N, p) and 0-based edge ends: z_k = x_head - x_tail
-    (the ends as an index array are used as they are, the fastest)."""
-    return positions[np.asarray(heads, dtype=np.intp)] - positions[np.asarray(tails, dtype=np.intp)]
+    (``take``: the same rows as indexing, several times faster for many edges)."""
+    heads = np.asarray(heads, dtype=np.intp)
+    return np.take(positions, heads, axis=0) - np.take(
+        positions, np.asarray(tails, dtype=np.intp), axis=0
+    )
 
 
 def edge_errors(positions: Array, heads: Ends, tails: Ends, z_star: Array) -> Array:

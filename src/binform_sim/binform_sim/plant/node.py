@@ -31,7 +31,7 @@ from binform_common.ros.host import Host, run_node
 from binform_common.ros.node import BinformNode
 from binform_common.ros.qos import READY_QOS
 from binform_sim.plant.config import from_parameters
-from binform_sim.plant.dynamics import step_all
+from binform_sim.plant.dynamics import TeamPlant
 
 PROGRESS_PERIOD_S = 0.25
 PACE_TICK_S = 0.01  # --pace: how late a paced step may be published, at most
@@ -54,8 +54,9 @@ class PlantSimNode(BinformNode):
         recorder = 1 if self.recorded else 0
         n, p = cfg.n, cfg.p
         self.plants = cfg.plants()
-        self.states = [pl.initial_state(cfg.x0[i], cfg.xi0[i]) for i, pl in enumerate(self.plants)]
-        self._last_v_r = [np.zeros(p) for _ in range(n)]
+        self.team = TeamPlant(self.plants)
+        self.state = self.team.initial(cfg.x0, cfg.xi0)
+        self._last_v_r = np.zeros((n, p))
         self._clock_codec = wire.ClockCodec()
         self._odom = [wire.OdometryCodec(topics.WORLD_FRAME, f"agent_{i}") for i in range(1, n + 1)]
         self._vector = wire.vector3_stamped(topics.WORLD_FRAME)
@@ -168,21 +169,25 @@ class PlantSimNode(BinformNode):
         """Every agent's odometry and velocity error at the current stamp."""
         sec, nanosec = self.stamp
         pad = self._pad
-        for i, state in enumerate(self.states):  # tolist: Python floats pack faster
-            velocity = (state.xi + self._last_v_r[i]).tolist()
-            position = (*state.x.tolist(), *pad)
-            self._odom_pubs[i].send(self._odom[i].encode, sec, nanosec, position, (*velocity, *pad))
-            y = self.plants[i].model.h(state.xi).tolist()
-            self._y_pubs[i].send(self._vector.encode, sec, nanosec, (*y, *pad))
+        xi = self.state.xi
+        # tolist: Python floats pack faster
+        velocities, positions, ys = (
+            (xi + self._last_v_r).tolist(),
+            self.state.x.tolist(),
+            xi.tolist(),
+        )
+        for i, (velocity, position, y) in enumerate(zip(velocities, positions, ys)):
+            self._odom_pubs[i].send(
+                self._odom[i].encode, sec, nanosec, (*position, *pad), (*velocity, *pad)
+            )
+            self._y_pubs[i].send(self._vector.encode, sec, nanosec, (*y, *pad))  # y = h(xi) = xi
 
     def on_step(self, values: list[Any]) -> None:
         """values: v^r_i and u_i of every agent; integrate over [t_k, t_k + dt)."""
         if self.k == self.steps:
             return  # the last commands are recorded, not integrated
-        n = self.cfg.n
-        v_rs = [np.array(values[2 * i]) for i in range(n)]
-        us = [np.array(values[2 * i + 1]) for i in range(n)]
-        self.states = step_all(self.plants, self.states, us, v_rs)
+        v_rs, us = np.array(values[0::2]), np.array(values[1::2])
+        self.state = self.team.step(self.state, us, v_rs)
         self._last_v_r = v_rs
 
     def stepped(self) -> None:

@@ -8,10 +8,9 @@ step raises :class:`ScenarioError` listing all problems at once.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Literal
-
-import numpy as np
 
 from binform_agent.controller import AgentConfig
 from binform_agent.rejection import (
@@ -123,10 +122,20 @@ class Scenario:
     def knows_velocity(self, agent: int) -> bool:
         return self.known_to == "all" or agent == self.leader
 
+    @functools.cached_property
+    def _own_edges(self) -> tuple[list[tuple[int, float]], ...]:
+        """Each agent's (0-based edge, b_ik) in edge order: B's nonzero entries by row, read
+        off the edges in O(M) (no dense B)."""
+        own: tuple[list[tuple[int, float]], ...] = tuple([] for _ in range(self.n))
+        for k, (head, tail) in enumerate(self.edges):
+            own[head - 1].append((k, 1.0))
+            own[tail - 1].append((k, -1.0))
+        return own
+
     def agent_config(self, agent: int) -> AgentConfig:
         """Exactly what agent ``agent`` (1-based) may know, and nothing more."""
-        b = self.incidence[agent - 1]
-        own = tuple(int(k) for k in np.flatnonzero(b))
+        pairs = self._own_edges[agent - 1]
+        own = tuple(k for k, _ in pairs)
         source: VelocitySource = (
             self.velocity
             if self.knows_velocity(agent)
@@ -136,7 +145,7 @@ class Scenario:
             index=agent,
             dt=self.dt,
             edges=tuple(k + 1 for k in own),
-            incidence=tuple(float(b[k]) for k in own),
+            incidence=tuple(b for _, b in pairs),
             velocity=source,
             rejection=self.rejection(agent),
             signs=self.sign_alphabets(own),
