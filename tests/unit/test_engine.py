@@ -59,7 +59,7 @@ def test_a_batch_row_is_the_product_of_its_own_matrix_alone() -> None:
             x = rng.standard_normal((rows, 7))
             batch = Product.of(mats)
             out = batch.times(x)
-            assert 2 not in batch.used.tolist() and batch.shared == (shared or rows == 1)
+            assert 2 not in batch.picks and batch.shared == (shared or rows == 1)
             for b in range(rows):
                 alone = times(Product.of([mats[b]]), x[b])
                 assert np.array_equal(out[b], alone) and not np.signbit(out[b] - alone).any()

@@ -128,3 +128,33 @@ class ControllerBatch:
         elif self.inputs == "f_y_u":
             parts += [drift(self._family, self._a, self._c, y), y, u]
         return self._state.times(np.concatenate(parts, axis=1))
+
+    # -- one agent, on Python floats (its node): the same terms in the same order ----------
+    def command_one(
+        self, z: list[float], u_hat: list[float]
+    ) -> tuple[list[float], list[float], list[float] | None]:
+        """:meth:`command` of a batch of one, on lists."""
+        o = self._out.times_one(z)
+        p = self.p
+        if not self.rejects:
+            return u_hat, o[:p], None
+        d_hat = o[p:]
+        return [a - d for a, d in zip(u_hat, d_hat)], o[:p], d_hat
+
+    def advance_one(
+        self, z: list[float], y: list[float], u_hat: list[float], u: list[float]
+    ) -> list[float]:
+        """:meth:`advance` of a batch of one, on lists."""
+        inputs = list(z)
+        if self.follower:
+            inputs += u_hat
+        if self.inputs == "y":
+            inputs += y
+        elif self.inputs == "f_y_u":
+            a, c = float(self._a[0, 0]), float(self._c[0, 0])
+            if self._family == "cubic":
+                inputs += [-a * v - c * (v * v * v) for v in y]
+            else:
+                inputs += [-a * v for v in y]
+            inputs += y + u
+        return self._state.times_one(inputs)

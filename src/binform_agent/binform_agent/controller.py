@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from binform_agent.batch import ControllerBatch
-from binform_agent.formation import formation_input
 from binform_agent.rejection import (
     NoRejection,
     ObserverRejection,
@@ -83,6 +82,7 @@ class AgentState:
     velocity: Array  # w (an exosystem copy) or eta (a follower's internal model)
     rejection: RejectionState  # theta (and xi^) of the disturbance rejection
     packed: Array | None = field(default=None, compare=False)
+    listed: list[float] | None = field(default=None, compare=False)  # packed, as floats
 
     def labelled(self, follower: bool) -> dict[str, Array]:
         """The estimates by label, as :meth:`AgentConfig.state_layout` lists them."""
@@ -97,6 +97,7 @@ class Command:
     v_r: Array
     u_hat: Array
     d_hat: Array | None
+    listed: tuple[list[float], list[float]] | None = field(default=None, compare=False)  # u^, u
 
 
 @dataclass
@@ -108,16 +109,24 @@ class AgentController:
 
     def __post_init__(self) -> None:
         cfg = self.config
-        self._incidence = np.asarray(cfg.incidence, dtype=float)
+        self._incidence = [float(b) for b in cfg.incidence]
         self._batch = ControllerBatch([cfg])
         self._q = cfg.velocity.size
         self._observer = isinstance(cfg.rejection, ObserverRejection)
 
-    def _state(self, packed: Array) -> AgentState:
+    def _state(self, packed: Array, listed: list[float] | None = None) -> AgentState:
         q = self._q
         return AgentState(
-            velocity=packed[:q], rejection=self.config.rejection.unpack(packed[q:]), packed=packed
+            velocity=packed[:q],
+            rejection=self.config.rejection.unpack(packed[q:]),
+            packed=packed,
+            listed=listed,
         )
+
+    def _listed(self, state: AgentState) -> list[float]:
+        if state.listed is not None:
+            return state.listed
+        return self._packed(state).tolist()  # type: ignore[no-any-return]
 
     def _packed(self, state: AgentState) -> Array:
         if state.packed is not None:
@@ -131,14 +140,26 @@ class AgentController:
         return self._state(self._batch.initial()[0])
 
     def command(self, state: AgentState, signs: Array) -> Command:
-        """Commands at step k from the edge signs s_k (n_i, p) and the state at k."""
-        u_hat = formation_input(self._incidence, signs)
-        u, v_r, d_hat = self._batch.command(self._packed(state)[None], u_hat[None])
-        return Command(u=u[0], v_r=v_r[0], u_hat=u_hat, d_hat=None if d_hat is None else d_hat[0])
+        """Commands at step k from the edge signs s_k (n_i, p) and the state at k (on Python
+        floats: the batch of one of binform_agent.batch, the terms of formation_input)."""
+        u_hat = []
+        rows = signs.tolist()
+        for axis in range(self.config.p):
+            acc = 0.0
+            for b, row in zip(self._incidence, rows):
+                acc = acc + b * row[axis]
+            u_hat.append(-acc)
+        u, v_r, d_hat = self._batch.command_one(self._listed(state), u_hat)
+        return Command(
+            u=np.array(u),
+            v_r=np.array(v_r),
+            u_hat=np.array(u_hat),
+            d_hat=None if d_hat is None else np.array(d_hat),
+            listed=(u_hat, u),
+        )
 
     def advance(self, state: AgentState, y: Array, command: Command) -> AgentState:
         """Controller state at k+1 from the state, measurement y_k and commands at k."""
-        packed = self._batch.advance(
-            self._packed(state)[None], y[None], command.u_hat[None], command.u[None]
-        )
-        return self._state(packed[0])
+        u_hat, u = command.listed or (command.u_hat.tolist(), command.u.tolist())
+        packed = self._batch.advance_one(self._listed(state), y.tolist(), u_hat, u)
+        return self._state(np.array(packed), packed)

@@ -33,4 +33,5 @@ def edge_terms(signs: Array) -> Array:
 def formation_input(incidence: Array, signs: Array) -> Array:
     """u^_i from agent i's incidence entries b_ik (n_i,) and its edges' signs (n_i, p)."""
     owner = np.zeros(incidence.shape[0], dtype=np.intp)
-    return formation_inputs(owner, (incidence[:, None] * signs).T, 1)[0]
+    own: Array = formation_inputs(owner, (incidence[:, None] * signs).T, 1)[0]
+    return own

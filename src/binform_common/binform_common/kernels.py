@@ -3,15 +3,19 @@
 numpy's matrix products call BLAS, which picks its kernel (and so the order and fusion of its
 floating-point operations: blocks, FMA) by the shapes, so agent i's A x computed alone (a
 node) and as row i of the team's (the reference run) may differ in the last bit. Here a batch
-of rows is multiplied by a fixed sequence of elementwise IEEE multiplies and adds:
+of rows is multiplied by a fixed sequence of IEEE double multiplies and adds, row i of A x
+being
 
-    (A x)_b = ((A_b[:, c_1] x_b[c_1] + A_b[:, c_2] x_b[c_2]) + A_b[:, c_3] x_b[c_3]) + ...
+    (A x)_i = ((A[i, j_1] x[j_1] + A[i, j_2] x[j_2]) + A[i, j_3] x[j_3]) + ...
 
-over the columns c_1 < c_2 < ... that are not zero in every matrix of the batch, left to
-right. Each element of the result is computed by the same operations on the same operands
-whatever the batch size, so row b equals the product of A_b and x_b alone, bit for bit. The
-reference run groups agents whose matrices have the same zero columns (:func:`pattern`), so a
-batch of one agent (its node) skips exactly the columns its group skips.
+over the entries j_1 < j_2 < ... of row i that are not zero in every matrix of the batch,
+left to right (a row with none: -0.0). Each element of the result is computed by the same
+operations on the same operands whatever the batch size and whichever way the kernel goes
+(numpy for a batch, Python floats for one small vector), so row b equals the product of A_b
+and x_b alone, bit for bit. Rows with fewer entries than others are padded with the term
+-0.0 x 1.0 = -0.0, which changes no sum (x + -0.0 = x for every double x, +0.0 and NaN
+included). The reference run batches agents whose matrices have the same zero entries
+(:func:`pattern`), so a batch of one (an agent's node) skips exactly what its batch skips.
 
 Sums over an agent's edges (the formation input, eq. b1) start at +0.0 and add in edge order
 (:func:`sums_by_owner`).
@@ -20,31 +24,33 @@ Sums over an agent's edges (the formation input, eq. b1) start at +0.0 and add i
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 Index = NDArray[np.intp]
-SMALL_BATCH = 8  # up to this many rows: all terms at once (fewer numpy calls), else by column
+SMALL_BATCH = 8  # up to this many rows: all terms at once (fewer numpy calls), else by slot
+SCALAR_TERMS = 24  # one vector and at most this many terms: Python floats (no numpy call)
 
 
 def pattern(matrix: Array) -> bytes:
-    """The zero columns of ``matrix`` (part of an agent's group key: agents batched together
-    skip the same columns)."""
-    used = np.any(np.asarray(matrix) != 0.0, axis=0)
-    return bytes(np.packbits(used)) + matrix.shape[1].to_bytes(4, "little")
+    """The zero entries of ``matrix`` (part of an agent's group key: agents batched together
+    skip the same entries)."""
+    used = np.asarray(matrix) != 0.0
+    return bytes(np.packbits(used)) + np.array(used.shape, dtype=np.int64).tobytes()
 
 
 @dataclass(frozen=True)
 class Product:
     """A batch of matrices A_b (n, m), one shared or one per row, ready to multiply a batch."""
 
-    columns: Array  # (c, 1 or B, n): the used columns of every matrix, in column order
-    used: Index  # the c columns not zero in every matrix, ascending
+    coefficients: Array  # (1 or B, n, L): each row's used entries in column order, then -0.0
+    picks: Index  # (n, L): their columns; a pad's is m (the constant 1.0 after x)
     rows: int  # n
     width: int  # m
+    _scalar: list[list[tuple[float, int]]] | None = field(default=None, compare=False)
 
     @classmethod
     def of(cls, matrices: Sequence[Array]) -> Product:
@@ -54,40 +60,75 @@ class Product:
         raw = first.tobytes()
         same = all(np.asarray(a).shape == (n, m) and a.tobytes() == raw for a in matrices[1:])
         stack = first[None] if same else np.array(matrices, dtype=float).reshape(-1, n, m)
-        used = np.flatnonzero(np.any(stack != 0.0, axis=(0, 1))).astype(np.intp)
-        columns = np.ascontiguousarray(np.moveaxis(stack[:, :, used], 2, 0))
-        return cls(columns=columns, used=used, rows=n, width=m)
+        used = np.any(stack != 0.0, axis=0)
+        width = int(used.sum(axis=1).max(initial=0))
+        picks = np.full((n, width), m, dtype=np.intp)
+        coefficients = np.full((stack.shape[0], n, width), -0.0)
+        for i in range(n):
+            columns = np.flatnonzero(used[i])
+            picks[i, : columns.shape[0]] = columns
+            coefficients[:, i, : columns.shape[0]] = stack[:, i, columns]
+        scalar = None
+        if stack.shape[0] == 1 and int(used.sum()) <= SCALAR_TERMS:
+            scalar = [
+                [(float(first[i, j]), int(j)) for j in np.flatnonzero(used[i])] for i in range(n)
+            ]
+        return cls(coefficients, picks, n, m, scalar)
 
     @property
     def shared(self) -> bool:
-        return self.columns.shape[1] == 1
+        return bool(self.coefficients.shape[0] == 1)
+
+    @property
+    def padded(self) -> bool:
+        return bool((self.picks == self.width).any())
 
     def take(self, rows: Index) -> Product:
         """The product of some rows of the batch."""
         if self.shared:
             return self
-        return Product(self.columns[:, rows], self.used, self.rows, self.width)
+        return Product(self.coefficients[:, rows], self.picks, self.rows, self.width)
 
     def times(self, x: Array) -> Array:
-        """Row b: A_b x_b, (B, n) from x (B, m), term by term in column order."""
-        b = x.shape[0]
-        if self.used.shape[0] == 0:
-            return np.zeros((b, self.rows))
-        xs = x if self.used.shape[0] == self.width else x[:, self.used]
-        if b <= SMALL_BATCH:  # every term, then the running sum over the columns
-            terms = self.columns * xs.T[:, :, None]
-            total: Array = np.add.accumulate(terms, axis=0)[-1]
+        """Row b: A_b x_b, (B, n) from x (B, m), term by term (module docstring)."""
+        b, slots = x.shape[0], self.picks.shape[1]
+        if slots == 0:
+            return np.full((b, self.rows), -0.0)
+        if self.padded:
+            x = np.concatenate([x, np.ones((b, 1))], axis=1)
+        if b <= SMALL_BATCH:  # every term, then the running sum over each row's slots
+            terms = self.coefficients * x[:, self.picks]
+            total: Array = np.add.accumulate(terms, axis=2)[:, :, -1]
             return total
-        columns = self.columns
-        acc: Array = columns[0] * xs[:, 0, None]
-        for j in range(1, self.used.shape[0]):
-            acc += columns[j] * xs[:, j, None]
+        c, picks = self.coefficients, self.picks
+        acc: Array = c[:, :, 0] * x[:, picks[:, 0]]
+        for slot in range(1, slots):
+            acc += c[:, :, slot] * x[:, picks[:, slot]]
         return acc
+
+    def times_one(self, x: list[float]) -> list[float]:
+        """One vector of Python floats: A x, the same terms in the same order as
+        :meth:`times` (a pad, which changes nothing, left out), without a numpy call for a
+        small matrix."""
+        rows = self._scalar
+        if rows is None:
+            return self.times(np.array([x], dtype=float))[0].tolist()  # type: ignore[no-any-return]
+        out = []
+        for row in rows:
+            if not row:
+                out.append(-0.0)
+                continue
+            a, j = row[0]
+            acc = a * x[j]
+            for a, j in row[1:]:
+                acc = acc + a * x[j]
+            out.append(acc)
+        return out
 
 
 def times(product: Product, x: Array) -> Array:
     """One vector: A x (n,) from x (m,), as row 0 of a batch of one."""
-    return product.times(x[None])[0]
+    return np.array(product.times_one(x.tolist()))
 
 
 def sums_by_owner(owner: Index, values: Array, owners: int) -> Array:
