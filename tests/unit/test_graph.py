@@ -9,6 +9,7 @@ from binform_sim.scenario.graph import (
     fundamental_cycles,
     incidence_matrix,
     is_tree,
+    open_edges,
     short_cycles,
 )
 
@@ -72,3 +73,26 @@ def test_cycles_close_for_every_realisable_formation(graph, seed):
     assert len(basis) == len(edges) - n + 1
     for cycle in basis + short_cycles(n, edges):
         assert np.allclose(cycle.closure(z_star), 0, atol=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(connected_graphs(), st.integers(0, 2**32 - 1), st.integers(0, 40))
+def test_the_linear_feasibility_check_agrees_with_the_cycle_basis(graph, seed, moved):
+    """open_edges (a spanning tree's positions, O(N + M)) finds an open cycle exactly when
+    the cycle basis does: none for a realisable z*, and some once one edge's z* moves."""
+    n, edges = graph
+    z_star = formation_from_offsets(edges, np.random.default_rng(seed).normal(size=(n, 2)))
+    assert open_edges(n, edges, z_star, 1e-9) == []
+    z_star[moved % len(edges)] += [0.5, 0.0]
+    basis_open = [c for c in fundamental_cycles(n, edges) if np.abs(c.closure(z_star)).max() > 1e-9]
+    assert bool(open_edges(n, edges, z_star, 1e-9)) == bool(basis_open)
+
+
+def test_the_printed_z4_opens_the_cycles_through_edge_4():
+    """Erratum 1: with the printed z4* = [1, sqrt3] edge 4, outside the BFS tree from agent 1
+    (edges 1, 2, 3, 5), does not close its cycle; with [1, -sqrt3] every edge does."""
+    s3 = np.sqrt(3.0)
+    z = np.array([[0, 2], [1, s3], [2, 0], [1, -s3], [1, -2 - s3], [0, -2]], dtype=float)
+    assert open_edges(5, PAPER_EDGES, z, 1e-9) == []
+    z[3] = [1, s3]
+    assert open_edges(5, PAPER_EDGES, z, 1e-9) == [3]

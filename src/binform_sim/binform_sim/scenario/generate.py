@@ -12,6 +12,7 @@ near their formation slots, and the controller is the one a result of the paper 
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -105,10 +106,17 @@ def positions(opts: GeneratorOptions, rng: np.random.Generator) -> np.ndarray:
         return grid_slots
     half = SPACING * (n ** (1.0 / p)) / 2
     slots: list[np.ndarray] = []
+    # slots by cell of side SPACING / 2: only a slot in a neighbouring cell can be closer than
+    # that, so each point is compared with a few slots, not all (the same decisions)
+    cells: dict[tuple[int, ...], list[np.ndarray]] = {}
+    around = list(itertools.product((-1, 0, 1), repeat=p))
     while len(slots) < n:
         point = rng.uniform(-half, half, size=p)
-        if all(np.linalg.norm(point - q) >= SPACING / 2 for q in slots):
+        cell = tuple(int(c) for c in np.floor(point / (SPACING / 2)))
+        near = (q for d in around for q in cells.get(tuple(c + e for c, e in zip(cell, d)), ()))
+        if all(np.linalg.norm(point - q) >= SPACING / 2 for q in near):
             slots.append(point)
+            cells.setdefault(cell, []).append(point)
     return np.round(np.array(slots), 3)
 
 

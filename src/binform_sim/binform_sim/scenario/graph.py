@@ -158,6 +158,42 @@ def fundamental_cycles(n_agents: int, edges: list[Edge]) -> list[Cycle]:
     return cycles
 
 
+def spanning_tree(n_agents: int, edges: list[Edge]) -> dict[int, tuple[int, int]]:
+    """A BFS spanning tree from agent 1 in O(N + M): each reached agent's (parent, 0-based
+    edge to it); the root's is (0, -1)."""
+    adjacency = _adjacency(n_agents, edges)
+    parent: dict[int, tuple[int, int]] = {1: (0, -1)}
+    queue = deque([1])
+    while queue:
+        node = queue.popleft()
+        for nxt, k in adjacency[node]:
+            if nxt not in parent:
+                parent[nxt] = (node, k)
+                queue.append(nxt)
+    return parent
+
+
+def open_edges(n_agents: int, edges: list[Edge], z_star: Array, scale: float) -> list[int]:
+    """The 0-based edges outside a BFS spanning tree whose fundamental cycle does not close
+    (z* in range(B^T) iff there are none), in O(N + M): the tree's edges fix positions x*
+    (x*_1 = 0, x*_head - x*_tail = z*_k along the tree), and each other edge k must agree,
+    |x*_head - x*_tail - z*_k| <= ``scale`` on every axis. A connected graph only."""
+    parent = spanning_tree(n_agents, edges)
+    z = np.asarray(z_star, dtype=float)
+    x = np.zeros((n_agents + 1, z.shape[1]))
+    for agent in parent:  # in BFS order (a dict keeps its insertion order): parents first
+        above, k = parent[agent]
+        if k < 0:
+            continue
+        head, _ = edges[k]
+        x[agent] = x[above] + z[k] if head == agent else x[above] - z[k]
+    tree = {k for _, k in parent.values()}
+    heads = np.array([h for h, _ in edges])
+    tails = np.array([t for _, t in edges])
+    residual = np.abs(x[heads] - x[tails] - z).max(axis=1, initial=0.0)
+    return [k for k in np.flatnonzero(residual > scale).tolist() if k not in tree]
+
+
 def short_cycles(n_agents: int, edges: list[Edge]) -> list[Cycle]:
     """For every edge the shortest cycle through it (distinct edge sets, shortest first):
     the cycles a person draws when checking a formation by hand."""

@@ -293,6 +293,7 @@ def _read_edges(r: Reader, graph: dict[str, Any], n: int) -> list[Edge]:
         )
         return []
     edges: list[Edge] = []
+    pairs: set[frozenset[int]] = set()  # the agent pairs joined so far (O(1) repeat check)
     for k, pair in enumerate(raw, start=1):
         where = f"graph.edges[{k}]"
         if not (isinstance(pair, list) and len(pair) == 2 and all(type(a) is int for a in pair)):
@@ -308,12 +309,13 @@ def _read_edges(r: Reader, graph: dict[str, Any], n: int) -> list[Edge]:
             )
         elif head == tail:
             r.problem(where, f"joins agent {head} to itself.", "remove the self-loop")
-        elif (head, tail) in edges or (tail, head) in edges:
+        elif frozenset(pair) in pairs:
             r.problem(
                 where, f"repeats the edge between agents {head} and {tail}.", "list each pair once"
             )
         else:
             edges.append((head, tail))
+            pairs.add(frozenset(pair))
     return edges
 
 

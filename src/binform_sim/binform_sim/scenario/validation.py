@@ -19,7 +19,13 @@ import numpy as np
 
 from binform_agent.rejection import ObserverRejection
 from binform_common.discretize import Array
-from binform_sim.scenario.graph import Cycle, components, fundamental_cycles, short_cycles
+from binform_sim.scenario.graph import (
+    Cycle,
+    components,
+    fundamental_cycles,
+    open_edges,
+    short_cycles,
+)
 from binform_sim.scenario.model import Problem, Scenario
 from binform_sim.scenario.paper_results import TOLERANCE, covering
 
@@ -96,6 +102,8 @@ def _graph_problems(s: Scenario) -> list[Problem]:
             )
         ]
     scale = TOLERANCE * max(1.0, float(np.abs(s.z_star).max()))
+    if not open_edges(s.n, s.edges, s.z_star, scale):  # O(N + M); the cycles below name why
+        return []
 
     def is_open(cycle: Cycle) -> bool:
         return float(np.max(np.abs(cycle.closure(s.z_star)))) > scale
