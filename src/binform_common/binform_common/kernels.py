@@ -23,8 +23,10 @@ Sums over an agent's edges (the formation input, eq. b1) start at +0.0 and add i
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,7 +34,7 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 Index = NDArray[np.intp]
 SMALL_BATCH = 8  # up to this many rows: all terms at once (fewer numpy calls), else by slot
-SCALAR_TERMS = 24  # one vector and at most this many terms: Python floats (no numpy call)
+SCALAR_TERMS = 160  # one vector and at most this many terms: Python floats (no numpy call)
 
 
 def pattern(matrix: Array) -> bytes:
@@ -51,6 +53,8 @@ class Product:
     rows: int  # n
     width: int  # m
     _scalar: list[list[tuple[float, int]]] | None = field(default=None, compare=False)
+    padded: bool = field(default=False, compare=False)  # some row has fewer terms than L
+    _compiled: Callable[[list[float]], list[float]] | None = field(default=None, compare=False)
 
     @classmethod
     def of(cls, matrices: Sequence[Array]) -> Product:
@@ -73,27 +77,28 @@ class Product:
             scalar = [
                 [(float(first[i, j]), int(j)) for j in np.flatnonzero(used[i])] for i in range(n)
             ]
-        return cls(coefficients, picks, n, m, scalar)
+        compiled = _compiled(scalar) if scalar is not None else None
+        return cls(coefficients, picks, n, m, scalar, bool((picks == m).any()), compiled)
 
     @property
     def shared(self) -> bool:
         return bool(self.coefficients.shape[0] == 1)
 
-    @property
-    def padded(self) -> bool:
-        return bool((self.picks == self.width).any())
-
     def take(self, rows: Index) -> Product:
         """The product of some rows of the batch."""
         if self.shared:
             return self
-        return Product(self.coefficients[:, rows], self.picks, self.rows, self.width)
+        return Product(
+            self.coefficients[:, rows], self.picks, self.rows, self.width, None, self.padded
+        )
 
     def times(self, x: Array) -> Array:
         """Row b: A_b x_b, (B, n) from x (B, m), term by term (module docstring)."""
         b, slots = x.shape[0], self.picks.shape[1]
         if slots == 0:
             return np.full((b, self.rows), -0.0)
+        if b == 1 and self._scalar is not None:  # one small product: Python floats
+            return np.array([self.times_one(x[0].tolist())])
         if self.padded:
             x = np.concatenate([x, np.ones((b, 1))], axis=1)
         if b <= SMALL_BATCH:  # every term, then the running sum over each row's slots
@@ -110,6 +115,8 @@ class Product:
         """One vector of Python floats: A x, the same terms in the same order as
         :meth:`times` (a pad, which changes nothing, left out), without a numpy call for a
         small matrix."""
+        if self._compiled is not None:
+            return self._compiled(x)
         rows = self._scalar
         if rows is None:
             return self.times(np.array([x], dtype=float))[0].tolist()  # type: ignore[no-any-return]
@@ -124,6 +131,20 @@ class Product:
                 acc = acc + a * x[j]
             out.append(acc)
         return out
+
+
+def _compiled(rows: list[list[tuple[float, int]]]) -> Callable[[list[float]], list[float]] | None:
+    """The rows as one Python expression each, ``a1 * x[j1] + a2 * x[j2] + ...`` with the
+    coefficients as literals (repr gives back the very double): Python evaluates it left
+    to right, one IEEE multiply and add at a time, as :meth:`Product.times` does, at a
+    fraction of the cost of a loop. None if a coefficient is not finite."""
+    if not all(math.isfinite(a) for row in rows for a, _ in row):
+        return None
+    terms = [" + ".join(f"({a!r}) * x[{j}]" for a, j in row) or "-0.0" for row in rows]
+    space: dict[str, Any] = {}
+    exec(f"def product(x):\n    return [{', '.join(terms)}]\n", space)
+    made: Callable[[list[float]], list[float]] = space["product"]
+    return made
 
 
 def times(product: Product, x: Array) -> Array:
