@@ -183,3 +183,25 @@ def test_agents_are_batched_by_kind() -> None:
     kinds = controller_groups([s.agent_config(i) for i in range(1, 6)])
     assert sorted(np.arange(5)[g.rows].tolist() for g in kinds) == [[0], [1, 4], [2, 3]]
     assert all(isinstance(g.batch, ControllerBatch) for g in kinds)
+
+
+def test_a_bags_reconstructed_v_star_is_the_reference_runs_bit_for_bit() -> None:
+    """A harmonic v* (Phi^v a rotation): the bag reader recomputes w^v and v* with the
+    stepping the engine uses (exosystem.orbit), so they equal the reference run's."""
+    from binform_sim.bag.reader import _recomputed
+
+    velocity = {
+        "known_to": "leader",
+        "leader": 1,
+        "Phi": [[0, 1.5], [-1.5, 0]],
+        "Gamma": {"eye": 2},
+        "G": {"eye": 2},
+        "w0": [1, 0.5],
+        "eta0": 0,
+    }
+    s = scenario("d_sec5_observer", reference_velocity=velocity)
+    reference = run_reference(s)
+    rebuilt = _recomputed(s, s.steps + 1)
+    for f in ("w_v", "v_star"):
+        assert np.array_equal(getattr(rebuilt, f), getattr(reference, f)), f
+    assert np.ptp(reference.v_star[:, 0]) > 0.1  # v* turns

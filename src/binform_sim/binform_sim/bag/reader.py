@@ -27,6 +27,7 @@ from rosbags.rosbag2.metadata import parse_qos
 from binform_agent.rejection import InternalModelRejection, ObserverRejection
 from binform_common import topics
 from binform_common.discretize import Array, expm
+from binform_common.exosystem import orbit as stepped_orbit
 from binform_common.stamps import seconds
 from binform_common.wire import OdometryCodec, array_layout, vector3_stamped
 from binform_sim.bag import mcap_index, recovery
@@ -355,8 +356,8 @@ def _recomputed(s: Scenario, samples: int) -> Trajectory:
     """A blank Trajectory with v*, w^v and the disturbances, which bags do not carry,
     recomputed from the scenario; the rest is overwritten from the bag."""
     traj = Trajectory.blank(s, samples)
-    traj.w_v = orbit(s.velocity.discretize(s.dt).ad, s.velocity.w0, samples)
-    traj.v_star = traj.w_v @ s.velocity.gamma.T
+    traj.w_v = stepped_orbit(s.velocity.discretize(s.dt).ad, s.velocity.w0, samples)
+    traj.v_star = s.velocity.outputs(traj.w_v)  # as the reference run steps them
     traj.d = np.zeros((samples, s.n, s.p))
     for i, dist in enumerate(s.disturbances):
         if dist is None:
