@@ -81,6 +81,15 @@ class Product:
         return cls(coefficients, picks, n, m, scalar, bool((picks == m).any()), compiled)
 
     @property
+    def _by_slot(self) -> Array:
+        """The coefficients (L, n, 1 or B): slot by slot, each (n, B) as x^T's rows."""
+        cached: Array | None = self.__dict__.get("_slots")
+        if cached is None:
+            cached = np.ascontiguousarray(np.moveaxis(self.coefficients, (0, 1, 2), (2, 1, 0)))
+            object.__setattr__(self, "_slots", cached)
+        return cached
+
+    @property
     def shared(self) -> bool:
         return bool(self.coefficients.shape[0] == 1)
 
@@ -105,11 +114,13 @@ class Product:
             terms = self.coefficients * x[:, self.picks]
             total: Array = np.add.accumulate(terms, axis=2)[:, :, -1]
             return total
-        c, picks = self.coefficients, self.picks
-        acc: Array = c[:, :, 0] * x[:, picks[:, 0]]
+        # by slot, on the transposed batch: each term a gather of whole rows of x^T
+        c, picks = self._by_slot, self.picks
+        xt = np.ascontiguousarray(x.T)
+        acc: Array = c[0] * xt[picks[:, 0]]
         for slot in range(1, slots):
-            acc += c[:, :, slot] * x[:, picks[:, slot]]
-        return acc
+            acc += c[slot] * xt[picks[:, slot]]
+        return acc.T
 
     def times_one(self, x: list[float]) -> list[float]:
         """One vector of Python floats: A x, the same terms in the same order as
