@@ -19,18 +19,35 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-from binform_agent.rejection import ObserverRejection
+from binform_agent.rejection import ObserverRejection, Rejection, Variant
+from binform_agent.velocity import VelocitySource
 from binform_common.discretize import Array
 from binform_common.exosystem import InternalModel
 from binform_common.kernels import Product, pattern
 from binform_common.plant_model import PlantModel, drift
 
-if TYPE_CHECKING:
-    from binform_agent.controller import AgentConfig
+
+class AgentConfig(Protocol):
+    """What a batch reads of binform_agent.controller.AgentConfig."""
+
+    @property
+    def p(self) -> int: ...
+    @property
+    def is_follower(self) -> bool: ...
+    @property
+    def variant(self) -> Variant: ...
+
+    @property
+    def dt(self) -> float: ...
+    @property
+    def velocity(self) -> VelocitySource: ...
+    @property
+    def rejection(self) -> Rejection: ...
+
 
 Kind = tuple[object, ...]
 
