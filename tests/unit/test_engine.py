@@ -4,6 +4,7 @@ computes), bit for bit, and both are the equations' products to rounding."""
 
 from __future__ import annotations
 
+import pickle
 from dataclasses import fields
 
 import numpy as np
@@ -63,6 +64,8 @@ def test_a_batch_row_is_the_product_of_its_own_matrix_alone() -> None:
             for b in range(rows):
                 alone = times(Product.of([mats[b]]), x[b])
                 assert np.array_equal(out[b], alone) and not np.signbit(out[b] - alone).any()
+            again = pickle.loads(pickle.dumps(batch))  # a sweep's worker may get one
+            assert np.array_equal(again.times(x), out)
             exact = np.einsum("bij,bj->bi", np.array(mats), x)
             assert np.allclose(out, exact, rtol=0, atol=1e-14)
 

@@ -80,6 +80,18 @@ class Product:
         compiled = _compiled(scalar) if scalar is not None else None
         return cls(coefficients, picks, n, m, scalar, bool((picks == m).any()), compiled)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the compiled expression (made again when read back)."""
+        state = dict(self.__dict__)
+        state["_compiled"] = None
+        state.pop("_slots", None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        if self._scalar is not None:
+            object.__setattr__(self, "_compiled", _compiled(self._scalar))
+
     @property
     def _by_slot(self) -> Array:
         """The coefficients (L, n, 1 or B): slot by slot, each (n, B) as x^T's rows."""
