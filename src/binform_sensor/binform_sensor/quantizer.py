@@ -38,10 +38,11 @@ def binary_sign(values: Array) -> Array:
 
 def relative_positions(positions: Array, heads: Ends, tails: Ends) -> Array:
     """z (..., M, p) from positions x (..., N, p) and 0-based edge ends: z_k = x_head - x_tail
-    (one instant (N, p), the fastest with the ends as index arrays, or a whole run)."""
+    (one instant (N, p): ``take``, the same rows as indexing, several times faster for many
+    edges; or a whole run)."""
     h, t = np.asarray(heads, dtype=np.intp), np.asarray(tails, dtype=np.intp)
     if positions.ndim == 2:
-        return positions[h] - positions[t]
+        return np.take(positions, h, axis=0) - np.take(positions, t, axis=0)
     return positions[..., h, :] - positions[..., t, :]
 
 

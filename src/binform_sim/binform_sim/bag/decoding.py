@@ -1,9 +1,10 @@
 """A lockstep run's messages into a :class:`Trajectory`, and what every decoding shares.
 
 Each topic's messages have one fixed layout, so a topic is decoded at once with numpy from
-its (messages x size) bytes. Signals the bag does not carry (v*, the disturbance
-exosystems' states) are recomputed from the scenario exactly as the reference run computes
-them (:func:`binform_common.exosystem.orbit`).
+its (messages x size) bytes. Signals the bag does not carry are recomputed from the
+scenario: w^v and v* stepped as the reference run steps them (the same bits,
+:func:`binform_common.exosystem.orbit`), the disturbance exosystems' states by doubling (to
+rounding, :func:`binform_common.exosystem.orbit_by_doubling`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 from binform_agent.rejection import InternalModelRejection, ObserverRejection
 from binform_common import topics
 from binform_common.discretize import Array, expm
-from binform_common.exosystem import orbit
+from binform_common.exosystem import orbit, orbit_by_doubling
 from binform_common.stamps import seconds
 from binform_common.wire import OdometryCodec, array_layout, vector3_stamped
 from binform_sensor.quantizer import edge_errors
@@ -87,13 +88,14 @@ def recomputed(s: Scenario, samples: int) -> Trajectory:
     recomputed from the scenario; the rest is overwritten from the bag."""
     traj = Trajectory.blank(s, samples)
     traj.w_v = orbit(s.velocity.discretize(s.dt).ad, s.velocity.w0, samples)
-    traj.v_star = traj.w_v @ s.velocity.gamma.T
+    traj.v_star = s.velocity.outputs(traj.w_v)  # as the reference run steps them
     traj.d = np.zeros((samples, s.n, s.p))
     for i, dist in enumerate(s.disturbances):
         if dist is None:
             continue
         exo = dist.exosystem
-        traj.w_d[:, i, : exo.size] = orbit(expm(exo.phi * s.dt), exo.w0, samples)
+        w_d = orbit_by_doubling(expm(exo.phi * s.dt), exo.w0, samples)  # to rounding
+        traj.w_d[:, i, : exo.size] = w_d
         traj.d[:, i] = traj.w_d[:, i, : exo.size] @ exo.gamma.T
     return traj
 
