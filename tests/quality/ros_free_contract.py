@@ -1,6 +1,8 @@
 """The import contract of the ROS-free core, on the one list of its modules: mypy.ini's
-strict section. lint-imports loads it (.importlinter: contract_types); the modules mypy
-checks strictly are exactly those that may import no ROS package."""
+strict section (strict to the calls it makes: the ROS side's hot path is strict too, but
+calls into rclpy's partly untyped API). lint-imports loads it (.importlinter:
+contract_types); the modules mypy checks strictly, untyped calls included, are exactly those
+that may import no ROS package."""
 
 from __future__ import annotations
 
@@ -14,7 +16,8 @@ MYPY_INI = Path(__file__).resolve().parents[2] / "mypy.ini"
 
 
 def ros_free_modules(mypy_ini: Path = MYPY_INI) -> list[str]:
-    """The module patterns of mypy.ini's strict section (the one with disallow_untyped_defs)."""
+    """The module patterns of mypy.ini's strict section (the one with disallow_untyped_defs
+    and disallow_untyped_calls)."""
     config = configparser.ConfigParser()
     config.read(mypy_ini)
     strict = [
@@ -22,9 +25,13 @@ def ros_free_modules(mypy_ini: Path = MYPY_INI) -> list[str]:
         for name in config.sections()
         if name.startswith("mypy-")
         and config.getboolean(name, "disallow_untyped_defs", fallback=False)
+        and config.getboolean(name, "disallow_untyped_calls", fallback=False)
     ]
     if len(strict) != 1:
-        raise ValueError(f"{mypy_ini} must have one section with disallow_untyped_defs = True")
+        raise ValueError(
+            f"{mypy_ini} must have one section with disallow_untyped_defs = True and "
+            f"disallow_untyped_calls = True"
+        )
     return [pattern.strip() for pattern in strict[0].split(",")]
 
 

@@ -6,16 +6,16 @@ from __future__ import annotations
 
 import time
 
-from binform_common.local_bus import DRAIN_CHECK_EVERY, LocalBus, Receiver
+from binform_common.local_bus import DRAIN_CHECK_EVERY, LocalBus, control, step_input, stored_bytes
 
 
 def test_every_receiver_of_a_topic_gets_each_message_once_in_order() -> None:
     bus, got = LocalBus(), []
     bus.receivers["/a"] += [
-        Receiver(lambda m: got.append(("first", m))),
-        Receiver(lambda m: got.append(("second", m)), form=lambda m: m.upper()),
+        step_input(lambda m: got.append(("first", m))),
+        step_input(lambda m: got.append(("second", m)), convert=lambda m: m.upper()),
     ]
-    bus.receivers["/b"].append(Receiver(lambda m: got.append(("b", m))))
+    bus.receivers["/b"].append(step_input(lambda m: got.append(("b", m))))
     bus.post_to(bus.receivers["/a"], "x")
     bus.post_to(bus.receivers["/b"], "y")
     bus.post_to(bus.receivers["/c"], "nobody listens")
@@ -38,7 +38,7 @@ def test_a_chain_of_nodes_is_a_queue_not_nested_calls() -> None:
             bus.post_to(bus.receivers["/t"], n + 1)
         depth -= 1
 
-    bus.receivers["/t"].append(Receiver(relay))
+    bus.receivers["/t"].append(step_input(relay))
     bus.post_to(bus.receivers["/t"], 0)
     bus.drain(lambda: False, time.monotonic() + 10)
     assert [n for n, _ in seen] == list(range(1001))
@@ -47,7 +47,7 @@ def test_a_chain_of_nodes_is_a_queue_not_nested_calls() -> None:
 
 def test_a_drain_stops_when_done_or_when_its_time_is_up() -> None:
     bus, got = LocalBus(), []
-    bus.receivers["/t"].append(Receiver(got.append))
+    bus.receivers["/t"].append(step_input(got.append))
     for i in range(10 * DRAIN_CHECK_EVERY):
         bus.post_to(bus.receivers["/t"], i)
     # done after the 3rd: seen at the first look, after DRAIN_CHECK_EVERY deliveries
@@ -58,12 +58,13 @@ def test_a_drain_stops_when_done_or_when_its_time_is_up() -> None:
 
 
 def test_a_receiver_of_one_form_converts_only_the_other_form() -> None:
-    """A raw subscription (takes_bytes) gets bytes as posted and a message object converted;
-    a typed one the other way round; a publisher posts to its topic's list directly."""
+    """A raw subscription (a step input) gets bytes as posted and a message object
+    converted; a typed one (control) the other way round; a publisher posts to its topic's
+    list directly."""
     bus, got = LocalBus(), []
     bus.receivers["/t"] += [
-        Receiver(lambda m: got.append(("raw", m)), form=lambda m: b"<%s>" % m, takes_bytes=True),
-        Receiver(lambda m: got.append(("typed", m)), form=lambda m: m.decode(), takes_bytes=False),
+        step_input(lambda m: got.append(("raw", m)), convert=lambda m: b"<%s>" % m),
+        control(lambda m: got.append(("typed", m)), convert=lambda m: m.decode()),
     ]
     bus.post_to(bus.receivers["/t"], b"cdr")
     bus.post_to(
@@ -88,10 +89,10 @@ def test_values_go_to_who_takes_them_and_are_encoded_once_for_the_others() -> No
         encoded.append(values)
         return b"%d.%d:%r" % (sec, nanosec, values)
 
-    inputs = [Receiver(got.append, takes_values=lambda v: got.append(("values", v)))]
+    inputs = [step_input(got.append, lambda v: got.append(("values", v)))]
     bus.post_values(inputs, encode, (1, 2, (0.5,)))
     assert encoded == []  # nobody needed the bytes
-    recorded = inputs + [Receiver(got.append, takes_bytes=True), Receiver(got.append)]
+    recorded = inputs + [step_input(got.append), step_input(got.append)]
     bus.post_values(recorded, encode, (3, 4, (1.5,)))
     bus.post_values(recorded, encode, (5, 6, (2.5,)), data=b"made for DDS")
     bus.drain(lambda: False, time.monotonic() + 10)
@@ -108,12 +109,12 @@ def test_values_go_to_who_takes_them_and_are_encoded_once_for_the_others() -> No
 
 
 def test_a_receiver_that_stores_gets_the_bytes_when_posted_not_queued() -> None:
-    """The recorder's hosted subscriptions (``stores``: a list's append): handed the
+    """The recorder's hosted subscriptions (stored bytes: a list's append): handed the
     serialized message at once, in order, counted as delivered; the others still queued."""
     bus, stored, queued = LocalBus(), [], []
     receivers = [
-        Receiver(queued.append, takes_values=queued.append),
-        Receiver(lambda m: None, form=str.encode, takes_bytes=True, stores=stored.append),
+        step_input(queued.append, queued.append),
+        stored_bytes(stored.append, convert=str.encode),
     ]
     bus.post_values(receivers, lambda k: b"step %d" % k, (1,))
     bus.post_to(receivers, "two")  # a message object: serialized for the store

@@ -1,12 +1,21 @@
 """In-process delivery between the nodes of one process: topics, receivers and a queue.
 
-ROS-free: the host (binform_common.ros.host) posts what a hosted node publishes and
-drains the queue in its loop; binform_common.ros.transport makes the endpoints that use it.
+ROS-free: the host (binform_common.ros.host) drains the queue in its loop;
+binform_common.ros.transport makes the endpoints that use it (and walks one step's messages
+through both). A hosted subscription is a :class:`Receiver` of one of three delivery kinds:
+
+- :data:`STEP_INPUT`: a node's per-step input. Queued; it takes the serialized message, or,
+  when the publisher sends values (:meth:`LocalBus.post_values`) and it has ``take_values``,
+  those values, never encoded for it.
+- :data:`STORED_BYTES`: a subscription that only stores the serialized message (the
+  recorder's lists, written to the bag in batches). Handed the bytes at once, not queued:
+  it cannot publish, so no chain can start there, and no Python frame is made per message.
+- :data:`CONTROL`: a control topic (/binform/ready, /binform/recorded). Queued; it takes
+  message objects.
+
 Messages are handed over in the order they were posted, each to every receiver of its topic
 (in the order the receivers were added); a delivery that publishes more queues it behind,
-so a chain of nodes never becomes a chain of nested calls. A receiver that only stores what
-it is given (``stores``: the recorder's lists, written to the bag in batches) is handed the
-message at once instead: it cannot publish, so no chain can start there.
+so a chain of nodes never becomes a chain of nested calls.
 """
 
 from __future__ import annotations
@@ -18,21 +27,42 @@ from typing import Any, NamedTuple
 
 DRAIN_CHECK_EVERY = 64  # deliveries between two looks at the clock
 
+STEP_INPUT = "step input"
+STORED_BYTES = "stored bytes"
+CONTROL = "control"
+
 
 class Receiver(NamedTuple):
-    """A hosted subscription: its callback and what turns a posted message into the form
-    it takes (None: as posted); with ``takes_bytes`` set, ``form`` only for a message that
-    is not already in that form (bytes, or not bytes). With ``takes_values``, what a
-    publisher that sends values (:meth:`LocalBus.post_values`) hands over instead: its
-    encode arguments, never encoded for it. With ``stores``, the serialized message is
-    handed to it when posted, not queued (a callback that only stores it, e.g. a list's
-    ``append``: no Python frame per message)."""
+    """A hosted subscription of one delivery kind (``kind``: see the module): ``take`` gets
+    each message in its form (bytes; a message object for CONTROL), ``take_values`` (a step
+    input's only) the values a publisher sends instead, and ``convert`` turns a message
+    posted in the other form into this one's (None: as posted; the transport sets it)."""
 
-    callback: Callable[[Any], None]
-    form: Callable[[Any], Any] | None = None
-    takes_bytes: bool | None = None
-    takes_values: Callable[[tuple[Any, ...]], None] | None = None
-    stores: Callable[[bytes], None] | None = None
+    kind: str
+    take: Callable[[Any], None]
+    take_values: Callable[[tuple[Any, ...]], None] | None = None
+    convert: Callable[[Any], Any] | None = None
+
+
+def step_input(
+    take: Callable[[bytes], None],
+    take_values: Callable[[tuple[Any, ...]], None] | None = None,
+    convert: Callable[[Any], bytes] | None = None,
+) -> Receiver:
+    """A step input: queued, its bytes to ``take``, or values sent to ``take_values``."""
+    return Receiver(STEP_INPUT, take, take_values, convert)
+
+
+def stored_bytes(
+    store: Callable[[bytes], None], convert: Callable[[Any], bytes] | None = None
+) -> Receiver:
+    """A receiver that only stores the bytes (e.g. a list's ``append``): at once, not queued."""
+    return Receiver(STORED_BYTES, store, None, convert)
+
+
+def control(take: Callable[[Any], None], convert: Callable[[bytes], Any] | None = None) -> Receiver:
+    """A control topic's receiver: message objects, queued."""
+    return Receiver(CONTROL, take, None, convert)
 
 
 class LocalBus:
@@ -45,17 +75,19 @@ class LocalBus:
         self.delivered = 0
 
     def post_to(self, receivers: list[Receiver], message: Any) -> None:
-        """Queue ``message`` for each of ``receivers`` (a topic's list in ``receivers``,
-        held by its publisher: no lookup per message)."""
+        """Deliver ``message`` as published (serialized bytes, or a message object) to each
+        of ``receivers`` (a topic's list in ``receivers``, held by its publisher: no lookup
+        per message)."""
         append, is_bytes = self.queue.append, type(message) is bytes
-        for callback, form, takes_bytes, _, stores in receivers:
-            same = form is None or takes_bytes is is_bytes
-            converted = message if same else form(message)  # type: ignore[misc]
-            if stores is not None:  # a raw receiver: converted is bytes
-                stores(converted)
+        for kind, take, _, convert in receivers:
+            # bytes for a step input and a store, an object for a control receiver
+            other_form = is_bytes if kind is CONTROL else not is_bytes
+            form = convert(message) if other_form and convert is not None else message
+            if kind is STORED_BYTES:
+                take(form)
                 self.delivered += 1
             else:
-                append((callback, converted))
+                append((take, form))
 
     def post_values(
         self,
@@ -63,24 +95,26 @@ class LocalBus:
         encode: Callable[..., bytes],
         values: tuple[Any, ...],
         data: bytes | None = None,
-    ) -> None:
-        """Queue a message that its publisher gives as ``values`` (``encode(*values)`` is
-        its serialized form, ``data`` if already made): the values to each receiver that
-        takes them, the bytes, encoded at most once, to the others."""
+    ) -> bytes | None:
+        """Deliver a message that its publisher gives as ``values`` (``encode(*values)`` is
+        its serialized form, ``data`` if already made): the values to each step input that
+        takes them, the bytes, encoded at most once, to the others. Returns the bytes if
+        they were made (for DDS: not encoded twice), else None."""
         append = self.queue.append
-        for callback, form, takes_bytes, takes_values, stores in receivers:
-            if takes_values is not None:
-                append((takes_values, values))
+        for kind, take, take_values, convert in receivers:
+            if take_values is not None:
+                append((take_values, values))
                 continue
             if data is None:
                 data = encode(*values)
-            same = form is None or takes_bytes is True
-            converted = data if same else form(data)  # type: ignore[misc]
-            if stores is not None:  # a raw receiver: the bytes as they are
-                stores(converted)
+            if kind is STORED_BYTES:
+                take(data)
                 self.delivered += 1
+            elif kind is CONTROL and convert is not None:
+                append((take, convert(data)))
             else:
-                append((callback, converted))
+                append((take, data))
+        return data
 
     def drain(self, stop: Callable[[], bool], deadline: float) -> int:
         """Hand over queued messages until the queue is empty or, looked at every

@@ -4,80 +4,63 @@ A :class:`Host` holds one node (a node started as its own executable) or several
 component container, as in ROS 2 composition: each node keeps its own name, parameters file
 and topics). Every endpoint is made through :class:`binform_common.ros.transport.Endpoints`;
 in a container, messages between its nodes go through its in-process bus, not DDS. The
-host's loop (:meth:`Host.spin_until`) is where timeouts, stalls, stop signals and foreign
-publishers are looked at; what a node does per step is its driver's
+host's loop (:meth:`Host.spin_until`) is where timeouts, stalls (binform_common.ros.watch),
+stop signals (binform_common.ros.signals) and foreign publishers are looked at; the
+start-up barrier is binform_common.ros.barrier; what a node does per step is its driver's
 (binform_common.ros.lockstep, binform_common.ros.realtime).
 """
 
 from __future__ import annotations
 
-import faulthandler
 import resource
-import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
 from contextlib import nullcontext
-from types import FrameType
 from typing import Any
 
-import rclpy
 import rclpy.logging
-from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_PEER_TIMEOUT
 from binform_common.fastdds import participant_ignoring_local_endpoints
 from binform_common.local_bus import LocalBus
 from binform_common.reports import report
+from binform_common.ros.barrier import start_up
 from binform_common.ros.errors import PeerTimeout, RunError
 from binform_common.ros.hosted import HostedNode
+from binform_common.ros.process import ros_context, tear_down
+from binform_common.ros.signals import StopSignals, ignore_stop_signals
 from binform_common.ros.transport import Endpoints
-from binform_common.stall_log import STALL_NOT_RUNNING, STALL_RESUMED, STALL_STARTED
+from binform_common.ros.watch import Progress, Running, teardown_budget_s
 
-RESCUE_AFTER_S = 1.0
 FOREIGN_CHECK_S = 0.5  # how often a stepping host looks for foreign publishers
 WATCH_S = 0.02  # how often the one-writer subscriptions look for a second publisher
 ACK_AFTER_STOP_S = 2.0
-TEARDOWN_S = 10.0
-# After a stop signal (Ctrl-C) someone waits for the stop, and everything a node keeps is
-# closed before its teardown (the recorder's bag in node.end): a teardown that hangs ends
-# sooner (measured: a per-node paper run A stopped in 1.2-1.7 s, or 10.3 s with one hang).
-TEARDOWN_AFTER_STOP_S = 3.0
-# rmw_fastrtps publishes the participant's whole list of endpoints whenever one is created or
-# destroyed, so tearing down E endpoints costs O(E^2): measured 1.4 s for 800 and 6.8 s for
-# 1,600 (one container at N = 200 holds about 4,800). The watchdog allows for that, twice.
-TEARDOWN_S_PER_KILO_ENDPOINTS_SQUARED = 5.0
 IN_PROCESS_LINE = "delivered in-process (not over DDS): "
 
 
 class Host:
     """One process's rclpy context and EventsExecutor, spinning the nodes it holds.
 
-    rclpy's own signal handler shuts the context down at once, which would lose the
-    messages in flight; instead SIGINT/SIGTERM set ``stopping`` and the spin loops end
-    within ``POLL`` seconds. With ``in_process`` its nodes exchange messages through a
-    :class:`LocalBus` (binform_common.local_bus), drained by :meth:`spin_until`; the
-    process's participant must then ignore its own endpoints (:func:`run_host` sees to it).
+    A stop signal (binform_common.ros.signals) only sets ``stopping``: the spin loops end
+    within ``POLL`` seconds, and nothing in flight is lost. With ``in_process`` its nodes
+    exchange messages through a :class:`LocalBus` (binform_common.local_bus), drained by
+    :meth:`spin_until`; the process's participant must then ignore its own endpoints
+    (:func:`run_host` sees to it).
     """
 
     POLL = 0.05
 
     def __init__(self, name: str, argv: list[str] | None = None, in_process: bool = False) -> None:
         self.name = name
-        self.stopping = False
-        self.context = Context()
+        self.context = ros_context(argv)
+        self.signals = StopSignals()
         self.bus = LocalBus() if in_process else None
-        self.endpoints = Endpoints(self.bus)
-        rclpy.init(args=argv, context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        signal.signal(signal.SIGINT, self._on_signal)
-        signal.signal(signal.SIGTERM, self._on_signal)
-        self.continued = False  # a SIGCONT came: the process had been stopped (SIGSTOP)
-        signal.signal(signal.SIGCONT, self._on_continue)
+        self.endpoints = Endpoints(self.bus, self.callback)
         self.executor = EventsExecutor(context=self.context)
         self.nodes: list[HostedNode] = []
         self.served: list[Node] = []  # serve()
@@ -87,11 +70,20 @@ class Host:
         self._until: Future | None = None
         self._wake_at = 0.0
         self._done: Callable[[], bool] = lambda: False
-        self._check_foreign = False
+        self.watch_publishers = False  # look for foreign publishers while stepping (barrier)
         self._foreign_checked = 0.0
         self._looked = 0.0
         self.failure: RunError | None = None  # what a callback failed with (callback())
-        self._closing = False  # in close(): a signal only shortens its bounded waits
+
+    @property
+    def stopping(self) -> bool:
+        """A stop signal came (SIGINT, SIGTERM)."""
+        return self.signals.stopping
+
+    @property
+    def in_process(self) -> bool:
+        """Whether hosted nodes exchange messages through the bus (not DDS)."""
+        return self.bus is not None
 
     def callback(self, callback: Callable[..., None]) -> Callable[..., None]:
         """``callback`` as an executor callback: then :meth:`notify`. A RunError it raises is
@@ -136,7 +128,7 @@ class Host:
             until is not None
             and not until.done()
             and (
-                self.stopping
+                self.signals.stopping
                 or self.failure is not None
                 or self._done()
                 or time.monotonic() >= self._wake_at
@@ -155,63 +147,42 @@ class Host:
         stalls_count: Callable[[], bool] = lambda: False,
         awaits: Callable[[], list[str]] = list,
     ) -> None:
-        """Spin until ``done()``. ``progress()`` changes whenever work gets done; after
-        ``timeout`` s without a change, PeerTimeout naming ``waiting_for()``. Returns early
-        (done() false) when stopping. A wait longer than RESCUE_AFTER_S is logged (what it
-        waited for, how long it lasted) if ``stalls_count()`` says it is one (not start-up),
-        and reported to the launcher with the topics it ``awaits()``."""
-        last, last_change = progress(), time.monotonic()
-        rescued_at = iterated = last_change
-        cpu_iterated, queued_iterated = time.process_time(), runnable_wait_s()
-        stalled = False
+        """Spin until ``done()``; returns early (done() false) when stopping. Timeouts and
+        stalls: binform_common.ros.watch.Progress (of ``progress``, ``timeout``,
+        ``waiting_for``, ``stalls_count``, ``awaits``); a process that did not run:
+        binform_common.ros.watch.Running."""
+        watched = Progress(progress, timeout, waiting_for, stalls_count, awaits, self.log)
+        running = Running(self._continued)
         self._done = done
         while not done():
             self.raise_failure()
             if self.stopping:
                 return
-            now, cpu, queued = time.monotonic(), time.process_time(), runnable_wait_s()
-            # Paused (SIGSTOP, then SIGCONT) or starved of CPU (runnable, not run): a long gap
-            # in which this process hardly ran. Not one: a long gap spent in callbacks (a
-            # lagging recorder's backlog), or blocked in a call (Fast DDS pushing to a peer
-            # that is itself stopped): that is a wait for the others, a stall.
-            gap = now - iterated
-            if (
-                gap > RESCUE_AFTER_S
-                and cpu - cpu_iterated < 0.1 * gap
-                and (self.continued or queued - queued_iterated > 0.5 * gap)
-            ):
-                self.log.warning(f"{STALL_NOT_RUNNING}{gap:.2f} s")
-                report("not_running", seconds=gap)
-                last_change = rescued_at = now  # not a wait for the others
-            self.continued = False
-            iterated, cpu_iterated, queued_iterated = now, cpu, queued
-            if now - self._looked > WATCH_S:
-                self._looked = now
-                self.endpoints.look()
-            if self._check_foreign and now - self._foreign_checked > FOREIGN_CHECK_S:
-                self._foreign_checked = now
-                self.check_foreign_publishers()
-            current = progress()
-            if current != last:
-                if stalled:
-                    self._log_resumed(now - last_change)
-                stalled = False
-                last, last_change = current, now
-            elif timeout is not None and now - last_change > timeout:
-                raise PeerTimeout(f"nothing for {timeout:g} s while waiting for {waiting_for()}")
-            elif now - max(last_change, rescued_at) > RESCUE_AFTER_S:
-                if not stalled and stalls_count():
-                    self.log.warning(
-                        f"{STALL_STARTED}{RESCUE_AFTER_S:g} s, waiting for {waiting_for()}"
-                    )
-                    report("stall", after_s=RESCUE_AFTER_S, topics=awaits())
-                    stalled = True
+            now = time.monotonic()
+            if running.look(now, self.log):
+                watched.not_running(now)
+            self._look(now)
+            if watched.look(now):
                 self.take_pending()
-                rescued_at = now
             self._wait(done)
         self.raise_failure()
-        if stalled and not self.stopping:
-            self._log_resumed(time.monotonic() - last_change)
+        if watched.stalled and not self.stopping:
+            watched.resumed()
+
+    def _continued(self) -> bool:
+        """Whether a SIGCONT came since the last look."""
+        continued, self.signals.continued = self.signals.continued, False
+        return continued
+
+    def _look(self, now: float) -> None:
+        """The one-writer subscriptions every WATCH_S, foreign publishers every
+        FOREIGN_CHECK_S (while stepping, where the drivers ask for it)."""
+        if now - self._looked > WATCH_S:
+            self._looked = now
+            self.endpoints.look()
+        if self.watch_publishers and now - self._foreign_checked > FOREIGN_CHECK_S:
+            self._foreign_checked = now
+            self.check_foreign_publishers()
 
     def _wait(self, done: Callable[[], bool]) -> None:
         """One slice of at most POLL s: hand over the bus's deliveries, then what DDS has
@@ -227,18 +198,25 @@ class Host:
             self.executor.spin_until_future_complete(self._until, timeout_sec=self.POLL)
         self._until = None
 
-    def spin_once(self, timeout: float) -> None:
-        """Hand over what the bus holds (for ``timeout`` s at most), then one executor event
-        (waiting up to ``timeout`` s for one if the bus was empty)."""
-        if self.bus is not None and self.bus.queue:
-            self.bus.drain(lambda: False, time.monotonic() + timeout)
-            timeout = 0.0
-        self.executor.spin_once(timeout_sec=timeout)
-        self.raise_failure()
-
-    def _log_resumed(self, seconds: float) -> None:
-        self.log.warning(f"{STALL_RESUMED}{seconds:.2f} s")
-        report("resumed", seconds=seconds)
+    def drain_until_quiet(
+        self, more: Callable[[], bool], progress: Callable[[], object], idle_s: float, max_s: float
+    ) -> None:
+        """After the loop (a stop, a failure, or realtime's end): keep taking what arrives,
+        while ``more()``, until ``progress()`` has not changed for ``idle_s`` s, for ``max_s``
+        s at most (the recorder's drain)."""
+        last, changed = progress(), time.monotonic()
+        deadline = changed + max_s
+        while more() and time.monotonic() - changed < idle_s and time.monotonic() < deadline:
+            self.endpoints.look()
+            if self.bus is not None and self.bus.queue:
+                self.bus.drain(lambda: False, time.monotonic() + self.POLL)
+                self.executor.spin_once(timeout_sec=0.0)
+            else:
+                self.executor.spin_once(timeout_sec=self.POLL)
+            self.raise_failure()
+            current = progress()
+            if current != last:
+                last, changed = current, time.monotonic()
 
     def take_pending(self) -> int:
         """Take and handle what waits in the input queues without an executor event: a
@@ -261,40 +239,12 @@ class Host:
                 f"--domain-id, or leave it out for a free one"
             )
 
-    def _waiting_for(self, nodes: Sequence[HostedNode]) -> str:
-        return "; ".join(f"{n.name}: {n.waiting_for()}" for n in nodes)
-
     def run(self) -> None:
-        """Start-up barrier, each node's start, then spin until every node is done."""
-        nodes = self.nodes
-        startup = max(n.startup_timeout for n in nodes)
-        started = time.monotonic()
-        self.spin_until(
-            lambda: not any(n.unmatched() for n in nodes),
-            startup,
-            lambda: (
-                "discovery: "
-                + "; ".join(
-                    f"{n.name}: " + "; ".join(n.unmatched()) for n in nodes if n.unmatched()
-                )
-            ),
-        )
-        if self.stopping:
+        """Start-up barrier (binform_common.ros.barrier), then spin until every node is
+        done."""
+        if not start_up(self):
             return
-        self.check_foreign_publishers()
-        # Discovery of a foreign participant may finish after the barrier: checked again
-        # every FOREIGN_CHECK_S while stepping (lockstep only: in realtime mode a restarted
-        # node's predecessor may still be listed for a moment).
-        self._check_foreign = all(n.mode == "lockstep" for n in nodes)
-        self.endpoints.refresh()
-        for node in nodes:
-            node.announce()
-        self.log.info(f"matched after {time.monotonic() - started:.2f} s")
-        for node in nodes:
-            node.begin()
-            if self.stopping:
-                return
-            node.start()
+        nodes = self.nodes
 
         def unfinished() -> list[HostedNode]:
             return [n for n in nodes if not n.finished()]
@@ -309,41 +259,43 @@ class Host:
         self.spin_until(
             all_finished,
             min(n.timeout for n in nodes),
-            lambda: self._waiting_for(unfinished()),
+            lambda: "; ".join(f"{n.name}: {n.waiting_for()}" for n in unfinished()),
             progress=lambda: tuple(n.progress() for n in nodes),
             stalls_count=lambda: any(n.stalls_count() for n in unfinished()),
             awaits=lambda: sorted({t for n in unfinished() for t in n.awaits()}),
         )
-
-    def _on_continue(self, signum: int, frame: FrameType | None) -> None:
-        self.continued = True
-
-    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
-        if self.stopping and not self._closing:  # a second Ctrl-C: stop waiting for anything
-            raise KeyboardInterrupt
-        self.stopping = True  # notify() ends the executor's wait at the next callback
 
     # -- exit ---------------------------------------------------------------------------
     def close(self) -> None:
         """Let every subscriber (the recorder may lag by up to the plant's lead) acknowledge
         what the nodes sent, let each node finish (the recorder closes its bag), then tear
         down. The wait is bounded by ``timeout_s`` after a normal end and by
-        ACK_AFTER_STOP_S after a stop signal, and checked in short slices so that a signal
-        shortens it (a second one no longer raises: the teardown has its own watchdog)."""
+        ACK_AFTER_STOP_S after a stop signal (or where a driver says so: realtime), and
+        checked in short slices so that a signal shortens it (a second one no longer
+        raises: the teardown has its own watchdog)."""
         for node in self.nodes:
             try:
                 node.end()
             except RunError as exc:  # another hosted node's callback failing during a drain
                 self.log.error(f"while {node.name} finished: {exc}")
         for node in self.nodes:
-            if node.realtime is not None:
-                node.realtime.print_stats()
+            node.driver.report()
         if self.bus is not None:
             self.log.info(f"{IN_PROCESS_LINE}{self.bus.delivered} messages")
-        self._closing = True
+        self.signals.closing = True
+        self._await_acknowledgements()
+        endpoints = sum(len([*n.node.publishers, *n.node.subscriptions]) for n in self.nodes)
+        started = time.monotonic()
+        hosted = [*(n.node for n in self.nodes), *self.served]
+        tear_down(self.context, hosted, teardown_budget_s(endpoints, self.stopping), self.executor)
+        if endpoints > 1000:
+            self.log.info(f"tore down {endpoints} endpoints in {time.monotonic() - started:.1f} s")
+
+    def _await_acknowledgements(self) -> None:
+        brief = self.stopping or any(n.driver.brief_close for n in self.nodes)
         budget = (
             ACK_AFTER_STOP_S
-            if self.stopping or any(n.mode == "realtime" for n in self.nodes)
+            if brief
             else min((n.timeout for n in self.nodes), default=ACK_AFTER_STOP_S)
         )
         deadline = time.monotonic() + budget
@@ -357,32 +309,6 @@ class Host:
             self.log.warning(
                 "unacknowledged messages on " + ", ".join(p.topic_name for p in pending)
             )
-        # rclpy's teardown has been seen to spin forever in destroy_when_not_in_use (holding
-        # the GIL); faulthandler's C watchdog ends the process then.
-        endpoints = sum(len([*n.node.publishers, *n.node.subscriptions]) for n in self.nodes)
-        base = TEARDOWN_AFTER_STOP_S if self.stopping else TEARDOWN_S
-        watchdog = base + TEARDOWN_S_PER_KILO_ENDPOINTS_SQUARED * (endpoints / 1000) ** 2
-        faulthandler.dump_traceback_later(watchdog, exit=True)
-        started = time.monotonic()
-        self.executor.shutdown()
-        for node in self.nodes:
-            node.node.destroy_node()
-        for served in self.served:
-            served.destroy_node()
-        self.context.try_shutdown()
-        faulthandler.cancel_dump_traceback_later()
-        if endpoints > 1000:
-            self.log.info(f"tore down {endpoints} endpoints in {time.monotonic() - started:.1f} s")
-
-
-def runnable_wait_s() -> float:
-    """Seconds this thread has waited to run while runnable (Linux schedstat; 0 where
-    there is none): what a starved process accumulates, a sleeping or stopped one not."""
-    try:
-        with open("/proc/thread-self/schedstat") as stat:
-            return int(stat.read().split()[1]) / 1e9
-    except (OSError, IndexError, ValueError):
-        return 0.0
 
 
 NodeFactory = Callable[[Host], Sequence[HostedNode]]
@@ -415,10 +341,7 @@ def run_host(
             host.close()
         maxrss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         report("resources", cpu_s=time.process_time(), maxrss_kb=maxrss_kb)
-        # The exit code is decided: a stop signal now (the launcher stops every node after a
-        # failure) would only replace it with "killed by SIGINT" as Python finalizes.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        ignore_stop_signals()  # the exit code is decided
     return code
 
 

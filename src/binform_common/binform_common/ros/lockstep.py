@@ -26,46 +26,25 @@ Every node is driven by its callbacks; the QoS is binform_common.ros.qos's STEP_
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any
 
 from binform_common.inputs import Check, Decode, FromValues
+from binform_common.local_bus import Receiver, step_input
 from binform_common.ros.errors import RunError
+from binform_common.ros.hosted import DrivenNode
+from binform_common.ros.qos import STEP_QOS
 from binform_common.stamps import stamp_of, step_of
-
-
-class SteppedNode(Protocol):
-    """What the driver uses of a :class:`binform_common.ros.node.BinformNode`."""
-
-    name: str
-    host: Any  # its Host: stopping
-    dt_ns: int
-    steps: int
-    k: int
-    stamp: tuple[int, int]
-
-    def checked(
-        self,
-        topic: str,
-        decode: Decode,
-        check: Check,
-        data: bytes,
-    ) -> tuple[int, int, Any]: ...
-
-    def refused(self, topic: str, problem: str) -> RunError: ...
-
-    def publishers_note(self, topic: str) -> str: ...
-
-    def graph_name(self, topic: str) -> str: ...
-
-    def on_step(self, values: list[Any]) -> None: ...
-
-    def stepped(self) -> None: ...
 
 
 class LockstepDriver:
     """Step k's inputs of one node, gathered: on_step once every one is held, stamped t_k."""
 
-    def __init__(self, node: SteppedNode) -> None:
+    step_qos = STEP_QOS
+    one_writer = True
+    watches_publishers = True  # discovery of a foreign participant may end after the barrier
+    brief_close = False  # every subscriber acknowledges every step (within timeout_s)
+
+    def __init__(self, node: DrivenNode) -> None:
         self.node = node
         self._topics: list[str] = []
         self._held: list[Any] = []
@@ -78,12 +57,11 @@ class LockstepDriver:
         check: Check,
         initial: Any = None,
         from_values: FromValues | None = None,
-    ) -> tuple[Callable[[bytes], None], Callable[[tuple[Any, ...]], None] | None]:
-        """The subscription callbacks of a step input: of its message, decoded and checked
-        by the node (``BinformNode.checked``), and (with ``from_values``) of the values a
-        hosted publisher sends, checked alike; a message stamped with another step, or a
-        second one in a step, ends the run (RunError naming the topic). ``initial`` is
-        realtime's."""
+    ) -> Receiver:
+        """A step input's delivery: its message, decoded and checked by the node
+        (``BinformNode.checked``), and (with ``from_values``) the values a hosted publisher
+        sends, checked alike; a message stamped with another step, or a second one in a
+        step, ends the run (RunError naming the topic). ``initial`` is realtime's."""
         slot = len(self._topics)
         self._topics.append(topic)
         self._held.append(None)
@@ -126,7 +104,14 @@ class LockstepDriver:
                 node.stamp = stamp_of(node.k, node.dt_ns)
                 node.stepped()
 
-        return receive, (receive_values if from_values is not None else None)
+        return step_input(receive, receive_values if from_values is not None else None)
+
+    def clock_follower(self) -> Callable[[int], None] | None:
+        """Nothing: lockstep's time is the step's stamp."""
+        return None
+
+    def report(self) -> None:
+        """Nothing to report."""
 
     def start(self) -> None:
         """Nothing to start: the first step's inputs drive it."""

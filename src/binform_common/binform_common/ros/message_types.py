@@ -9,6 +9,7 @@ def message_class(msgtype: str) -> type:
     """The rclpy message class of e.g. 'geometry_msgs/msg/Vector3Stamped'."""
     try:
         package, kind, name = msgtype.split("/")
-        return getattr(importlib.import_module(f"{package}.{kind}"), name)
+        found: type = getattr(importlib.import_module(f"{package}.{kind}"), name)
+        return found
     except (ValueError, ImportError, AttributeError) as exc:
         raise ValueError(f"unknown message type {msgtype!r}") from exc

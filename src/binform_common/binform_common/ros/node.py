@@ -26,12 +26,14 @@ from std_msgs.msg import String
 
 from binform_common import topics
 from binform_common.inputs import Check, Decode, FromValues
+from binform_common.local_bus import Receiver, control, step_input
 from binform_common.ros.errors import RunError
 from binform_common.ros.host import Host
+from binform_common.ros.hosted import Driver
 from binform_common.ros.lockstep import LockstepDriver
-from binform_common.ros.qos import LATCHED_QOS, READY_QOS, REALTIME_QOS, STEP_QOS
-from binform_common.ros.realtime import RealtimeDriver
-from binform_common.ros.transport import Inlet, Outlet
+from binform_common.ros.qos import LATCHED_QOS, READY_QOS, STEP_QOS
+from binform_common.ros.realtime import RealtimeDriver, RealtimeObserver
+from binform_common.ros.transport import Guard, Inlet, Outlet
 from binform_common.stamps import NS_PER_S, stamp_of, step_ns
 
 _CLOCK = struct.Struct("<iI")
@@ -53,11 +55,13 @@ def refuse_changes(parameters: list[Parameter]) -> SetParametersResult:
 class BinformNode:
     """One binform node on a :class:`Host`: its parameters, endpoints and step inputs.
 
-    Its ``driver`` is a :class:`LockstepDriver`, or with the parameter ``mode: realtime`` a
-    :class:`RealtimeDriver` (also ``realtime``): its step inputs are then held (zero-order
-    hold) and :meth:`on_step` is called at the node's own rate with the latest values. Two
-    roles are the class's: CLOCK_MASTER (the plant: its timer makes simulation time) and
-    TIMED = False (an observer, the recorder: it takes what arrives, on no timer).
+    Its ``driver`` (chosen once, by the parameter ``mode``) is a :class:`LockstepDriver`, or
+    with ``mode: realtime`` a :class:`RealtimeDriver`: its step inputs are then held
+    (zero-order hold) and :meth:`on_step` is called at the node's own rate with the latest
+    values. Two roles are the class's: CLOCK_MASTER (the plant: its timer makes simulation
+    time) and TIMED = False (an observer, the recorder: it takes what arrives, on no timer;
+    its realtime driver is a :class:`RealtimeObserver`). What differs between the modes
+    (QoS, publisher checks, the close) is the driver's, not a branch here.
 
     ``cli_args`` (``--ros-args -r __node:=NAME --params-file FILE``) give a node hosted with
     others its own name and parameters; a node alone in its process takes them from the
@@ -97,11 +101,15 @@ class BinformNode:
         self.k = 0
         self.stamp = stamp_of(0, self.dt_ns)
         self.mode = mode = str(self.parameter("mode", "lockstep"))
-        if mode not in ("lockstep", "realtime"):
+        drivers: dict[str, Callable[[], Driver]] = {
+            "lockstep": lambda: LockstepDriver(self),
+            "realtime": lambda: (
+                RealtimeDriver(self, self.CLOCK_MASTER) if self.TIMED else RealtimeObserver(self)
+            ),
+        }
+        if mode not in drivers:
             raise RunError(f"{self.name}: parameter mode is {mode!r}; use lockstep or realtime")
-        timed = mode == "realtime" and self.TIMED
-        self.realtime = RealtimeDriver(self, self.CLOCK_MASTER) if timed else None
-        self.driver: LockstepDriver | RealtimeDriver = self.realtime or LockstepDriver(self)
+        self.driver: Driver = drivers[mode]()
 
     # -- parameters ---------------------------------------------------------------------
     def parameters(self) -> dict[str, Any]:
@@ -124,8 +132,8 @@ class BinformNode:
         self, msg_type: type, topic: str, subscribers: int, qos: QoSProfile = STEP_QOS
     ) -> Outlet:
         """A publisher that start-up waits on until it has ``subscribers`` subscriptions."""
-        if self.mode == "realtime" and qos is STEP_QOS:
-            qos = REALTIME_QOS
+        if qos is STEP_QOS:
+            qos = self.driver.step_qos
         pub = self.host.endpoints.publisher(self.node, msg_type, topic, qos)
         self.expected.append((pub, subscribers))
         return pub
@@ -134,29 +142,17 @@ class BinformNode:
         self,
         msg_type: type,
         topic: str,
-        callback: Callable[[bytes], None],
-        qos: QoSProfile = STEP_QOS,
-        takes_values: Callable[[tuple[Any, ...]], None] | None = None,
-        stores: Callable[[bytes], None] | None = None,
+        receiver: Receiver,
+        from_dds: Callable[[bytes], None] | None = None,
     ) -> Inlet:
-        """A raw (serialized bytes) subscription that start-up waits on for a publisher, and
-        that must have no publisher besides this run's one (``takes_values``, ``stores``:
-        what a hosted publisher sends goes there instead, binform_common.ros.transport)."""
-        if self.mode == "realtime" and qos is STEP_QOS:
-            qos = REALTIME_QOS
-        sub = self.host.endpoints.subscription(
-            self.node,
-            msg_type,
-            topic,
-            callback,
-            qos,
-            raw=True,
-            on_dds=self.notifying,
-            foreign=lambda data: self.foreign_message(topic, data),
-            one_writer=self.mode == "lockstep",  # realtime: a restarted agent's old writer lingers
-            takes_values=takes_values,
-            stores=stores,
-        )
+        """A raw (serialized bytes) subscription of a step topic, delivered as ``receiver``
+        (a step input, or stored bytes: binform_common.local_bus) and what DDS brings to
+        ``from_dds`` (default: the receiver's), that start-up waits on for a publisher, and
+        that must have no publisher besides this run's one (:class:`Guard`)."""
+        guard = Guard(lambda data: self.foreign_message(topic, data), self.driver.one_writer)
+        endpoints = self.host.endpoints
+        qos = self.driver.step_qos
+        sub = endpoints.subscription(self.node, msg_type, topic, qos, receiver, from_dds, guard)
         self._inputs.append(sub)
         return sub
 
@@ -175,17 +171,11 @@ class BinformNode:
         qos: QoSProfile = LATCHED_QOS,
     ) -> Inlet:
         """A subscription (message objects) to a control topic, which many nodes may publish."""
-        return self.host.endpoints.subscription(
-            self.node, msg_type, topic, callback, qos, raw=False, on_dds=self.notifying
-        )
+        return self.host.endpoints.subscription(self.node, msg_type, topic, qos, control(callback))
 
     def timer(self, period_s: float, callback: Callable[[], None]) -> None:
         """``callback`` every ``period_s`` (wall clock), as :meth:`Host.callback`."""
         self.node.create_timer(period_s, self.host.callback(callback))
-
-    def notifying(self, callback: Callable[[Any], None]) -> Callable[[Any], None]:
-        """``callback`` as an executor callback (:meth:`Host.callback`)."""
-        return self.host.callback(callback)
 
     def step_input(
         self,
@@ -204,8 +194,9 @@ class BinformNode:
         at t = 0). ``from_values``: the same (sec, nanosec, value) from the values a hosted
         publisher sends (``Outlet.send``: its codec's encode arguments), so that nothing is
         encoded or decoded between two nodes of one process (lockstep only)."""
-        receive, from_publisher = self.driver.input(topic, decode, check, initial, from_values)
-        self.subscription(msg_type, topic, receive, takes_values=from_publisher)
+        self.subscription(
+            msg_type, topic, self.driver.input(topic, decode, check, initial, from_values)
+        )
 
     def checked(
         self,
@@ -245,15 +236,20 @@ class BinformNode:
         clock._set_ros_time_is_active(True)
         override = clock.set_ros_time_override
         unpack = _CLOCK.unpack_from
-        realtime = self.realtime
+        follow = self.driver.clock_follower()
 
         def on_clock(data: bytes) -> None:
             sec, nanosec = unpack(data, 4)
             override(Time(seconds=sec, nanoseconds=nanosec))
-            if realtime is not None:
-                realtime.on_clock(sec * NS_PER_S + nanosec)
 
-        self.subscription(Clock, topics.CLOCK, on_clock)
+        def on_clock_followed(data: bytes) -> None:
+            sec, nanosec = unpack(data, 4)
+            override(Time(seconds=sec, nanoseconds=nanosec))
+            follow(sec * NS_PER_S + nanosec)  # type: ignore[misc]
+
+        self.subscription(
+            Clock, topics.CLOCK, step_input(on_clock if follow is None else on_clock_followed)
+        )
 
     def unmatched(self) -> list[str]:
         """The endpoints that start-up still waits on."""
@@ -334,8 +330,14 @@ class BinformNode:
     def stepped(self) -> None:
         """After step k - 1 was handled and k advanced (the plant sim publishes step k)."""
 
+    def unready(self) -> str:
+        """After the start-up barrier: what this node waits for before :meth:`begin` ('':
+        nothing; the plant sim waits for every peer to announce itself)."""
+        return ""
+
     def begin(self) -> None:
-        """After the start-up barrier, before the steps (the plant sim publishes step 0)."""
+        """After the start-up barrier, once every hosted node is ready (:meth:`unready`),
+        before the steps (the plant sim publishes step 0)."""
 
     def start(self) -> None:
         """After :meth:`begin`: realtime mode starts the node's timer."""

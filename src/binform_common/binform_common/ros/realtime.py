@@ -28,48 +28,19 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from rclpy.qos import QoSProfile
 from std_msgs.msg import Float64MultiArray
 
 from binform_common import topics, wire
 from binform_common.inputs import Check, Decode, FromValues
-from binform_common.reports import report
+from binform_common.local_bus import Receiver, step_input
+from binform_common.reports import report as send_report
+from binform_common.ros.hosted import DrivenNode
 from binform_common.ros.qos import REALTIME_QOS
 from binform_common.stamps import NS_PER_S
 from binform_common.timing import HoldBook, TickClock, steps_due, wall_period_ns
-
-
-class TimedNode(Protocol):
-    """What the driver uses of a :class:`binform_common.ros.node.BinformNode`."""
-
-    name: str
-    node: Node
-    host: Any  # its Host: each tick is its callback()
-    dt_ns: int
-    steps: int
-    k: int
-    stamp: tuple[int, int]
-
-    def parameter(self, name: str, default: Any = None) -> Any: ...
-
-    def control_publisher(self, msg_type: type, topic: str, qos: QoSProfile) -> Any: ...
-
-    def checked(
-        self,
-        topic: str,
-        decode: Decode,
-        check: Check,
-        data: bytes,
-    ) -> tuple[int, int, Any]: ...
-
-    def on_step(self, values: list[Any]) -> None: ...
-
-    def stepped(self) -> None: ...
-
 
 FIRST_TICK = "realtime: acting from t = "  # logged once, when a node first acts
 DIAGNOSTICS = (
@@ -95,7 +66,12 @@ MAX_CATCH_UP = 10  # plant steps one tick may integrate
 class RealtimeDriver:
     """Zero-order-hold inputs and a steady-clock timer for one BinformNode."""
 
-    def __init__(self, node: TimedNode, clock_master: bool = False) -> None:
+    step_qos = REALTIME_QOS
+    one_writer = False  # a restarted node's old writer may linger on the graph for a moment
+    watches_publishers = False  # likewise
+    brief_close = True  # nothing waits for a late subscriber's acknowledgement
+
+    def __init__(self, node: DrivenNode, clock_master: bool = False) -> None:
         self.node = node
         self.clock_master = clock_master
         self.r = float(node.parameter("real_time_factor", 1.0))
@@ -129,10 +105,10 @@ class RealtimeDriver:
         check: Check,
         initial: Any = None,
         from_values: FromValues | None = None,
-    ) -> tuple[Callable[[bytes], None], None]:
-        """The subscription callback of a held input, its message decoded and checked by
-        the node (``BinformNode.checked``), held from ``initial`` at t = 0 if given. Its
-        messages come as bytes only (``from_values`` is lockstep's)."""
+    ) -> Receiver:
+        """A held input's delivery: its message decoded and checked by the node
+        (``BinformNode.checked``), held from ``initial`` at t = 0 if given. Its messages
+        come as bytes only (``from_values`` is lockstep's)."""
         slot = self.book.add(topic, self.input_period_ns, initial)
         hold, checked = self.book.receive, self.node.checked
 
@@ -140,7 +116,11 @@ class RealtimeDriver:
             sec, nanosec, value = checked(topic, decode, check, data)
             hold(slot, sec * NS_PER_S + nanosec, value)
 
-        return receive, None
+        return step_input(receive)
+
+    def clock_follower(self) -> Callable[[int], None] | None:
+        """Each /clock stamp: this node's simulation time (:meth:`on_clock`)."""
+        return self.on_clock
 
     def on_clock(self, stamp_ns: int) -> None:
         """A /clock sample (nodes other than the plant sim)."""
@@ -289,6 +269,51 @@ class RealtimeDriver:
             },
         }
 
-    def print_stats(self) -> None:
+    def report(self) -> None:
         """Its statistics, reported to the launcher (binform_common.reports)."""
-        report("realtime", nodes={self.node.name: self.stats()})
+        send_report("realtime", nodes={self.node.name: self.stats()})
+
+
+class RealtimeObserver:
+    """Realtime's driver of a node on no timer (TIMED = False: the recorder), which takes
+    what arrives and decides for itself when it is done; it has no diagnostics topic."""
+
+    step_qos = REALTIME_QOS
+    one_writer = RealtimeDriver.one_writer
+    watches_publishers = RealtimeDriver.watches_publishers
+    brief_close = RealtimeDriver.brief_close
+
+    def __init__(self, node: DrivenNode) -> None:
+        self.node = node
+
+    def input(
+        self,
+        topic: str,
+        decode: Decode,
+        check: Check,
+        initial: Any = None,
+        from_values: FromValues | None = None,
+    ) -> Receiver:
+        """An observer has no held inputs: it subscribes to what it takes itself."""
+        raise TypeError(f"{self.node.name}: an observer declares no step inputs")
+
+    def clock_follower(self) -> Callable[[int], None] | None:
+        return None
+
+    def start(self) -> None:
+        """No timer."""
+
+    def finished(self) -> bool:
+        return True
+
+    def progress(self) -> object:
+        return None
+
+    def waiting_for(self) -> str:
+        return "nothing"
+
+    def awaits(self) -> list[str]:
+        return []
+
+    def report(self) -> None:
+        """Nothing measured."""

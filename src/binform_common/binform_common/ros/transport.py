@@ -4,21 +4,55 @@ with in-process delivery between the nodes of one process.
 rclcpp has intra-process communication; rclpy has none, so without this every message
 between two nodes of one component container goes through Fast DDS. With a local bus
 (binform_common.local_bus; a container's default), a message published by a hosted node
-goes to the other hosted nodes' subscriptions on its topic directly: the same bytes (or
-message object), queued and handed over by the host's loop, never by a recursive call
-chain. A step message can be sent as the values its codec encodes (``Outlet.send``): a
-lockstep step input hosted alongside takes those values (``takes_values``), so nothing is
-encoded or decoded between two nodes of one process; the bytes are made once, only if a
-receiver of bytes (the recorder) or DDS needs them. DDS carries a message only while a
+goes to the other hosted nodes' subscriptions on its topic directly, queued and handed over
+by the host's loop, never by a recursive call chain. DDS carries a message only while a
 subscriber outside the process is matched (``binform topic echo``, a recorder or agents in
 another process).
+
+Three delivery kinds (binform_common.local_bus): a **step input** (a node's per-step input:
+the values a hosted publisher sends, or bytes), **stored bytes** (the recorder: the bytes
+appended to its batch at once) and **control** (/binform/ready, /binform/recorded: message
+objects). An :class:`Outlet`'s route is data: the bus's list of its topic's hosted
+receivers (``local``) and whether DDS must carry it too (``remote``: someone outside the
+process is matched, the topic is latched, or there is no bus), updated by DDS's matched
+event; ``publish`` and ``send`` read both on every message.
+
+One step's messages, in one container (``--placement single``), at step k:
+
+1. The plant sim publishes step k (``PlantSimNode.publish_step``): per agent
+   ``Outlet.send(odom_codec.encode, sec, nanosec, position, velocity)``. ``local`` holds the
+   sensor's step input (it takes values) and the recorder's stored bytes: ``LocalBus.
+   post_values`` queues (the sensor's ``take_values``, the values), encodes the message once
+   and appends the bytes to the recorder's batch; with ``remote`` false nothing goes to DDS.
+   /clock is ``Outlet.publish(bytes)``: ``LocalBus.post_to`` queues the bytes for every
+   follower's step input.
+2. The host's loop (``Host._wait``) drains the queue (``LocalBus.drain``): the sensor's
+   ``take_values`` is its lockstep input (``LockstepDriver.input``'s ``receive_values``):
+   the node's ``from_values`` picks (sec, nanosec, value), its check runs, ``take`` holds the
+   value for step k; once every pose of step k is held, ``SensorNode.on_step`` sends each
+   edge's sign the same way (queued behind, not nested).
+3. Each agent's inputs of step k complete likewise, and ``AgentNode.on_step`` sends its
+   commands; the plant's ``on_step`` integrates once it holds all of them, and ``stepped``
+   publishes step k+1.
+4. The recorder's batches are written (``RecorderNode.flush``) when its progress is read
+   (the host's loop, its report timer); its report on /binform/recorded is a control
+   message: over DDS (latched) and, in the container, queued for the plant sim's control
+   receiver, which lets the plant run at most ``max_lead`` steps ahead.
+
+Per node (``--placement per-node``) there is no bus: ``local`` is empty and ``remote``
+true, ``send`` encodes and publishes over DDS; in the receiving process the executor calls
+the subscription's DDS callback (``Host.callback``: a failure kept, the loop woken), which
+is the same step input's ``take`` with the bytes (``LockstepDriver.input``'s ``receive``:
+the node decodes and checks them), and the steps go on as above.
 
 Every node still creates its real DDS publishers and subscriptions, so the ROS graph
 (``binform node info``, ``binform topic info -v``, any rclpy participant) is exactly what it
 is without the bus. The host's participant ignores its own endpoints
 (``fastdds.ignore_local_endpoints``, binform_common.fastdds): DDS never delivers a
 message between two of its nodes, so no subscription receives one twice, and DDS's matched
-counts are those of other processes, to which the counts of the bus are added.
+counts are those of other processes, to which the counts of the bus are added. So what DDS
+brings on a topic whose publisher is hosted here is another participant's (a
+:class:`Guard` sends it to ``foreign``).
 
 Endpoints are created with the run's topic names made relative (``/agent_1/odom`` as
 ``agent_1/odom``, binform_common.topics.relative), so ROS resolves them in the node's
@@ -29,8 +63,7 @@ Everything else a node does (its inputs, checks, messages) uses the run's names.
 from __future__ import annotations
 
 from collections.abc import Callable
-from functools import partial
-from typing import Any
+from typing import Any, NamedTuple
 
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
@@ -39,64 +72,68 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.subscription import Subscription
 
-from binform_common.local_bus import LocalBus, Receiver
+from binform_common.local_bus import CONTROL, LocalBus, Receiver
 from binform_common.topics import relative
+
+Wake = Callable[[Callable[..., None]], Callable[..., None]]  # the host's executor callback
 
 
 class Outlet:
-    """A node's publisher: to the hosted subscriptions on its topic through the bus, and
-    through DDS while a subscriber in another process is matched (always without a bus, and
-    always when ``latched``: a transient-local writer keeps what it sent for subscribers that
-    match later, such as the plant sim's reader of /binform/ready in another container)."""
+    """A node's publisher: to the hosted subscriptions on its topic through the bus
+    (``local``), and through DDS while ``remote``: always without a bus, always when
+    ``latched`` (a transient-local writer keeps what it sent for subscribers that match
+    later, such as the plant sim's reader of /binform/ready in another container), else
+    while a subscriber in another process is matched."""
 
     def __init__(self, dds: Publisher, bus: LocalBus | None, latched: bool = False) -> None:
         self.dds = dds
         self.topic_name: str = dds.topic_name
         self._bus = bus
-        self._local = bus.receivers[self.topic_name] if bus is not None else []
-        self._latched = latched
-        # publish(message); send(encode, *values): the message encode(*values), given as
-        # values to the hosted subscriptions that take them (no CDR between hosted nodes)
-        self.publish: Callable[[Any], None] = dds.publish
-        self.send: Callable[..., None] = self._send_remote
-        self._route(bus is None or latched or dds.get_subscription_count() > 0)
+        self._latched = latched or bus is None
+        # the route: the bus's list of this topic's hosted receivers (the same list, which
+        # grows as they are made), and whether DDS carries the messages too
+        self.local: list[Receiver] = bus.receivers[self.topic_name] if bus is not None else []
+        self.remote = self._latched or dds.get_subscription_count() > 0
 
-    def _route(self, remote: bool) -> None:
-        """``publish`` and ``send``: rclpy's own call without a bus (nothing in between);
-        the bus alone while nobody outside the process subscribes (not ``remote``); else
-        both."""
-        if self._bus is not None:
-            self.publish = self._publish if remote else partial(self._bus.post_to, self._local)
-            self.send = self._send_both if remote else self._send_local
+    def publish(self, message: Any) -> None:
+        """Publish ``message`` (serialized bytes or a message object)."""
+        if self.local:
+            self._bus.post_to(self.local, message)  # type: ignore[union-attr]
+        if self.remote:
+            self.dds.publish(message)
 
-    def _send_remote(self, encode: Callable[..., bytes], *values: Any) -> None:
-        """``send`` without a bus: publish ``encode(*values)``."""
-        self.dds.publish(encode(*values))
-
-    def _send_local(self, encode: Callable[..., bytes], *values: Any) -> None:
-        self._bus.post_values(self._local, encode, values)  # type: ignore[union-attr]
-
-    def _send_both(self, encode: Callable[..., bytes], *values: Any) -> None:
-        data = encode(*values)
-        self._bus.post_values(self._local, encode, values, data)  # type: ignore[union-attr]
-        self.dds.publish(data)
+    def send(self, encode: Callable[..., bytes], *values: Any) -> None:
+        """Publish the message ``encode(*values)``, given as values to the hosted step inputs
+        that take them (no CDR between hosted nodes) and encoded at most once."""
+        data = None
+        if self.local:
+            data = self._bus.post_values(self.local, encode, values)  # type: ignore[union-attr]
+        if self.remote:
+            self.dds.publish(encode(*values) if data is None else data)
 
     def on_matched(self, status: Any) -> None:
         """DDS's matched event: whether anyone outside the process now subscribes."""
-        self._route(self._latched or status.current_count > 0)
+        self.remote = self._latched or status.current_count > 0
 
     def refresh(self) -> None:
         """Re-read DDS's matched count (after the start-up barrier)."""
-        if self._bus is not None:
-            self._route(self._latched or self.dds.get_subscription_count() > 0)
-
-    def _publish(self, message: Any) -> None:
-        self._bus.post_to(self._local, message)  # type: ignore[union-attr]
-        self.dds.publish(message)
+        self.remote = self._latched or self.dds.get_subscription_count() > 0
 
     def subscription_count(self) -> int:
         """Matched subscriptions: the hosted ones and those DDS matched in other processes."""
-        return len(self._local) + self.dds.get_subscription_count()
+        return len(self.local) + self.dds.get_subscription_count()
+
+
+class Guard(NamedTuple):
+    """A step topic that has exactly one publisher in the run. What DDS brings on it while
+    that publisher is hosted here (DDS never brings a hosted node's own message) goes to
+    ``foreign`` instead; with ``one_writer``, so does every message DDS brings once the topic
+    is crowded (:meth:`Inlet.look`, on each such message and every WATCH_S): rclpy gives a
+    message no publisher GID, but DDS delivers no writer's data before it matched that
+    writer."""
+
+    foreign: Callable[[bytes], None]
+    one_writer: bool
 
 
 class Inlet:
@@ -140,12 +177,14 @@ class Inlet:
 
 
 class Endpoints:
-    """Every publisher and subscription of a host's nodes, made through the bus if any."""
+    """Every publisher and subscription of a host's nodes, made through the bus if any;
+    ``wake`` makes each DDS callback an executor callback of the host (Host.callback)."""
 
-    def __init__(self, bus: LocalBus | None) -> None:
+    def __init__(self, bus: LocalBus | None, wake: Wake = lambda callback: callback) -> None:
         self.bus = bus
+        self.wake = wake
         self.outlets: list[Outlet] = []
-        self.watched: list[Inlet] = []  # one-writer subscriptions (subscription's one_writer)
+        self.watched: list[Inlet] = []  # one-writer subscriptions (Guard.one_writer)
         self._watching = False  # from the start-up barrier on (refresh)
 
     def publisher(self, node: Node, msg_type: type, topic: str, qos: QoSProfile) -> Outlet:
@@ -164,45 +203,39 @@ class Endpoints:
         node: Node,
         msg_type: type,
         topic: str,
-        callback: Callable[[Any], None],
         qos: QoSProfile,
-        raw: bool,
-        on_dds: Callable[[Callable[[Any], None]], Callable[[Any], None]] = lambda c: c,
-        foreign: Callable[[Any], None] | None = None,
-        one_writer: bool = False,
-        takes_values: Callable[[tuple[Any, ...]], None] | None = None,
-        stores: Callable[[bytes], None] | None = None,
+        receiver: Receiver,
+        from_dds: Callable[[Any], None] | None = None,
+        guard: Guard | None = None,
     ) -> Inlet:
-        """``callback`` for every message; those DDS brings are handed to ``on_dds(callback)``
-        (the host's wake-up after an executor callback). With ``foreign``, a topic with one
-        publisher per run: while that publisher is hosted here, DDS can only bring another
-        participant's messages (never a hosted node's), and they go to ``foreign`` instead;
-        with ``one_writer`` too, so does every message DDS brings once the topic is crowded
-        (:meth:`Inlet.look`, on each such message and every WATCH_S): rclpy gives a message
-        no publisher GID, but DDS delivers no writer's data before it matched that writer.
-        With ``takes_values``, what a hosted publisher sends as values (:meth:`Outlet.send`)
-        goes there instead of being encoded for ``callback``; with ``stores`` (a raw
-        subscription), what a hosted publisher sends goes there serialized, at once
-        (``Receiver.stores``: the recorder's batches)."""
+        """A subscription delivering as ``receiver`` says (its kind: binform_common.
+        local_bus) what hosted publishers send; what DDS brings goes to ``from_dds``
+        (default: the receiver's ``take``; the recorder writes those one at a time), through
+        ``guard`` if given (:class:`Guard`). Raw (bytes) unless a control receiver."""
         bus = self.bus
-        from_dds = callback
+        raw = receiver.kind is not CONTROL
+        deliver = from_dds or receiver.take
+        on_dds = deliver
         inlet: Inlet | None = None
-        if foreign is not None and (bus is not None or one_writer):
+        if guard is not None and (bus is not None or guard.one_writer):
             name = node.resolve_topic_name(relative(topic))
+            foreign, one_writer = guard.foreign, guard.one_writer
 
-            def from_dds(message: Any) -> None:
+            def guarded(message: Any) -> None:
                 if one_writer and inlet is not None:
                     inlet.look()
                 hosted = bus is not None and bus.publishers[name] > 0
                 crowded = inlet is not None and inlet.crowded
-                (foreign if hosted or crowded else callback)(message)
+                (foreign if hosted or crowded else deliver)(message)
 
-        dds = node.create_subscription(msg_type, relative(topic), on_dds(from_dds), qos, raw=raw)
+            on_dds = guarded
+
+        dds = node.create_subscription(msg_type, relative(topic), self.wake(on_dds), qos, raw=raw)
         if bus is not None:
-            receiver = Receiver(callback, _convert(raw, msg_type), raw, takes_values, stores)
-            bus.receivers[dds.topic_name].append(receiver)
+            convert = serialize_message if raw else _deserializer(msg_type)
+            bus.receivers[dds.topic_name].append(receiver._replace(convert=convert))
         inlet = Inlet(dds, bus, node, topic)
-        if one_writer and foreign is not None:
+        if guard is not None and guard.one_writer:
             self.watched.append(inlet)
         return inlet
 
@@ -226,9 +259,6 @@ class Endpoints:
         self._watching = True
 
 
-def _convert(raw: bool, msg_type: type) -> Callable[[Any], Any]:
-    """What turns a posted message of the other form (a message object, or serialized
-    bytes) into the form a subscription takes: bytes if ``raw``, else a ``msg_type``."""
-    if raw:
-        return serialize_message
+def _deserializer(msg_type: type) -> Callable[[bytes], Any]:
+    """What turns serialized bytes into a ``msg_type`` (a control receiver's form)."""
     return lambda data: deserialize_message(data, msg_type)

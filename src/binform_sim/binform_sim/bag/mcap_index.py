@@ -86,7 +86,7 @@ class TopicMessages:
     log_time: NDArray[np.int64]  # (messages,) ns
 
 
-def _records(mm: NDArray[np.uint8], dtype: np.dtype) -> NDArray:
+def _records(mm: NDArray[np.uint8], dtype: np.dtype[Any]) -> NDArray[np.void]:
     """One ``dtype`` item starting at every byte of the file (a view: item k starts at byte
     k), so that fancy indexing with file offsets gathers whole records with one copy each."""
     return np.ndarray(

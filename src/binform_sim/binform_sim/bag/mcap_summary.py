@@ -47,13 +47,16 @@ class Cursor:
         return out
 
     def u16(self) -> int:
-        return U16.unpack(self.take(2))[0]
+        value: int = U16.unpack(self.take(2))[0]
+        return value
 
     def u32(self) -> int:
-        return U32.unpack(self.take(4))[0]
+        value: int = U32.unpack(self.take(4))[0]
+        return value
 
     def u64(self) -> int:
-        return U64.unpack(self.take(8))[0]
+        value: int = U64.unpack(self.take(8))[0]
+        return value
 
     def string(self) -> str:
         return self.take(self.u32()).decode()

@@ -12,24 +12,21 @@ the bag (MCAP summary,
 metadata.yaml) when every topic holds every step, or on SIGINT/SIGTERM after draining what
 is still in flight.
 
+What it waits for and when it is done is its recording's (binform_sim.bag.recording:
+lockstep or realtime, chosen once by the mode).
+
 In a component container (lockstep) what the hosted publishers send is not handed over one
-message at a time: the bus appends each message to its topic's list at once
-(``Receiver.stores``), and :meth:`RecorderNode.flush` writes the lists in batches
+message at a time: the bus appends each message to its topic's list at once (a receiver of
+stored bytes, binform_common.local_bus), and :meth:`RecorderNode.flush` writes the lists in batches
 (:func:`binform_sim.bag.fast_write.batch_writer`) before anything reads the counts (the
 progress report every REPORT_PERIOD_S, the end, a stall) and once the last step's clock is
 in. Messages DDS brings (publishers in other processes) are written as they come.
-
-Realtime mode (``mode: realtime``): topics come at different rates and nothing is paced by
-the recorder; it writes every message that arrives, and closes the bag once /clock has
-reached the run's end time and nothing more arrived for DRAIN_IDLE_S (the nodes' last
-diagnostics come after the last /clock).
 """
 
 from __future__ import annotations
 
 import struct
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -39,13 +36,14 @@ from rosbags.typesys import Stores, get_typestore
 from std_msgs.msg import UInt64
 
 from binform_common import topics, wire
+from binform_common.local_bus import step_input, stored_bytes
 from binform_common.ros.errors import RunError
 from binform_common.ros.host import Host, run_node
 from binform_common.ros.message_types import message_class
 from binform_common.ros.node import BinformNode
-from binform_common.ros.qos import STEP_QOS
 from binform_sim.bag.compression import DEFAULT, set_chunk_compression
 from binform_sim.bag.fast_write import BatchWrite, batch_writer, message_writer
+from binform_sim.bag.recording import RECORDINGS, LockstepRecording, RealtimeRecording
 
 DRAIN_IDLE_S = 0.5
 DRAIN_MAX_S = 5.0  # within the launcher's grace period (GRACE_S)
@@ -82,12 +80,14 @@ class RecorderNode(BinformNode):
         self.total = 0
         self.write_error: OSError | None = None
         self.foreign: dict[str, int] = {}  # messages not of this run, per topic
-        self._expected_total = len(names) * (self.steps + 1)
-        self._end_ns = self.steps * self.dt_ns
-        self._clock_ns = -1  # realtime: the last /clock recorded
+        self.expected_total = len(names) * (self.steps + 1)
+        self.end_ns = self.steps * self.dt_ns
+        self.clock_ns = -1  # the last /clock recorded
         self._stamps: dict[str, Callable[[bytes], int]] = {}
-        # in-process (lockstep): each topic's messages from hosted publishers, not yet written
-        batched = self.mode != "realtime" and host.bus is not None
+        # what it waits for, when it is done: chosen once, by the mode
+        self.recording: LockstepRecording | RealtimeRecording = RECORDINGS[self.mode](self)
+        # in a container: each topic's messages from hosted publishers, not yet written
+        batched = self.recording.batches and host.in_process
         # (topic, its list, its batch write, its per-message record)
         self._batches: list[tuple[str, list[bytes], BatchWrite, Callable[[bytes], None]]] = []
         self._clock_batch: list[bytes] = []
@@ -102,8 +102,8 @@ class RecorderNode(BinformNode):
             if batched:
                 write_all = batch_writer(self.writer, connection)
                 self._batches.append((topic, batch, write_all, callback))
-            stores = batch.append if batched else None
-            self.subscription(message_class(msgtype), topic, callback, STEP_QOS, stores=stores)
+            hosted = stored_bytes(batch.append) if batched else step_input(callback)
+            self.subscription(message_class(msgtype), topic, hosted, from_dds=callback)
         self._progress = self.control_publisher(UInt64, topics.RECORDED)
         self._reported = -1
         self.timer(REPORT_PERIOD_S, self._report)
@@ -112,15 +112,14 @@ class RecorderNode(BinformNode):
         self, topic: str, connection: Connection, stamp: Callable[[bytes], int]
     ) -> Callable[[bytes], None]:
         write, counts, dt_ns = message_writer(self.writer, connection), self.counts, self.dt_ns
-        half_step = dt_ns // 2
+        tolerance = self.recording.tolerance_ns
         is_clock = topic == topics.CLOCK
-        lockstep = self.mode != "realtime"  # realtime: topics at their own rates
 
         def record(data: bytes) -> None:
             if self.write_error is not None:
                 return
             ns = stamp(data)
-            if lockstep and abs(ns - counts[topic] * dt_ns) > half_step:  # not the next step
+            if abs(ns - counts[topic] * dt_ns) > tolerance:  # not the next step
                 self._foreign(topic, ns)
                 return
             try:
@@ -129,8 +128,8 @@ class RecorderNode(BinformNode):
                 raise self._cannot_write(exc) from None
             counts[topic] += 1
             self.total += 1
-            if is_clock and ns > self._clock_ns:
-                self._clock_ns = ns
+            if is_clock and ns > self.clock_ns:
+                self.clock_ns = ns
 
         return record
 
@@ -147,7 +146,7 @@ class RecorderNode(BinformNode):
         recorded (as :meth:`_writer_for`'s; a hosted publisher never sends one)."""
         if self.write_error is not None:
             return
-        counts, dt_ns, half_step = self.counts, self.dt_ns, self.dt_ns // 2
+        counts, dt_ns, tolerance = self.counts, self.dt_ns, self.recording.tolerance_ns
         for topic, batch, write_all, record in self._batches:
             if not batch:
                 continue
@@ -155,7 +154,7 @@ class RecorderNode(BinformNode):
             batch.clear()  # the same list: the bus appends to it
             stamp, first = self._stamps[topic], counts[topic]
             stamps = [stamp(data) for data in taken]
-            if any(abs(ns - (first + i) * dt_ns) > half_step for i, ns in enumerate(stamps)):
+            if any(abs(ns - (first + i) * dt_ns) > tolerance for i, ns in enumerate(stamps)):
                 for data in taken:  # one at a time: the others are still recorded
                     record(data)
                 continue
@@ -185,25 +184,20 @@ class RecorderNode(BinformNode):
                 f"while this run is at step {self.counts[topic]}{self.publishers_note(topic)}"
             )
 
-    def _short(self) -> dict[str, int]:
+    def short(self) -> dict[str, int]:
         """Topics that do not yet hold every step, with their counts."""
         self.flush()
         return {t: c for t, c in self.counts.items() if c < self.steps + 1}
 
+    def clock_batched(self) -> int:
+        """/clock messages handed over and not yet written."""
+        return len(self._clock_batch)
+
     def awaits(self) -> list[str]:
-        """/clock (realtime), else the topics that do not yet hold every step."""
-        return [topics.CLOCK] if self.mode == "realtime" else list(self._short())
+        return self.recording.awaits()
 
     def waiting_for(self) -> str:
-        if self.mode == "realtime":
-            return f"/clock to reach {self._end_ns * 1e-9:g} s (at {self._clock_ns * 1e-9:.3f} s)"
-        short = list(self._short())
-        return (
-            f"{len(short)} topics to reach step {self.steps} (e.g. {short[0]} at "
-            f"{self.counts[short[0]]})"
-            if short
-            else "nothing"
-        )
+        return self.recording.waiting_for()
 
     def recorded_steps(self) -> int:
         self.flush()
@@ -216,14 +210,7 @@ class RecorderNode(BinformNode):
             self._progress.publish(UInt64(data=done))
 
     def finished(self) -> bool:
-        """Every topic holds every step (realtime: /clock reached the end time)."""
-        if self.mode == "realtime":
-            return self._clock_ns >= self._end_ns
-        clock = self.counts.get(topics.CLOCK)
-        if clock is not None and clock + len(self._clock_batch) <= self.steps:
-            return False  # the last step's clock is not in yet: no need to write anything
-        self.flush()
-        return self.total >= self._expected_total
+        return self.recording.finished()
 
     def progress(self) -> object:
         self.flush()
@@ -236,27 +223,14 @@ class RecorderNode(BinformNode):
         """After a stop or a failure (realtime: always): keep taking messages until none of
         this run came for DRAIN_IDLE_S, for DRAIN_MAX_S at most (foreign traffic never keeps
         it going)."""
-        last_total, last_change = self.total, time.monotonic()
-        deadline = last_change + DRAIN_MAX_S
-        host = self.host
-        realtime = self.mode == "realtime"
-        while (
-            (realtime or not self.finished())
-            and time.monotonic() - last_change < DRAIN_IDLE_S
-            and time.monotonic() < deadline
-        ):
-            host.endpoints.look()
-            host.spin_once(host.POLL)
-            self.flush()
-            if self.total != last_total:
-                last_total, last_change = self.total, time.monotonic()
+        self.host.drain_until_quiet(self.recording.drains, self.progress, DRAIN_IDLE_S, DRAIN_MAX_S)
         self.take_pending()  # whatever the executor has not dispatched yet
         self.flush()
 
     def end(self) -> None:
         """Drain what is still in flight if the run ended early, then close the bag."""
         try:
-            if (not self.finished() or self.mode == "realtime") and self.write_error is None:
+            if self.recording.drains() and self.write_error is None:
                 self._drain()
         finally:
             try:
@@ -267,7 +241,7 @@ class RecorderNode(BinformNode):
                 self.writer.close()
             except OSError as exc:  # the summary did not fit either: left for recovery
                 print(f"recorder: cannot close the bag: {exc.strerror}", flush=True)
-        short = self._short() if self.mode != "realtime" else {}
+        short = self.recording.incomplete()
         print(
             f"recorded {sum(self.counts.values()) + 1} messages"
             + (f"; {incomplete_text(short, self.steps + 1)}" if short else "")

@@ -22,7 +22,7 @@ import numpy as np
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import String, UInt64
+from std_msgs.msg import String
 
 from binform_common import topics, wire
 from binform_common.inputs import finite_problem
@@ -32,9 +32,12 @@ from binform_common.ros.node import BinformNode
 from binform_common.ros.qos import READY_QOS
 from binform_sim.plant.config import from_parameters
 from binform_sim.plant.dynamics import step_all
-
-PROGRESS_PERIOD_S = 0.25
-PACE_TICK_S = 0.01  # --pace: how late a paced step may be published, at most
+from binform_sim.plant.schedule import (
+    PROGRESS_PERIOD_S,
+    SCHEDULES,
+    LockstepSchedule,
+    RealtimeSchedule,
+)
 
 
 class PlantSimNode(BinformNode):
@@ -43,8 +46,7 @@ class PlantSimNode(BinformNode):
     def __init__(self, host: Host, cli_args: list[str] | None = None) -> None:
         super().__init__(host, "plant_sim", cli_args)
         self.cfg = cfg = from_parameters(self.parameters())
-        self.max_lead = int(self.parameter("max_lead", 200))
-        self.pace = float(self.parameter("pace", 0.0))  # sim s per wall s at most; 0: none
+        self.dt = cfg.dt
         self.peers = set(self.parameter("peers"))
         # nodes added to the run (LaunchDescription.add_node): step 0 waits for them too
         namespace = self.node.get_namespace()
@@ -84,17 +86,18 @@ class PlantSimNode(BinformNode):
                 (WrenchStamped, topics.force(i)),
             ):
                 self.step_input(msg_type, topic, decode, finite_problem, zero, from_values=picked)
-        # realtime: odometry and velocity errors every odom_every plant steps
-        self.odom_every = int(self.parameter("odom_every", 1))
         self._announced: set[str] = set()
         self.control_subscription(
             String, topics.READY, lambda msg: self._announced.add(msg.data), READY_QOS
         )
-        self._recorder_done = -1
-        self._published = -1  # the last step published
-        if self.recorded and self.realtime is None:  # realtime never waits for it
-            self.control_subscription(UInt64, topics.RECORDED, self._on_recorded)
-        self._started = self._last_report = self._paced_from = 0.0
+        self._started = self._last_report = 0.0
+        # when a step is published: chosen once, by the mode (binform_sim.plant.schedule)
+        self.schedule: LockstepSchedule | RealtimeSchedule = SCHEDULES[self.mode](self)
+
+    @property
+    def started(self) -> bool:
+        """Step 0 has begun."""
+        return self._started > 0.0
 
     def _unseen_observers(self) -> list[str]:
         """The added nodes not yet on the ROS graph (each looked up until it is seen)."""
@@ -104,68 +107,25 @@ class PlantSimNode(BinformNode):
             self._unseen = [name for name in self._unseen if name not in seen]
         return self._unseen
 
-    def _awaited(self) -> str:
-        """What step 0 still waits for (a start-up timeout names it)."""
+    def unready(self) -> str:
+        """What step 0 still waits for: every expected node announced on /binform/ready,
+        every added node on the ROS graph ('' once there; a start-up timeout names it)."""
         waits = []
         if not self.peers <= self._announced:
             missing = ", ".join(sorted(self.peers - self._announced))
             waits.append(f"nodes to announce themselves on /binform/ready: {missing}")
-        if self._unseen:
+        if self._unseen_observers():
             waits.append(f"added nodes to appear on the ROS graph: {', '.join(self._unseen)}")
-        return "plant_sim: " + "; ".join(waits)
-
-    def _on_recorded(self, msg: UInt64) -> None:
-        self._recorder_done = int(msg.data) - 1  # last step fully recorded
-        self._publish_if_due()
+        return "plant_sim: " + "; ".join(waits) if waits else ""
 
     def begin(self) -> None:
-        """Wait until every expected node has announced itself and every added node is on
-        the ROS graph, then publish step 0."""
-        self.host.spin_until(
-            lambda: self.peers <= self._announced and not self._unseen_observers(),
-            self.startup_timeout,
-            self._awaited,
-        )
-        if self.host.stopping:
-            return
-        self._started = self._last_report = self._paced_from = time.monotonic()
+        """Every node is ready (:meth:`unready`): step 0 (its schedule's)."""
+        self._started = self._last_report = time.monotonic()
         report("started", steps=self.steps)
-        if self.realtime is None:
-            if self.pace > 0:  # a step not yet due is published by this timer
-                self.timer(min(self.cfg.dt / self.pace, PACE_TICK_S), self._publish_if_due)
-            self._publish_if_due()
+        self.schedule.begin()
 
-    def _publish_if_due(self) -> None:
-        """Publish step k once the last one is answered, the recorder is close enough and,
-        paced, its wall time k dt / pace has come."""
-        if self._published == self.k or self.k > self.steps or self._started == 0.0:
-            return
-        if self._recorder_behind():
-            return  # the recorder's next report (_on_recorded) publishes it
-        if self.pace > 0 and not self._paced_due():
-            return
-        self._publish_state()
-        self._clock.publish(self._clock_codec.encode(*self.stamp))
-        self._published = self.k
-
-    def _recorder_behind(self) -> bool:
-        """Flow control: step k waits until the recorder is within max_lead steps of it."""
-        return self.recorded and self.k - self._recorder_done > self.max_lead
-
-    def _paced_due(self) -> bool:
-        """--pace: whether step k's wall time k dt / pace (from step 0) has come. A step more
-        than a tick late moves the schedule instead of being caught up at full speed, so the
-        run never goes faster than the pace over more than one tick (PACE_TICK_S)."""
-        due = self._paced_from + self.k * self.cfg.dt / self.pace
-        now = time.monotonic()
-        if now < due:
-            return False
-        if now > due + PACE_TICK_S:
-            self._paced_from += now - due
-        return True
-
-    def _publish_state(self) -> None:
-        """Every agent's odometry and velocity error at the current stamp."""
+    def publish_step(self) -> None:
+        """Every agent's odometry and velocity error at the current stamp, and /clock."""
         sec, nanosec = self.stamp
         pad = self._pad
         for i, state in enumerate(self.states):  # tolist: Python floats pack faster
@@ -174,6 +134,7 @@ class PlantSimNode(BinformNode):
             self._odom_pubs[i].send(self._odom[i].encode, sec, nanosec, position, (*velocity, *pad))
             y = self.plants[i].model.h(state.xi).tolist()
             self._y_pubs[i].send(self._vector.encode, sec, nanosec, (*y, *pad))
+        self._clock.publish(self._clock_codec.encode(sec, nanosec))
 
     def on_step(self, values: list[Any]) -> None:
         """values: v^r_i and u_i of every agent; integrate over [t_k, t_k + dt)."""
@@ -186,65 +147,34 @@ class PlantSimNode(BinformNode):
         self._last_v_r = v_rs
 
     def stepped(self) -> None:
-        if self.realtime is not None:
-            self._stepped_realtime()
-            return
-        now = time.monotonic()
-        if self.k > self.steps:
-            self._report_end(self.k, now)
-            return
+        self.schedule.stepped()
+
+    def report_progress(self, now: float) -> None:
+        """A progress report every PROGRESS_PERIOD_S."""
         if now - self._last_report >= PROGRESS_PERIOD_S:
             report("progress", done=self.k, total=self.steps + 1)
             self._last_report = now
-        self._publish_if_due()
 
-    def _stepped_realtime(self) -> None:
-        """Realtime, after integrating to t_k (or at t = 0): the state and /clock every
-        odom_every steps and at the end, progress lines for the launcher."""
-        if self.k % self.odom_every == 0 or self.k >= self.steps:
-            self._publish_state()
-            self._clock.publish(self._clock_codec.encode(*self.stamp))
-            self._published = self.k
-        now = time.monotonic()
-        if self.k >= self.steps:
-            self._report_end(self.k + 1, now)
-        elif now - self._last_report >= PROGRESS_PERIOD_S:
-            report("progress", done=self.k, total=self.steps + 1)
-            self._last_report = now
-
-    def _report_end(self, done: int, now: float) -> None:
+    def report_end(self, done: int, now: float) -> None:
         """The last progress report, and the loop's wall time (run.json's plant_wall_s)."""
         report("progress", done=done, total=self.steps + 1)
         report("finished", done=done, wall_s=now - self._started)
 
     def progress(self) -> object:
-        return super().progress(), self._recorder_done
+        return super().progress(), self.schedule.recorder_done
 
     def stalls_count(self) -> bool:
-        return self._started > 0.0
+        return self.started
 
     def awaits(self) -> list[str]:
-        """The recorder's progress (flow control), nothing (--pace), or the commands."""
-        if self.realtime is not None:
-            return self.realtime.awaits()
-        if self._recorder_behind():
-            return [topics.RECORDED]
-        if self.pace > 0 and self._published != self.k:
-            return []
-        return super().awaits()
+        return self.schedule.awaits()
 
     def waiting_for(self) -> str:
-        if self.realtime is not None:
-            return self.realtime.waiting_for()
-        if self._recorder_behind():
-            return f"the recorder (at step {self._recorder_done}) to catch up with step {self.k}"
-        if self.pace > 0 and self._published != self.k:
-            return f"the wall time of step {self.k} (--pace {self.pace:g})"
-        return "commands of " + super().waiting_for()
+        return self.schedule.waiting_for()
 
     def end(self) -> None:
-        if self.host.stopping and self._started and not self.finished():
-            self._report_end(self.k, time.monotonic())
+        if self.host.stopping and self.started and not self.finished():
+            self.report_end(self.k, time.monotonic())
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import json
 import os
 import shlex
 import signal
@@ -25,23 +24,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
-import yaml
-
-from binform_common.parameters import parameters_file
 from binform_common.reports import parse_report
-from binform_common.topics import namespaced, parameters_key
-from binform_sim.run.dds_profile import write_profiles
 from binform_sim.run.description import LaunchDescription
 from binform_sim.run.environment import ros_environment
 from binform_sim.run.node_process import NodeProcess, before_exec
-from binform_sim.run.plan import PLANT, RECORDER, SENSOR, publisher_of, step_topics
+from binform_sim.run.plan import PLANT, RECORDER, SENSOR, publisher_of
+from binform_sim.run.planner import added_processes, loop_processes, view_process, write_run_files
 from binform_sim.run.realtime_report import realtime_summary
 from binform_sim.run.shm import SegmentUse, remove_stale_segments
 from binform_sim.run.stalls import awaited, stall_causes
 from binform_sim.run.summary import RunSummary
-from binform_sim.view.config import view_parameters
-from binform_sim.view.layout import LAYOUT_FILE, foxglove_layout
-from binform_sim.view.process import ViewProcess
 
 GRACE_S = 10.0
 
@@ -52,36 +44,16 @@ class Launcher:
     def __init__(self, description: LaunchDescription) -> None:
         self.description = description
         self.scenario = scenario = description.scenario
-        self.options = options = description.options
+        self.options = description.options
         # (samples done, samples) from each progress line of the plant sim, once set
         self.on_progress: Callable[[int, int], None] | None = None
         self.interrupted = False
-        self.nodes: list[NodeProcess] = []  # the loop's processes, the plant sim's last
-        self.extras: list[NodeProcess] = []  # added nodes, outside the loop
-        out = options.out
-        (out / "params").mkdir(parents=True, exist_ok=True)
-        (out / "logs").mkdir(parents=True, exist_ok=True)
-        self.profiles = write_profiles(out / "params" / "fastdds_profiles.xml")
-        # Foxglove's layout of this run: its team, its namespace (docs/tutorials/foxglove.md)
-        layout = foxglove_layout(scenario.n, options.namespace)
-        (out / LAYOUT_FILE).write_text(json.dumps(layout, indent=2) + "\n")
-        self.files: dict[str, Path] = {}
-        for name, spec in description.nodes.items():
-            self.files[name] = out / "params" / f"{name}.yaml"
-            params = parameters_file(parameters_key(options.namespace, name), spec.parameters)
-            self.files[name].write_text(yaml.safe_dump(params, sort_keys=False))
+        planned = write_run_files(description)
+        self.profiles, self.files = planned.profiles, planned.parameters
         self.placement = description.placement()
-        for name, hosted in self.placement.items():
-            command = options.prefixes.get(name, []) + description.process_command(
-                name, hosted, self.files
-            )
-            self.nodes.append(NodeProcess(name, hosted, command, out / "logs" / f"{name}.log"))
-        for spec in description.started():
-            if not spec.in_loop:
-                argv = spec.argv(self.files[spec.name], options.namespace)
-                command = options.prefixes.get(spec.name, []) + argv
-                log = out / "logs" / f"{spec.name}.log"
-                self.extras.append(NodeProcess(spec.name, [spec.name], command, log))
+        # the loop's processes (the plant sim's last); added nodes, outside the loop
+        self.nodes = loop_processes(description, self.placement, self.files)
+        self.extras = added_processes(description, self.files)
         self.external = [spec for spec in description.nodes.values() if spec.external]
         # added nodes that step 0 waits for (LaunchDescription.add_node, awaited)
         self.awaited = set(description.nodes[PLANT].parameters.get("observers", []))
@@ -89,23 +61,8 @@ class Launcher:
         # it): started first, so that a client can connect before the run, it subscribes to
         # nothing until every node is ready (SIGUSR1; so it cannot take a place in anyone's
         # start-up barrier), and it is stopped after the run.
-        self.view: ViewProcess | None = None
+        self.view = view_process(description)
         self._view_released = False
-        if options.view_port is not None:
-            watched = [
-                (namespaced(options.namespace, t), kind) for t, kind in step_topics(scenario)
-            ]
-            self.view = ViewProcess(
-                view_parameters(
-                    scenario,
-                    watched,
-                    port=options.view_port,
-                    wait_for_start=True,
-                    namespace=options.namespace,
-                ),
-                out / "params" / "view.yaml",
-                out / "logs" / "view.log",
-            )
         self._view_announced = False
         self.started = self.finished = 0.0
         self.plant_wall_s: float | None = None

@@ -25,17 +25,15 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
-import rclpy
-from rclpy.context import Context
 from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node, NodeNameNonExistentError
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_namespace import validate_namespace
 from rclpy.validate_node_name import validate_node_name
 
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
+from binform_common.ros.process import ros_context, tear_down
 from binform_sim.tools.streams import native_output_to_stderr
 
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint whose node is not known yet
@@ -115,7 +113,6 @@ def domain_of(domain_id: int | None) -> int:
         ) from None
 
 
-TEARDOWN_S = 10.0
 TOOL_PREFIX = "_binform_"  # the hidden node of every inspection tool
 
 
@@ -131,8 +128,7 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
         raise UsageError(f"ROS domain {domain} is outside 0..232")
     os.environ["ROS_DOMAIN_ID"] = str(domain)  # what rcl reads, and what errors name
 
-    context = Context()
-    rclpy.init(context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+    context = ros_context(domain_id=domain)
     node = None
     try:
         node = Node(
@@ -147,13 +143,7 @@ def ros_session(domain_id: int | None, role: str) -> Iterator[Node]:
         report(exc)  # before a teardown that may not end
         raise
     finally:
-        # rclpy's teardown has been seen to spin forever (holding the GIL) in
-        # destroy_when_not_in_use; faulthandler's C watchdog ends the process then.
-        faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
-        if node is not None:
-            node.destroy_node()
-        context.try_shutdown()
-        faulthandler.cancel_dump_traceback_later()
+        tear_down(context, [node] if node is not None else [])  # within TEARDOWN_S
 
 
 def settled(
@@ -314,7 +304,7 @@ def visible_nodes(node: Node, include_hidden: bool) -> list[str]:
     )
 
 
-def endpoint_key(info: Any) -> tuple:
+def endpoint_key(info: Any) -> tuple[Any, ...]:
     """An endpoint's sort key: kind, node, type, GID."""
     return (
         info.endpoint_type.name,

@@ -39,7 +39,6 @@ from typing import Any
 
 import foxglove
 import numpy as np
-import rclpy
 from foxglove.channels import SceneUpdateChannel
 from foxglove.messages import (
     Color,
@@ -55,17 +54,16 @@ from foxglove.messages import (
     Vector3,
 )
 from foxglove.websocket import Capability
-from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from binform_common import topics, wire
 from binform_common.exit_codes import EXIT_FAILED, EXIT_INVALID, EXIT_OK
 from binform_common.parameters import ParameterError
 from binform_common.reports import report
 from binform_common.ros.message_types import message_class
+from binform_common.ros.process import ros_context, tear_down
 from binform_sensor.quantizer import binary_sign
 from binform_sim.scenario.graph import desired_positions
 from binform_sim.view import scene as formation
@@ -279,8 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     """Serve until SIGINT/SIGTERM; 0 then, 2 for bad parameters, 1 if serving fails."""
     args = sys.argv[1:] if argv is None else argv
     stop = _Signals()  # before the server listens: SIGUSR1 must never find the default
-    context = Context()
-    rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    context = ros_context(args)
     node = server = None
     try:
         node = Node(
@@ -328,9 +325,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if server is not None:
             server.stop()
-        if node is not None:
-            node.destroy_node()
-        context.try_shutdown()
+        tear_down(context, [node] if node is not None else [])
         report("resources", cpu_s=time.process_time())
 
 
