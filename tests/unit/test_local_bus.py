@@ -123,3 +123,20 @@ def test_a_receiver_that_stores_gets_the_bytes_when_posted_not_queued() -> None:
     assert bus.delivered == 3 and len(bus.queue) == 3
     bus.drain(lambda: False, time.monotonic() + 10)
     assert queued == [(1,), "two", b"three"] and bus.delivered == 6
+
+
+def test_the_bytes_made_for_hosted_receivers_are_handed_back_for_dds() -> None:
+    """An Outlet that also publishes over DDS sends the bytes post_values made for a hosted
+    receiver of bytes, not a second encoding; with no receiver of bytes nothing is made."""
+    bus, encoded = LocalBus(), []
+
+    def encode(k: int) -> bytes:
+        encoded.append(k)
+        return b"step %d" % k
+
+    values_only = [step_input(lambda m: None, lambda v: None)]
+    assert bus.post_values(values_only, encode, (1,)) is None and encoded == []
+    with_store = values_only + [stored_bytes(lambda m: None)]
+    assert bus.post_values(with_store, encode, (2,)) == b"step 2" and encoded == [2]
+    assert bus.post_values(with_store, encode, (3,), data=b"made") == b"made"
+    assert encoded == [2]

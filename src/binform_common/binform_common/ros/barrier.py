@@ -58,10 +58,11 @@ def start_up(host: Host) -> bool:
     for node in nodes:
         node.announce()
     host.log.info(f"matched after {time.monotonic() - started:.2f} s")
+    waiting = [n for n in nodes if n.unready()]  # looked at after every callback: few
     host.spin_until(
-        lambda: not any(n.unready() for n in nodes),
+        lambda: not any(n.unready() for n in waiting),
         startup,
-        lambda: "; ".join(n.unready() for n in nodes if n.unready()),
+        lambda: "; ".join(n.unready() for n in waiting if n.unready()),
     )
     if host.stopping:
         return False

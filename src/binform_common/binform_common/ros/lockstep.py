@@ -11,7 +11,7 @@ Protocol (one step k, t_k = k dt):
 
 Start-up: every node waits until each of its publishers has its expected subscribers and
 each of its subscriptions has a publisher, then announces itself on /binform/ready
-(transient local; binform_common.ros.host runs the barrier); the plant sim starts step 0
+(transient local; binform_common.ros.barrier runs the barrier); the plant sim starts step 0
 only when every expected node has announced.
 A node whose inputs stop arriving for ``timeout_s`` ends the run with an error that names
 what it was waiting for. Each node is done by itself after step K.

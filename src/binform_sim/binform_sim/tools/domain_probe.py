@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import Any
 
 from rclpy.node import Node
 
@@ -21,7 +22,7 @@ PROBE_TIMEOUT_S = 5.0
 PROBE_SETTLE_S = 1.0  # an answer unchanged for this long is the answer
 
 
-def domain_report(node: Node, wanted: list[str]) -> dict:
+def domain_report(node: Node, wanted: list[str]) -> dict[str, Any]:
     """Who is on the domain and who publishes ``wanted``: nodes come with participant
     discovery, their publishers with endpoint discovery a little later, so both are read."""
     publishers = {

@@ -118,9 +118,10 @@ def to_plain(value: Any) -> Any:
 def message_yaml(msg: Any) -> str:
     """``ros2 topic echo``'s block YAML of one message (without the ``---``)."""
 
-    return yaml.safe_dump(
+    text: str = yaml.safe_dump(
         to_plain(msg), sort_keys=False, default_flow_style=False, allow_unicode=True, width=math.inf
     )
+    return text
 
 
 def flatten(value: Any, prefix: str = "") -> list[tuple[str, Any]]:
