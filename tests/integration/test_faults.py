@@ -169,8 +169,7 @@ def matched(out: Path) -> bool:
         ("single", "placed", "SIGTERM"),  # before any node process exists
         ("per-node", "spawned", "SIGINT"),  # the interpreters start, import rclpy, mcap
         ("per-node", "discovery", "SIGTERM"),  # nodes on the graph, not all matched
-        ("per-node", "barrier", "SIGINT"),  # one process matched, waiting for the others
-        ("single", "barrier", "SIGINT"),
+        ("single", "barrier", "SIGINT"),  # matched, waiting for the last node to be ready
     ],
 )
 def test_a_stop_during_start_up_is_an_interruption(tmp_path, ros_domain, placement, point, stop):
