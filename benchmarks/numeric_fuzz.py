@@ -10,7 +10,9 @@ The three scenarios: the paper's runs A and D (config/paper/) and :func:`cubic_s
 (a cubic plant with per-agent entries, every sensing field, every realtime field). Every
 number in them (a leaf that is an int, a float or an arithmetic string) is replaced, one at a
 time, by each value of :data:`VALUES`. A reference run is shortened to ``--steps`` steps
-(``--set time.duration=...``) unless the value replaced is a field of ``time:`` itself.
+(``--set time.duration=...``) unless the value replaced is a field of ``time:`` itself; a
+run past ``--timeout`` is tried once more with six times as long before it counts as a hang
+(on a loaded machine a 10-step run with its figures can take 20 s).
 Everything runs in this one process (the command line's ``main``), each command under a
 SIGALRM of ``--timeout`` seconds. Run it with another checkout's interpreter to measure that
 checkout, e.g. ``/work/main/.venv/bin/python benchmarks/numeric_fuzz.py``.
@@ -22,6 +24,7 @@ import argparse
 import contextlib
 import copy
 import io
+import json
 import re
 import shutil
 import signal
@@ -164,6 +167,8 @@ def main() -> int:
     parser.add_argument("--timeout", type=float, default=20.0, help="seconds per command")
     parser.add_argument("--steps", type=int, default=10, help="steps of a reference run")
     parser.add_argument("--no-reference", action="store_true")
+    parser.add_argument("--only", default="", help="a regex: only the fields it matches")
+    parser.add_argument("--outcomes", help="write every file's outcomes to this JSON file")
     args = parser.parse_args()
     out = Path(args.out)
     shutil.rmtree(out, ignore_errors=True)
@@ -171,10 +176,15 @@ def main() -> int:
     validate: Counter[str] = Counter()
     reference: Counter[str] = Counter()
     examples: dict[str, str] = {}
+    outcomes: dict[str, list[str]] = {}
     started = time.perf_counter()
     files = 0
     for label, base in scenarios().items():
-        leaves = numeric_leaves(base)
+        leaves = [
+            path
+            for path in numeric_leaves(base)
+            if re.search(args.only, f"{label}:{'.'.join(map(str, path))}")
+        ]
         print(f"{label}: {len(leaves)} numeric fields", file=sys.stderr)
         for path in leaves:
             for n, value in enumerate(VALUES):
@@ -185,6 +195,7 @@ def main() -> int:
                 outcome, err = command(["validate", str(file)], args.timeout)
                 kind = "accepted" if outcome == "0" else ("exit 2" if outcome == "2" else outcome)
                 validate[kind] += 1
+                outcomes[name] = [kind]
                 if kind not in ("accepted", "exit 2"):
                     examples.setdefault(f"validate {kind}", f"{name}: {err.strip()[-300:]}")
                 if kind != "accepted" or args.no_reference:
@@ -194,12 +205,15 @@ def main() -> int:
                     dt = float(base["time"]["dt"])
                     argv += ["--set", f"time.duration={args.steps * dt!r}"]
                 outcome, err = command(argv, args.timeout)
+                if outcome == "hang":  # or only slow on a loaded machine: once more, 6x longer
+                    outcome, err = command(argv, 6 * args.timeout)
                 lines = [line for line in err.strip().splitlines() if line.strip()]
                 if outcome == "1" and not (
                     lines and lines[-1].startswith("error:") and "Traceback" not in err
                 ):
                     outcome = "1 (not one line)"
                 reference[outcome] += 1
+                outcomes[name].append(outcome)
                 if outcome not in ("0", "2"):
                     examples.setdefault(f"reference {outcome}", f"{name}: {err.strip()[-300:]}")
                 shutil.rmtree(out / name, ignore_errors=True)
@@ -209,6 +223,8 @@ def main() -> int:
     print("reference of the accepted:", dict(reference))
     for key, text in examples.items():
         print(f"--- first {key}: {text}")
+    if args.outcomes:
+        Path(args.outcomes).write_text(json.dumps(outcomes, indent=1) + "\n")
     return 0
 
 
