@@ -15,7 +15,7 @@ run past ``--timeout`` is tried once more with six times as long before it count
 (on a loaded machine a 10-step run with its figures can take 20 s).
 Everything runs in this one process (the command line's ``main``), each command under a
 SIGALRM of ``--timeout`` seconds. Run it with another checkout's interpreter to measure that
-checkout, e.g. ``/work/main/.venv/bin/python benchmarks/numeric_fuzz.py``.
+checkout, e.g. ``OTHER/.venv/bin/python benchmarks/numeric_fuzz.py`` from this one.
 """
 
 from __future__ import annotations
