@@ -6,8 +6,9 @@ and of those it accepts, how many short ``binform reference`` runs end 0, 1 (wit
     .venv/bin/python benchmarks/numeric_fuzz.py [--out /tmp/binform_numeric_fuzz]
                                                 [--timeout 20] [--steps 10] [--no-reference]
 
-The three scenarios: the paper's runs A and D (config/paper/) and :func:`cubic_scenario`
-(a cubic plant with per-agent entries, every sensing field, every realtime field). Every
+The three scenarios (binform_sim.fuzzing, shared with tests/unit/test_numeric_extremes.py):
+the paper's runs A and D (config/paper/) and a cubic plant with per-agent entries, every
+sensing field and every realtime field. Every
 number in them (a leaf that is an int, a float or an arithmetic string) is replaced, one at a
 time, by each value of :data:`VALUES`. A reference run is shortened to ``--steps`` steps
 (``--set time.duration=...``) unless the value replaced is a field of ``time:`` itself; a
@@ -22,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import copy
 import io
 import json
 import re
@@ -36,6 +36,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from binform_sim.fuzzing import fuzzed_scenarios, numeric_leaves, replaced
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "config" / "paper"
@@ -55,78 +57,6 @@ VALUES: list[Any] = [
     10**399,  # 400 digits
     "not a number",
 ]
-_NUMERIC_TEXT = re.compile(r"^[-+0-9.eE sqrtpi()*/]+$")
-
-
-def cubic_scenario() -> dict[str, Any]:
-    """Paper run A with a cubic plant (per-agent entries), every sensing field and every
-    realtime field set."""
-    doc = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
-    doc["name"] = "cubic_sensing_realtime"
-    doc["plant"] = {
-        "model": "cubic",
-        "a": 1.0,
-        "b": 2.0,
-        "c": 0.5,
-        "per_agent": {2: {"a": 2.0, "c": 1.0}, 4: {"b": 1.5}},
-    }
-    doc["sensing"] = {
-        "seed": 3,
-        "default": {
-            "quantizer": "sign",
-            "noise": 0.005,
-            "band": {"epsilon": 0.01, "choice": "random"},
-            "dropout": 0.1,
-            "delay": {"min": 1, "max": 3},
-            "event_triggered": {"heartbeat": 50},
-        },
-        "per_edge": {2: {"quantizer": "hysteresis", "delta": 0.01, "delay": 2}},
-    }
-    doc["realtime"] = {
-        "plant_rate_hz": 1000,
-        "odom_rate_hz": 100,
-        "sensor_rate_hz": 100,
-        "control_rate_hz": 100,
-        "real_time_factor": 0.5,
-        "command_timeout_s": 0.5,
-    }
-    return doc
-
-
-def scenarios() -> dict[str, dict[str, Any]]:
-    return {
-        "A": yaml.safe_load((PAPER / "a_leader_only.yaml").read_text()),
-        "D": yaml.safe_load((PAPER / "d_sec5_observer.yaml").read_text()),
-        "cubic": cubic_scenario(),
-    }
-
-
-def numeric_leaves(doc: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
-    """The path of every number in ``doc``: ints, floats and arithmetic strings (not bools,
-    not the name or description)."""
-    if isinstance(doc, dict):
-        return [
-            path
-            for key, value in doc.items()
-            if key not in ("name", "description")
-            for path in numeric_leaves(value, (*prefix, key))
-        ]
-    if isinstance(doc, list):
-        return [path for i, v in enumerate(doc) for path in numeric_leaves(v, (*prefix, i))]
-    if isinstance(doc, bool):
-        return []
-    if isinstance(doc, (int, float)) or (isinstance(doc, str) and _NUMERIC_TEXT.match(doc)):
-        return [prefix]
-    return []
-
-
-def replaced(doc: Any, path: tuple[Any, ...], value: Any) -> Any:
-    out = copy.deepcopy(doc)
-    node = out
-    for key in path[:-1]:
-        node = node[key]
-    node[path[-1]] = value
-    return out
 
 
 class Timeout(Exception):
@@ -179,7 +109,7 @@ def main() -> int:
     outcomes: dict[str, list[str]] = {}
     started = time.perf_counter()
     files = 0
-    for label, base in scenarios().items():
+    for label, base in fuzzed_scenarios(PAPER).items():
         leaves = [
             path
             for path in numeric_leaves(base)

@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import re
 import signal
 import time
 from collections.abc import Iterator
@@ -27,6 +26,7 @@ from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from binform_sim.cli import main
+from binform_sim.fuzzing import fuzzed_scenarios, numeric_leaves, replaced
 from conftest import PAPER
 
 SECONDS_PER_COMMAND = 30.0  # a hang is any command past this (a 5-step run takes ~1 s)
@@ -44,7 +44,6 @@ VALUES: list[Any] = [
     10**399,  # 400 digits
     "not a number",
 ]
-_NUMERIC_TEXT = re.compile(r"^[-+0-9.eE sqrtpi()*/]+$")
 RANDOM_EXAMPLES = int(os.environ.get("BINFORM_FUZZ", "0") or 0)
 
 
@@ -62,72 +61,8 @@ def settings_for(examples: int) -> settings:
     )
 
 
-def cubic_scenario() -> dict[str, Any]:
-    """Paper run A with a cubic plant (per-agent entries), every sensing field and every
-    realtime field (as benchmarks/numeric_fuzz.py's)."""
-    doc = yaml.safe_load((PAPER / "a_leader_only.yaml").read_text())
-    doc["plant"] = {
-        "model": "cubic",
-        "a": 1.0,
-        "b": 2.0,
-        "c": 0.5,
-        "per_agent": {2: {"a": 2.0, "c": 1.0}, 4: {"b": 1.5}},
-    }
-    doc["sensing"] = {
-        "seed": 3,
-        "default": {
-            "noise": 0.005,
-            "band": {"epsilon": 0.01, "choice": "random"},
-            "dropout": 0.1,
-            "delay": {"min": 1, "max": 3},
-            "event_triggered": {"heartbeat": 50},
-        },
-        "per_edge": {2: {"quantizer": "hysteresis", "delta": 0.01, "delay": 2}},
-    }
-    doc["realtime"] = {
-        "plant_rate_hz": 1000,
-        "odom_rate_hz": 100,
-        "sensor_rate_hz": 100,
-        "control_rate_hz": 100,
-        "real_time_factor": 0.5,
-        "command_timeout_s": 0.5,
-    }
-    return doc
-
-
-BASES = {
-    "A": yaml.safe_load((PAPER / "a_leader_only.yaml").read_text()),
-    "D": yaml.safe_load((PAPER / "d_sec5_observer.yaml").read_text()),
-    "cubic": cubic_scenario(),
-}
-
-
-def numeric_leaves(doc: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
-    """The path of every number in ``doc`` (ints, floats, arithmetic strings)."""
-    if isinstance(doc, dict):
-        return [
-            path
-            for key, value in doc.items()
-            if key not in ("name", "description")
-            for path in numeric_leaves(value, (*prefix, key))
-        ]
-    if isinstance(doc, list):
-        return [path for i, v in enumerate(doc) for path in numeric_leaves(v, (*prefix, i))]
-    if isinstance(doc, (int, float)) and not isinstance(doc, bool):
-        return [prefix]
-    return [prefix] if isinstance(doc, str) and _NUMERIC_TEXT.match(doc) else []
-
-
+BASES = fuzzed_scenarios(PAPER)
 LEAVES = [(label, path) for label, doc in BASES.items() for path in numeric_leaves(doc)]
-
-
-def replaced(doc: Any, path: tuple[Any, ...], value: Any) -> Any:
-    out = yaml.safe_load(yaml.safe_dump(doc))
-    node = out
-    for key in path[:-1]:
-        node = node[key]
-    node[path[-1]] = value
-    return out
 
 
 class Hang(Exception):
