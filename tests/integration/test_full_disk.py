@@ -1,4 +1,4 @@
-"""A full disk, verb by verb: every command that writes, on a 3 MiB tmpfs filled up to a few
+"""A full disk, verb by verb: every command that writes, on a 5 MiB tmpfs filled up to a few
 hundred KiB, ends with exit 1 and one line naming the file and the way back, and leaves no
 file cut short (docs/reference/faults.md, "A full disk"). The verbs that read a run read one
 small recorded run (in a normal directory) and write into the full disk; the tmpfs needs
@@ -10,6 +10,7 @@ import os
 import shutil
 import subprocess
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -35,10 +36,10 @@ NO_SPACE = "No space left on device"
 
 @pytest.fixture(scope="module")
 def disk(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """A 3 MiB tmpfs the module's tests share (each removes what it wrote)."""
+    """A 5 MiB tmpfs the module's tests share (each removes what it wrote)."""
     mount = tmp_path_factory.mktemp("full_disk")
     done = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(mount)],
+        ["mount", "-t", "tmpfs", "-o", "size=5m", "tmpfs", str(mount)],
         capture_output=True,
         text=True,
     )
@@ -57,14 +58,25 @@ def free_bytes(path: Path) -> int:
 
 @contextmanager
 def filled(disk: Path, leave: int) -> Iterator[Path]:
-    """The disk filled up to ``leave`` bytes free (a file of zeros, removed after)."""
-    filler = disk / ".filler"
-    with open(filler, "wb") as f:
-        os.posix_fallocate(f.fileno(), 0, max(free_bytes(disk) - leave, 4096))
+    """The disk filled up to ``leave`` bytes free (files of zeros, removed after; the first,
+    the large one, is yielded). Topped up while what an earlier test removed is still being
+    given back (pages of a file another process held open), so the room is ``leave`` when
+    the command starts."""
+    fillers: list[Path] = []
     try:
-        yield filler
+        for _ in range(20):
+            extra = free_bytes(disk) - leave
+            if fillers and extra < 4096:
+                break
+            filler = disk / f".filler{len(fillers)}"
+            with open(filler, "wb") as f:
+                os.posix_fallocate(f.fileno(), 0, max(extra, 4096))
+            fillers.append(filler)
+            time.sleep(0.05)
+        yield fillers[0]
     finally:
-        filler.unlink(missing_ok=True)
+        for filler in fillers:
+            filler.unlink(missing_ok=True)
 
 
 def error_lines(stderr: str) -> list[str]:
@@ -106,7 +118,7 @@ def test_run_on_a_full_disk_names_the_bag_first_and_writes_run_json(
     scenario = shortened("a_leader_only", tmp_path, duration=3.0)
     out = disk / "run"
     try:
-        with filled(disk, 1536 * 1024) as filler, ShmWatch() as shm:
+        with filled(disk, 2560 * 1024) as filler, ShmWatch() as shm:
             result = binform(
                 "run", str(scenario), "--out", str(out), "--domain-id", str(ros_domain),
                 "--quiet", "--timeout", "3", "--compression", "none", "--placement", "single",
@@ -159,7 +171,7 @@ def test_bag_record_on_a_full_disk_says_one_line_and_stays_recoverable(ros_domai
     publisher.start()
     sender.start()
     try:
-        with filled(disk, 1536 * 1024) as filler:
+        with filled(disk, 2560 * 1024) as filler:
             result = binform(
                 "bag", "record", "-a", "-o", str(out), "--compression", "none",
                 "--duration", "20", "--domain-id", str(ros_domain), check=False, timeout=60,
