@@ -1,7 +1,8 @@
 """Figs. 4, 6 and 8 of the paper [f7, f10, f12]: a disturbed run's exosystem state w^d, the
 error theta~, the velocity error xi, the formation error z~, and where the run has them the
 followers' eta~ (Fig. 4) and the observer error xi~ (Fig. 8), one panel each (matplotlib,
-Agg); :mod:`.figures` lists which run gets which figure."""
+Agg); :mod:`.figures` lists which run gets which figure. A large team's panels
+(:func:`.bands.is_large`) hold percentile bands over its agents (edges) and a sample of them."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from numpy.typing import NDArray
 
+from binform_sim.analysis.bands import is_large, sample_indices
 from binform_sim.analysis.plotting import (
     STYLES,
     agent_color,
@@ -27,6 +29,7 @@ from binform_sim.analysis.plotting import (
     save,
     title,
 )
+from binform_sim.analysis.team_figures import band_legend, draw_bands, sample_label
 from binform_sim.scenario import Scenario
 from binform_sim.trajectory import Trajectory
 
@@ -38,11 +41,29 @@ def _x_components(gamma: Array, axis: int = 0) -> list[int]:
     return [int(j) for j in np.flatnonzero(gamma[axis])]
 
 
-def _agent_lines(ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbol: str) -> None:
+def _team_lines(ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbol: str) -> None:
+    """A large team's (agent, component, y) curves: their percentile bands and a sample."""
+    agents = sorted({i for i, _, _ in series})
+    comps = sorted({j for _, j, _ in series})
+    y = np.stack([v for _, _, v in series], axis=1)
+    sample = sample_indices(len(series))
+    draw_bands(ax, t, y, sample)
+    many = len(comps) > 1
+    what = f"over {len(agents)} agents" + (f" x {len(comps)} comp." if many else "")
+    ids = [f"{series[k][0] + 1}" + (f".{series[k][1] + 1}" if many else "") for k in sample]
+    band_legend(ax, what, sample_label(sample, ids=ids))
+
+
+def _agent_lines(
+    ax: Axes, t: Array, series: list[tuple[int, int, Array]], symbol: str, large: bool = False
+) -> None:
     """Plot (agent, component, y) curves: colour = agent, line style = component (colour =
-    component when there is one agent)."""
+    component when there is one agent); a large team's as bands (:func:`_team_lines`)."""
     comps = sorted({j for _, j, _ in series})
     agents = sorted({i for i, _, _ in series})
+    if large and len(agents) > 1:
+        _team_lines(ax, t, series, symbol)
+        return
     if len(agents) == 1 and len(comps) > 1:
         for _, j, y in series:
             band(ax, t, y, color=f"C{comps.index(j) % 10}")
@@ -74,9 +95,10 @@ def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callab
     exosystems = {i: d.exosystem for i, d in enumerate(s.disturbances) if d is not None}
     agents = list(exosystems)
     comps = {i: _x_components(exosystems[i].gamma) for i in agents}
-    identical = all(
-        np.array_equal(traj.w_d[:, i], traj.w_d[:, agents[0]], equal_nan=True) for i in agents
-    )
+    w = traj.w_d[:, agents]
+    same = (w == w[:, :1]) | (np.isnan(w) & np.isnan(w[:, :1]))
+    identical = bool(same.all())  # every disturbed agent's w^d equal to the first's
+    large = is_large(s)
     panels: list[tuple[str, Callable[[Axes], None]]] = []
     if identical:
         r = exosystems[agents[0]].size
@@ -85,12 +107,13 @@ def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callab
     else:
         w_series = [(i, j, traj.w_d[:, i, j]) for i in agents for j in comps[i]]
         w_label = r"$w^d_i$ (-), x comp."
-    panels.append((w_label, lambda ax: _agent_lines(ax, t, w_series, "w")))
+    panels.append((w_label, lambda ax: _agent_lines(ax, t, w_series, "w", large)))
     with_theta = [i for i in agents if not np.all(np.isnan(traj.theta[:, i]))]
     if with_theta:
         err = traj.theta - traj.w_d
         th = [(i, j, err[:, i, j]) for i in with_theta for j in comps[i]]
-        panels.append((r"$\tilde\theta_i$ (-), x comp.", lambda ax: _agent_lines(ax, t, th, "θ")))
+        label = r"$\tilde\theta_i$ (-), x comp."
+        panels.append((label, lambda ax: _agent_lines(ax, t, th, "θ", large)))
     if s.variant == "observer":
         xe = traj.xi - traj.xi_hat
         panels.append(
@@ -101,13 +124,16 @@ def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callab
                     t,
                     [(i, 0, xe[:, i, 0]) for i in range(s.n) if not np.all(np.isnan(xe[:, i, 0]))],
                     "ξ",
+                    large,
                 ),
             )
         )
     panels.append(
         (
             r"$\xi_{i,x}$ (m/s)",
-            lambda ax: _agent_lines(ax, t, [(i, 0, traj.xi[:, i, 0]) for i in range(s.n)], "ξ"),
+            lambda ax: _agent_lines(
+                ax, t, [(i, 0, traj.xi[:, i, 0]) for i in range(s.n)], "ξ", large
+            ),
         )
     )
     followers = [i for i in range(s.n) if not np.all(np.isnan(traj.eta[:, i]))]
@@ -118,12 +144,17 @@ def _disturbance_panels(traj: Trajectory, s: Scenario) -> list[tuple[str, Callab
             (
                 r"$\tilde\eta_i$ (m/s), x comp.",
                 lambda ax: _agent_lines(
-                    ax, t, [(i, j, ee[:, i, j]) for i in followers for j in vc], "η"
+                    ax, t, [(i, j, ee[:, i, j]) for i in followers for j in vc], "η", large
                 ),
             )
         )
 
     def edges(ax: Axes) -> None:
+        if large:
+            sample = sample_indices(s.m)
+            draw_bands(ax, t, traj.z_error[:, :, 0], sample)
+            band_legend(ax, f"over {s.m} edges", sample_label(sample))
+            return
         for k in range(s.m):
             band(ax, t, traj.z_error[:, k, 0], color=edge_color(k), label=edge_label(s, k))
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
@@ -155,7 +186,7 @@ def figure_disturbance(traj: Trajectory, scenario: Scenario, path: Path) -> Path
     fig.axes[-1].set_xlabel("t (s)")
     fig.subplots_adjust(
         left=0.08,
-        right=0.85,
+        right=0.8 if is_large(s) else 0.85,  # a large team's legends are wider
         bottom=0.6 / fig.get_figheight(),
         top=1 - 0.75 / fig.get_figheight(),
         hspace=0.22,

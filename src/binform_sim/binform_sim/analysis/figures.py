@@ -33,10 +33,12 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from numpy.typing import NDArray
 
+from binform_sim.analysis.bands import is_large
 from binform_sim.analysis.disturbance_figure import figure_disturbance
 from binform_sim.analysis.metrics import (
     TAIL_FRACTION,
     formation_error,
+    norms,
     tail_start,
     time_to_tolerance,
 )
@@ -53,6 +55,7 @@ from binform_sim.analysis.plotting import (
     tail_window,
     title,
 )
+from binform_sim.analysis.team_figures import edge_norm_bands, team_trajectories, team_velocities
 from binform_sim.run.finite import first_non_finite
 from binform_sim.scenario import Scenario
 from binform_sim.scenario.graph import desired_positions
@@ -78,7 +81,10 @@ def applicable_figures(s: Scenario) -> list[str]:
 def figure_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
     """Paper Fig. 1: the agents in the plane, start markers, and the final formation (edges
     between the final positions, with the desired shape overlaid in a zoom inset). For p = 1
-    positions are plotted against time; for p = 3 the first two axes are shown."""
+    positions are plotted against time; for p = 3 the first two axes are shown. A large
+    team's (:func:`.bands.is_large`): :func:`.team_figures.team_trajectories`."""
+    if is_large(scenario):
+        return team_trajectories(traj, scenario, path)
     s, x = scenario, traj.x
     idx = stride(traj.t.size)
     if s.p == 1:
@@ -203,7 +209,10 @@ def figure_switching(
 
 def figure_velocities(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
     """Paper Fig. 3 (label f5): every agent's reference velocity v^r_i (the leader's is v*,
-    the followers' their internal-model estimate Gamma^v eta_i) against v*, per component."""
+    the followers' their internal-model estimate Gamma^v eta_i) against v*, per component.
+    A large team's: :func:`.team_figures.team_velocities`."""
+    if is_large(scenario):
+        return team_velocities(traj, scenario, path)
     s, t = scenario, traj.t
     fig = Figure(figsize=(11, 3.2 * s.p + 0.8))
     first: Axes | None = None
@@ -242,7 +251,8 @@ def figure_formation_error(
     traj: Trajectory, scenario: Scenario, path: Path, tolerance: float = 0.05
 ) -> Path:
     """The formation error e(t) = max_k |z~_k(t)| on a log scale with the tolerance line and
-    the settling time (not a paper figure: Props. 1-3 claim e -> 0)."""
+    the settling time (not a paper figure: Props. 1-3 claim e -> 0); for a large team also
+    the percentile bands of the per-edge |z~_k| under it."""
     s, t = scenario, traj.t
     e = formation_error(traj.z_error)
     _, settle = time_to_tolerance(t, e, tolerance)
@@ -250,6 +260,7 @@ def figure_formation_error(
     ax = fig.add_subplot()
     te, ye = envelope(t, np.where(e > 0, e, np.nan))
     ax.semilogy(te, ye, color="C0", lw=0.8, label=r"$\max_k |\tilde z_k(t)|$")
+    extra, bottom = edge_norm_bands(ax, t, norms(traj.z_error)) if is_large(s) else ([], None)
     ax.axhline(tolerance, color="C3", ls="--", label=f"tolerance {tolerance:g} m")
     tail_from = t[tail_start(t.size)]
     ax.axvspan(
@@ -264,10 +275,16 @@ def figure_formation_error(
     positive = e[e > 0]
     if positive.size:
         ax.set_ylim(bottom=max(np.percentile(positive, 0.5) / 2, positive.max() * 1e-6))
+    if bottom is not None:  # a large team: down to its edges' 5 % line
+        ax.set_ylim(bottom=min(ax.get_ylim()[0], bottom))
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"$\max_k |\tilde z_k|$ (m)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(loc="upper right", fontsize=8)
+    if extra:
+        handles, _ = ax.get_legend_handles_labels()
+        ax.legend(handles=handles + extra, loc="upper right", fontsize=8)
+    else:
+        ax.legend(loc="upper right", fontsize=8)
     ax.set_title(
         f"Formation error norm (log scale); the paper proves it tends to 0\n{s.name} "
         f"(dt = {s.dt:g} s, T = {s.duration:g} s)",

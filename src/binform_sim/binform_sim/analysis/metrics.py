@@ -25,7 +25,7 @@ def tail_start(samples: int, tail_fraction: float = TAIL_FRACTION) -> int:
     return samples - max(1, int(np.ceil(tail_fraction * samples)))
 
 
-def _norms(a: Array) -> Array:
+def norms(a: Array) -> Array:
     """|.| over the last axis, NaN where the entry does not exist."""
     return np.asarray(np.sqrt(np.sum(a**2, axis=-1)), dtype=float)
 
@@ -34,11 +34,11 @@ def _worst(a: Array) -> Array:
     """max over agents/edges of per-entity norms, ignoring entities without the signal."""
     if a.shape[-1] == 0:  # nobody has the signal (e.g. theta without a disturbance)
         return np.full(a.shape[0], np.nan)
-    norms = _norms(a)
-    present = ~np.all(np.isnan(norms), axis=0)
+    per_entity = norms(a)
+    present = ~np.all(np.isnan(per_entity), axis=0)
     if not present.any():
         return np.full(a.shape[0], np.nan)
-    return np.asarray(np.max(norms[:, present], axis=1), dtype=float)
+    return np.asarray(np.max(per_entity[:, present], axis=1), dtype=float)
 
 
 def rms_over_time(a: Array) -> Array:
@@ -96,7 +96,7 @@ def compute_metrics(
     tail = slice(tail_start(samples, tail_fraction), samples)
     duration = float(traj.t[-1] - traj.t[0])
     error = formation_error(traj.z_error)
-    edge_norms = _norms(traj.z_error)
+    edge_norms = norms(traj.z_error)
     first, settle = time_to_tolerance(traj.t, error, tolerance)
     flips = np.any(np.diff(traj.signs, axis=0) != 0, axis=2)
     switches = flips.sum(axis=0)
