@@ -26,9 +26,25 @@ PERCENTILES = (0.0, 5.0, 50.0, 95.0, 100.0)  # the rows of percentile_bands
 BAND_BUCKETS = 1000  # time buckets of a band: ~1 per pixel column of a 10 in figure
 
 
+def large_team(agents: int, edges: int) -> bool:
+    """True when the figures (and the report's per-edge lines) summarise the team instead
+    of showing each agent and edge."""
+    return agents > LARGE_AGENTS or edges > LARGE_EDGES
+
+
 def is_large(s: Scenario) -> bool:
-    """True when the figures summarise the team instead of drawing each agent and edge."""
-    return s.n > LARGE_AGENTS or s.m > LARGE_EDGES
+    """:func:`large_team` of a scenario."""
+    return large_team(s.n, s.m)
+
+
+def spread(values: Sequence[float]) -> str:
+    """'min 0.047, median 0.61, 95 % 1.4, max 1.9 over 1998': a long per-entity list in a
+    line of a report."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        return "none"
+    lo, mid, high, top = np.percentile(v, [0, 50, 95, 100])
+    return f"min {lo:.3g}, median {mid:.3g}, 95 % {high:.3g}, max {top:.3g} over {v.size}"
 
 
 def sample_indices(count: int, k: int = SAMPLE, include: int | None = None) -> list[int]:
@@ -46,24 +62,23 @@ def sample_indices(count: int, k: int = SAMPLE, include: int | None = None) -> l
 def percentile_bands(t: Array, y: Array, buckets: int = BAND_BUCKETS) -> tuple[Array, Array]:
     """(times (B,), bands (5, B)) of ``y`` (samples, E): per bucket of consecutive samples,
     the :data:`PERCENTILES` (min, 5 %, median, 95 %, max) of every value of every entity in
-    it (one bucket per sample when there are at most ``buckets`` samples), at the bucket's
-    mean time. Entities whose values are all NaN (no such signal) are left out; E = 0 gives
-    NaN bands."""
+    it (one bucket per sample when there are at most ``buckets`` samples; the last bucket
+    may be shorter), at the bucket's mean time. Entities whose values are all NaN (no such
+    signal) are left out; E = 0 gives NaN bands."""
     y = np.asarray(y, dtype=float).reshape(y.shape[0], -1)
     y = y[:, ~np.all(np.isnan(y), axis=0)]
     n = t.shape[0]
     size = max(1, -(-n // buckets))
-    count = -(-n // size)
+    starts = np.arange(0, n, size)
+    times = np.add.reduceat(np.asarray(t, dtype=float), starts) / np.diff(np.append(starts, n))
     if y.shape[1] == 0:
-        return t[::size].astype(float), np.full((len(PERCENTILES), count), np.nan)
-    pad = count * size - n
-    if pad:  # repeat the last sample: it neither widens nor moves the last bucket's band
-        t = np.concatenate([t, np.full(pad, t[-1])])
-        y = np.concatenate([y, np.repeat(y[-1:], pad, axis=0)])
-    blocks = y.reshape(count, size * y.shape[1])
-    quantile = np.nanpercentile if np.isnan(blocks).any() else np.percentile
-    bands = np.asarray(quantile(blocks, PERCENTILES, axis=1), dtype=float)
-    return np.asarray(t.reshape(count, size).mean(axis=1), dtype=float), bands
+        return times, np.full((len(PERCENTILES), starts.size), np.nan)
+    quantile = np.nanpercentile if np.isnan(y).any() else np.percentile
+    full = n // size
+    parts = [quantile(y[: full * size].reshape(full, -1), PERCENTILES, axis=1)]
+    if full * size < n:  # the short last bucket
+        parts.append(quantile(y[full * size :].ravel(), PERCENTILES)[:, None])
+    return times, np.asarray(np.concatenate(parts, axis=1), dtype=float)
 
 
 def tree_positions(n_agents: int, edges: Sequence[Edge], z_star: Array) -> Array:

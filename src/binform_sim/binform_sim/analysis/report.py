@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from binform_common import files
+from binform_sim.analysis.bands import SAMPLE, large_team, spread
 from binform_sim.analysis.claims import REL_CONVERGED, REL_SHRINKING, paper_claims, secs
 from binform_sim.analysis.figures import unplottable, write_figures
 from binform_sim.analysis.metrics import compute_metrics
@@ -38,6 +39,14 @@ FIGURE_CAPTIONS = {
     "disturbance": "w^d, theta~ = theta - w^d, (xi~ = xi - xi^), xi, (eta~ = eta - w^v) and "
     "z~, x components",
     "formation_error": "max_k |z~_k(t)| on a log scale with the tolerance line",
+}
+TEAM_CAPTIONS = {  # a large team's figures (binform_sim.analysis.bands.large_team)
+    "trajectories": f"left: every agent's start and final position as points and {SAMPLE} "
+    "sampled agents' paths; right: the final positions over the desired shape z*",
+    "velocities": "the agents' reference velocities v^r_i against v* (x, y): min-max, 5-95 % "
+    f"and median over the team, and {SAMPLE} sampled agents",
+    "formation_error": "max_k |z~_k(t)| on a log scale with the tolerance line, over the "
+    "per-edge |z~_k|: min-max, 5-95 % and median over the edges",
 }
 
 
@@ -93,7 +102,10 @@ def _disturbance_caption(s: dict[str, Any]) -> str:
     panels.append("xi")
     if s["known_to"] == "leader":
         panels.append("eta~ = eta - w^v (followers)")
-    return ", ".join(panels) + " and z~, x components, over time"
+    text = ", ".join(panels) + " and z~, x components, over time"
+    if large_team(s["n"], s["m"]):
+        text += f" (each: min-max, 5-95 % and median over the team, and {SAMPLE} sampled)"
+    return text
 
 
 def _realtime_lines(block: dict[str, Any] | None) -> list[str]:
@@ -174,6 +186,7 @@ def _what_ran(metrics: dict[str, Any]) -> list[str]:
 
 def _metrics_lines(metrics: dict[str, Any]) -> list[str]:
     s, fe = metrics["scenario"], metrics["formation_error"]
+    large = large_team(s["n"], s["m"])
     tail = f"last {metrics['tail_fraction']:.0%} of the samples, t >= {metrics['tail_start']:g} s"
     lines = [
         "",
@@ -188,7 +201,7 @@ def _metrics_lines(metrics: dict[str, Any]) -> list[str]:
         f"| tail rms | {_fmt(fe['tail_rms'])} m |",
         f"| first below {metrics['tolerance']:g} m | {secs(fe['time_to_tolerance'])} |",
         f"| stays below {metrics['tolerance']:g} m from | {secs(fe['settling_time'])} |",
-        f"| per-edge tail max (m) | {', '.join(_fmt(v, 3) for v in fe['per_edge_tail_max'])} |",
+        f"| per-edge tail max (m) | {_per_edge(fe['per_edge_tail_max'], large, 3)} |",
         "",
         "| signal | peak | tail max | final |",
         "| --- | --- | --- | --- |",
@@ -205,16 +218,27 @@ def _metrics_lines(metrics: dict[str, Any]) -> list[str]:
     sw = metrics["sign_switches"]["tail_per_edge_per_second"]
     lines += [
         "",
-        f"Sign switches in the tail, per edge per second: {', '.join(f'{v:.0f}' for v in sw)}.",
+        f"Sign switches in the tail, per edge per second: {_per_edge(sw, large, 0, 'f')}.",
     ]
     if s.get("sensing") and "communication" in metrics:
         rate = metrics["communication"]["messages_per_second_per_edge"]
         lines += [
             "",
-            f"Samples delivered per edge per second: {', '.join(f'{v:.1f}' for v in rate)} "
+            f"Samples delivered per edge per second: {_per_edge(rate, large, 1, 'f')} "
             f"(the ideal sensor: {1 / s['dt']:.0f}).",
         ]
+    if large:
+        lines += ["", "Each edge's value of these lines is in metrics.json."]
     return lines
+
+
+def _per_edge(values: list[float], large: bool, digits: int, style: str = "g") -> str:
+    """Every edge's value, or for a large team their spread (:func:`.bands.spread`)."""
+    if large:
+        return spread(values) + " edges"
+    if style == "f":
+        return ", ".join(f"{v:.{digits}f}" for v in values)
+    return ", ".join(_fmt(v, digits) for v in values)
 
 
 def _claims_lines(metrics: dict[str, Any]) -> list[str]:
@@ -251,7 +275,9 @@ def _figure_lines(metrics: dict[str, Any], figures: dict[str, str]) -> list[str]
         ref = (
             f"paper {paper_figs[name]}" if name in paper_figs else "not a paper figure for this run"
         )
+        captions = TEAM_CAPTIONS if large_team(s["n"], s["m"]) else {}
         caption = _disturbance_caption(s) if name == "disturbance" else FIGURE_CAPTIONS[name]
+        caption = captions.get(name, caption)
         lines += [f"### {name} ({ref})", "", caption + ".", "", f"![{name}]({rel})", ""]
     return lines
 
