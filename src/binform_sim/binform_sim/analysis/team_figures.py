@@ -105,8 +105,11 @@ def team_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
     fig = Figure(figsize=(14, 7.5))
     ax, shape = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     start, final = x[0, :, :2], x[-1, :, :2]
-    ax.scatter(start[:, 0], start[:, 1], s=8, facecolors="none", edgecolors="0.6", linewidths=0.6)
-    ax.scatter(final[:, 0], final[:, 1], s=5, color="k", linewidths=0)
+    dot = min(1.0, float(np.sqrt(1000 / s.n)))  # smaller points above 1,000 agents
+    ax.scatter(
+        start[:, 0], start[:, 1], s=8 * dot, facecolors="none", edgecolors="0.6", linewidths=0.6
+    )
+    ax.scatter(final[:, 0], final[:, 1], s=5 * dot, color="k", linewidths=0)
     idx = stride(traj.t.size)
     for n, i in enumerate(sample):
         ax.plot(x[idx, i, 0], x[idx, i, 1], color=agent_color(n + 1), lw=1.2)
@@ -121,8 +124,8 @@ def team_trajectories(traj: Trajectory, scenario: Scenario, path: Path) -> Path:
     what = f"{s.n} agents in the plane" + (" (projection on axes 1, 2)" if s.p == 3 else "")
     fig.suptitle(title(s, "trajectories", what, "Fig. 1"), fontsize=10)
     desired = tree_positions(s.n, s.edges, s.z_star)[:, :2] + final.mean(axis=0)
-    shape.scatter(desired[:, 0], desired[:, 1], s=30, color="tab:red", alpha=0.35, linewidths=0)
-    shape.scatter(final[:, 0], final[:, 1], s=4, color="k", linewidths=0)
+    shape.scatter(desired[:, 0], desired[:, 1], s=30 * dot, color="tab:red", alpha=0.35, lw=0)
+    shape.scatter(final[:, 0], final[:, 1], s=4 * dot, color="k", linewidths=0)
     shape.legend(
         handles=[
             Line2D([], [], marker="o", color="tab:red", alpha=0.35, ls="", label="desired z*"),
