@@ -56,25 +56,43 @@ def free_bytes(path: Path) -> int:
     return stat.f_bavail * stat.f_frsize
 
 
+def top_up(disk: Path, leave: int, fillers: list[Path]) -> None:
+    """Another file of zeros, so that at most ``leave`` bytes stay free."""
+    extra = free_bytes(disk) - leave
+    if fillers and extra < 4096:
+        return
+    filler = disk / f".filler{len(fillers)}"
+    with open(filler, "wb") as f:
+        os.posix_fallocate(f.fileno(), 0, max(extra, 4096))
+    fillers.append(filler)
+
+
 @contextmanager
-def filled(disk: Path, leave: int) -> Iterator[Path]:
+def filled(disk: Path, leave: int, hold: bool = False) -> Iterator[Path]:
     """The disk filled up to ``leave`` bytes free (files of zeros, removed after; the first,
     the large one, is yielded). Topped up while what an earlier test removed is still being
     given back (pages of a file another process held open), so the room is ``leave`` when
-    the command starts."""
+    the command starts; with ``hold``, for as long as the block runs (a room that grows
+    under a command would let it succeed)."""
     fillers: list[Path] = []
+    stop = threading.Event()
+
+    def keep_filled() -> None:
+        while not stop.wait(0.02):
+            top_up(disk, leave, fillers)
+
+    keeper = threading.Thread(target=keep_filled, daemon=True)
     try:
         for _ in range(20):
-            extra = free_bytes(disk) - leave
-            if fillers and extra < 4096:
-                break
-            filler = disk / f".filler{len(fillers)}"
-            with open(filler, "wb") as f:
-                os.posix_fallocate(f.fileno(), 0, max(extra, 4096))
-            fillers.append(filler)
+            top_up(disk, leave, fillers)
             time.sleep(0.05)
+        if hold:
+            keeper.start()
         yield fillers[0]
     finally:
+        stop.set()
+        if keeper.is_alive():
+            keeper.join(timeout=5)
         for filler in fillers:
             filler.unlink(missing_ok=True)
 
@@ -242,7 +260,7 @@ def test_sweep_on_a_full_disk_ends_with_one_line_and_the_way_to_resume(small_run
     out = disk / "sweep"
     args = ["sweep", str(small_run.scenario_file), "--set", "time.dt=0.01", "--jobs", "1"]
     try:
-        with filled(disk, 8 * 1024):
+        with filled(disk, 8 * 1024, hold=True):
             code, err = in_process(capsys, *args, "--out", str(out))
         assert code == 1, err
         lines = error_lines(err)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from rclpy.node import Node
@@ -85,24 +85,36 @@ class OtherTypes:
     then made every few seconds instead."""
 
     MAX_SHARE = 0.02
+    UNNAMED_S = 2.0  # how long a publisher whose node discovery has not named is given
 
     def __init__(self) -> None:
         self._next = 0.0
+        self._unnamed_since: dict[bytes, float] = {}
 
     def __call__(self, nodes: Sequence[Node]) -> list[str]:
         started = time.monotonic()
         if started < self._next:
             return []
-        found = wrong_type_publishers(nodes)
+        found = wrong_type_publishers(nodes, self._named)
         self._next = started + (time.monotonic() - started) / self.MAX_SHARE
         return found
 
+    def _named(self, info: Any) -> bool:
+        """Whether to report ``info`` now: its node is named, or discovery has had
+        UNNAMED_S to name it (the endpoint is often discovered before its node's name)."""
+        if info.node_name != "_NODE_NAME_UNKNOWN_":
+            return True
+        first = self._unnamed_since.setdefault(bytes(info.endpoint_gid), time.monotonic())
+        return time.monotonic() - first >= self.UNNAMED_S
 
-def wrong_type_publishers(nodes: Sequence[Node]) -> list[str]:
+
+def wrong_type_publishers(
+    nodes: Sequence[Node], report_now: Callable[[Any], bool] = lambda info: True
+) -> list[str]:
     """For each topic that ``nodes`` (one process's) subscribe to: its publishers of another
-    type than the subscription's, named with their types and GIDs. One look at the graph's
-    topics and types for the whole process; the publishers are asked for only of a topic
-    that has more than one type."""
+    type than the subscription's (those ``report_now`` lets through), named with their types
+    and GIDs. One look at the graph's topics and types for the whole process; the publishers
+    are asked for only of a topic that has more than one type."""
     if not nodes:
         return []
     types = dict(nodes[0].get_topic_names_and_types())
@@ -118,7 +130,7 @@ def wrong_type_publishers(nodes: Sequence[Node]) -> list[str]:
             wrong = [
                 info
                 for info in node.get_publishers_info_by_topic(topic)
-                if info.topic_type != expected
+                if info.topic_type != expected and report_now(info)
             ]
             if wrong:
                 found.append(
