@@ -72,8 +72,7 @@ class Engine:
 
     def __init__(self, s: Scenario) -> None:
         self.s, n = s, s.n
-        self.heads = np.array([h - 1 for h, _ in s.edges], dtype=np.intp)
-        self.tails = np.array([t - 1 for _, t in s.edges], dtype=np.intp)
+        self.heads, self.tails = s.heads, s.tails  # 0-based index arrays
         m = s.m
         # the (agent, edge) pairs of B in edge order: edge k's head (+1), then its tail (-1)
         self.owner = np.stack([self.heads, self.tails], axis=1).reshape(2 * m)
