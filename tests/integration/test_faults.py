@@ -271,11 +271,12 @@ def test_a_killed_loop_node_reports_the_steps_the_bag_holds(tmp_path, ros_domain
 
 
 def test_a_paused_agent_is_named_by_the_stall_note(tmp_path, ros_domain):
-    scenario_file = shortened("a_leader_only", tmp_path, duration=1.5)  # goes on after it
+    scenario_file = shortened("a_leader_only", tmp_path, duration=1.5)
     out = tmp_path / "run"
-    run = background_run(
-        scenario_file, out, ros_domain, "--no-analysis", "--placement", "single+agent_3"
-    )
+    run = background_run(  # paced: at least 3 s of stepping, so it goes on after the pause
+        scenario_file, out, ros_domain, "--no-analysis", "--placement", "single+agent_3",
+        "--pace", "0.5",
+    )  # fmt: skip
     wait_until_stepping(out, run)
     agent = pid_of(out, "agent_3")
     os.kill(agent, signal.SIGSTOP)
@@ -283,8 +284,9 @@ def test_a_paused_agent_is_named_by_the_stall_note(tmp_path, ros_domain):
     os.kill(agent, signal.SIGCONT)
     _, stderr = run.communicate(timeout=300)
     assert run.returncode == 0, stderr
-    waits = next(line for line in stderr.splitlines() if "wait(s) over 1 s" in line)
-    assert "agent_3" in waits.split("waiting on ")[1] and "agent_3 did not run for" in stderr
+    waits = [line for line in stderr.splitlines() if "wait(s) over 1 s" in line]
+    assert waits, stderr
+    assert "agent_3" in waits[0].split("waiting on ")[1] and "agent_3 did not run for" in stderr
     summary = read_summary(out)
     assert "agent_3" in summary.stalls_waited_on  # (others too if the machine is loaded)
     assert max(summary.not_running_s["agent_3"]) >= 2.5
