@@ -228,6 +228,9 @@ def test_export_analyze_animate_and_reference_on_a_full_disk(small_run, disk, ca
                 in_process(
                     capsys, "animate", str(run), "--out", str(disk / "run.gif"), "--frames", "20"
                 ),
+            ]
+        with filled(disk, 4 * 1024):  # less than the trajectory (12-16 KiB: it fit in 16 once)
+            done.append(
                 in_process(
                     capsys,
                     "reference",
@@ -235,8 +238,8 @@ def test_export_analyze_animate_and_reference_on_a_full_disk(small_run, disk, ca
                     "--out",
                     str(disk / "ref"),
                     "--quiet",
-                ),  # fmt: skip
-            ]
+                )  # fmt: skip
+            )
         for (code, err), then in zip(
             done,
             [

@@ -42,8 +42,6 @@ class Intruder(SpinningNode):
 
 SIGN = ("/edge_1/sign", 3.0, "/edge_1/sign carried a sign of 3.0 on axis 1")
 COMMAND = ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of nan")
-# what a message refused as another participant's says it held (binform_common/ros/foreign.py)
-HELD = {"/edge_1/sign": "vector.x = 3,", "/agent_2/cmd_vel": "twist.linear.x = nan,"}
 
 
 @pytest.mark.parametrize(
@@ -103,8 +101,12 @@ def test_a_stray_message_ends_the_run_with_what_was_wrong(
     # publisher found by the stepping nodes' check every 0.5 s (test_domains); either way the
     # topic and its publishers with their GIDs are named and nothing is integrated.
     assert words in stderr or "another run or tool publishes on this run's topics" in stderr
-    if ": a message of " in stderr:  # refused as another participant's: its values named
-        assert f" s, header.frame_id = 'world', {HELD[topic]}" in stderr, stderr
+    # A message refused as another participant's is named with its values: the intruder's,
+    # or the run's own (any message that arrives while a second publisher is matched).
+    for line in stderr.splitlines():
+        if ": a message of " in line:
+            assert " s, header.frame_id = 'world', " in line, stderr
+            assert " = " in line.split("frame_id = 'world', ")[1], stderr
     assert "2 publishers on /" in stderr and "(gid " in stderr, stderr
     assert "Traceback" not in stderr
     assert 'File "' not in stderr and "Error occurred at" not in stderr  # no rclpy frames
