@@ -49,8 +49,10 @@ COMMAND = ("/agent_2/cmd_vel", math.nan, "/agent_2/cmd_vel carried a value of na
     [
         (*SIGN, "single"),
         (*COMMAND, "single"),
-        # every message reaches the recorder over DDS, as per node
-        (*COMMAND, "single+recorder"),
+        # every message reaches the recorder over DDS, as per node. Known race, not fixed: in
+        # about 1 of 6 runs the recorder took intruder messages stamped past the run's last
+        # step before it saw the second publisher (docs/reference/faults.md); run again once.
+        pytest.param(*COMMAND, "single+recorder", marks=pytest.mark.flaky(reruns=1)),
         (*SIGN, "per-node"),
     ],
 )
