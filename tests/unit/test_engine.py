@@ -191,6 +191,7 @@ def test_agents_are_batched_by_kind() -> None:
 def test_a_bags_reconstructed_v_star_is_the_reference_runs_bit_for_bit() -> None:
     """A harmonic v* (Phi^v a rotation): the bag reader recomputes w^v and v* with the
     stepping the engine uses (exosystem.orbit), so they equal the reference run's."""
+    pytest.importorskip("rosbags")  # the bag reader: not in the ROS-free venv of tests/unit
     from binform_sim.bag.decoding import recomputed
 
     velocity = {

@@ -9,6 +9,8 @@ import json
 
 import pytest
 
+pytest.importorskip("rclpy")  # the ROS side's module: not in the ROS-free venv of tests/unit
+
 from binform_common.ros.errors import PeerTimeout
 from binform_common.ros.watch import RESCUE_AFTER_S, Progress
 
